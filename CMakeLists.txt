@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.20)
+project(pfgen VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Tests and warnings-as-errors are on by default only when pfgen is the top-level project.
+set(pfgen_is_top_level OFF)
+if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
+  set(pfgen_is_top_level ON)
+endif()
+option(PFGEN_BUILD_TESTS "Build pfgen's tests" ${pfgen_is_top_level})
+option(PFGEN_WERROR "Treat warnings as errors in pfgen's own targets" ${pfgen_is_top_level})
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GINAC REQUIRED IMPORTED_TARGET ginac cln)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+
+# pfgen_set_warnings(TARGET): the warning set of every target of our own.
+function(pfgen_set_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                                           -Wno-sign-conversion)
+  if(PFGEN_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+add_subdirectory(generator)
+
+if(PFGEN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,27 @@
+# The generator: model loading, mechanics, control quantities, conditions, CLI.
+add_library(pfgen_core STATIC
+  src/diagnostics.cpp
+  src/expression_parser.cpp
+  src/model_loader.cpp
+  src/model_validation.cpp
+  src/mechanics.cpp
+  src/control.cpp
+  src/numeric_function.cpp
+  src/evaluation.cpp
+  src/canonical_print.cpp
+  src/condition_simplify.cpp
+  src/inverse_kinematics.cpp
+  src/conditions.cpp
+  src/json_writer.cpp
+  src/cli.cpp
+)
+add_library(pfgen::core ALIAS pfgen_core)
+target_include_directories(pfgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pfgen_core PUBLIC PkgConfig::GINAC Eigen3::Eigen
+                                 PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11 fmt::fmt)
+target_compile_definitions(pfgen_core PRIVATE PFGEN_VERSION="${PROJECT_VERSION}")
+pfgen_set_warnings(pfgen_core)
+
+add_executable(pfgen src/main.cpp)
+target_link_libraries(pfgen PRIVATE pfgen_core)
+pfgen_set_warnings(pfgen)

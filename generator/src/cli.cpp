@@ -1,0 +1,375 @@
+#include "pfgen/cli.hpp"
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "pfgen/conditions.hpp"
+#include "pfgen/control.hpp"
+#include "pfgen/evaluation.hpp"
+#include "pfgen/expression_parser.hpp"
+#include "pfgen/json_writer.hpp"
+#include "pfgen/mechanics.hpp"
+#include "pfgen/model_loader.hpp"
+
+#ifndef PFGEN_VERSION
+#define PFGEN_VERSION "unknown"
+#endif
+
+namespace pfgen {
+namespace {
+
+// An option error: reported as "pfgen: error: ..." with exit status 2.
+struct OptionError {
+  std::string message;
+};
+
+// A number given on the command line: a constant expression such as 1.5708 or Pi/2.
+double parse_number(const std::string& text, const std::string& what) {
+  Diagnostics diag(what);
+  Scope empty;
+  auto value = parse_expression({text, {}, false}, empty, {what, 0, "numbers and Pi"}, diag);
+  if (!value) {
+    std::string message = diag.format();
+    const std::string prefix = what + ": error: ";
+    if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
+    while (!message.empty() && message.back() == '\n') message.pop_back();
+    throw OptionError{fmt::format("{}: {}", what, message)};
+  }
+  const GiNaC::ex v = GiNaC::evalf(*value);
+  if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real() ||
+      !std::isfinite(GiNaC::ex_to<GiNaC::numeric>(v).to_double())) {
+    throw OptionError{fmt::format("{}: \"{}\" is not a finite real number", what, text)};
+  }
+  return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+}
+
+Eigen::VectorXd parse_vector(const std::vector<std::string>& parts, std::size_t expected,
+                             const std::string& option) {
+  if (parts.size() != expected) {
+    throw OptionError{fmt::format("{} needs {} comma-separated values, got {}", option, expected,
+                                  parts.size())};
+  }
+  Eigen::VectorXd v(static_cast<long>(expected));
+  for (std::size_t i = 0; i < expected; ++i) {
+    v[static_cast<long>(i)] = parse_number(parts[i], fmt::format("{}[{}]", option, i));
+  }
+  return v;
+}
+
+std::vector<std::pair<std::string, double>> parse_overrides(const std::vector<std::string>& params,
+                                                            const Model& model) {
+  std::vector<std::pair<std::string, double>> overrides;
+  for (const auto& p : params) {
+    const auto eq = p.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw OptionError{fmt::format("--param \"{}\" must have the form NAME=VALUE", p)};
+    }
+    const std::string name = p.substr(0, eq);
+    const bool known = std::any_of(model.parameters.begin(), model.parameters.end(),
+                                   [&](const Parameter& x) { return x.name == name; });
+    if (!known) {
+      throw OptionError{fmt::format("--param: the model has no parameter \"{}\"", name)};
+    }
+    overrides.emplace_back(name, parse_number(p.substr(eq + 1), "--param " + name));
+  }
+  return overrides;
+}
+
+bool all_finite(const Evaluation& e) {
+  auto ok = [](const Eigen::MatrixXd& m) { return m.allFinite(); };
+  bool finite = ok(e.M) && ok(e.C) && ok(e.G) && ok(e.dissipation) && ok(e.B) && ok(e.y) &&
+                ok(e.dh) && ok(e.f) && ok(e.g) && ok(e.lambda) && ok(e.Lf_lambda) &&
+                ok(e.Lf2_lambda) && ok(e.LgLf_lambda);
+  if (e.has_pi) {
+    finite = finite && std::isfinite(e.pi) && std::isfinite(e.Lf_pi) && std::isfinite(e.Lf2_pi) &&
+             e.LgLf_pi.allFinite();
+  }
+  return finite;
+}
+
+std::string eval_json(const Evaluation& e) {
+  JsonWriter w;
+  w.begin_object();
+  w.key("q").vector(e.q);
+  w.key("dq").vector(e.dq);
+  w.key("M").matrix(e.M);
+  w.key("C").matrix(e.C);
+  w.key("G").vector(e.G);
+  w.key("dissipation").vector(e.dissipation);
+  w.key("B").matrix(e.B);
+  w.key("y").vector(e.y);
+  w.key("dh").matrix(e.dh);
+  w.key("f").vector(e.f);
+  w.key("g").matrix(e.g);
+  w.key("lambda").vector(e.lambda);
+  w.key("Lf_lambda").vector(e.Lf_lambda);
+  w.key("Lf2_lambda").vector(e.Lf2_lambda);
+  w.key("LgLf_lambda").matrix(e.LgLf_lambda);
+  w.key("xi").vector(e.xi);
+  if (e.has_pi) {
+    w.key("pi").number(e.pi);
+    w.key("Lf_pi").number(e.Lf_pi);
+    w.key("Lf2_pi").number(e.Lf2_pi);
+    w.key("LgLf_pi").vector(e.LgLf_pi);
+    w.key("eta").vector(Eigen::VectorXd(e.eta));
+  }
+  w.end_object();
+  return w.str();
+}
+
+void condition_json(JsonWriter& w, const SymbolicCondition& c) {
+  w.begin_object();
+  w.key("applies").boolean(c.applies);
+  w.key("symbolic").boolean(c.expression.has_value());
+  w.key("expression");
+  if (c.expression) {
+    w.string(*c.expression);
+  } else {
+    w.null();
+  }
+  w.key("form").string(c.form);
+  w.key("holds_where").string(c.expression ? c.form + " != 0" : "");
+  w.key("identically_zero").boolean(c.identically_zero);
+  w.key("sufficient_only").boolean(c.sufficient_only);
+  w.key("note").string(c.note);
+  w.end_object();
+}
+
+std::string check_json(const CheckReport& r) {
+  JsonWriter w;
+  w.begin_object();
+  w.key("dof").integer(static_cast<long>(r.dof));
+  w.key("inputs").integer(static_cast<long>(r.inputs));
+  w.key("outputs").integer(static_cast<long>(r.outputs));
+  w.key("states").integer(static_cast<long>(r.states));
+  w.key("manifold_dim").integer(static_cast<long>(r.manifold_dim));
+  w.key("relative_degree").boolean(r.relative_degree);
+  w.key("transversal_feasible").boolean(r.transversal_feasible);
+  w.key("tangential_feasible").boolean(r.tangential_feasible);
+  w.key("condition_3_15");
+  condition_json(w, r.condition_3_15);
+  w.key("condition_3_26");
+  condition_json(w, r.condition_3_26);
+  w.key("along_path");
+  if (!r.along_path) {
+    w.null();
+    w.key("along_path_note").string(r.along_path_note);
+  } else {
+    const AlongPathResult& a = *r.along_path;
+    w.begin_object();
+    w.key("samples").integer(a.samples);
+    w.key("checked").string("numerically, at the samples (sign changes of square determinants "
+                            "located by bisection)");
+    w.key("transversal_ok").boolean(a.transversal_ok);
+    w.key("tangential_ok").boolean(a.tangential_ok);
+    w.key("min_margin_3_15").number(a.min_margin_3_15);
+    w.key("min_margin_3_26");
+    if (a.min_margin_3_26) {
+      w.number(*a.min_margin_3_26);
+    } else {
+      w.null();
+    }
+    w.key("failures").begin_array();
+    for (const auto& f : a.failures) {
+      w.begin_object();
+      w.key("theta").number(f.theta);
+      w.key("y").vector(f.y);
+      w.key("q").vector(f.q);
+      w.key("condition").string(f.condition);
+      w.key("margin").number(f.margin);
+      w.end_object();
+    }
+    w.end_array();
+    w.key("inverse_kinematics_failures").begin_array();
+    for (double t : a.ik_failures) w.number(t);
+    w.end_array();
+    w.key("max_constraint_residual").number(a.max_constraint_residual);
+    w.end_object();
+  }
+  w.end_object();
+  return w.str();
+}
+
+std::string yes_no(bool b) { return b ? "yes" : "no"; }
+
+std::string condition_text(const char* label, const SymbolicCondition& c) {
+  std::string s = fmt::format("condition {}: ", label);
+  if (!c.applies) return s + "cannot hold (" + c.note + ")\n";
+  if (c.expression) {
+    s += fmt::format("holds where {} != 0{}, {} = {}\n", c.form,
+                     c.sufficient_only ? " (sufficient)" : "", c.form, *c.expression);
+    if (!c.note.empty()) s += "  note: " + c.note + "\n";
+    return s;
+  }
+  return s + c.note + "\n";
+}
+
+std::string check_text(const Model& model, const CheckReport& r) {
+  std::string s = fmt::format("model {} ({})\n", model.name, model.file);
+  s += fmt::format("N = {} coordinates, m = {} inputs, p = {} outputs, n = {} states\n", r.dof,
+                   r.inputs, r.outputs, r.states);
+  s += fmt::format("path following manifold: dimension n* = {}\n", r.manifold_dim);
+  s += fmt::format("vector relative degree {{2,...,2}} of lambda (Lg lambda = 0): {}\n",
+                   yes_no(r.relative_degree));
+  s += fmt::format("transverse feedback linearization feasible (m >= p-1): {}\n",
+                   yes_no(r.transversal_feasible));
+  s += fmt::format("tangential linearization feasible (m > p-1): {}\n", yes_no(r.tangential_feasible));
+  s += condition_text("(3.15)", r.condition_3_15);
+  s += condition_text("(3.26)", r.condition_3_26);
+  if (!r.along_path) return s + r.along_path_note + "\n";
+  const AlongPathResult& a = *r.along_path;
+  s += fmt::format("along the path ({} samples, checked numerically):\n", a.samples);
+  s += fmt::format("  (3.15) transversal: {}, smallest margin {:.6g}\n",
+                   a.transversal_ok ? "holds" : "FAILS", a.min_margin_3_15);
+  if (a.min_margin_3_26) {
+    s += fmt::format("  (3.26) tangential: {}, smallest margin {:.6g}\n",
+                     a.tangential_ok ? "holds" : "FAILS", *a.min_margin_3_26);
+  }
+  constexpr std::size_t kMaxListed = 10;
+  for (std::size_t k = 0; k < a.failures.size(); ++k) {
+    const PathFailure& f = a.failures[k];
+    if (k == kMaxListed) {
+      s += fmt::format("  ... and {} more failing samples (all listed by --json)\n",
+                       a.failures.size() - kMaxListed);
+      break;
+    }
+    std::string y, q;
+    for (long i = 0; i < f.y.size(); ++i) y += fmt::format("{}{:.6g}", i ? ", " : "", f.y[i]);
+    for (long i = 0; i < f.q.size(); ++i) q += fmt::format("{}{:.6g}", i ? ", " : "", f.q[i]);
+    s += fmt::format("  fails ({}) at {} = {:.9g}: y = ({}), q = ({})\n", f.condition,
+                     model.theta_name, f.theta, y, q);
+  }
+  if (!a.ik_failures.empty()) {
+    s += fmt::format("  inverse kinematics failed to reach the path at {} sample(s), first at {} = "
+                     "{:.9g}\n",
+                     a.ik_failures.size(), model.theta_name, a.ik_failures.front());
+  }
+  if (a.max_constraint_residual > 1e-8) {
+    s += fmt::format("  warning: the curve leaves s(y) = 0 (max |s(sigma(theta))| = {:.3g})\n",
+                     a.max_constraint_residual);
+  }
+  return s;
+}
+
+struct Loaded {
+  Model model;
+  Mechanics mechanics;
+  ControlQuantities control;
+};
+
+Loaded load(const std::string& path) {
+  Loaded l{load_model(path), {}, {}};
+  l.mechanics = derive_mechanics(l.model);
+  l.control = derive_control(l.model);
+  return l;
+}
+
+}  // namespace
+
+int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CLI::App app{"pfgen: path-following controller generator for mechanical systems "
+               "(transverse feedback linearization)"};
+  app.set_version_flag("--version", std::string("pfgen ") + PFGEN_VERSION);
+  app.require_subcommand(1);
+
+  std::string model_path;
+  std::vector<std::string> q_text, dq_text, params;
+  auto* eval = app.add_subcommand("eval", "Evaluate every derived quantity at one state (JSON)");
+  eval->add_option("MODEL", model_path, "Model file (TOML)")->required();
+  eval->add_option("--q", q_text, "Coordinates q, comma-separated (N values; Pi/2 allowed)")
+      ->delimiter(',')
+      ->required()
+      ->allow_extra_args(false);
+  eval->add_option("--dq", dq_text, "Velocities dq, comma-separated (N values; default 0)")
+      ->delimiter(',')
+      ->allow_extra_args(false);
+  eval->add_option("--param", params, "Override a parameter: NAME=VALUE (repeatable)")
+      ->allow_extra_args(false);
+
+  bool json = false;
+  std::string require;
+  double symbolic_timeout = 10.0;
+  auto* check = app.add_subcommand("check", "Check the conditions of transverse feedback "
+                                            "linearization, symbolically and along the path");
+  check->add_option("MODEL", model_path, "Model file (TOML)")->required();
+  check->add_flag("--json", json, "Print one JSON object instead of text");
+  check->add_option("--require", require,
+                    "Exit with status 1 unless the property holds: transversal or tangential")
+      ->check(CLI::IsMember({"transversal", "tangential"}));
+  check->add_option("--symbolic-timeout", symbolic_timeout,
+                    "Seconds allowed for the symbolic forms of the conditions (default 10)")
+      ->check(CLI::PositiveNumber);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    out << (app.get_subcommands().empty() ? app.help() : app.get_subcommands().front()->help());
+    return kExitOk;
+  } catch (const CLI::CallForAllHelp&) {
+    out << app.help("", CLI::AppFormatMode::All);
+    return kExitOk;
+  } catch (const CLI::CallForVersion&) {
+    out << app.version() << "\n";
+    return kExitOk;
+  } catch (const CLI::ParseError& e) {
+    err << "pfgen: error: " << e.what() << "\n";
+    err << "Run 'pfgen --help' for usage.\n";
+    return kExitBadInput;
+  }
+
+  try {
+    if (eval->parsed()) {
+      Loaded l = load(model_path);
+      Evaluator evaluator(l.model, l.mechanics, l.control);
+      evaluator.set_parameters(l.model.parameter_values(parse_overrides(params, l.model)));
+      const Eigen::VectorXd q = parse_vector(q_text, l.model.dof(), "--q");
+      const Eigen::VectorXd dq = dq_text.empty() ? Eigen::VectorXd::Zero(static_cast<long>(l.model.dof()))
+                                                 : parse_vector(dq_text, l.model.dof(), "--dq");
+      const Evaluation e = evaluator.evaluate(q, dq);
+      out << eval_json(e);
+      if (!all_finite(e)) {
+        err << model_path << ": warning: some quantities are not finite at this state"
+            << (e.mass_singular ? " (the mass matrix is singular)" : "") << "; printed as null\n";
+        return kExitPropertyFails;
+      }
+      return kExitOk;
+    }
+    Loaded l = load(model_path);
+    Evaluator evaluator(l.model, l.mechanics, l.control);
+    CheckOptions options;
+    options.symbolic_timeout_seconds = symbolic_timeout;
+    const CheckReport report = check_model(l.model, l.mechanics, l.control, evaluator, options);
+    out << (json ? check_json(report) : check_text(l.model, report));
+    if (require == "transversal" || require == "tangential") {
+      const bool tangential = require == "tangential";
+      bool holds = report.relative_degree &&
+                   (tangential ? report.tangential_feasible && report.inputs >= report.outputs
+                               : report.transversal_feasible);
+      const SymbolicCondition& c = tangential ? report.condition_3_26 : report.condition_3_15;
+      if (report.along_path) {
+        holds = holds && (tangential ? report.along_path->tangential_ok
+                                     : report.along_path->transversal_ok);
+      } else {
+        holds = holds && c.applies && !c.identically_zero;
+        err << model_path << ": note: " << report.along_path_note
+            << "; --require decided from the counts and the symbolic condition only\n";
+      }
+      if (!holds) {
+        err << model_path << ": error: required property '" << require << "' does not hold\n";
+        return kExitPropertyFails;
+      }
+    }
+    return kExitOk;
+  } catch (const InputError& e) {
+    err << e.what();
+    return kExitBadInput;
+  } catch (const OptionError& e) {
+    err << "pfgen: error: " << e.message << "\n";
+    return kExitBadInput;
+  }
+}
+
+}  // namespace pfgen

@@ -1,0 +1,275 @@
+#include "pfgen/model_validation.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+#include <cmath>
+#include <random>
+
+#include <fmt/format.h>
+
+#include "pfgen/mechanics.hpp"
+
+namespace pfgen {
+namespace {
+
+using GiNaC::ex;
+
+// Evaluates expressions of a model at pseudo-random points (fixed seed, so a verdict
+// never changes from run to run). Symbolic identities that GiNaC cannot prove without
+// a trigonometric simplifier (sin^2 + cos^2 = 1) are decided this way.
+class Probe {
+ public:
+  explicit Probe(const Model& model) : model_(model), rng_(20261214u) {}
+
+  // A fresh random point: q near the seed (or in [-1.5, 1.5]), dq, u, y in +-[0.5, 1.5].
+  void next() {
+    values_.clear();
+    std::uniform_real_distribution<double> spread(-1.5, 1.5);
+    std::uniform_real_distribution<double> mag(0.5, 1.5);
+    std::bernoulli_distribution sign(0.5);
+    auto nonzero = [&] { return (sign(rng_) ? 1.0 : -1.0) * mag(rng_); };
+    for (const auto& p : model_.parameters) values_[p.symbol] = p.value;
+    for (std::size_t i = 0; i < model_.q.size(); ++i) {
+      const double base = model_.seed.empty() ? 0.0 : model_.seed[i];
+      values_[model_.q[i]] = base + (model_.seed.empty() ? spread(rng_) : 0.2 * spread(rng_));
+    }
+    for (const auto& s : model_.dq) values_[s] = nonzero();
+    for (const auto& s : model_.u) values_[s] = nonzero();
+    for (const auto& s : model_.y) values_[s] = nonzero();
+  }
+
+  void set(const GiNaC::realsymbol& s, double v) { values_[s] = v; }
+
+  std::optional<double> value(const ex& e) const {
+    try {
+      const ex v = GiNaC::evalf(e.subs(values_));
+      if (!GiNaC::is_a<GiNaC::numeric>(v)) return std::nullopt;
+      const GiNaC::numeric n = GiNaC::ex_to<GiNaC::numeric>(v);
+      if (!n.is_real()) return std::nullopt;
+      const double d = n.to_double();
+      if (!std::isfinite(d)) return std::nullopt;
+      return d;
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+  }
+
+  const GiNaC::exmap& values() const { return values_; }
+
+ private:
+  const Model& model_;
+  std::mt19937 rng_;
+  GiNaC::exmap values_;
+};
+
+constexpr int kProbePoints = 4;
+constexpr double kRelTol = 1e-9;
+
+// |a - b| small relative to the scale of the terms.
+bool close(double a, double b, double scale) {
+  return std::abs(a - b) <= kRelTol * (std::abs(scale) + std::abs(a) + std::abs(b)) + 1e-300;
+}
+
+std::optional<Eigen::MatrixXd> numeric_matrix(const GiNaC::matrix& m, const Probe& probe) {
+  Eigen::MatrixXd out(m.rows(), m.cols());
+  for (unsigned i = 0; i < m.rows(); ++i) {
+    for (unsigned j = 0; j < m.cols(); ++j) {
+      auto v = probe.value(m(i, j));
+      if (!v) return std::nullopt;
+      out(i, j) = *v;
+    }
+  }
+  return out;
+}
+
+std::string format_q(const Model& model, const Probe& probe) {
+  std::string s;
+  for (std::size_t i = 0; i < model.q.size(); ++i) {
+    auto v = probe.value(model.q[i]);
+    s += fmt::format("{}{}", i ? ", " : "", v ? fmt::format("{:.6g}", *v) : "?");
+  }
+  return s;
+}
+
+bool positive_definite(const Eigen::MatrixXd& m) {
+  Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (m + m.transpose()));
+  return llt.info() == Eigen::Success;
+}
+
+void check_kinetic(const Model& model, Diagnostics& diag) {
+  const ex& k = model.kinetic.value;
+  const SourcePos pos = model.kinetic.pos;
+  Probe probe(model);
+  GiNaC::exmap at_rest;
+  for (const auto& s : model.dq) at_rest[s] = 0;
+  const ex k0 = k.subs(at_rest);
+  const GiNaC::matrix m = mass_from_kinetic(k, model.dq);
+  bool constant_reported = false, linear_reported = false, quadratic_reported = false;
+  for (int point = 0; point < kProbePoints; ++point) {
+    probe.next();
+    auto kv = probe.value(k);
+    if (!kv) continue;
+    auto k0v = probe.value(k0);
+    if (k0v && !constant_reported && !close(*k0v, 0.0, *kv)) {
+      diag.error(pos, "[lagrangian].kinetic must vanish at zero velocity: it has terms free of "
+                      "the velocities");
+      constant_reported = true;
+    }
+    for (std::size_t i = 0; i < model.dq.size() && !linear_reported; ++i) {
+      auto lin = probe.value(k.diff(model.dq[i]).subs(at_rest));
+      if (lin && !close(*lin, 0.0, *kv)) {
+        diag.error(pos, fmt::format("[lagrangian].kinetic has terms linear in the velocities "
+                                    "(dK/d{} is not zero at rest)",
+                                    model.dq[i].get_name()));
+        linear_reported = true;
+      }
+    }
+    // K = 1/2 dq' M dq with M free of dq.
+    auto mv = numeric_matrix(m, probe);
+    if (!mv || quadratic_reported) continue;
+    Eigen::VectorXd dq(model.dq.size());
+    for (std::size_t i = 0; i < model.dq.size(); ++i) dq[i] = *probe.value(model.dq[i]);
+    const double quadratic = 0.5 * dq.dot(*mv * dq);
+    bool depends = false;
+    Probe other = probe;
+    for (std::size_t i = 0; i < model.dq.size(); ++i) other.set(model.dq[i], 0.7 * dq[i] + 0.3);
+    if (auto mv2 = numeric_matrix(m, other)) {
+      depends = !((*mv2 - *mv).norm() <= kRelTol * (mv->norm() + 1e-300));
+    }
+    if (depends || !close(quadratic, *kv, *kv)) {
+      diag.error(pos, "[lagrangian].kinetic is not a quadratic form in the velocities "
+                      "(K = 1/2 dq' M(q) dq)");
+      quadratic_reported = true;
+    }
+  }
+}
+
+void check_mass_symmetric(const Model& model, Diagnostics& diag) {
+  Probe probe(model);
+  const std::size_t n = model.dof();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const ex diff = model.mass[i][j].value - model.mass[j][i].value;
+      if (diff.is_zero()) continue;
+      bool symmetric = true;
+      for (int point = 0; point < kProbePoints && symmetric; ++point) {
+        probe.next();
+        auto d = probe.value(diff);
+        auto a = probe.value(model.mass[i][j].value);
+        if (d && a && !close(*d, 0.0, *a)) symmetric = false;
+      }
+      if (!symmetric) {
+        diag.error(model.mass[j][i].pos,
+                   fmt::format("[equations].mass is not symmetric: entry [{}][{}] differs from "
+                               "[{}][{}]",
+                               j, i, i, j));
+      }
+    }
+  }
+}
+
+void check_mass_positive(const Model& model, const GiNaC::matrix& mass, SourcePos pos,
+                         const std::string& what, Diagnostics& diag) {
+  Probe probe(model);
+  if (!model.seed.empty()) {
+    probe.next();
+    for (std::size_t i = 0; i < model.q.size(); ++i) probe.set(model.q[i], model.seed[i]);
+    auto m = numeric_matrix(mass, probe);
+    if (!m || !positive_definite(*m)) {
+      diag.error(pos, fmt::format("{} is not positive definite at the configuration "
+                                  "[check].seed = ({})",
+                                  what, format_q(model, probe)));
+    }
+    return;
+  }
+  std::string last;
+  for (int point = 0; point < kProbePoints; ++point) {
+    probe.next();
+    auto m = numeric_matrix(mass, probe);
+    if (m && positive_definite(*m)) return;
+    last = format_q(model, probe);
+  }
+  diag.error(pos, fmt::format("{} is not positive definite (e.g. at q = ({}))", what, last));
+}
+
+void check_forces(const Model& model, Diagnostics& diag) {
+  const GiNaC::matrix b = input_matrix(model.forces, model.u);
+  Probe probe(model);
+  for (std::size_t i = 0; i < model.forces.size(); ++i) {
+    const ex& f = model.forces[i].value;
+    bool linear = true, homogeneous = true;
+    for (int point = 0; point < kProbePoints && linear && homogeneous; ++point) {
+      probe.next();
+      auto fv = probe.value(f);
+      if (!fv) continue;
+      double bu = 0.0, scale = std::abs(*fv);
+      bool ok = true;
+      for (std::size_t j = 0; j < model.u.size(); ++j) {
+        auto bij = probe.value(b(static_cast<unsigned>(i), static_cast<unsigned>(j)));
+        auto uj = probe.value(model.u[j]);
+        if (!bij || !uj) {
+          ok = false;
+          break;
+        }
+        bu += *bij * *uj;
+        scale += std::abs(*bij * *uj);
+        // Linearity: the derivative must not change when the inputs do.
+        Probe other = probe;
+        for (const auto& s : model.u) other.set(s, 2.0 * *probe.value(s) - 0.25);
+        auto bij2 = other.value(b(static_cast<unsigned>(i), static_cast<unsigned>(j)));
+        if (bij2 && !close(*bij, *bij2, std::abs(*bij))) linear = false;
+      }
+      if (ok && linear && !close(*fv, bu, scale)) homogeneous = false;
+    }
+    if (!linear) {
+      diag.error(model.forces[i].pos,
+                 fmt::format("{} is not linear in the inputs", model.forces[i].where));
+    } else if (!homogeneous) {
+      diag.error(model.forces[i].pos,
+                 fmt::format("{} has a term without inputs: forces must be linear and "
+                             "homogeneous in u (move it to the potential or the damping)",
+                             model.forces[i].where));
+    }
+  }
+}
+
+void check_interval(const Model& model, Diagnostics& diag) {
+  if (!model.interval_begin || !model.interval_end) return;
+  Probe probe(model);
+  probe.next();
+  auto a = probe.value(model.interval_begin->value);
+  auto b = probe.value(model.interval_end->value);
+  if (!a) diag.error(model.interval_begin->pos, "[path].interval[0] is not a finite real number");
+  if (!b) diag.error(model.interval_end->pos, "[path].interval[1] is not a finite real number");
+  if (a && b && !(*a < *b)) {
+    diag.error(model.interval_begin->pos, "[path].interval must satisfy begin < end");
+  }
+}
+
+}  // namespace
+
+void validate_model(const Model& model, Diagnostics& diagnostics) {
+  if (model.form == ModelForm::kLagrangian) {
+    const std::size_t before = diagnostics.count();
+    check_kinetic(model, diagnostics);
+    if (diagnostics.count() == before) {
+      check_mass_positive(model, mass_from_kinetic(model.kinetic.value, model.dq),
+                          model.kinetic.pos, "the mass matrix of [lagrangian].kinetic",
+                          diagnostics);
+    }
+  } else {
+    const std::size_t before = diagnostics.count();
+    check_mass_symmetric(model, diagnostics);
+    if (diagnostics.count() == before) {
+      GiNaC::matrix m(static_cast<unsigned>(model.dof()), static_cast<unsigned>(model.dof()));
+      for (unsigned i = 0; i < model.dof(); ++i) {
+        for (unsigned j = 0; j < model.dof(); ++j) m(i, j) = model.mass[i][j].value;
+      }
+      check_mass_positive(model, m, model.mass[0][0].pos, "[equations].mass", diagnostics);
+    }
+  }
+  check_forces(model, diagnostics);
+  check_interval(model, diagnostics);
+}
+
+}  // namespace pfgen

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs the Debian packages pfgen needs, and only those that are missing.
+# Usage: scripts/install-deps.sh [--with-firmware] [--with-plots]
+#   The core set (generator, runtime, tests) is always installed. The ARM toolchain
+#   (firmware build check) and gnuplot (plots) are installed too unless --minimal is given.
+set -euo pipefail
+
+core=(cmake g++ make pkg-config libginac-dev libcln-dev libeigen3-dev libfmt-dev
+      libgtest-dev libtomlplusplus-dev libcli11-dev libbenchmark-dev)
+extra=(gnuplot-nox gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib)
+
+packages=("${core[@]}")
+if [[ "${1:-}" != "--minimal" ]]; then
+  packages+=("${extra[@]}")
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
+    missing+=("$p")
+  fi
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "install-deps: all packages present"
+  exit 0
+fi
+
+sudo=""
+if [[ $(id -u) -ne 0 ]]; then sudo="sudo"; fi
+echo "install-deps: installing ${missing[*]}"
+$sudo apt-get update
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y --no-install-recommends "${missing[@]}"
