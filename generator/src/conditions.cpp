@@ -46,6 +46,14 @@ std::optional<matrix> symbolic_input_field(const Mechanics& mech) {
     }
     return gv;
   }
+  // A dense symbolic solve swells beyond small cases (GINAC-NOTES: a 3 x 3 pendulum mass
+  // matrix does not invert in 500 s); attempt it only for M with few coupling entries,
+  // such as the arrowhead M of a flexible link.
+  unsigned coupling = 0;
+  for (unsigned i = 0; i < n; ++i) {
+    for (unsigned j = 0; j < n; ++j) coupling += i != j && !mech.mass(i, j).is_zero();
+  }
+  if (n > 2 && coupling > 2 * (n - 1)) return std::nullopt;
   matrix vars(n, m);
   for (unsigned i = 0; i < n; ++i) {
     for (unsigned j = 0; j < m; ++j) vars(i, j) = GiNaC::symbol(fmt::format("x{}_{}", i, j));
@@ -213,7 +221,8 @@ std::pair<SymbolicCondition, SymbolicCondition> symbolic_conditions(
   if (!c315.applies && !c326.applies) return {c315, c326};
   const auto gv = symbolic_input_field(mech);
   if (!gv) {
-    c315.note = c326.note = "no symbolic form of g_v; checked numerically only";
+    c315.note = c326.note =
+        "M is dense: no symbolic form of g_v = M^-1 B is attempted; checked numerically only";
     return {c315, c326};
   }
   const matrix a = control.output_jacobian.mul(*gv);

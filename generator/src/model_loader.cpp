@@ -140,19 +140,19 @@ class Loader {
       diag_.error(pos_of(*n), fmt::format("{} must be an array of names", where));
       return std::nullopt;
     }
+    // Entries that are strings are kept even when others are not, so that later
+    // expressions do not report their names as unknown; counts are then unreliable.
     std::vector<DeclaredName> names;
     const toml::array& a = *n->as_array();
-    bool ok = true;
     for (std::size_t i = 0; i < a.size(); ++i) {
       const toml::node& e = a[i];
       if (!e.is_string()) {
         diag_.error(pos_of(e), fmt::format("{}[{}] must be a string", where, i));
-        ok = false;
+        incomplete_ = true;
         continue;
       }
       names.push_back(DeclaredName{e.as_string()->get(), pos_of(e), fmt::format("{}[{}]", where, i)});
     }
-    if (!ok) return std::nullopt;
     return names;
   }
 
@@ -457,8 +457,6 @@ class Loader {
       check_keys(*lag, "[lagrangian]", {"kinetic", "potential", "dissipation"});
       if (auto k = expression_at(*lag, "kinetic", "[lagrangian].kinetic", pcv, pcv_text, true)) {
         m_.kinetic = *k;
-      } else {
-        dynamics_ok_ = false;
       }
       m_.potential = expression_at(*lag, "potential", "[lagrangian].potential", pc, pc_text, false)
                          .value_or(LocatedExpr{ex(0), pos_of(*lag), "[lagrangian].potential"});
@@ -472,8 +470,6 @@ class Loader {
     const long dof = static_cast<long>(m_.q.size());
     if (auto mass = expression_matrix(*eqs, "mass", "[equations].mass", pc, pc_text, true)) {
       m_.mass = *mass;
-    } else {
-      dynamics_ok_ = false;
     }
     if (auto c = expression_matrix(*eqs, "coriolis", "[equations].coriolis", pcv, pcv_text, false)) {
       m_.coriolis = *c;
@@ -497,6 +493,7 @@ class Loader {
     const long dof = static_cast<long>(m_.q.size());
     const unsigned allowed = NameKind::kParameter | NameKind::kCoordinate | NameKind::kInput;
     if (inputs_->get("forces") == nullptr) {
+      if (incomplete_) return;  // counts unreliable; the name lists were reported
       if (m_.u.size() != m_.q.size()) {
         diag_.error(pos_of(*inputs_->get("u")),
                     fmt::format("[inputs].forces is required when the number of inputs ({}) "
@@ -519,23 +516,26 @@ class Loader {
     const toml::table* t = table_at(root, "output", true);
     if (t == nullptr) return;
     check_keys(*t, "[output]", {"y"});
+    const toml::node* raw = t->get("y");
+    if (raw != nullptr && raw->is_array()) output_count_ = raw->as_array()->size();
     auto y = expression_list(*t, "y", "[output].y", NameKind::kParameter | NameKind::kCoordinate,
                              "coordinates and parameters", true, -1, "");
-    if (!y) return;
-    if (y->size() < 2) {
-      diag_.error(pos_of(*t->get("y")),
+    if (output_count_ < 2 && raw != nullptr && raw->is_array()) {
+      diag_.error(pos_of(*raw),
                   fmt::format("[output].y has {} entr{}; a path needs an output of dimension p >= 2",
-                              y->size(), y->size() == 1 ? "y" : "ies"));
+                              output_count_, output_count_ == 1 ? "y" : "ies"));
       return;
     }
-    m_.output = *y;
+    if (y) m_.output = *y;
   }
 
   void load_path(const toml::table& root) {
     const toml::table* t = table_at(root, "path", true);
     if (t == nullptr) return;
     check_keys(*t, "[path]", {"constraint", "projection", "curve", "parameter", "interval", "closed"});
-    const std::size_t p = m_.output.size();
+    // p from the array itself, so that a bad output entry does not make y_p unknown.
+    const std::size_t p = output_count_;
+    if (p < 2) return;  // the output was reported; its names are unknown
     Scope path_scope = scope_;
     for (std::size_t i = 0; i < p; ++i) {
       const std::string name = fmt::format("y{}", i + 1);
@@ -562,7 +562,7 @@ class Loader {
     std::swap(scope_, path_scope);
     const std::string y_text = fmt::format("parameters and the outputs y1..y{}", p);
     const unsigned py = NameKind::kParameter | NameKind::kOutput;
-    if (p >= 2) {
+    {
       auto s = expression_list(*t, "constraint", "[path].constraint", py, y_text, true,
                                static_cast<long>(p) - 1, "p - 1 constraints");
       if (s) m_.constraint = *s;
@@ -604,7 +604,9 @@ class Loader {
     check_keys(*t, "[check]", {"seed", "samples", "hold"});
     if (const toml::node* s = t->get("seed")) {
       const toml::array* a = s->as_array();
-      if (a == nullptr || a->size() != m_.q.size()) {
+      if (incomplete_) {
+        // The number of coordinates is not known reliably; [coordinates] was reported.
+      } else if (a == nullptr || a->size() != m_.q.size()) {
         diag_.error(pos_of(*s), fmt::format("[check].seed must be an array of {} numbers (one per "
                                             "coordinate)",
                                             m_.q.size()));
@@ -650,7 +652,8 @@ class Loader {
   Scope scope_;
   std::vector<DeclaredName> declared_;
   const toml::table* inputs_ = nullptr;
-  bool dynamics_ok_ = true;
+  bool incomplete_ = false;       // a name list had non-string entries
+  std::size_t output_count_ = 0;  // entries of [output].y
 };
 
 }  // namespace

@@ -136,6 +136,7 @@ void check_kinetic(const Model& model, Diagnostics& diag) {
     if (auto mv2 = numeric_matrix(m, other)) {
       depends = !((*mv2 - *mv).norm() <= kRelTol * (mv->norm() + 1e-300));
     }
+    if (constant_reported || linear_reported) continue;  // already explained
     if (depends || !close(quadratic, *kv, *kv)) {
       diag.error(pos, "[lagrangian].kinetic is not a quadratic form in the velocities "
                       "(K = 1/2 dq' M(q) dq)");

@@ -57,7 +57,7 @@ class Evaluator {
   std::vector<double> inputs_qdq(const Eigen::VectorXd& q, const Eigen::VectorXd& dq) const;
   std::vector<double> inputs_y(const Eigen::VectorXd& y) const;
 
-  const Model& model_;
+  Model model_;  // a copy (expressions are shared handles), so no lifetime coupling
   std::vector<double> params_;
   NumericFunction all_;         // (params, q, dq) -> everything of `evaluate`
   NumericFunction kinematics_;  // (params, q) -> y, dh

@@ -1,0 +1,59 @@
+// The canonical printer and the condition simplifier.
+#include <gtest/gtest.h>
+
+#include "pfgen/canonical_print.hpp"
+#include "pfgen/condition_simplify.hpp"
+
+namespace pfgen {
+namespace {
+
+using GiNaC::cos;
+using GiNaC::ex;
+using GiNaC::sin;
+
+class CanonicalPrintTest : public ::testing::Test {
+ protected:
+  GiNaC::realsymbol q1{"q1"}, q2{"q2"}, a{"a"}, b{"b"}, M{"M"};
+};
+
+TEST_F(CanonicalPrintTest, SumsProductsAndQuotients) {
+  EXPECT_EQ(canonical_string(b + a), "a+b");
+  EXPECT_EQ(canonical_string(a - b), "a-b");
+  EXPECT_EQ(canonical_string(b - a), "-a+b");
+  EXPECT_EQ(canonical_string(2 * a * b / (3 * M)), "2*a*b/(3*M)");
+  EXPECT_EQ(canonical_string(-a / M), "-a/M");
+  EXPECT_EQ(canonical_string(1 / (a * b)), "1/(a*b)");
+  EXPECT_EQ(canonical_string(GiNaC::pow(a + b, 2)), "(a+b)^2");
+  EXPECT_EQ(canonical_string(GiNaC::sqrt(a)), "sqrt(a)");
+  EXPECT_EQ(canonical_string(GiNaC::numeric(-3, 4)), "-3/4");
+  EXPECT_EQ(canonical_string(2 * GiNaC::Pi), "2*Pi");
+}
+
+TEST_F(CanonicalPrintTest, SignsAreNormalizedInsideProductsAndOddFunctions) {
+  EXPECT_EQ(canonical_string(sin(q2 - q1)), "-sin(q1-q2)");
+  EXPECT_EQ(canonical_string(cos(q2 - q1)), "cos(q1-q2)");
+  EXPECT_EQ(canonical_string(a * (b - a)), "-(a-b)*a");
+  EXPECT_EQ(canonical_string(a * GiNaC::pow(b - a, 2)), "(a-b)^2*a");
+  EXPECT_EQ(canonical_string(a * sin(q2 - q1)), "-a*sin(q1-q2)");
+}
+
+TEST_F(CanonicalPrintTest, TrigonometricIdentitiesCombineTerms) {
+  EXPECT_EQ(canonical_string(combine_trig(sin(q1) * cos(q2) - cos(q1) * sin(q2))), "sin(q1-q2)");
+  EXPECT_EQ(canonical_string(combine_trig(sin(q1) * cos(q2) + cos(q1) * sin(q2))), "sin(q1+q2)");
+  EXPECT_EQ(canonical_string(combine_trig(cos(q1) * cos(q2) + sin(q1) * sin(q2))), "cos(q1-q2)");
+  EXPECT_EQ(canonical_string(combine_trig(cos(q1) * cos(q2) - sin(q1) * sin(q2))), "cos(q1+q2)");
+  EXPECT_EQ(canonical_string(combine_trig(a * GiNaC::pow(sin(q1), 2) + a * GiNaC::pow(cos(q1), 2))), "a");
+}
+
+TEST_F(CanonicalPrintTest, DeterminantOfTheFiveBarSimplifies) {
+  const ex det = (-a * sin(q1) / M) * (-b * cos(q2) / (2 * M)) - (b * sin(q2) / (2 * M)) * (a * cos(q1) / M);
+  EXPECT_EQ(canonical_string(simplify_condition(det)), "a*b*sin(q1-q2)/(2*M^2)");
+}
+
+TEST_F(CanonicalPrintTest, ExpressionSizeCountsNodes) {
+  EXPECT_EQ(expression_size(a), 1u);
+  EXPECT_EQ(expression_size(a + b), 3u);
+}
+
+}  // namespace
+}  // namespace pfgen

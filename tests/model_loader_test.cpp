@@ -1,0 +1,173 @@
+// Model loading: the thesis' models load with the right counts; file order of
+// parameters; every broken model of tests/bad_models gets its exact diagnostics.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "pfgen/model_loader.hpp"
+#include "test_support.hpp"
+
+namespace pfgen {
+namespace {
+
+using testing::read_file;
+using testing::run_pfgen;
+using testing::source_path;
+
+struct Counts {
+  const char* file;
+  std::size_t n, m, p;
+  bool projection;
+};
+
+TEST(ModelLoaderTest, ThesisModelsLoadWithTheirCounts) {
+  const Counts expected[] = {
+      {"models/five_bar.toml", 2, 2, 2, true},
+      {"models/flexible_five_bar.toml", 6, 3, 3, true},
+      {"models/puck_circle.toml", 2, 2, 2, true},
+      {"models/puck_one_force_circle.toml", 2, 1, 2, false},
+      {"models/puck_one_force_line.toml", 2, 1, 2, false},
+      {"models/puck_rotation_line.toml", 3, 2, 2, true},
+      {"models/three_link_arm.toml", 3, 3, 2, true},
+  };
+  for (const auto& c : expected) {
+    SCOPED_TRACE(c.file);
+    const Model m = load_model(source_path(c.file));
+    EXPECT_EQ(m.dof(), c.n);
+    EXPECT_EQ(m.inputs(), c.m);
+    EXPECT_EQ(m.outputs(), c.p);
+    EXPECT_EQ(m.has_projection(), c.projection);
+    EXPECT_EQ(m.constraint.size(), c.p - 1);
+    EXPECT_EQ(m.seed.size(), c.n);
+  }
+}
+
+TEST(ModelLoaderTest, EveryModelInModelsDirectoryLoads) {
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(source_path("models"))) {
+    if (entry.path().extension() != ".toml") continue;
+    SCOPED_TRACE(entry.path().string());
+    EXPECT_NO_THROW(load_model(entry.path().string()));
+    ++count;
+  }
+  EXPECT_GE(count, 7);
+}
+
+TEST(ModelLoaderTest, ParametersAreEvaluatedInFileOrderNotKeyOrder) {
+  const std::string text = R"toml(name = "order"
+[parameters]
+z = 2
+a = "3*z"
+b = "a + z/4"
+[coordinates]
+q = ["q1", "q2"]
+[lagrangian]
+kinetic = "1/2*a*(dq1^2 + dq2^2)"
+[inputs]
+u = ["u1", "u2"]
+[output]
+y = ["q1", "q2"]
+[path]
+constraint = ["y1 - y2"]
+)toml";
+  const Model m = load_model_from_string(text, "order.toml");
+  ASSERT_EQ(m.parameters.size(), 3u);
+  EXPECT_EQ(m.parameters[0].name, "z");
+  EXPECT_EQ(m.parameters[1].name, "a");
+  EXPECT_DOUBLE_EQ(m.parameters[1].value, 6.0);
+  EXPECT_DOUBLE_EQ(m.parameters[2].value, 6.5);
+  // Overriding z re-evaluates the parameters defined from it.
+  const auto v = m.parameter_values({{"z", 4.0}});
+  EXPECT_DOUBLE_EQ(v[1], 12.0);
+  EXPECT_DOUBLE_EQ(v[2], 13.0);
+  EXPECT_EQ(m.dq[0].get_name(), "dq1");  // default velocity names
+  EXPECT_TRUE(m.forces[1].value.is_equal(m.u[1]));  // default forces = u when m == N
+}
+
+TEST(ModelLoaderTest, BadModelsGetTheirExactDiagnosticsAndExitStatus2) {
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(source_path("tests/bad_models"))) {
+    if (entry.path().extension() != ".toml") continue;
+    const std::string relative = "tests/bad_models/" + entry.path().filename().string();
+    SCOPED_TRACE(relative);
+    std::string expected_path = entry.path().string();
+    expected_path.replace(expected_path.size() - 5, 5, ".err");
+    const std::string expected = read_file(expected_path);
+    ASSERT_FALSE(expected.empty()) << "missing " << expected_path;
+    std::string out, err;
+    EXPECT_EQ(run_pfgen({"check", relative}, out, err), 2);
+    EXPECT_EQ(err, expected);
+    EXPECT_EQ(out, "");
+    // Every line is FILE:LINE:COL: error: ... or FILE: error: ...
+    std::istringstream lines(err);
+    for (std::string line; std::getline(lines, line);) {
+      EXPECT_EQ(line.rfind(relative + ":", 0), 0u) << line;
+      EXPECT_NE(line.find(": error: "), std::string::npos) << line;
+    }
+    ++count;
+  }
+  EXPECT_GE(count, 30);
+}
+
+TEST(ModelLoaderTest, AllErrorsOfAFileAreReportedTogether) {
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", "tests/bad_models/reserved_names.toml"}, out, err), 2);
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 6);
+}
+
+TEST(ModelLoaderTest, HostileExpressionsInAFileGiveExitStatus2FromTheRealBinary) {
+  const std::string base = read_file(source_path("models/puck_circle.toml"));
+  const std::string dir = ::testing::TempDir();
+  struct Case {
+    std::string name, from, to, message;
+  };
+  const std::string deep = std::string(200000, '(') + "x1" + std::string(200000, ')');
+  const Case cases[] = {
+      {"deep.toml", "y = [\"x1\", \"x2\"]", "y = [\"" + deep + "\", \"x2\"]",
+       "is nested deeper than 256 levels"},
+      {"power.toml", "y = [\"x1\", \"x2\"]", "y = [\"x1^100000000\", \"x2\"]",
+       "exponent in [output].y[0] is too large"},
+      {"long.toml", "y = [\"x1\", \"x2\"]",
+       "y = [\"x1" + std::string(1 << 21, ' ') + "\", \"x2\"]", "is longer than 1048576 bytes"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    std::string text = base;
+    ASSERT_NE(text.find(c.from), std::string::npos);
+    text.replace(text.find(c.from), c.from.size(), c.to);
+    const std::string path = dir + "/" + c.name;
+    std::ofstream(path) << text;
+    const std::string command = std::string(PFGEN_BINARY) + " check " + path + " > " + dir +
+                                "/out.txt 2> " + dir + "/err.txt";
+    const int status = std::system(command.c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+    const std::string err = read_file(dir + "/err.txt");
+    EXPECT_NE(err.find(path + ":"), std::string::npos) << err;
+    EXPECT_NE(err.find(c.message), std::string::npos) << err;
+    EXPECT_EQ(read_file(dir + "/out.txt"), "");
+  }
+}
+
+TEST(ModelLoaderTest, MissingFileIsAnError) {
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", "tests/bad_models/no_such_file.toml"}, out, err), 2);
+  EXPECT_EQ(err, "tests/bad_models/no_such_file.toml: error: cannot open file\n");
+}
+
+TEST(ModelLoaderTest, NameValidation) {
+  EXPECT_TRUE(is_identifier("q_1"));
+  EXPECT_FALSE(is_identifier("1q"));
+  EXPECT_FALSE(is_identifier("a-b"));
+  EXPECT_TRUE(is_reserved_cpp_name("int"));
+  EXPECT_TRUE(is_reserved_cpp_name("_Foo"));
+  EXPECT_TRUE(is_reserved_cpp_name("a__b"));
+  EXPECT_FALSE(is_reserved_cpp_name("_foo"));
+  EXPECT_FALSE(is_reserved_cpp_name("M11"));
+}
+
+}  // namespace
+}  // namespace pfgen

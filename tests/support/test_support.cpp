@@ -1,0 +1,98 @@
+#include "test_support.hpp"
+
+#include <fstream>
+#include <sstream>
+
+#include "pfgen/cli.hpp"
+#include "pfgen/model_loader.hpp"
+
+namespace pfgen::testing {
+
+std::string source_path(const std::string& relative) {
+  return std::string(PFGEN_SOURCE_DIR) + "/" + relative;
+}
+
+Derived derive(const std::string& relative_path) {
+  Derived d;
+  d.model = load_model(source_path(relative_path));
+  d.mechanics = derive_mechanics(d.model);
+  d.control = derive_control(d.model);
+  d.evaluator = std::make_unique<Evaluator>(d.model, d.mechanics, d.control);
+  return d;
+}
+
+Eigen::VectorXd RandomStates::vector(long n, double lo, double hi) {
+  Eigen::VectorXd v(n);
+  for (long i = 0; i < n; ++i) v[i] = uniform(lo, hi);
+  return v;
+}
+
+Eigen::VectorXd RandomStates::configuration(const Model& model) {
+  const long n = static_cast<long>(model.dof());
+  Eigen::VectorXd q(n);
+  for (long i = 0; i < n; ++i) {
+    q[i] = model.seed.empty() ? uniform(-1.5, 1.5) : model.seed[static_cast<std::size_t>(i)] + uniform(-0.3, 0.3);
+  }
+  return q;
+}
+
+ScalarFunction::ScalarFunction(const Model& model, const GiNaC::ex& e) : model_(model) {
+  std::vector<GiNaC::ex> inputs;
+  for (const auto& p : model.parameters) inputs.push_back(p.symbol);
+  for (const auto& s : model.q) inputs.push_back(s);
+  for (const auto& s : model.dq) inputs.push_back(s);
+  for (const auto& s : model.u) inputs.push_back(s);
+  f_ = NumericFunction({e}, inputs);
+}
+
+double ScalarFunction::operator()(const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
+                                  const Eigen::VectorXd& u) const {
+  std::vector<double> in = model_.parameter_values();
+  in.insert(in.end(), q.data(), q.data() + q.size());
+  in.insert(in.end(), dq.data(), dq.data() + dq.size());
+  for (std::size_t i = 0; i < model_.u.size(); ++i) {
+    in.push_back(u.size() > 0 ? u[static_cast<long>(i)] : 0.0);
+  }
+  return f_(in)[0];
+}
+
+::testing::AssertionResult matrices_near(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                                         double rel, double abs) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) {
+    return ::testing::AssertionFailure() << "shapes differ: " << a.rows() << "x" << a.cols()
+                                         << " vs " << b.rows() << "x" << b.cols();
+  }
+  const double scale = std::max(a.cwiseAbs().maxCoeff(), b.cwiseAbs().maxCoeff());
+  const double tol = abs + rel * scale;
+  for (long i = 0; i < a.rows(); ++i) {
+    for (long j = 0; j < a.cols(); ++j) {
+      if (!(std::abs(a(i, j) - b(i, j)) <= tol)) {
+        std::ostringstream s;
+        s.precision(17);
+        s << "entry (" << i << ", " << j << "): " << a(i, j) << " vs " << b(i, j)
+          << " (tolerance " << tol << ")\nfirst:\n" << a << "\nsecond:\n" << b;
+        return ::testing::AssertionFailure() << s.str();
+      }
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
+int run_pfgen(const std::vector<std::string>& args, std::string& out, std::string& err) {
+  std::vector<const char*> argv{"pfgen"};
+  for (const auto& a : args) argv.push_back(a.c_str());
+  std::ostringstream o, e;
+  const int status = run_cli(static_cast<int>(argv.size()), argv.data(), o, e);
+  out = o.str();
+  err = e.str();
+  return status;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace pfgen::testing
