@@ -1,7 +1,8 @@
 // The canonical printer and the condition simplifier.
+#include "pfgen/canonical_print.hpp"
+
 #include <gtest/gtest.h>
 
-#include "pfgen/canonical_print.hpp"
 #include "pfgen/condition_simplify.hpp"
 
 namespace pfgen {
@@ -42,11 +43,13 @@ TEST_F(CanonicalPrintTest, TrigonometricIdentitiesCombineTerms) {
   EXPECT_EQ(canonical_string(combine_trig(sin(q1) * cos(q2) + cos(q1) * sin(q2))), "sin(q1+q2)");
   EXPECT_EQ(canonical_string(combine_trig(cos(q1) * cos(q2) + sin(q1) * sin(q2))), "cos(q1-q2)");
   EXPECT_EQ(canonical_string(combine_trig(cos(q1) * cos(q2) - sin(q1) * sin(q2))), "cos(q1+q2)");
-  EXPECT_EQ(canonical_string(combine_trig(a * GiNaC::pow(sin(q1), 2) + a * GiNaC::pow(cos(q1), 2))), "a");
+  EXPECT_EQ(canonical_string(combine_trig(a * GiNaC::pow(sin(q1), 2) + a * GiNaC::pow(cos(q1), 2))),
+            "a");
 }
 
 TEST_F(CanonicalPrintTest, DeterminantOfTheFiveBarSimplifies) {
-  const ex det = (-a * sin(q1) / M) * (-b * cos(q2) / (2 * M)) - (b * sin(q2) / (2 * M)) * (a * cos(q1) / M);
+  const ex det =
+      (-a * sin(q1) / M) * (-b * cos(q2) / (2 * M)) - (b * sin(q2) / (2 * M)) * (a * cos(q1) / M);
   EXPECT_EQ(canonical_string(simplify_condition(det)), "a*b*sin(q1-q2)/(2*M^2)");
 }
 

@@ -26,10 +26,14 @@ std::vector<std::string> top_level_keys(const std::string& json) {
 
 TEST(CliTest, EvalPrintsEveryKeyInOrder) {
   std::string out, err;
-  ASSERT_EQ(run_pfgen({"eval", "models/five_bar.toml", "--q", "1.2,2.9", "--dq", "0.3,-0.4"}, out, err), 0) << err;
+  ASSERT_EQ(
+      run_pfgen({"eval", "models/five_bar.toml", "--q", "1.2,2.9", "--dq", "0.3,-0.4"}, out, err),
+      0)
+      << err;
   const std::vector<std::string> expected = {
-      "q", "dq", "M", "C", "G", "dissipation", "B", "y", "dh", "f", "g", "lambda", "Lf_lambda",
-      "Lf2_lambda", "LgLf_lambda", "xi", "pi", "Lf_pi", "Lf2_pi", "LgLf_pi", "eta"};
+      "q",           "dq", "M",  "C",     "G",      "dissipation", "B",
+      "y",           "dh", "f",  "g",     "lambda", "Lf_lambda",   "Lf2_lambda",
+      "LgLf_lambda", "xi", "pi", "Lf_pi", "Lf2_pi", "LgLf_pi",     "eta"};
   EXPECT_EQ(top_level_keys(out), expected);
   EXPECT_NE(out.find("\"g\": [[0, 0], [0, 0], [3.125, 0], [0, 20]]"), std::string::npos) << out;
   EXPECT_NE(out.find("\"lambda\": [0.03219892225440471]"), std::string::npos) << out;
@@ -38,7 +42,9 @@ TEST(CliTest, EvalPrintsEveryKeyInOrder) {
 
 TEST(CliTest, EvalWithoutProjectionHasNoPiGroup) {
   std::string out, err;
-  ASSERT_EQ(run_pfgen({"eval", "models/puck_one_force_circle.toml", "--q=0.5,0.5", "--dq=1,0"}, out, err), 0);
+  ASSERT_EQ(
+      run_pfgen({"eval", "models/puck_one_force_circle.toml", "--q=0.5,0.5", "--dq=1,0"}, out, err),
+      0);
   const auto keys = top_level_keys(out);
   EXPECT_EQ(keys.back(), "xi");
   EXPECT_EQ(std::count(keys.begin(), keys.end(), "pi"), 0);
@@ -46,7 +52,10 @@ TEST(CliTest, EvalWithoutProjectionHasNoPiGroup) {
 
 TEST(CliTest, EvalAcceptsConstantExpressionsAndParameterOverrides) {
   std::string out, err;
-  ASSERT_EQ(run_pfgen({"eval", "models/five_bar.toml", "--q", "Pi/2,Pi", "--param", "r=0.1"}, out, err), 0) << err;
+  ASSERT_EQ(
+      run_pfgen({"eval", "models/five_bar.toml", "--q", "Pi/2,Pi", "--param", "r=0.1"}, out, err),
+      0)
+      << err;
   // At q = (pi/2, pi) the end-point is at the origin: lambda = -r^2.
   EXPECT_NE(out.find("\"lambda\": [-0.010000000000000002]"), std::string::npos) << out;
 }
@@ -57,7 +66,8 @@ TEST(CliTest, EvalBadOptionsExitWith2) {
   EXPECT_EQ(err, "pfgen: error: --q needs 2 comma-separated values, got 3\n");
   EXPECT_EQ(run_pfgen({"eval", "models/five_bar.toml", "--q", "1,zz"}, out, err), 2);
   EXPECT_EQ(err, "pfgen: error: --q[1]: unknown name \"zz\" in --q[1]\n");
-  EXPECT_EQ(run_pfgen({"eval", "models/five_bar.toml", "--q", "1,2", "--param", "nope=1"}, out, err), 2);
+  EXPECT_EQ(
+      run_pfgen({"eval", "models/five_bar.toml", "--q", "1,2", "--param", "nope=1"}, out, err), 2);
   EXPECT_EQ(err, "pfgen: error: --param: the model has no parameter \"nope\"\n");
   EXPECT_EQ(run_pfgen({"eval", "models/five_bar.toml"}, out, err), 2);
   EXPECT_NE(err.find("--q is required"), std::string::npos) << err;
@@ -67,24 +77,38 @@ TEST(CliTest, EvalBadOptionsExitWith2) {
 TEST(CliTest, CheckJsonHasTheContractKeys) {
   std::string out, err;
   ASSERT_EQ(run_pfgen({"check", "models/five_bar.toml", "--json"}, out, err), 0) << err;
-  const std::vector<std::string> expected = {
-      "dof", "inputs", "outputs", "states", "manifold_dim", "relative_degree",
-      "transversal_feasible", "tangential_feasible", "condition_3_15", "condition_3_26", "along_path"};
+  const std::vector<std::string> expected = {"dof",
+                                             "inputs",
+                                             "outputs",
+                                             "states",
+                                             "manifold_dim",
+                                             "relative_degree",
+                                             "transversal_feasible",
+                                             "tangential_feasible",
+                                             "condition_3_15",
+                                             "condition_3_26",
+                                             "along_path"};
   EXPECT_EQ(top_level_keys(out), expected);
-  for (const char* key : {"\"samples\": 256", "\"transversal_ok\": true", "\"tangential_ok\": true",
-                          "\"min_margin_3_15\": ", "\"min_margin_3_26\": ", "\"failures\": []",
-                          "\"expression\": \"l1*l4*sin(q1-q2)/(M11*M22)\"", "\"dof\": 2",
-                          "\"manifold_dim\": 2"}) {
+  for (const char* key :
+       {"\"samples\": 256", "\"transversal_ok\": true", "\"tangential_ok\": true",
+        "\"min_margin_3_15\": ", "\"min_margin_3_26\": ", "\"failures\": []",
+        "\"expression\": \"l1*l4*sin(q1-q2)/(M11*M22)\"", "\"dof\": 2", "\"manifold_dim\": 2"}) {
     EXPECT_NE(out.find(key), std::string::npos) << key << "\n" << out;
   }
 }
 
 TEST(CliTest, CheckRequireGivesExitStatus1WhenThePropertyFails) {
   std::string out, err;
-  EXPECT_EQ(run_pfgen({"check", "models/puck_rotation_line.toml", "--require", "transversal"}, out, err), 0);
-  EXPECT_EQ(run_pfgen({"check", "models/puck_rotation_line.toml", "--require", "tangential"}, out, err), 1);
+  EXPECT_EQ(
+      run_pfgen({"check", "models/puck_rotation_line.toml", "--require", "transversal"}, out, err),
+      0);
+  EXPECT_EQ(
+      run_pfgen({"check", "models/puck_rotation_line.toml", "--require", "tangential"}, out, err),
+      1);
   EXPECT_NE(err.find("required property 'tangential' does not hold"), std::string::npos);
-  EXPECT_EQ(run_pfgen({"check", "models/puck_one_force_circle.toml", "--require", "transversal"}, out, err), 1);
+  EXPECT_EQ(run_pfgen({"check", "models/puck_one_force_circle.toml", "--require", "transversal"},
+                      out, err),
+            1);
   EXPECT_EQ(run_pfgen({"check", "models/five_bar.toml", "--require", "tangential"}, out, err), 0);
   EXPECT_EQ(run_pfgen({"check", "models/five_bar.toml", "--require", "sideways"}, out, err), 2);
 }
@@ -92,7 +116,8 @@ TEST(CliTest, CheckRequireGivesExitStatus1WhenThePropertyFails) {
 TEST(CliTest, CheckTextSaysWhatWasCheckedNumerically) {
   std::string out, err;
   ASSERT_EQ(run_pfgen({"check", "models/puck_one_force_circle.toml"}, out, err), 0);
-  EXPECT_NE(out.find("along the path (256 samples, checked numerically)"), std::string::npos) << out;
+  EXPECT_NE(out.find("along the path (256 samples, checked numerically)"), std::string::npos)
+      << out;
   EXPECT_NE(out.find("fails (3.15) at theta = 1.57079633"), std::string::npos) << out;
   ASSERT_EQ(run_pfgen({"check", "tests/models/chain6.toml"}, out, err), 0);
   EXPECT_NE(out.find("checked numerically only"), std::string::npos) << out;
@@ -114,7 +139,8 @@ TEST(CliTest, HelpAndVersion) {
 
 TEST(CliTest, RealBinaryExitStatuses) {
   auto status_of = [](const std::string& args) {
-    const int s = std::system((std::string(PFGEN_BINARY) + " " + args + " > /dev/null 2>&1").c_str());
+    const int s =
+        std::system((std::string(PFGEN_BINARY) + " " + args + " > /dev/null 2>&1").c_str());
     return WIFEXITED(s) ? WEXITSTATUS(s) : -1;
   };
   EXPECT_EQ(status_of("check models/five_bar.toml"), 0);

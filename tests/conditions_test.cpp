@@ -1,12 +1,13 @@
 // Known answers of the conditions from the thesis: the five-bar determinant (4.12),
 // (5.20) for the flexible five-bar (with the sign of errata 2), Examples 3.3.2, 3.3.3 and
 // 3.3.5, and the along-path search finding failures between samples.
+#include "pfgen/conditions.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
 
-#include "pfgen/conditions.hpp"
 #include "pfgen/model_loader.hpp"
 #include "test_support.hpp"
 
@@ -42,7 +43,8 @@ TEST(ConditionsTest, SymbolicFormIsTheSameInSeparateRuns) {
   std::string first;
   for (int run = 0; run < 3; ++run) {
     std::string out, err;
-    ASSERT_EQ(testing::run_pfgen({"check", "models/flexible_five_bar.toml", "--json"}, out, err), 0);
+    ASSERT_EQ(testing::run_pfgen({"check", "models/flexible_five_bar.toml", "--json"}, out, err),
+              0);
     if (run == 0) first = out;
     EXPECT_EQ(out, first);
   }
@@ -98,6 +100,8 @@ TEST(ConditionsTest, Example3_3_2FailsExactlyAtTheTwoPoles) {
   EXPECT_NEAR(a.failures[0].y[1], 1.0, 1e-12);
   EXPECT_NEAR(a.failures[1].y[1], -1.0, 1e-12);
   EXPECT_EQ(a.failures[0].condition, "3.15");
+  EXPECT_EQ(a.failures[0].sample, 64);
+  EXPECT_EQ(a.failures[1].sample, 192);
   EXPECT_LT(a.min_margin_3_15, 1e-12);
 }
 
@@ -113,6 +117,7 @@ TEST(ConditionsTest, FailuresBetweenSamplesAreLocatedByBisection) {
   ASSERT_EQ(a.failures.size(), 2u);
   EXPECT_NEAR(a.failures[0].theta, M_PI / 2, 1e-9);
   EXPECT_NEAR(a.failures[1].theta, 3 * M_PI / 2, 1e-9);
+  EXPECT_EQ(a.failures[0].sample, -1);  // located between samples
   EXPECT_LT(a.min_margin_3_15, 1e-8);
 }
 
@@ -138,7 +143,8 @@ TEST(ConditionsTest, Example3_3_5HasRankOneAndNoTangentialLinearization) {
   ASSERT_TRUE(a.min_margin_3_26.has_value());
   EXPECT_EQ(*a.min_margin_3_26, 0.0);
   EXPECT_EQ(a.failures.size(), 101u);
-  const Evaluation e = d.evaluator->evaluate(Eigen::Vector3d(0.3, 0.3, 1.0), Eigen::Vector3d(0.1, 0.2, 0.3));
+  const Evaluation e =
+      d.evaluator->evaluate(Eigen::Vector3d(0.3, 0.3, 1.0), Eigen::Vector3d(0.1, 0.2, 0.3));
   Eigen::FullPivLU<Eigen::MatrixXd> lu(e.dh * e.g.bottomRows(3));
   EXPECT_EQ(lu.rank(), 1);
 }

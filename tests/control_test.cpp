@@ -55,8 +55,11 @@ TEST_P(LieDerivativeTest, LambdaAndPiDerivativesMatchDifferencesAlongFAndG) {
     EXPECT_TRUE(matrices_near(e.Lf_lambda, along(x, e.f, lambda, h), rel, 1e-9)) << k;
     EXPECT_TRUE(matrices_near(e.Lf2_lambda, along(x, e.f, lf_lambda, h), rel, 1e-8)) << k;
     for (long j = 0; j < nu; ++j) {
-      EXPECT_TRUE(matrices_near(along(x, e.g.col(j), lambda, h), Eigen::VectorXd::Zero(e.lambda.size()), 0.0, 1e-9));
-      EXPECT_TRUE(matrices_near(e.LgLf_lambda.col(j), along(x, e.g.col(j), lf_lambda, h), rel, 1e-9)) << k;
+      EXPECT_TRUE(matrices_near(along(x, e.g.col(j), lambda, h),
+                                Eigen::VectorXd::Zero(e.lambda.size()), 0.0, 1e-9));
+      EXPECT_TRUE(
+          matrices_near(e.LgLf_lambda.col(j), along(x, e.g.col(j), lf_lambda, h), rel, 1e-9))
+          << k;
     }
     // xi interleaves each lambda_i with its derivative.
     for (long i = 0; i < e.lambda.size(); ++i) {
@@ -67,7 +70,8 @@ TEST_P(LieDerivativeTest, LambdaAndPiDerivativesMatchDifferencesAlongFAndG) {
     EXPECT_NEAR(e.Lf_pi, along(x, e.f, pi, h)[0], rel * (1 + std::abs(e.Lf_pi)));
     EXPECT_NEAR(e.Lf2_pi, along(x, e.f, lf_pi, h)[0], rel * (1 + std::abs(e.Lf2_pi)));
     for (long j = 0; j < nu; ++j) {
-      EXPECT_NEAR(e.LgLf_pi[j], along(x, e.g.col(j), lf_pi, h)[0], rel * (1 + std::abs(e.LgLf_pi[j])));
+      EXPECT_NEAR(e.LgLf_pi[j], along(x, e.g.col(j), lf_pi, h)[0],
+                  rel * (1 + std::abs(e.LgLf_pi[j])));
     }
     EXPECT_EQ(e.eta[0], e.pi);
     EXPECT_EQ(e.eta[1], e.Lf_pi);
@@ -97,8 +101,10 @@ TEST(ControlTest, FiveBarDecouplingAtAKnownState) {
   // At q = (pi/2, pi) the end-point is at the origin; dh = [[-l1, 0], [0, l4]], so
   // dh*g_v = diag(-l1/M11, l4/M22).
   Derived d = testing::derive("models/five_bar.toml");
-  const Evaluation e = d.evaluator->evaluate(Eigen::Vector2d(M_PI / 2, M_PI), Eigen::Vector2d(0.5, -0.25));
-  EXPECT_TRUE(matrices_near(e.dh, (Eigen::Matrix2d() << -0.3, 0, 0, 0.593).finished(), 1e-15, 1e-15));
+  const Evaluation e =
+      d.evaluator->evaluate(Eigen::Vector2d(M_PI / 2, M_PI), Eigen::Vector2d(0.5, -0.25));
+  EXPECT_TRUE(
+      matrices_near(e.dh, (Eigen::Matrix2d() << -0.3, 0, 0, 0.593).finished(), 1e-15, 1e-15));
   EXPECT_NEAR(e.y.norm(), 0.0, 1e-15);
   EXPECT_NEAR(e.lambda[0], -0.0025, 1e-17);
   // Lf lambda = 2 y . dh dq = 0 at y = 0; Lf2 lambda = 2 |dh dq|^2 at y = 0.

@@ -1,8 +1,8 @@
 // The expression parser: operator precedence and signs (where GiNaC's own parser is
 // wrong), exact decimals, declared names only, positions and limits.
-#include <gtest/gtest.h>
-
 #include "pfgen/expression_parser.hpp"
+
+#include <gtest/gtest.h>
 
 namespace pfgen {
 namespace {
@@ -106,12 +106,15 @@ TEST_F(ExpressionParserTest, UndefinedValuesAreErrors) {
 
 TEST_F(ExpressionParserTest, LimitsGiveErrorsNotCrashes) {
   const std::string deep = std::string(200000, '(') + "x" + std::string(200000, ')');
-  EXPECT_EQ(error(deep), "m.toml:3:262: error: expression in [t].k is nested deeper than 256 "
-                         "levels\n");
-  EXPECT_EQ(error("x^100000000"),
-            "m.toml:3:8: error: exponent in [t].k is too large: its magnitude may be at most 100\n");
-  EXPECT_EQ(error("10^10^8"),
-            "m.toml:3:9: error: exponent in [t].k is too large: its magnitude may be at most 100\n");
+  EXPECT_EQ(error(deep),
+            "m.toml:3:262: error: expression in [t].k is nested deeper than 256 "
+            "levels\n");
+  EXPECT_EQ(
+      error("x^100000000"),
+      "m.toml:3:8: error: exponent in [t].k is too large: its magnitude may be at most 100\n");
+  EXPECT_EQ(
+      error("10^10^8"),
+      "m.toml:3:9: error: exponent in [t].k is too large: its magnitude may be at most 100\n");
   EXPECT_EQ(error("(10^99)^99"), "m.toml:3:14: error: number in [t].k is too large\n");
   EXPECT_EQ(error("1e400"), "m.toml:3:6: error: number 1e400 in [t].k is out of range\n");
   EXPECT_EQ(error(std::string(200000, '-') + "x"),
@@ -121,7 +124,8 @@ TEST_F(ExpressionParserTest, LimitsGiveErrorsNotCrashes) {
 
 TEST_F(ExpressionParserTest, ColumnsFallBackToTheStringStartWithoutExactColumns) {
   diagnostics_ = Diagnostics("m.toml");
-  auto e = parse_expression({"x + zeta", {7, 2}, false}, scope_, {"[t].k", ~0u, "all"}, diagnostics_);
+  auto e =
+      parse_expression({"x + zeta", {7, 2}, false}, scope_, {"[t].k", ~0u, "all"}, diagnostics_);
   EXPECT_FALSE(e);
   EXPECT_EQ(diagnostics_.format(), "m.toml:7:2: error: unknown name \"zeta\" in [t].k\n");
 }

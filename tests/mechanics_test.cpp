@@ -19,13 +19,13 @@ using testing::ScalarFunction;
 constexpr int kStates = 8;
 
 const char* const kLagrangianModels[] = {
-    "models/five_bar.toml",       "models/three_link_arm.toml",  "models/puck_circle.toml",
+    "models/five_bar.toml",           "models/three_link_arm.toml",    "models/puck_circle.toml",
     "models/puck_rotation_line.toml", "tests/models/spatial_arm.toml", "tests/models/chain3.toml",
     "tests/models/chain6.toml"};
 // Models whose C comes from the Christoffel symbols (Lagrangian or explicit without C).
-const char* const kChristoffelModels[] = {
-    "models/five_bar.toml", "models/three_link_arm.toml", "tests/models/spatial_arm.toml",
-    "tests/models/chain6.toml", "tests/models/acrobot.toml"};
+const char* const kChristoffelModels[] = {"models/five_bar.toml", "models/three_link_arm.toml",
+                                          "tests/models/spatial_arm.toml",
+                                          "tests/models/chain6.toml", "tests/models/acrobot.toml"};
 
 class MechanicsTest : public ::testing::TestWithParam<const char*> {
  protected:
@@ -64,12 +64,14 @@ TEST_P(LagrangianTest, EnergyBalance) {
   const long n = static_cast<long>(m.dof()), nu = static_cast<long>(m.inputs());
   const ScalarFunction energy(m, m.kinetic.value + m.potential.value);
   for (int k = 0; k < kStates; ++k) {
-    const Eigen::VectorXd q = rng.configuration(m), dq = rng.vector(n, -1, 1), u = rng.vector(nu, -2, 2);
+    const Eigen::VectorXd q = rng.configuration(m), dq = rng.vector(n, -1, 1),
+                          u = rng.vector(nu, -2, 2);
     const Evaluation e = at(q, dq);
     const Eigen::VectorXd xdot = e.f + e.g * u;
     const double h = 1e-6;
     const double de = (energy(q + h * xdot.head(n), dq + h * xdot.tail(n)) -
-                       energy(q - h * xdot.head(n), dq - h * xdot.tail(n))) / (2 * h);
+                       energy(q - h * xdot.head(n), dq - h * xdot.tail(n))) /
+                      (2 * h);
     const double power = dq.dot(e.B * u - e.dissipation);
     EXPECT_NEAR(de, power, 1e-6 * (1 + std::abs(power))) << "state " << k;
   }
@@ -90,9 +92,11 @@ TEST_P(LagrangianTest, MassGravityAndDissipationMatchDifferencesOfKVR) {
     Eigen::MatrixXd mass(n, n);
     for (long i = 0; i < n; ++i) {
       for (long j = 0; j < n; ++j) {
-        Eigen::VectorXd ei = Eigen::VectorXd::Unit(n, i) * hk, ej = Eigen::VectorXd::Unit(n, j) * hk;
-        mass(i, j) = (kinetic(q, dq + ei + ej) - kinetic(q, dq + ei - ej) - kinetic(q, dq - ei + ej) +
-                      kinetic(q, dq - ei - ej)) / (4 * hk * hk);
+        Eigen::VectorXd ei = Eigen::VectorXd::Unit(n, i) * hk,
+                        ej = Eigen::VectorXd::Unit(n, j) * hk;
+        mass(i, j) = (kinetic(q, dq + ei + ej) - kinetic(q, dq + ei - ej) -
+                      kinetic(q, dq - ei + ej) + kinetic(q, dq - ei - ej)) /
+                     (4 * hk * hk);
       }
     }
     EXPECT_TRUE(matrices_near(e.M, mass, 1e-8, 1e-10)) << "state " << k;
@@ -130,10 +134,12 @@ TEST_P(LagrangianTest, DriftAndInputFieldsSatisfyTheEulerLagrangeEquations) {
     return p;
   };
   for (int k = 0; k < kStates; ++k) {
-    const Eigen::VectorXd q = rng.configuration(m), dq = rng.vector(n, -1, 1), u = rng.vector(nu, -2, 2);
+    const Eigen::VectorXd q = rng.configuration(m), dq = rng.vector(n, -1, 1),
+                          u = rng.vector(nu, -2, 2);
     const Evaluation e = at(q, dq);
     const Eigen::VectorXd ddq = (e.f + e.g * u).tail(n);
-    const Eigen::VectorXd dp = (momentum(q + h2 * dq, dq + h2 * ddq) - momentum(q - h2 * dq, dq - h2 * ddq)) / (2 * h2);
+    const Eigen::VectorXd dp =
+        (momentum(q + h2 * dq, dq + h2 * ddq) - momentum(q - h2 * dq, dq - h2 * ddq)) / (2 * h2);
     Eigen::VectorXd dl(n), dr(n), tau(n);
     for (long i = 0; i < n; ++i) {
       const Eigen::VectorXd ei = Eigen::VectorXd::Unit(n, i) * h1;
@@ -142,7 +148,8 @@ TEST_P(LagrangianTest, DriftAndInputFieldsSatisfyTheEulerLagrangeEquations) {
       tau[i] = forces[static_cast<std::size_t>(i)](q, dq, u);
     }
     const Eigen::VectorXd residual = dp - dl + dr - tau;
-    const double scale = 1 + dp.cwiseAbs().maxCoeff() + dl.cwiseAbs().maxCoeff() + tau.cwiseAbs().maxCoeff();
+    const double scale =
+        1 + dp.cwiseAbs().maxCoeff() + dl.cwiseAbs().maxCoeff() + tau.cwiseAbs().maxCoeff();
     EXPECT_LT(residual.cwiseAbs().maxCoeff(), 1e-5 * scale) << "state " << k << "\n" << residual;
   }
 }
@@ -175,7 +182,7 @@ TEST(FlexibleFiveBarTest, DriftAndInputFieldMatchEquations5_14To5_16) {
     const double s1 = std::sin(q[0]), c1 = std::cos(q[0]), s2 = std::sin(q[1]), c2 = std::cos(q[1]);
     double psi[3], omega[3], sum_psi2 = 0, sum_psi_omega = 0;
     for (int j = 0; j < 3; ++j) {
-      psi[j] = l1 * Phi[j] * c1 - Phia[j] * c2;                                 // (5.8)
+      psi[j] = l1 * Phi[j] * c1 - Phia[j] * c2;  // (5.8)
       omega[j] = -rho * l1 * s1 * Phi[j] * dq[2] * dq[0] + rho * s2 * Phia[j] * dq[2] * dq[1] +
                  rho * w[j] * w[j] * q[3 + j];
       sum_psi2 += psi[j] * psi[j];
@@ -184,8 +191,8 @@ TEST(FlexibleFiveBarTest, DriftAndInputFieldMatchEquations5_14To5_16) {
     const double mprime = M11 * c1 * c1 + M22 * c2 * c2 + I0 - rho * rho * sum_psi2;
     Eigen::VectorXd fv(6);
     Eigen::MatrixXd gv = Eigen::MatrixXd::Zero(6, 3);
-    fv << 0, 0, sum_psi_omega / mprime, 0, 0, 0;                                   // (5.15)
-    gv(0, 0) = 1 / M11;                                                             // (5.16)
+    fv << 0, 0, sum_psi_omega / mprime, 0, 0, 0;  // (5.15)
+    gv(0, 0) = 1 / M11;                           // (5.16)
     gv(1, 1) = 1 / M22;
     gv(2, 2) = 1 / mprime;
     for (int j = 0; j < 3; ++j) {

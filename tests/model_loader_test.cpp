@@ -1,5 +1,7 @@
 // Model loading: the thesis' models load with the right counts; file order of
 // parameters; every broken model of tests/bad_models gets its exact diagnostics.
+#include "pfgen/model_loader.hpp"
+
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -7,7 +9,6 @@
 #include <filesystem>
 #include <fstream>
 
-#include "pfgen/model_loader.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {
@@ -83,7 +84,7 @@ constraint = ["y1 - y2"]
   const auto v = m.parameter_values({{"z", 4.0}});
   EXPECT_DOUBLE_EQ(v[1], 12.0);
   EXPECT_DOUBLE_EQ(v[2], 13.0);
-  EXPECT_EQ(m.dq[0].get_name(), "dq1");  // default velocity names
+  EXPECT_EQ(m.dq[0].get_name(), "dq1");             // default velocity names
   EXPECT_TRUE(m.forces[1].value.is_equal(m.u[1]));  // default forces = u when m == N
 }
 
@@ -130,8 +131,8 @@ TEST(ModelLoaderTest, HostileExpressionsInAFileGiveExitStatus2FromTheRealBinary)
        "is nested deeper than 256 levels"},
       {"power.toml", "y = [\"x1\", \"x2\"]", "y = [\"x1^100000000\", \"x2\"]",
        "exponent in [output].y[0] is too large"},
-      {"long.toml", "y = [\"x1\", \"x2\"]",
-       "y = [\"x1" + std::string(1 << 21, ' ') + "\", \"x2\"]", "is longer than 1048576 bytes"},
+      {"long.toml", "y = [\"x1\", \"x2\"]", "y = [\"x1" + std::string(1 << 21, ' ') + "\", \"x2\"]",
+       "is longer than 1048576 bytes"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.name);

@@ -1,9 +1,9 @@
 #include "pfgen/canonical_print.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <vector>
-
-#include <fmt/format.h>
 
 namespace pfgen {
 
@@ -101,7 +101,8 @@ std::string power_text(const ex& base, const ex& exponent, bool& negative) {
     b = "(" + std::string(p.negative ? "-" : "") + p.text + ")";
   }
   std::string x;
-  if (GiNaC::is_a<GiNaC::numeric>(exponent) && GiNaC::ex_to<GiNaC::numeric>(exponent).is_integer()) {
+  if (GiNaC::is_a<GiNaC::numeric>(exponent) &&
+      GiNaC::ex_to<GiNaC::numeric>(exponent).is_integer()) {
     x = print_number(GiNaC::ex_to<GiNaC::numeric>(exponent));
   } else {
     Printed p = print(exponent);
@@ -159,7 +160,8 @@ Printed print(const ex& e) {
     if (n.is_rational()) return print_product({e});
     return Printed{n.to_double() < 0, print_number(GiNaC::abs(n))};
   }
-  if (GiNaC::is_a<GiNaC::symbol>(e)) return Printed{false, GiNaC::ex_to<GiNaC::symbol>(e).get_name()};
+  if (GiNaC::is_a<GiNaC::symbol>(e))
+    return Printed{false, GiNaC::ex_to<GiNaC::symbol>(e).get_name()};
   if (GiNaC::is_a<GiNaC::constant>(e)) return Printed{false, "Pi"};
   if (GiNaC::is_a<GiNaC::add>(e)) return Printed{false, sum_text(e, false)};
   if (GiNaC::is_a<GiNaC::mul>(e)) {
@@ -168,7 +170,8 @@ Printed print(const ex& e) {
     return print_product(ops);
   }
   if (GiNaC::is_a<GiNaC::power>(e)) {
-    if (GiNaC::is_a<GiNaC::numeric>(e.op(1)) && GiNaC::ex_to<GiNaC::numeric>(e.op(1)).is_negative()) {
+    if (GiNaC::is_a<GiNaC::numeric>(e.op(1)) &&
+        GiNaC::ex_to<GiNaC::numeric>(e.op(1)).is_negative()) {
       return print_product({e});
     }
     Printed p;
@@ -183,7 +186,7 @@ Printed print(const ex& e) {
         is_negative_argument(e.op(0))) {
       p.negative = is_odd_function(name);
       args.push_back(GiNaC::is_a<GiNaC::add>(e.op(0)) ? sum_text(e.op(0), true)
-                                                     : print(e.op(0)).text);
+                                                      : print(e.op(0)).text);
     } else {
       for (std::size_t i = 0; i < e.nops(); ++i) {
         Printed a = print(e.op(i));

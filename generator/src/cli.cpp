@@ -1,10 +1,10 @@
 #include "pfgen/cli.hpp"
 
+#include <fmt/format.h>
+
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "pfgen/conditions.hpp"
 #include "pfgen/control.hpp"
@@ -49,8 +49,8 @@ double parse_number(const std::string& text, const std::string& what) {
 Eigen::VectorXd parse_vector(const std::vector<std::string>& parts, std::size_t expected,
                              const std::string& option) {
   if (parts.size() != expected) {
-    throw OptionError{fmt::format("{} needs {} comma-separated values, got {}", option, expected,
-                                  parts.size())};
+    throw OptionError{
+        fmt::format("{} needs {} comma-separated values, got {}", option, expected, parts.size())};
   }
   Eigen::VectorXd v(static_cast<long>(expected));
   for (std::size_t i = 0; i < expected; ++i) {
@@ -161,8 +161,9 @@ std::string check_json(const CheckReport& r) {
     const AlongPathResult& a = *r.along_path;
     w.begin_object();
     w.key("samples").integer(a.samples);
-    w.key("checked").string("numerically, at the samples (sign changes of square determinants "
-                            "located by bisection)");
+    w.key("checked").string(
+        "numerically, at the samples (sign changes of square determinants "
+        "located by bisection)");
     w.key("transversal_ok").boolean(a.transversal_ok);
     w.key("tangential_ok").boolean(a.tangential_ok);
     w.key("min_margin_3_15").number(a.min_margin_3_15);
@@ -180,6 +181,12 @@ std::string check_json(const CheckReport& r) {
       w.key("q").vector(f.q);
       w.key("condition").string(f.condition);
       w.key("margin").number(f.margin);
+      w.key("sample");
+      if (f.sample >= 0) {
+        w.integer(f.sample);
+      } else {
+        w.null();
+      }
       w.end_object();
     }
     w.end_array();
@@ -193,7 +200,9 @@ std::string check_json(const CheckReport& r) {
   return w.str();
 }
 
-std::string yes_no(bool b) { return b ? "yes" : "no"; }
+std::string yes_no(bool b) {
+  return b ? "yes" : "no";
+}
 
 std::string condition_text(const char* label, const SymbolicCondition& c) {
   std::string s = fmt::format("condition {}: ", label);
@@ -216,7 +225,8 @@ std::string check_text(const Model& model, const CheckReport& r) {
                    yes_no(r.relative_degree));
   s += fmt::format("transverse feedback linearization feasible (m >= p-1): {}\n",
                    yes_no(r.transversal_feasible));
-  s += fmt::format("tangential linearization feasible (m > p-1): {}\n", yes_no(r.tangential_feasible));
+  s += fmt::format("tangential linearization feasible (m > p-1): {}\n",
+                   yes_no(r.tangential_feasible));
   s += condition_text("(3.15)", r.condition_3_15);
   s += condition_text("(3.26)", r.condition_3_26);
   if (!r.along_path) return s + r.along_path_note + "\n";
@@ -243,9 +253,10 @@ std::string check_text(const Model& model, const CheckReport& r) {
                      model.theta_name, f.theta, y, q);
   }
   if (!a.ik_failures.empty()) {
-    s += fmt::format("  inverse kinematics failed to reach the path at {} sample(s), first at {} = "
-                     "{:.9g}\n",
-                     a.ik_failures.size(), model.theta_name, a.ik_failures.front());
+    s += fmt::format(
+        "  inverse kinematics failed to reach the path at {} sample(s), first at {} = "
+        "{:.9g}\n",
+        a.ik_failures.size(), model.theta_name, a.ik_failures.front());
   }
   if (a.max_constraint_residual > 1e-8) {
     s += fmt::format("  warning: the curve leaves s(y) = 0 (max |s(sigma(theta))| = {:.3g})\n",
@@ -270,8 +281,9 @@ Loaded load(const std::string& path) {
 }  // namespace
 
 int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
-  CLI::App app{"pfgen: path-following controller generator for mechanical systems "
-               "(transverse feedback linearization)"};
+  CLI::App app{
+      "pfgen: path-following controller generator for mechanical systems "
+      "(transverse feedback linearization)"};
   app.set_version_flag("--version", std::string("pfgen ") + PFGEN_VERSION);
   app.require_subcommand(1);
 
@@ -292,15 +304,18 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   bool json = false;
   std::string require;
   double symbolic_timeout = 10.0;
-  auto* check = app.add_subcommand("check", "Check the conditions of transverse feedback "
-                                            "linearization, symbolically and along the path");
+  auto* check = app.add_subcommand("check",
+                                   "Check the conditions of transverse feedback "
+                                   "linearization, symbolically and along the path");
   check->add_option("MODEL", model_path, "Model file (TOML)")->required();
   check->add_flag("--json", json, "Print one JSON object instead of text");
-  check->add_option("--require", require,
-                    "Exit with status 1 unless the property holds: transversal or tangential")
+  check
+      ->add_option("--require", require,
+                   "Exit with status 1 unless the property holds: transversal or tangential")
       ->check(CLI::IsMember({"transversal", "tangential"}));
-  check->add_option("--symbolic-timeout", symbolic_timeout,
-                    "Seconds allowed for the symbolic forms of the conditions (default 10)")
+  check
+      ->add_option("--symbolic-timeout", symbolic_timeout,
+                   "Seconds allowed for the symbolic forms of the conditions (default 10)")
       ->check(CLI::PositiveNumber);
 
   try {
@@ -326,8 +341,9 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       Evaluator evaluator(l.model, l.mechanics, l.control);
       evaluator.set_parameters(l.model.parameter_values(parse_overrides(params, l.model)));
       const Eigen::VectorXd q = parse_vector(q_text, l.model.dof(), "--q");
-      const Eigen::VectorXd dq = dq_text.empty() ? Eigen::VectorXd::Zero(static_cast<long>(l.model.dof()))
-                                                 : parse_vector(dq_text, l.model.dof(), "--dq");
+      const Eigen::VectorXd dq = dq_text.empty()
+                                     ? Eigen::VectorXd::Zero(static_cast<long>(l.model.dof()))
+                                     : parse_vector(dq_text, l.model.dof(), "--dq");
       const Evaluation e = evaluator.evaluate(q, dq);
       out << eval_json(e);
       if (!all_finite(e)) {
@@ -350,8 +366,8 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
                                : report.transversal_feasible);
       const SymbolicCondition& c = tangential ? report.condition_3_26 : report.condition_3_15;
       if (report.along_path) {
-        holds = holds && (tangential ? report.along_path->tangential_ok
-                                     : report.along_path->transversal_ok);
+        holds = holds &&
+                (tangential ? report.along_path->tangential_ok : report.along_path->transversal_ok);
       } else {
         holds = holds && c.applies && !c.identically_zero;
         err << model_path << ": note: " << report.along_path_note
@@ -368,6 +384,13 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
     return kExitBadInput;
   } catch (const OptionError& e) {
     err << "pfgen: error: " << e.message << "\n";
+    return kExitBadInput;
+  } catch (const InternalError& e) {
+    err << model_path << ": " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    // GiNaC or CLN refusing an operation on this model's expressions.
+    err << model_path << ": error: the model's expressions cannot be derived: " << e.what() << "\n";
     return kExitBadInput;
   }
 }

@@ -77,7 +77,8 @@ bool combine_once(std::vector<Term>& terms) {
         for (std::size_t j = 0; j < t.factors.size(); ++j) {
           ex y;
           const char kt = trig_kind(t.factors[j], y);
-          if (!ratio.is_equal(1) || kt == ks || (kt != 'S' && kt != 'C') || !x.is_equal(y)) continue;
+          if (!ratio.is_equal(1) || kt == ks || (kt != 'S' && kt != 'C') || !x.is_equal(y))
+            continue;
           const ex rest = product_except(s, i, none);
           if (!(rest - product_except(t, j, none)).expand().is_zero()) continue;
           Term merged = split_term(s.coefficient * rest);

@@ -1,7 +1,9 @@
 #include "pfgen/conditions.hpp"
 
+#include <fmt/format.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -9,8 +11,6 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "pfgen/canonical_print.hpp"
 #include "pfgen/condition_simplify.hpp"
@@ -30,7 +30,8 @@ constexpr std::size_t kMaxSymbolicSize = 20000;
 
 double constant_value(const ex& e, const Model& model, const std::vector<double>& params) {
   GiNaC::exmap values;
-  for (std::size_t i = 0; i < model.parameters.size(); ++i) values[model.parameters[i].symbol] = params[i];
+  for (std::size_t i = 0; i < model.parameters.size(); ++i)
+    values[model.parameters[i].symbol] = params[i];
   const ex v = GiNaC::evalf(e.subs(values));
   if (!GiNaC::is_a<GiNaC::numeric>(v)) return std::numeric_limits<double>::quiet_NaN();
   return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
@@ -100,7 +101,9 @@ matrix kernel_vector(const matrix& s) {
 
 // ---- running the symbolic part in a child process with a time limit ------------------
 
-void put_string(std::string& out, const std::string& s) { out += std::to_string(s.size()) + "\n" + s; }
+void put_string(std::string& out, const std::string& s) {
+  out += std::to_string(s.size()) + "\n" + s;
+}
 
 bool get_string(std::istringstream& in, std::string& s) {
   std::size_t n = 0;
@@ -150,6 +153,10 @@ std::optional<std::string> run_with_timeout(double seconds, Work&& work) {
   }
   if (pid == 0) {
     close(fds[0]);
+    // A derivation that explodes must fail in the child, not take the machine's memory.
+    const rlim_t limit = rlim_t{4} << 30;
+    const rlimit memory{limit, limit};
+    setrlimit(RLIMIT_AS, &memory);
     std::string out;
     try {
       out = "ok\n" + work();
@@ -243,13 +250,15 @@ std::pair<SymbolicCondition, SymbolicCondition> symbolic_conditions(
     // m >= p: where dh*g_v has rank p, (3.15) holds for every path (Remark 3.3.1).
     c315.form = c326.form;
     if (c326.identically_zero) {
-      c315.note = "m >= p but (3.26) fails everywhere, so it decides nothing about (3.15); "
-                  "checked numerically only";
+      c315.note =
+          "m >= p but (3.26) fails everywhere, so it decides nothing about (3.15); "
+          "checked numerically only";
     } else {
       c315.expression = c326.expression;
       c315.sufficient_only = true;
-      c315.note = "m >= p: (3.26) implies (3.15); where it fails, (3.15) is decided along the "
-                  "path";
+      c315.note =
+          "m >= p: (3.26) implies (3.15); where it fails, (3.15) is decided along the "
+          "path";
       if (!c326.expression) c315.note += "; " + c326.note;
     }
   }
@@ -306,12 +315,14 @@ AlongPathResult check_along_path(const Model& model, const Evaluator& ev) {
       free.push_back(static_cast<int>(i));
     }
   }
-  const InverseKinematics ik(
-      [&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y, Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
-      free);
+  const InverseKinematics ik([&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y,
+                                   Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
+                             free);
   auto curve = [&ev](double t) { return ev.curve(t); };
   const double h = 1e-6 * std::max(1.0, b - a);
-  auto tangent = [&](double t) -> Eigen::VectorXd { return (curve(t + h) - curve(t - h)) / (2 * h); };
+  auto tangent = [&](double t) -> Eigen::VectorXd {
+    return (curve(t + h) - curve(t - h)) / (2 * h);
+  };
 
   struct Sample {
     double theta;
@@ -327,16 +338,18 @@ AlongPathResult check_along_path(const Model& model, const Evaluator& ev) {
   double theta_prev = thetas.front();
   bool have_prev = false;
 
+  int sample_index = -1;
   auto add_failure = [&](double theta, const Eigen::VectorXd& q, const std::string& condition,
                          double margin) {
     Eigen::VectorXd y;
     Eigen::MatrixXd dh;
     ev.kinematics(q, y, dh);
-    result.failures.push_back(PathFailure{theta, y, q, condition, margin});
+    result.failures.push_back(PathFailure{theta, y, q, condition, margin, sample_index});
   };
   auto failed = [](double margin, double scale) { return !(margin > kRankTolerance * scale); };
 
   for (double theta : thetas) {
+    ++sample_index;
     const Eigen::VectorXd target = curve(theta);
     result.max_constraint_residual =
         std::max(result.max_constraint_residual, ev.constraint(target).cwiseAbs().maxCoeff());
@@ -370,6 +383,7 @@ AlongPathResult check_along_path(const Model& model, const Evaluator& ev) {
 
   // A square determinant that changes sign between two samples vanishes in between even
   // when no sample lands on the zero: locate it by bisection.
+  sample_index = -1;
   const bool square_315 = model.inputs() + 1 == model.outputs();
   const bool square_326 = model.inputs() == model.outputs();
   auto refine = [&](const Sample& lo, const Sample& hi, bool for_315) {
@@ -399,7 +413,8 @@ AlongPathResult check_along_path(const Model& model, const Evaluator& ev) {
       result.min_margin_3_15 = std::min(result.min_margin_3_15, mid_pm.margin_3_15);
       add_failure(theta, q_mid, "3.15", mid_pm.margin_3_15);
     } else {
-      result.min_margin_3_26 = std::min(result.min_margin_3_26.value_or(INFINITY), *mid_pm.margin_3_26);
+      result.min_margin_3_26 =
+          std::min(result.min_margin_3_26.value_or(INFINITY), *mid_pm.margin_3_26);
       add_failure(theta, q_mid, "3.26", *mid_pm.margin_3_26);
     }
   };
@@ -453,9 +468,9 @@ CheckReport check_model(const Model& model, const Mechanics& mech, const Control
     parsed = deserialize(in, r.condition_3_15) && deserialize(in, r.condition_3_26);
   }
   if (!parsed) {
-    const std::string note = fmt::format(
-        "symbolic form not found within {:g} s; checked numerically only",
-        options.symbolic_timeout_seconds);
+    const std::string note =
+        fmt::format("symbolic form not found within {:g} s; checked numerically only",
+                    options.symbolic_timeout_seconds);
     r.condition_3_15 = SymbolicCondition{};
     r.condition_3_26 = SymbolicCondition{};
     r.condition_3_15.applies = r.inputs + 1 >= r.outputs;

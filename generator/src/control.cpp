@@ -47,14 +47,16 @@ ControlQuantities derive_control(const Model& model) {
   GiNaC::exmap y_to_h;
   for (unsigned i = 0; i < p; ++i) {
     c.output(i, 0) = model.output[i].value;
-    for (unsigned j = 0; j < n; ++j) c.output_jacobian(i, j) = model.output[i].value.diff(model.q[j]);
+    for (unsigned j = 0; j < n; ++j)
+      c.output_jacobian(i, j) = model.output[i].value.diff(model.q[j]);
     y_to_h[model.y[i]] = model.output[i].value;
   }
   c.constraint = matrix(p - 1, 1);
   c.constraint_jacobian = matrix(p - 1, p);
   for (unsigned i = 0; i + 1 < p; ++i) {
     c.constraint(i, 0) = model.constraint[i].value;
-    for (unsigned j = 0; j < p; ++j) c.constraint_jacobian(i, j) = model.constraint[i].value.diff(model.y[j]);
+    for (unsigned j = 0; j < p; ++j)
+      c.constraint_jacobian(i, j) = model.constraint[i].value.diff(model.y[j]);
   }
   std::vector<GiNaC::symbol> gv;
   for (unsigned i = 0; i < n * model.inputs(); ++i) gv.emplace_back(fmt::format("gv{}", i));

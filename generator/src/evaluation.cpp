@@ -97,7 +97,8 @@ std::vector<double> Evaluator::inputs_q(const Eigen::VectorXd& q) const {
   return in;
 }
 
-std::vector<double> Evaluator::inputs_qdq(const Eigen::VectorXd& q, const Eigen::VectorXd& dq) const {
+std::vector<double> Evaluator::inputs_qdq(const Eigen::VectorXd& q,
+                                          const Eigen::VectorXd& dq) const {
   std::vector<double> in = inputs_q(q);
   in.insert(in.end(), dq.data(), dq.data() + dq.size());
   return in;
@@ -172,7 +173,8 @@ Evaluation Evaluator::evaluate(const Eigen::VectorXd& q, const Eigen::VectorXd& 
   return e;
 }
 
-void Evaluator::kinematics(const Eigen::VectorXd& q, Eigen::VectorXd& y, Eigen::MatrixXd& dh) const {
+void Evaluator::kinematics(const Eigen::VectorXd& q, Eigen::VectorXd& y,
+                           Eigen::MatrixXd& dh) const {
   const long n = static_cast<long>(model_.dof()), p = static_cast<long>(model_.outputs());
   const std::vector<double> out = kinematics_(inputs_q(q));
   const double* c = out.data();

@@ -1,11 +1,11 @@
 #include "pfgen/expression_parser.hpp"
 
+#include <fmt/format.h>
+
 #include <cctype>
 #include <cmath>
 #include <functional>
 #include <vector>
-
-#include <fmt/format.h>
 
 namespace pfgen {
 namespace {
@@ -87,8 +87,8 @@ class Parser {
 
   void advance() {
     std::size_t i = pos_;
-    while (i < text_.size() && (text_[i] == ' ' || text_[i] == '\t' || text_[i] == '\n' ||
-                                text_[i] == '\r')) {
+    while (i < text_.size() &&
+           (text_[i] == ' ' || text_[i] == '\t' || text_[i] == '\n' || text_[i] == '\r')) {
       ++i;
     }
     token_ = Token{};
@@ -100,7 +100,8 @@ class Parser {
     }
     const char c = text_[i];
     if (std::isdigit(static_cast<unsigned char>(c)) ||
-        (c == '.' && i + 1 < text_.size() && std::isdigit(static_cast<unsigned char>(text_[i + 1])))) {
+        (c == '.' && i + 1 < text_.size() &&
+         std::isdigit(static_cast<unsigned char>(text_[i + 1])))) {
       std::size_t j = i;
       while (j < text_.size() && std::isdigit(static_cast<unsigned char>(text_[j]))) ++j;
       if (j < text_.size() && text_[j] == '.') {
@@ -137,9 +138,7 @@ class Parser {
     pos_ = i + 1;
   }
 
-  bool is_op(char c) const {
-    return token_.kind == TokenKind::kOperator && token_.text[0] == c;
-  }
+  bool is_op(char c) const { return token_.kind == TokenKind::kOperator && token_.text[0] == c; }
 
   struct DepthGuard {
     DepthGuard(Parser& p, std::size_t offset) : parser(p) {
@@ -158,11 +157,10 @@ class Parser {
     try {
       return f();
     } catch (const GiNaC::pole_error&) {
-      fail(offset, fmt::format("{} in {} is undefined (division by zero or a pole)", what,
-                               context_.where));
+      fail(offset,
+           fmt::format("{} in {} is undefined (division by zero or a pole)", what, context_.where));
     } catch (const std::exception& e) {
-      fail(offset, fmt::format("{} in {} cannot be evaluated: {}", what, context_.where,
-                               e.what()));
+      fail(offset, fmt::format("{} in {} cannot be evaluated: {}", what, context_.where, e.what()));
     }
   }
 
@@ -187,8 +185,8 @@ class Parser {
       const bool divide = is_op('/');
       const std::size_t at = token_.offset;
       advance();
-      if (is_op('*')) fail(token_.offset, fmt::format("unexpected '*' in {} (use ^ for powers)",
-                                                      context_.where));
+      if (is_op('*'))
+        fail(token_.offset, fmt::format("unexpected '*' in {} (use ^ for powers)", context_.where));
       ex rhs = parse_unary();
       if (divide && rhs.is_zero()) {
         fail(at, fmt::format("division by zero in {}", context_.where));
@@ -266,7 +264,8 @@ class Parser {
     }
     if (i < text.size()) {
       const std::string e = text.substr(i + 1);
-      if (e.size() > 6) fail(at, fmt::format("number {} in {} is out of range", text, context_.where));
+      if (e.size() > 6)
+        fail(at, fmt::format("number {} in {} is out of range", text, context_.where));
       exponent10 = std::stol(e);
     }
     // Strip leading zeros so the digit count measures magnitude.
@@ -303,12 +302,12 @@ class Parser {
     if (token_.kind == TokenKind::kBad) {
       fail(token_.offset, fmt::format("unexpected {} in {}", describe(token_), context_.where));
     }
-    if (token_.kind == TokenKind::kEnd && token_.offset == 0 && text_.find_first_not_of(" \t\r\n") == std::string::npos) {
+    if (token_.kind == TokenKind::kEnd && token_.offset == 0 &&
+        text_.find_first_not_of(" \t\r\n") == std::string::npos) {
       fail(0, fmt::format("empty expression in {}", context_.where));
     }
-    fail(token_.offset,
-         fmt::format("expected a number, name or '(' in {}, found {}", context_.where,
-                     describe(token_)));
+    fail(token_.offset, fmt::format("expected a number, name or '(' in {}, found {}",
+                                    context_.where, describe(token_)));
   }
 
   ex parse_name() {
@@ -318,17 +317,17 @@ class Parser {
     if (is_op('(')) return parse_call(name, at);
     if (name == "Pi") return GiNaC::Pi;
     if (function_table().count(name)) {
-      fail(at, fmt::format("function {} in {} needs arguments in parentheses", name,
-                           context_.where));
+      fail(at,
+           fmt::format("function {} in {} needs arguments in parentheses", name, context_.where));
     }
     const Scope::Entry* entry = scope_.find(name);
     if (entry == nullptr) {
       fail(at, fmt::format("unknown name \"{}\" in {}", name, context_.where));
     }
     if ((context_.allowed & static_cast<unsigned>(entry->kind)) == 0) {
-      fail(at, fmt::format("{} \"{}\" may not appear in {}: it may use only {}",
-                           name_kind_word(entry->kind), name, context_.where,
-                           context_.allowed_text));
+      fail(at,
+           fmt::format("{} \"{}\" may not appear in {}: it may use only {}",
+                       name_kind_word(entry->kind), name, context_.where, context_.allowed_text));
     }
     return entry->value;
   }
@@ -352,14 +351,14 @@ class Parser {
     if (!is_op(')')) {
       fail(token_.offset, token_.kind == TokenKind::kEnd
                               ? fmt::format("unbalanced '(' in {}", context_.where)
-                              : fmt::format("expected ')' or ',' in {}, found {}",
-                                            context_.where, describe(token_)));
+                              : fmt::format("expected ')' or ',' in {}, found {}", context_.where,
+                                            describe(token_)));
     }
     advance();
     if (static_cast<int>(args.size()) != it->second.arity) {
-      fail(at, fmt::format("function {} takes {} argument{}, {} given in {}", name,
-                           it->second.arity, it->second.arity == 1 ? "" : "s", args.size(),
-                           context_.where));
+      fail(at,
+           fmt::format("function {} takes {} argument{}, {} given in {}", name, it->second.arity,
+                       it->second.arity == 1 ? "" : "s", args.size(), context_.where));
     }
     const std::string what = "function " + name;
     return guarded(at, what.c_str(), [&] { return it->second.build(args); });

@@ -10,7 +10,8 @@ constexpr double kTolerance = 1e-12;  // relative to 1 + |target|
 constexpr int kMaxSubdivisionDepth = 8;
 }  // namespace
 
-IkResult InverseKinematics::solve(const Eigen::VectorXd& start, const Eigen::VectorXd& target) const {
+IkResult InverseKinematics::solve(const Eigen::VectorXd& start,
+                                  const Eigen::VectorXd& target) const {
   const long k = static_cast<long>(free_.size());
   const double tol = kTolerance * (1.0 + target.norm());
   IkResult result;

@@ -1,8 +1,8 @@
 #include "pfgen/json_writer.hpp"
 
-#include <cmath>
-
 #include <fmt/format.h>
+
+#include <cmath>
 
 namespace pfgen {
 

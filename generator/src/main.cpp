@@ -2,4 +2,6 @@
 
 #include "pfgen/cli.hpp"
 
-int main(int argc, char** argv) { return pfgen::run_cli(argc, argv, std::cout, std::cerr); }
+int main(int argc, char** argv) {
+  return pfgen::run_cli(argc, argv, std::cout, std::cerr);
+}

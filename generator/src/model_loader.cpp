@@ -1,13 +1,13 @@
 #include "pfgen/model_loader.hpp"
 
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
-
-#include <fmt/format.h>
-#include <toml++/toml.h>
 
 #include "pfgen/expression_parser.hpp"
 #include "pfgen/model_validation.hpp"
@@ -18,18 +18,37 @@ namespace {
 using GiNaC::ex;
 
 const std::set<std::string>& cpp_keywords() {
-  static const std::set<std::string> words = {
-      "alignas", "alignof", "and", "and_eq", "asm", "auto", "bitand", "bitor", "bool", "break",
-      "case", "catch", "char", "char8_t", "char16_t", "char32_t", "class", "compl", "concept",
-      "const", "consteval", "constexpr", "constinit", "const_cast", "continue", "co_await",
-      "co_return", "co_yield", "decltype", "default", "delete", "do", "double", "dynamic_cast",
-      "else", "enum", "explicit", "export", "extern", "false", "float", "for", "friend", "goto",
-      "if", "inline", "int", "long", "mutable", "namespace", "new", "noexcept", "not", "not_eq",
-      "nullptr", "operator", "or", "or_eq", "private", "protected", "public", "register",
-      "reinterpret_cast", "requires", "return", "short", "signed", "sizeof", "static",
-      "static_assert", "static_cast", "struct", "switch", "template", "this", "thread_local",
-      "throw", "true", "try", "typedef", "typeid", "typename", "union", "unsigned", "using",
-      "virtual", "void", "volatile", "wchar_t", "while", "xor", "xor_eq", "std"};
+  static const std::set<std::string> words = {"alignas",       "alignof",     "and",
+                                              "and_eq",        "asm",         "auto",
+                                              "bitand",        "bitor",       "bool",
+                                              "break",         "case",        "catch",
+                                              "char",          "char8_t",     "char16_t",
+                                              "char32_t",      "class",       "compl",
+                                              "concept",       "const",       "consteval",
+                                              "constexpr",     "constinit",   "const_cast",
+                                              "continue",      "co_await",    "co_return",
+                                              "co_yield",      "decltype",    "default",
+                                              "delete",        "do",          "double",
+                                              "dynamic_cast",  "else",        "enum",
+                                              "explicit",      "export",      "extern",
+                                              "false",         "float",       "for",
+                                              "friend",        "goto",        "if",
+                                              "inline",        "int",         "long",
+                                              "mutable",       "namespace",   "new",
+                                              "noexcept",      "not",         "not_eq",
+                                              "nullptr",       "operator",    "or",
+                                              "or_eq",         "private",     "protected",
+                                              "public",        "register",    "reinterpret_cast",
+                                              "requires",      "return",      "short",
+                                              "signed",        "sizeof",      "static",
+                                              "static_assert", "static_cast", "struct",
+                                              "switch",        "template",    "this",
+                                              "thread_local",  "throw",       "true",
+                                              "try",           "typedef",     "typeid",
+                                              "typename",      "union",       "unsigned",
+                                              "using",         "virtual",     "void",
+                                              "volatile",      "wchar_t",     "while",
+                                              "xor",           "xor_eq",      "std"};
   return words;
 }
 
@@ -45,7 +64,9 @@ std::uint64_t fnv1a(const std::string& bytes) {
 SourcePos pos_of(const toml::source_region& r) {
   return SourcePos{static_cast<int>(r.begin.line), static_cast<int>(r.begin.column)};
 }
-SourcePos pos_of(const toml::node& n) { return pos_of(n.source()); }
+SourcePos pos_of(const toml::node& n) {
+  return pos_of(n.source());
+}
 
 // Table entries in file order (toml++ keeps tables sorted by key).
 std::vector<std::pair<const toml::key*, const toml::node*>> in_file_order(const toml::table& t) {
@@ -151,7 +172,8 @@ class Loader {
         incomplete_ = true;
         continue;
       }
-      names.push_back(DeclaredName{e.as_string()->get(), pos_of(e), fmt::format("{}[{}]", where, i)});
+      names.push_back(
+          DeclaredName{e.as_string()->get(), pos_of(e), fmt::format("{}[{}]", where, i)});
     }
     return names;
   }
@@ -164,8 +186,8 @@ class Loader {
       text.text = n.as_string()->get();
       const auto& r = n.source();
       // A one-line string whose source span is its text plus two quotes has no escapes.
-      text.exact_columns = r.begin.line == r.end.line &&
-                           r.end.column - r.begin.column == text.text.size() + 2;
+      text.exact_columns =
+          r.begin.line == r.end.line && r.end.column - r.begin.column == text.text.size() + 2;
       return text;
     }
     if (n.is_integer()) {
@@ -256,8 +278,8 @@ class Loader {
     }
     const long dof = static_cast<long>(m_.q.size());
     if (!n->is_array() || n->as_array()->size() != static_cast<std::size_t>(dof)) {
-      diag_.error(pos_of(*n), fmt::format("{} must be an array of {} rows (N x N, N = {})", where,
-                                          dof, dof));
+      diag_.error(pos_of(*n),
+                  fmt::format("{} must be an array of {} rows (N x N, N = {})", where, dof, dof));
       return std::nullopt;
     }
     std::vector<std::vector<LocatedExpr>> rows;
@@ -266,8 +288,8 @@ class Loader {
     for (std::size_t i = 0; i < a.size(); ++i) {
       const toml::node& row = a[i];
       if (!row.is_array() || row.as_array()->size() != static_cast<std::size_t>(dof)) {
-        diag_.error(pos_of(row), fmt::format("{}[{}] must be an array of {} expressions", where,
-                                             i, dof));
+        diag_.error(pos_of(row),
+                    fmt::format("{}[{}] must be an array of {} expressions", where, i, dof));
         ok = false;
         continue;
       }
@@ -292,8 +314,8 @@ class Loader {
     auto name = string_at(root, "name", "name", true);
     if (!name) return;
     const SourcePos p = pos_of(*root.get("name"));
-    bool lower = !name->empty() && (std::islower(static_cast<unsigned char>((*name)[0])) ||
-                                    (*name)[0] == '_');
+    bool lower = !name->empty() &&
+                 (std::islower(static_cast<unsigned char>((*name)[0])) || (*name)[0] == '_');
     for (char c : *name) {
       lower = lower && (std::islower(static_cast<unsigned char>(c)) ||
                         std::isdigit(static_cast<unsigned char>(c)) || c == '_');
@@ -321,10 +343,10 @@ class Loader {
       auto text = expression_text(*node, where);
       std::optional<ex> definition;
       if (text) {
-        definition = parse_expression(*text, earlier,
-                                      {where, static_cast<unsigned>(NameKind::kParameter),
-                                       "numbers and earlier parameters"},
-                                      diag_);
+        definition = parse_expression(
+            *text, earlier,
+            {where, static_cast<unsigned>(NameKind::kParameter), "numbers and earlier parameters"},
+            diag_);
       }
       if (definition) {
         param.definition = *definition;
@@ -360,6 +382,13 @@ class Loader {
       diag_.error(pos_of(*t->get("q")), "[coordinates].q must name at least one coordinate");
       return;
     }
+    if (q->size() > kMaxDimension) {
+      diag_.error(pos_of(*t->get("q")), fmt::format("[coordinates].q has {} coordinates; pfgen "
+                                                    "supports at most {}",
+                                                    q->size(), kMaxDimension));
+      incomplete_ = true;
+      return;
+    }
     for (const auto& n : *q) {
       declared_.push_back(n);
       m_.q.emplace_back(n.name);
@@ -392,6 +421,13 @@ class Loader {
     if (!u) return;
     if (u->empty()) {
       diag_.error(pos_of(*inputs_->get("u")), "[inputs].u must name at least one input");
+      return;
+    }
+    if (u->size() > kMaxDimension) {
+      diag_.error(pos_of(*inputs_->get("u")), fmt::format("[inputs].u has {} inputs; pfgen "
+                                                          "supports at most {}",
+                                                          u->size(), kMaxDimension));
+      incomplete_ = true;
       return;
     }
     for (const auto& n : *u) {
@@ -471,7 +507,8 @@ class Loader {
     if (auto mass = expression_matrix(*eqs, "mass", "[equations].mass", pc, pc_text, true)) {
       m_.mass = *mass;
     }
-    if (auto c = expression_matrix(*eqs, "coriolis", "[equations].coriolis", pcv, pcv_text, false)) {
+    if (auto c =
+            expression_matrix(*eqs, "coriolis", "[equations].coriolis", pcv, pcv_text, false)) {
       m_.coriolis = *c;
     }
     const std::string n_text = "one per coordinate";
@@ -480,12 +517,12 @@ class Loader {
       for (long i = 0; i < dof; ++i) z.push_back({ex(0), pos_of(*eqs), where});
       return z;
     };
-    m_.gravity = expression_list(*eqs, "gravity", "[equations].gravity", pc, pc_text, false, dof,
-                                 n_text)
-                     .value_or(zeros("[equations].gravity"));
-    m_.damping = expression_list(*eqs, "damping", "[equations].damping", pcv, pcv_text, false,
-                                 dof, n_text)
-                     .value_or(zeros("[equations].damping"));
+    m_.gravity =
+        expression_list(*eqs, "gravity", "[equations].gravity", pc, pc_text, false, dof, n_text)
+            .value_or(zeros("[equations].gravity"));
+    m_.damping =
+        expression_list(*eqs, "damping", "[equations].damping", pcv, pcv_text, false, dof, n_text)
+            .value_or(zeros("[equations].damping"));
   }
 
   void load_forces(const toml::table&) {
@@ -502,7 +539,8 @@ class Loader {
         return;
       }
       for (std::size_t i = 0; i < m_.u.size(); ++i) {
-        m_.forces.push_back({m_.u[i], pos_of(*inputs_->get("u")), fmt::format("[inputs].u[{}]", i)});
+        m_.forces.push_back(
+            {m_.u[i], pos_of(*inputs_->get("u")), fmt::format("[inputs].u[{}]", i)});
       }
       return;
     }
@@ -520,10 +558,17 @@ class Loader {
     if (raw != nullptr && raw->is_array()) output_count_ = raw->as_array()->size();
     auto y = expression_list(*t, "y", "[output].y", NameKind::kParameter | NameKind::kCoordinate,
                              "coordinates and parameters", true, -1, "");
+    if (output_count_ > kMaxDimension) {
+      diag_.error(pos_of(*raw), fmt::format("[output].y has {} entries; pfgen supports at most {}",
+                                            output_count_, kMaxDimension));
+      output_count_ = 0;
+      return;
+    }
     if (output_count_ < 2 && raw != nullptr && raw->is_array()) {
-      diag_.error(pos_of(*raw),
-                  fmt::format("[output].y has {} entr{}; a path needs an output of dimension p >= 2",
-                              output_count_, output_count_ == 1 ? "y" : "ies"));
+      diag_.error(
+          pos_of(*raw),
+          fmt::format("[output].y has {} entr{}; a path needs an output of dimension p >= 2",
+                      output_count_, output_count_ == 1 ? "y" : "ies"));
       return;
     }
     if (y) m_.output = *y;
@@ -532,7 +577,8 @@ class Loader {
   void load_path(const toml::table& root) {
     const toml::table* t = table_at(root, "path", true);
     if (t == nullptr) return;
-    check_keys(*t, "[path]", {"constraint", "projection", "curve", "parameter", "interval", "closed"});
+    check_keys(*t, "[path]",
+               {"constraint", "projection", "curve", "parameter", "interval", "closed"});
     // p from the array itself, so that a bad output entry does not make y_p unknown.
     const std::size_t p = output_count_;
     if (p < 2) return;  // the output was reported; its names are unknown
@@ -577,7 +623,8 @@ class Loader {
     }
     if (const toml::node* iv = t->get("interval")) {
       if (!iv->is_array() || iv->as_array()->size() != 2) {
-        diag_.error(pos_of(*iv), "[path].interval must be an array of two expressions [begin, end]");
+        diag_.error(pos_of(*iv),
+                    "[path].interval must be an array of two expressions [begin, end]");
       } else {
         m_.interval_begin = expression((*iv->as_array())[0], "[path].interval[0]",
                                        static_cast<unsigned>(NameKind::kParameter), "parameters");

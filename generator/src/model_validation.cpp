@@ -1,11 +1,11 @@
 #include "pfgen/model_validation.hpp"
 
+#include <fmt/format.h>
+
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <cmath>
 #include <random>
-
-#include <fmt/format.h>
 
 #include "pfgen/mechanics.hpp"
 
@@ -111,8 +111,9 @@ void check_kinetic(const Model& model, Diagnostics& diag) {
     if (!kv) continue;
     auto k0v = probe.value(k0);
     if (k0v && !constant_reported && !close(*k0v, 0.0, *kv)) {
-      diag.error(pos, "[lagrangian].kinetic must vanish at zero velocity: it has terms free of "
-                      "the velocities");
+      diag.error(pos,
+                 "[lagrangian].kinetic must vanish at zero velocity: it has terms free of "
+                 "the velocities");
       constant_reported = true;
     }
     for (std::size_t i = 0; i < model.dq.size() && !linear_reported; ++i) {
@@ -138,8 +139,9 @@ void check_kinetic(const Model& model, Diagnostics& diag) {
     }
     if (constant_reported || linear_reported) continue;  // already explained
     if (depends || !close(quadratic, *kv, *kv)) {
-      diag.error(pos, "[lagrangian].kinetic is not a quadratic form in the velocities "
-                      "(K = 1/2 dq' M(q) dq)");
+      diag.error(pos,
+                 "[lagrangian].kinetic is not a quadratic form in the velocities "
+                 "(K = 1/2 dq' M(q) dq)");
       quadratic_reported = true;
     }
   }

@@ -48,7 +48,8 @@ std::uint32_t NumericFunction::emit(Instr instr, const std::vector<std::uint32_t
     std::sort(sorted.begin(), sorted.end(),
               [&](std::uint32_t a, std::uint32_t b) { return keys_[a] < keys_[b]; });
   }
-  std::uint64_t key = mix(static_cast<std::uint64_t>(instr.op) + 1, string_key(std::to_string(instr.value)));
+  std::uint64_t key =
+      mix(static_cast<std::uint64_t>(instr.op) + 1, string_key(std::to_string(instr.value)));
   for (auto a : sorted) key = mix(key, keys_[a]);
   instr.first = static_cast<std::uint32_t>(operands_.size());
   instr.count = static_cast<std::uint32_t>(sorted.size());
@@ -77,7 +78,8 @@ std::uint32_t NumericFunction::lower(const ex& e) {
   } else if (GiNaC::is_a<GiNaC::power>(e)) {
     const ex base = e.op(0), exponent = e.op(1);
     const std::uint32_t b = lower(base);
-    if (GiNaC::is_a<GiNaC::numeric>(exponent) && GiNaC::ex_to<GiNaC::numeric>(exponent).is_integer()) {
+    if (GiNaC::is_a<GiNaC::numeric>(exponent) &&
+        GiNaC::ex_to<GiNaC::numeric>(exponent).is_integer()) {
       slot = emit(Instr{Op::kPowInt, GiNaC::ex_to<GiNaC::numeric>(exponent).to_double()}, {b});
     } else if (exponent.is_equal(GiNaC::numeric(1, 2))) {
       slot = emit(Instr{Op::kSqrt}, {b});
@@ -86,9 +88,9 @@ std::uint32_t NumericFunction::lower(const ex& e) {
     }
   } else if (GiNaC::is_a<GiNaC::function>(e)) {
     static const std::unordered_map<std::string, Op> kFunctions = {
-        {"sin", Op::kSin},   {"cos", Op::kCos},   {"tan", Op::kTan},   {"asin", Op::kAsin},
+        {"sin", Op::kSin},   {"cos", Op::kCos},   {"tan", Op::kTan},     {"asin", Op::kAsin},
         {"acos", Op::kAcos}, {"atan", Op::kAtan}, {"atan2", Op::kAtan2}, {"sinh", Op::kSinh},
-        {"cosh", Op::kCosh}, {"tanh", Op::kTanh}, {"exp", Op::kExp},   {"log", Op::kLog},
+        {"cosh", Op::kCosh}, {"tanh", Op::kTanh}, {"exp", Op::kExp},     {"log", Op::kLog},
         {"abs", Op::kAbs}};
     const std::string name = GiNaC::ex_to<GiNaC::function>(e).get_name();
     auto it = kFunctions.find(name);

@@ -31,7 +31,8 @@ Eigen::VectorXd RandomStates::configuration(const Model& model) {
   const long n = static_cast<long>(model.dof());
   Eigen::VectorXd q(n);
   for (long i = 0; i < n; ++i) {
-    q[i] = model.seed.empty() ? uniform(-1.5, 1.5) : model.seed[static_cast<std::size_t>(i)] + uniform(-0.3, 0.3);
+    q[i] = model.seed.empty() ? uniform(-1.5, 1.5)
+                              : model.seed[static_cast<std::size_t>(i)] + uniform(-0.3, 0.3);
   }
   return q;
 }
@@ -69,8 +70,10 @@ double ScalarFunction::operator()(const Eigen::VectorXd& q, const Eigen::VectorX
       if (!(std::abs(a(i, j) - b(i, j)) <= tol)) {
         std::ostringstream s;
         s.precision(17);
-        s << "entry (" << i << ", " << j << "): " << a(i, j) << " vs " << b(i, j)
-          << " (tolerance " << tol << ")\nfirst:\n" << a << "\nsecond:\n" << b;
+        s << "entry (" << i << ", " << j << "): " << a(i, j) << " vs " << b(i, j) << " (tolerance "
+          << tol << ")\nfirst:\n"
+          << a << "\nsecond:\n"
+          << b;
         return ::testing::AssertionFailure() << s.str();
       }
     }

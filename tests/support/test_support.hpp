@@ -33,7 +33,9 @@ class RandomStates {
  public:
   explicit RandomStates(unsigned seed) : seed_(seed), rng_(seed) {}
   unsigned seed() const { return seed_; }
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
+  double uniform(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng_);
+  }
   Eigen::VectorXd vector(long n, double lo, double hi);
   // q near the model's seed (or in [-1.5, 1.5]) and dq in [-1, 1].
   Eigen::VectorXd configuration(const Model& model);

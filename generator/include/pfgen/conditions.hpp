@@ -29,6 +29,7 @@ struct PathFailure {
   Eigen::VectorXd y, q;
   std::string condition;  // "3.15", "3.26", "path_regularity", "mass_matrix"
   double margin = 0.0;
+  int sample = -1;  // index of the failing sample; -1 for a zero located between samples
 };
 
 struct AlongPathResult {

@@ -41,8 +41,7 @@ class Diagnostics {
 // Thrown when an input cannot be used; carries the formatted diagnostics.
 class InputError : public std::runtime_error {
  public:
-  explicit InputError(const Diagnostics& diagnostics)
-      : std::runtime_error(diagnostics.format()) {}
+  explicit InputError(const Diagnostics& diagnostics) : std::runtime_error(diagnostics.format()) {}
   explicit InputError(const std::string& formatted) : std::runtime_error(formatted) {}
 };
 

@@ -34,7 +34,9 @@ enum class NameKind : unsigned {
 constexpr unsigned operator|(NameKind a, NameKind b) {
   return static_cast<unsigned>(a) | static_cast<unsigned>(b);
 }
-constexpr unsigned operator|(unsigned a, NameKind b) { return a | static_cast<unsigned>(b); }
+constexpr unsigned operator|(unsigned a, NameKind b) {
+  return a | static_cast<unsigned>(b);
+}
 
 // The word a diagnostic uses for a kind of name ("velocity", "input", ...).
 const char* name_kind_word(NameKind kind);

@@ -15,7 +15,8 @@ struct IkResult {
 };
 
 // kinematics(q, y, dh) evaluates the forward kinematics and its Jacobian.
-using KinematicsFn = std::function<void(const Eigen::VectorXd&, Eigen::VectorXd&, Eigen::MatrixXd&)>;
+using KinematicsFn =
+    std::function<void(const Eigen::VectorXd&, Eigen::VectorXd&, Eigen::MatrixXd&)>;
 
 class InverseKinematics {
  public:

@@ -59,7 +59,7 @@ struct Model {
   SymbolList y;  // y1 .. yp, the names the path expressions use
   GiNaC::realsymbol theta;
   std::string theta_name = "theta";
-  std::vector<LocatedExpr> constraint;   // s(y), p - 1 entries
+  std::vector<LocatedExpr> constraint;    // s(y), p - 1 entries
   std::optional<LocatedExpr> projection;  // varpi(y)
   std::vector<LocatedExpr> curve;         // sigma(theta), p entries or empty
   std::optional<LocatedExpr> interval_begin;

@@ -8,6 +8,8 @@
 namespace pfgen {
 
 inline constexpr std::size_t kMaxModelFileSize = std::size_t{16} << 20;  // 16 MiB
+// Largest N, m and p: the Christoffel symbols alone take N^3 derivatives.
+inline constexpr std::size_t kMaxDimension = 64;
 
 // Loads and validates the model at `path`. Throws InputError with every diagnostic of
 // the file (FILE:LINE:COL: error: MESSAGE lines) when the model cannot be used.

@@ -25,14 +25,32 @@ class NumericFunction {
 
  private:
   enum class Op : std::uint8_t {
-    kConst, kInput, kAdd, kMul, kPowInt, kPow, kSqrt, kSin, kCos, kTan, kAsin, kAcos, kAtan,
-    kAtan2, kSinh, kCosh, kTanh, kExp, kLog, kAbs
+    kConst,
+    kInput,
+    kAdd,
+    kMul,
+    kPowInt,
+    kPow,
+    kSqrt,
+    kSin,
+    kCos,
+    kTan,
+    kAsin,
+    kAcos,
+    kAtan,
+    kAtan2,
+    kSinh,
+    kCosh,
+    kTanh,
+    kExp,
+    kLog,
+    kAbs
   };
   struct Instr {
     Op op;
-    double value = 0.0;        // constant, or integer exponent
-    std::uint32_t first = 0;   // first operand index into operands_
-    std::uint32_t count = 0;   // number of operands
+    double value = 0.0;       // constant, or integer exponent
+    std::uint32_t first = 0;  // first operand index into operands_
+    std::uint32_t count = 0;  // number of operands
   };
   std::uint32_t lower(const GiNaC::ex& e);
   std::uint32_t emit(Instr instr, const std::vector<std::uint32_t>& args);
