@@ -34,6 +34,14 @@ endfunction()
 
 add_subdirectory(generator)
 
+# `cmake --build build --target regenerate` rewrites generated/ from models/ (committed;
+# a test fails when it is stale).
+add_custom_target(regenerate
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/regenerate.sh $<TARGET_FILE:pfgen>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  DEPENDS pfgen
+  COMMENT "Regenerating generated/ from models/")
+
 if(PFGEN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -1,5 +1,16 @@
-# The generator: model loading, mechanics, control quantities, conditions, CLI.
+# The generator: model loading, mechanics, control quantities, conditions, emission, CLI.
+set(pfgen_templates_header ${CMAKE_CURRENT_BINARY_DIR}/include/pfgen_templates.hpp)
+add_custom_command(
+  OUTPUT ${pfgen_templates_header}
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${pfgen_templates_header}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/templates.cmake
+  DEPENDS ${PROJECT_SOURCE_DIR}/templates/controller.hpp.in
+          ${PROJECT_SOURCE_DIR}/templates/controller.cpp.in
+          ${CMAKE_CURRENT_SOURCE_DIR}/templates.cmake
+  COMMENT "Embedding templates/")
+
 add_library(pfgen_core STATIC
+  ${pfgen_templates_header}
   src/diagnostics.cpp
   src/expression_parser.cpp
   src/model_loader.cpp
@@ -13,10 +24,13 @@ add_library(pfgen_core STATIC
   src/inverse_kinematics.cpp
   src/conditions.cpp
   src/json_writer.cpp
+  src/ir.cpp
+  src/emit.cpp
   src/cli.cpp
 )
 add_library(pfgen::core ALIAS pfgen_core)
-target_include_directories(pfgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(pfgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                      PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/include)
 target_link_libraries(pfgen_core PUBLIC PkgConfig::GINAC Eigen3::Eigen
                                  PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11 fmt::fmt)
 target_compile_definitions(pfgen_core PRIVATE PFGEN_VERSION="${PROJECT_VERSION}")

@@ -25,3 +25,57 @@ pfgen_add_test(control_test control_test.cpp)
 pfgen_add_test(conditions_test conditions_test.cpp)
 pfgen_add_test(canonical_print_test canonical_print_test.cpp)
 pfgen_add_test(cli_test cli_test.cpp)
+
+# ---- emitted code ------------------------------------------------------------------------
+# The models of models/, whose emitted code is committed in generated/.
+set(PFGEN_MODELS five_bar flexible_five_bar puck_circle puck_one_force_circle
+                 puck_one_force_line puck_rotation_line three_link_arm)
+
+set(pfgen_generated_sources)
+set(pfgen_generated_dirs)
+foreach(model ${PFGEN_MODELS})
+  list(APPEND pfgen_generated_sources ${PROJECT_SOURCE_DIR}/generated/${model}/${model}.cpp)
+  list(APPEND pfgen_generated_dirs ${PROJECT_SOURCE_DIR}/generated/${model})
+endforeach()
+# The emitted code compiles with our strictest warnings as part of the test binaries.
+add_library(pfgen_generated_double STATIC ${pfgen_generated_sources})
+target_include_directories(pfgen_generated_double PUBLIC ${pfgen_generated_dirs})
+target_compile_options(pfgen_generated_double PRIVATE -Wall -Wextra -Wpedantic -Werror)
+
+pfgen_add_test(generated_code_test generated_code_test.cpp)
+target_include_directories(generated_code_test PRIVATE emitted)
+target_link_libraries(generated_code_test PRIVATE pfgen_generated_double)
+
+pfgen_add_test(allocation_test allocation_test.cpp)
+target_include_directories(allocation_test PRIVATE emitted)
+target_link_libraries(allocation_test PRIVATE pfgen_generated_double)
+
+# The float variants are generated at build time (pfgen generate --scalar float).
+set(pfgen_float_sources)
+set(pfgen_float_dirs)
+foreach(model ${PFGEN_MODELS})
+  set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_float/${model})
+  add_custom_command(
+    OUTPUT ${dir}/${model}.cpp ${dir}/${model}.hpp
+    COMMAND $<TARGET_FILE:pfgen> generate models/${model}.toml -o ${dir} --scalar float
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    DEPENDS pfgen ${PROJECT_SOURCE_DIR}/models/${model}.toml
+    COMMENT "pfgen generate ${model} --scalar float")
+  list(APPEND pfgen_float_sources ${dir}/${model}.cpp)
+  list(APPEND pfgen_float_dirs ${dir})
+endforeach()
+add_library(pfgen_generated_float STATIC ${pfgen_float_sources})
+target_include_directories(pfgen_generated_float PUBLIC ${pfgen_float_dirs})
+target_compile_options(pfgen_generated_float PRIVATE -Wall -Wextra -Wpedantic -Werror)
+pfgen_add_test(generated_float_test generated_float_test.cpp)
+target_include_directories(generated_float_test PRIVATE emitted)
+target_link_libraries(generated_float_test PRIVATE pfgen_generated_float)
+
+pfgen_add_test(ir_test ir_test.cpp)
+pfgen_add_test(emission_test emission_test.cpp)
+
+# Every emitted model compiles for the host with -fno-exceptions -fno-rtti and for a
+# Cortex-M4 with the ARM toolchain, and references no allocation or exception symbols.
+add_test(NAME emitted_code_builds_for_host_and_cortex_m4
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/compile_emitted.sh ${CMAKE_CURRENT_BINARY_DIR}/compile_emitted
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -8,6 +8,7 @@
 
 #include "pfgen/conditions.hpp"
 #include "pfgen/control.hpp"
+#include "pfgen/emit.hpp"
 #include "pfgen/evaluation.hpp"
 #include "pfgen/expression_parser.hpp"
 #include "pfgen/json_writer.hpp"
@@ -318,6 +319,17 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
                    "Seconds allowed for the symbolic forms of the conditions (default 10)")
       ->check(CLI::PositiveNumber);
 
+  std::string output_dir, scalar = "double";
+  auto* generate = app.add_subcommand("generate",
+                                      "Emit the controller code NAME.hpp and NAME.cpp "
+                                      "(C++17, allocation-free, dependency-free)");
+  generate->add_option("MODEL", model_path, "Model file (TOML)")->required();
+  generate->add_option("-o,--output", output_dir, "Output folder (replaced only when complete)")
+      ->required();
+  generate
+      ->add_option("--scalar", scalar, "Scalar type of the emitted code: double (default) or float")
+      ->check(CLI::IsMember({"double", "float"}));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -351,6 +363,21 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
             << (e.mass_singular ? " (the mass matrix is singular)" : "") << "; printed as null\n";
         return kExitPropertyFails;
       }
+      return kExitOk;
+    }
+    if (generate->parsed()) {
+      Loaded l = load(model_path);
+      EmitOptions options;
+      options.use_float = scalar == "float";
+      options.generator_version = PFGEN_VERSION;
+      const GeneratedFiles files = emit_controller(l.model, l.mechanics, l.control, options);
+      try {
+        write_generated(files, output_dir, l.model.name);
+      } catch (const std::exception& e) {
+        throw OptionError{fmt::format("cannot write {}: {}", output_dir, e.what())};
+      }
+      err << "pfgen: wrote " << output_dir << "/" << l.model.name << ".hpp and " << l.model.name
+          << ".cpp\n";
       return kExitOk;
     }
     Loaded l = load(model_path);

@@ -1,0 +1,721 @@
+#include "pfgen/emit.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <Eigen/Dense>
+#include <charconv>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "pfgen/evaluation.hpp"
+#include "pfgen/ir.hpp"
+#include "pfgen_templates.hpp"
+
+namespace pfgen {
+
+using GiNaC::ex;
+
+namespace {
+
+// ---- literals and text helpers -------------------------------------------------------
+
+std::string replace_all(std::string text, const std::string& key, const std::string& value) {
+  std::size_t at = 0;
+  while ((at = text.find(key, at)) != std::string::npos) {
+    text.replace(at, key.size(), value);
+    at += value.size();
+  }
+  return text;
+}
+
+// ---- one block of straight-line code ---------------------------------------------------
+
+// Names of a function's inputs: parameters, then q, dq and u.
+struct Inputs {
+  std::vector<std::pair<ex, int>> symbols;
+  std::vector<std::string> names;
+};
+
+Inputs function_inputs(const Model& m) {
+  Inputs in;
+  auto add = [&](const ex& s, const std::string& name) {
+    in.symbols.emplace_back(s, static_cast<int>(in.names.size()));
+    in.names.push_back(name);
+  };
+  for (const auto& p : m.parameters) add(p.symbol, "p." + p.name);
+  for (std::size_t i = 0; i < m.dof(); ++i) add(m.q[i], fmt::format("q[{}]", i));
+  for (std::size_t i = 0; i < m.dof(); ++i) add(m.dq[i], fmt::format("dq[{}]", i));
+  for (std::size_t i = 0; i < m.inputs(); ++i) add(m.u[i], fmt::format("u[{}]", i));
+  return in;
+}
+
+class Block {
+ public:
+  Block(const Inputs& inputs, bool use_float)
+      : inputs_(inputs), use_float_(use_float), lowering_(graph_, inputs.symbols) {}
+
+  int add(const ex& e) {
+    roots_.push_back(lowering_.lower(e));
+    return static_cast<int>(roots_.size() - 1);
+  }
+
+  // Statements computing every root; fills the text of each root's value.
+  std::string code(std::vector<std::string>& root_text, ir::OpCounts& counts) const {
+    const std::vector<int> order = ir::schedule(graph_, roots_);
+    counts = ir::count_ops(graph_, order);
+    std::map<int, std::string> names;
+    std::string out;
+    const char* scalar = use_float_ ? "float" : "double";
+    int next = 0;
+    for (int id : order) {
+      const ir::Node& n = graph_.node(id);
+      if (n.op == ir::Op::kConst || n.op == ir::Op::kInput) continue;
+      const std::string name = fmt::format("t{}", next++);
+      out += fmt::format("  const {} {} = {};\n", scalar, name, expression(n, names));
+      names[id] = name;
+    }
+    root_text.clear();
+    for (int r : roots_) root_text.push_back(operand(r, names));
+    return out;
+  }
+
+ private:
+  std::string operand(int id, const std::map<int, std::string>& names) const {
+    const ir::Node& n = graph_.node(id);
+    if (n.op == ir::Op::kConst) {
+      const std::string lit = format_literal(n.value, use_float_);
+      return n.value < 0 ? "(" + lit + ")" : lit;
+    }
+    if (n.op == ir::Op::kInput) return inputs_.names[static_cast<std::size_t>(n.input)];
+    return names.at(id);
+  }
+
+  std::string expression(const ir::Node& n, const std::map<int, std::string>& names) const {
+    auto arg = [&](std::size_t i) { return operand(n.args[i], names); };
+    switch (n.op) {
+      case ir::Op::kAdd: {
+        std::string s;
+        for (std::size_t i = 0; i < n.args.size(); ++i) {
+          const double c = n.coeffs[i];
+          const bool negative = c < 0;
+          std::string term = std::abs(c) == 1.0
+                                 ? arg(i)
+                                 : format_literal(std::abs(c), use_float_) + " * " + arg(i);
+          if (i == 0) {
+            s = (negative ? "-" : "") + term;
+          } else {
+            s += (negative ? " - " : " + ") + term;
+          }
+        }
+        if (n.value != 0.0) {
+          s += (n.value < 0 ? " - " : " + ") + format_literal(std::abs(n.value), use_float_);
+        }
+        return s;
+      }
+      case ir::Op::kMul: {
+        std::vector<std::string> num, den;
+        for (std::size_t i = 0; i < n.args.size(); ++i)
+          (n.coeffs[i] > 0 ? num : den).push_back(arg(i));
+        std::string s = n.value < 0 ? "-" : "";
+        const double c = std::abs(n.value);
+        if (c != 1.0 || num.empty()) num.insert(num.begin(), format_literal(c, use_float_));
+        for (std::size_t i = 0; i < num.size(); ++i) s += (i ? " * " : "") + num[i];
+        if (!den.empty()) {
+          std::string d;
+          for (std::size_t i = 0; i < den.size(); ++i) d += (i ? " * " : "") + den[i];
+          s += den.size() > 1 ? " / (" + d + ")" : " / " + d;
+        }
+        return s;
+      }
+      case ir::Op::kPowInt: {
+        const int e = static_cast<int>(n.value);
+        if (e == 2) return arg(0) + " * " + arg(0);
+        if (e == 3) return arg(0) + " * " + arg(0) + " * " + arg(0);
+        return e % 2 ? arg(1) + " * " + arg(1) + " * " + arg(0) : arg(1) + " * " + arg(1);
+      }
+      case ir::Op::kAtan2:
+      case ir::Op::kPow:
+        return fmt::format("std::{}({}, {})", ir::function_name(n.op), arg(0), arg(1));
+      default:
+        return fmt::format("std::{}({})", ir::function_name(n.op), arg(0));
+    }
+  }
+
+  const Inputs& inputs_;
+  bool use_float_;
+  ir::Graph graph_;
+  ir::Lowering lowering_;
+  std::vector<int> roots_;
+};
+
+// ---- the emitter ---------------------------------------------------------------------
+
+struct Function {
+  std::string declaration;  // for the header, with its comment
+  std::string definition;
+  std::string name;
+  ir::OpCounts counts;
+};
+
+std::string counts_text(const ir::OpCounts& c) {
+  return fmt::format("{} ops ({} add, {} mul, {} div, {} call)", c.total(), c.adds, c.muls, c.divs,
+                     c.calls);
+}
+
+class Emitter {
+ public:
+  Emitter(const Model& m, const Mechanics& mech, const ControlQuantities& c, const EmitOptions& o)
+      : m_(m),
+        mech_(mech),
+        c_(c),
+        o_(o),
+        inputs_(function_inputs(m)),
+        n_(static_cast<unsigned>(m.dof())),
+        nu_(static_cast<unsigned>(m.inputs())),
+        p_(static_cast<unsigned>(m.outputs())),
+        diagonal_(is_diagonal(mech.mass)) {
+    decoupling_rows_ = p_ - 1 + (m.has_projection() ? 1 : 0);
+    feedback_rows_ = m.has_projection() && nu_ >= p_ ? p_ : p_ - 1;
+  }
+
+  GeneratedFiles run() {
+    const std::string q_args = "const Params& p, const Scalar* q";
+    add_matrix_function("mass_matrix", "M(q), the mass matrix (kDof x kDof)",
+                        q_args + ", Scalar* M", mech_.mass);
+    add_matrix_function("coriolis_matrix", "C(q, dq), Coriolis matrix (kDof x kDof)",
+                        q_args + ", const Scalar* dq, Scalar* C", mech_.coriolis);
+    add_matrix_function("gravity_vector", "G(q) = dV/dq (kDof)", q_args + ", Scalar* G",
+                        mech_.gravity);
+    add_matrix_function("dissipation_vector", "dR/d dq (kDof)",
+                        q_args + ", const Scalar* dq, Scalar* d", mech_.dissipation);
+    add_matrix_function("input_matrix", "B(q) = d forces / du (kDof x kInputs)",
+                        q_args + ", Scalar* B", mech_.input);
+    add_matrix_function("output", "y = h(q) (kOutputs)", q_args + ", Scalar* y", c_.output);
+    add_matrix_function("output_jacobian", "dh/dq (kOutputs x kDof)", q_args + ", Scalar* J",
+                        c_.output_jacobian);
+    add_dynamics();
+    add_coordinates();
+    add_decoupling();
+    add_drift();
+    add_feedback(
+        "feedback", feedback_rows_,
+        feedback_rows_ == p_
+            ? "u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed "
+              "loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) "
+              "moves along ker D"
+            : "u = alpha(x) + beta(x) v, the feedback (3.5) for lambda: the closed loop has "
+              "d2/dt2 lambda_i = v_i; v[kFeedbackRows..m) moves along ker D");
+    add_feedback("transversal_feedback", p_ - 1,
+                 "the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the "
+                 "tangential transformation is unavailable): d2/dt2 lambda_i = v_i, "
+                 "v[p-1..m) along the kernel of the lambda rows");
+    return files();
+  }
+
+ private:
+  using Matrix = GiNaC::matrix;
+
+  std::string scalar() const { return o_.use_float ? "float" : "double"; }
+  std::string lit(double v) const { return format_literal(v, o_.use_float); }
+  std::string sig(const std::string& s) const { return replace_all(s, "Scalar", scalar()); }
+
+  void add_function(const std::string& name, const std::string& ret, const std::string& args,
+                    const std::string& doc, const std::string& body, const ir::OpCounts& counts) {
+    Function f;
+    f.name = name;
+    f.counts = counts;
+    f.declaration = fmt::format("// {}.\n// Expressions after CSE: {}.\n{} {}({});\n", doc,
+                                counts_text(counts), ret, name, sig(args));
+    f.definition = fmt::format("{} {}({}) {{\n{}}}\n", ret, name, sig(args), body);
+    functions_.push_back(std::move(f));
+  }
+
+  void add_matrix_function(const std::string& name, const std::string& doc, const std::string& args,
+                           const Matrix& m) {
+    Block block(inputs_, o_.use_float);
+    for (unsigned i = 0; i < m.rows(); ++i) {
+      for (unsigned j = 0; j < m.cols(); ++j) block.add(m(i, j));
+    }
+    std::vector<std::string> roots;
+    ir::OpCounts counts;
+    std::string body = block.code(roots, counts);
+    const std::string out = args.substr(args.rfind('*') + 2);
+    for (std::size_t k = 0; k < roots.size(); ++k)
+      body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
+    body = std::string("  (void)p;\n  (void)q;\n") +
+           (args.find("dq") != std::string::npos ? "  (void)dq;\n" : "") + body;
+    add_function(name, "void", args, doc, body, counts);
+  }
+
+  // The symbolic pieces a function of the state needs, computed in one block.
+  struct Pieces {
+    bool mass = false, input = false, rhs_with_u = false, rhs_free = false, grads = false,
+         velocity = false;
+    unsigned rows = 0;  // number of virtual outputs used (lambda_1.., then pi)
+  };
+
+  std::vector<const VirtualOutput*> outputs(unsigned rows) const {
+    std::vector<const VirtualOutput*> v;
+    for (const auto& l : c_.lambda) v.push_back(&l);
+    if (c_.pi) v.push_back(&*c_.pi);
+    v.resize(rows);
+    return v;
+  }
+
+  // Declares arrays M, B, r (B u - C dq - d - G) or f0 (-C dq - d - G), grad, vel.
+  std::string pieces_code(const Pieces& pc, ir::OpCounts& counts) {
+    Block block(inputs_, o_.use_float);
+    std::vector<std::pair<std::string, int>> assignments;
+    auto put = [&](const std::string& target, const ex& e) {
+      assignments.emplace_back(target, block.add(e));
+    };
+    std::string decl;
+    if (pc.mass) {
+      decl += fmt::format("  {} M[kDof * kDof];\n", scalar());
+      for (unsigned i = 0; i < n_; ++i) {
+        for (unsigned j = 0; j <= i; ++j) {
+          if (i == j || !mech_.mass(i, j).is_zero())
+            put(fmt::format("M[{}]", i * n_ + j), mech_.mass(i, j));
+        }
+      }
+    }
+    if (pc.input) {
+      decl += fmt::format("  {} B[kDof * kInputs];\n", scalar());
+      for (unsigned i = 0; i < n_; ++i) {
+        for (unsigned j = 0; j < nu_; ++j)
+          put(fmt::format("B[{}]", i * nu_ + j), mech_.input(i, j));
+      }
+    }
+    if (pc.rhs_with_u || pc.rhs_free) {
+      decl += fmt::format("  {} r[kDof];\n", scalar());
+      for (unsigned i = 0; i < n_; ++i) {
+        ex r = -mech_.dissipation(i, 0) - mech_.gravity(i, 0);
+        for (unsigned j = 0; j < n_; ++j) r -= mech_.coriolis(i, j) * m_.dq[j];
+        if (pc.rhs_with_u) {
+          for (unsigned j = 0; j < nu_; ++j) r += mech_.input(i, j) * m_.u[j];
+        }
+        put(fmt::format("r[{}]", i), r);
+      }
+    }
+    const auto outs = outputs(pc.rows);
+    if (pc.grads) {
+      decl += fmt::format("  {} grad[{}];\n", scalar(), pc.rows * n_);
+      for (unsigned k = 0; k < pc.rows; ++k) {
+        for (unsigned i = 0; i < n_; ++i)
+          put(fmt::format("grad[{}]", k * n_ + i), outs[k]->gradient(i, 0));
+      }
+    }
+    if (pc.velocity) {
+      decl += fmt::format("  {} vel[{}];\n", scalar(), pc.rows);
+      for (unsigned k = 0; k < pc.rows; ++k) put(fmt::format("vel[{}]", k), outs[k]->velocity_term);
+    }
+    std::vector<std::string> roots;
+    std::string code = block.code(roots, counts);
+    for (const auto& [target, index] : assignments) {
+      code += fmt::format("  {} = {};\n", target, roots[static_cast<std::size_t>(index)]);
+    }
+    return decl + code;
+  }
+
+  std::string state_prelude(bool with_u, int out_count, const std::string& out) const {
+    std::string s = fmt::format("  if (!all_finite(x, kStates){}) {{\n",
+                                with_u ? " || !all_finite(u, kInputs)" : "");
+    s += fmt::format("    set_zero({}, {});\n    return Status::non_finite_input;\n  }}\n", out,
+                     out_count);
+    s += "  const Scalar* q = x;\n  const Scalar* dq = x + kDof;\n  (void)p;\n  (void)q;\n  "
+         "(void)dq;\n";
+    return replace_all(s, "Scalar", scalar());
+  }
+
+  static std::string finish(const std::string& out, int count) {
+    return fmt::format(
+        "  if (!all_finite({0}, {1})) {{\n    set_zero({0}, {1});\n    return "
+        "Status::non_finite_result;\n  }}\n  return Status::ok;\n",
+        out, count);
+  }
+
+  std::string solve_call(const std::string& rhs, const std::string& cols, const std::string& out,
+                         int out_count) const {
+    return fmt::format(
+        "  if (!mass_solve(M, {}, {})) {{\n    set_zero({}, {});\n    return "
+        "Status::singular_mass_matrix;\n  }}\n",
+        rhs, cols, out, out_count);
+  }
+
+  void add_dynamics() {
+    Pieces pc;
+    pc.mass = true;
+    pc.rhs_with_u = true;
+    ir::OpCounts counts;
+    std::string body = state_prelude(true, static_cast<int>(2 * n_), "xdot");
+    body += pieces_code(pc, counts);
+    body += solve_call("r", "1", "xdot", static_cast<int>(2 * n_));
+    body +=
+        "  for (int i = 0; i < kDof; ++i) {\n    xdot[i] = dq[i];\n    xdot[kDof + i] = r[i];\n  "
+        "}\n";
+    body += finish("xdot", static_cast<int>(2 * n_));
+    add_function("dynamics", "Status",
+                 "const Params& p, const Scalar* x, const Scalar* u, Scalar* xdot",
+                 "xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with "
+                 "M numerically",
+                 body, counts);
+  }
+
+  void add_coordinates() {
+    auto coordinates = [&](const std::string& name, const std::string& doc,
+                           const std::vector<const VirtualOutput*>& outs, const std::string& out) {
+      Block block(inputs_, o_.use_float);
+      for (const auto* v : outs) {
+        block.add(v->value);
+        block.add(v->lie_f);
+      }
+      std::vector<std::string> roots;
+      ir::OpCounts counts;
+      std::string body = replace_all(
+          "  const Scalar* q = x;\n  const Scalar* dq = x + kDof;\n  (void)p;\n  (void)q;\n  "
+          "(void)dq;\n",
+          "Scalar", scalar());
+      if (outs.empty()) body += fmt::format("  (void){};\n", out);
+      body += block.code(roots, counts);
+      for (std::size_t k = 0; k < roots.size(); ++k)
+        body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
+      add_function(name, "void", "const Params& p, const Scalar* x, Scalar* " + out, doc, body,
+                   counts);
+    };
+    std::vector<const VirtualOutput*> lambdas;
+    for (const auto& l : c_.lambda) lambdas.push_back(&l);
+    coordinates("transversal_coordinates",
+                "xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), "
+                "lambda = s(h(q))",
+                lambdas, "xi");
+    // Always emitted so that code can be written for any model; without a projection
+    // kTangential is 0 and nothing is written.
+    std::vector<const VirtualOutput*> pis;
+    if (c_.pi) pis.push_back(&*c_.pi);
+    coordinates("tangential_coordinates",
+                c_.pi ? "eta = (pi, Lf pi) (kTangential), pi = varpi(h(q))"
+                      : "eta: the model has no projection (kTangential = 0), nothing is written",
+                pis, "eta");
+  }
+
+  // D[k][j] = grad_k . (M^-1 B)[:, j] (3.4)/(3.24); b[k] = vel_k + grad_k . M^-1 r.
+  std::string decoupling_rows_code(unsigned rows, bool want_d, bool want_b, const std::string& d,
+                                   const std::string& b) const {
+    std::string s;
+    if (want_d) {
+      s += fmt::format(
+          "  for (int k = 0; k < {}; ++k) {{\n    for (int j = 0; j < kInputs; ++j) {{\n"
+          "      Scalar sum = Scalar(0);\n      for (int i = 0; i < kDof; ++i) sum += "
+          "grad[k * kDof + i] * B[i * kInputs + j];\n      {}[k * kInputs + j] = sum;\n"
+          "    }}\n  }}\n",
+          rows, d);
+    }
+    if (want_b) {
+      s += fmt::format(
+          "  for (int k = 0; k < {}; ++k) {{\n    Scalar sum = vel[k];\n    for (int i = 0; "
+          "i < kDof; ++i) sum += grad[k * kDof + i] * r[i];\n    {}[k] = sum;\n  }}\n",
+          rows, b);
+    }
+    return replace_all(s, "Scalar", scalar());
+  }
+
+  void add_decoupling() {
+    Pieces pc;
+    pc.mass = pc.input = pc.grads = true;
+    pc.rows = decoupling_rows_;
+    ir::OpCounts counts;
+    const int count = static_cast<int>(decoupling_rows_ * nu_);
+    std::string body = state_prelude(false, count, "D");
+    body += pieces_code(pc, counts);
+    body += solve_call("B", "kInputs", "D", count);
+    body += decoupling_rows_code(decoupling_rows_, true, false, "D", "");
+    body += finish("D", count);
+    add_function(
+        "decoupling_matrix", "Status", "const Params& p, const Scalar* x, Scalar* D",
+        "Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi",
+        body, counts);
+  }
+
+  void add_drift() {
+    Pieces pc;
+    pc.mass = pc.rhs_free = pc.grads = pc.velocity = true;
+    pc.rows = decoupling_rows_;
+    ir::OpCounts counts;
+    const int count = static_cast<int>(decoupling_rows_);
+    std::string body = state_prelude(false, count, "b");
+    body += pieces_code(pc, counts);
+    body += solve_call("r", "1", "b", count);
+    body += decoupling_rows_code(decoupling_rows_, false, true, "", "b");
+    body += finish("b", count);
+    add_function("drift_terms", "Status", "const Params& p, const Scalar* x, Scalar* b",
+                 "Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi", body, counts);
+  }
+
+  // Columns of the projector onto ker D that span it near the reference configuration.
+  std::vector<int> kernel_columns(unsigned rows) const {
+    const unsigned free = nu_ > rows ? nu_ - rows : 0;
+    std::vector<int> cols;
+    if (free == 0) return cols;
+    Evaluator ev(m_, mech_, c_);
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(n_);
+    for (unsigned i = 0; i < m_.seed.size(); ++i) q[i] = m_.seed[i];
+    const Evaluation e = ev.evaluate(q, Eigen::VectorXd::Zero(n_));
+    Eigen::MatrixXd d(rows, nu_);
+    for (unsigned k = 0; k < rows; ++k)
+      d.row(k) = k < p_ - 1 ? Eigen::RowVectorXd(e.LgLf_lambda.row(k)) : e.LgLf_pi;
+    Eigen::MatrixXd projector = Eigen::MatrixXd::Identity(nu_, nu_);
+    if (d.allFinite()) projector -= d.transpose() * (d * d.transpose()).ldlt().solve(d);
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(projector);
+    for (unsigned c = 0; c < free; ++c) cols.push_back(qr.colsPermutation().indices()[c]);
+    std::sort(cols.begin(), cols.end());
+    return cols;
+  }
+
+  void add_feedback(const std::string& name, unsigned rows, const std::string& doc) {
+    Pieces pc;
+    pc.mass = pc.input = pc.rhs_free = pc.grads = pc.velocity = true;
+    pc.rows = rows;
+    ir::OpCounts counts;
+    std::string body = fmt::format(
+        "  if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {{\n    set_zero(u, kInputs);\n "
+        "   return Status::non_finite_input;\n  }}\n");
+    body += replace_all(
+        "  const Scalar* q = x;\n  const Scalar* dq = x + kDof;\n  (void)p;\n  (void)q;\n  "
+        "(void)dq;\n",
+        "Scalar", scalar());
+    body += pieces_code(pc, counts);
+    // One factorization of M for g_v = M^-1 B and f_v = M^-1 r: solve [B | r] together.
+    body += fmt::format("  {} br[kDof * (kInputs + 1)];\n", scalar());
+    body +=
+        "  for (int i = 0; i < kDof; ++i) {\n    for (int j = 0; j < kInputs; ++j) br[i * (kInputs "
+        "+ 1) + j] = B[i * kInputs + j];\n    br[i * (kInputs + 1) + kInputs] = r[i];\n  }\n";
+    body += solve_call("br", "kInputs + 1", "u", static_cast<int>(nu_));
+    body +=
+        "  for (int i = 0; i < kDof; ++i) {\n    for (int j = 0; j < kInputs; ++j) B[i * kInputs + "
+        "j] = br[i * (kInputs + 1) + j];\n    r[i] = br[i * (kInputs + 1) + kInputs];\n  }\n";
+    body += fmt::format("  {0} D[{1} * kInputs];\n  {0} b[{1}];\n", scalar(), rows);
+    body += decoupling_rows_code(rows, true, true, "D", "b");
+    const std::vector<int> cols = kernel_columns(rows);
+    std::string list;
+    for (std::size_t i = 0; i < cols.size(); ++i) list += (i ? ", " : "") + std::to_string(cols[i]);
+    if (cols.empty()) {
+      body += fmt::format("  const Status status = linearizing_input<{}>(D, b, v, u, nullptr);\n",
+                          rows);
+    } else {
+      body += fmt::format("  static constexpr int kKernelColumns[] = {{{}}};\n", list);
+      body += fmt::format(
+          "  const Status status = linearizing_input<{}>(D, b, v, u, kKernelColumns);\n", rows);
+    }
+    body += "  if (status != Status::ok) {\n    set_zero(u, kInputs);\n    return status;\n  }\n";
+    body += finish("u", static_cast<int>(nu_));
+    add_function(name, "Status", "const Params& p, const Scalar* x, const Scalar* v, Scalar* u",
+                 doc + (cols.empty() ? "" : fmt::format(" (kernel: projector columns {})", list)),
+                 body, counts);
+  }
+
+  // Unrolled LDL' of M with its sparsity: entries that are structurally zero (and stay
+  // zero in the factor) are never touched. X (kDof x cols, row-major) is overwritten
+  // with M^-1 X.
+  std::string mass_solve() const {
+    const std::string s = scalar();
+    std::string out = fmt::format(
+        "// Solves M X = X in place (X: kDof x cols, row-major) with an unrolled LDL' "
+        "of M; false when M is not numerically positive definite.\n"
+        "bool mass_solve(const {0}* M, {0}* X, int cols) {{\n",
+        s);
+    if (diagonal_) {
+      for (unsigned i = 0; i < n_; ++i) {
+        out += fmt::format("  const {} d{} = M[{}];\n", s, i, i * n_ + i);
+        out += fmt::format("  if (!(d{} > {}) || !std::isfinite(d{})) return false;\n", i, lit(0.0),
+                           i);
+      }
+      out += "  for (int c = 0; c < cols; ++c) {\n";
+      for (unsigned i = 0; i < n_; ++i) out += fmt::format("    X[{} * cols + c] /= d{};\n", i, i);
+      out += "  }\n  return true;\n}\n";
+      return out;
+    }
+    // Structure of L: nonzero where M is, plus fill-in.
+    std::vector<std::vector<bool>> nz(n_, std::vector<bool>(n_, false));
+    for (unsigned i = 0; i < n_; ++i) {
+      for (unsigned j = 0; j < i; ++j) nz[i][j] = !mech_.mass(i, j).is_zero();
+    }
+    for (unsigned j = 0; j < n_; ++j) {
+      for (unsigned i = j + 1; i < n_; ++i) {
+        for (unsigned k = 0; k < j; ++k) nz[i][j] = nz[i][j] || (nz[i][k] && nz[j][k]);
+      }
+    }
+    for (unsigned j = 0; j < n_; ++j) {
+      std::string d = fmt::format("M[{}]", j * n_ + j);
+      for (unsigned k = 0; k < j; ++k) {
+        if (nz[j][k]) d += fmt::format(" - l{0}_{1} * l{0}_{1} * d{1}", j, k);
+      }
+      out += fmt::format("  const {} d{} = {};\n", s, j, d);
+      out += fmt::format(
+          "  if (!(d{0} > kPivotTolerance * std::abs(M[{1}])) || !std::isfinite(d{0})) return "
+          "false;\n",
+          j, j * n_ + j);
+      for (unsigned i = j + 1; i < n_; ++i) {
+        if (!nz[i][j]) continue;
+        std::string e = mech_.mass(i, j).is_zero() ? lit(0.0) : fmt::format("M[{}]", i * n_ + j);
+        for (unsigned k = 0; k < j; ++k) {
+          if (nz[i][k] && nz[j][k]) e += fmt::format(" - l{0}_{2} * l{1}_{2} * d{2}", i, j, k);
+        }
+        out += fmt::format("  const {} l{}_{} = ({}) / d{};\n", s, i, j, e, j);
+      }
+    }
+    out += "  for (int c = 0; c < cols; ++c) {\n";
+    for (unsigned i = 0; i < n_; ++i) {
+      std::string z = fmt::format("X[{} * cols + c]", i);
+      for (unsigned k = 0; k < i; ++k) {
+        if (nz[i][k]) z += fmt::format(" - l{}_{} * z{}", i, k, k);
+      }
+      out += fmt::format("    const {} z{} = {};\n", s, i, z);
+    }
+    for (unsigned ii = n_; ii-- > 0;) {
+      std::string x = fmt::format("z{} / d{}", ii, ii);
+      for (unsigned k = ii + 1; k < n_; ++k) {
+        if (nz[k][ii]) x += fmt::format(" - l{}_{} * w{}", k, ii, k);
+      }
+      out += fmt::format("    const {} w{} = {};\n", s, ii, x);
+    }
+    for (unsigned i = 0; i < n_; ++i) out += fmt::format("    X[{} * cols + c] = w{};\n", i, i);
+    out += "  }\n  return true;\n}\n";
+    return out;
+  }
+
+  std::string banner() const {
+    std::string b = fmt::format(
+        "// Generated by pfgen {} from {} (content hash fnv1a64:{}) -- DO NOT EDIT.\n"
+        "// Model: {}{}\n"
+        "// Scalar type: {}. Regenerate with: pfgen generate {} -o DIR{}\n"
+        "// SPDX-License-Identifier: MIT (code emitted by pfgen may be used without restriction)\n"
+        "// Operation counts of each function's expressions after common-subexpression\n"
+        "// elimination (the numeric solves with M and D D' come on top):\n",
+        o_.generator_version, m_.file, m_.content_hash, m_.name,
+        m_.description.empty() ? "" : " -- " + m_.description, scalar(), m_.file,
+        o_.use_float ? " --scalar float" : "");
+    for (const auto& f : functions_)
+      b += fmt::format("//   {:<24} {}\n", f.name, counts_text(f.counts));
+    return b;
+  }
+
+  GeneratedFiles files() const {
+    std::string fields, from_array, to_array, names, declarations, definitions;
+    for (std::size_t i = 0; i < m_.parameters.size(); ++i) {
+      const auto& prm = m_.parameters[i];
+      fields += fmt::format("  {} {} = {};\n", scalar(), prm.name, lit(prm.value));
+      from_array += fmt::format("  p.{} = values[{}];\n", prm.name, i);
+      to_array += fmt::format("  values[{}] = p.{};\n", i, prm.name);
+      names += fmt::format("{}\"{}\"", i ? ", " : "", prm.name);
+    }
+    if (m_.parameters.empty()) {
+      from_array = "  (void)values;\n";
+      to_array = "  (void)p;\n  (void)values;\n";
+      names = "nullptr";
+    }
+    for (const auto& f : functions_) {
+      declarations += f.declaration + "\n";
+      definitions += f.definition + "\n";
+    }
+    auto fill = [&](std::string t) {
+      t = replace_all(t, "@BANNER@", banner());
+      t = replace_all(t, "@NAMESPACE@", m_.name);
+      t = replace_all(t, "@NAME@", m_.name);
+      t = replace_all(t, "@SCALAR@", scalar());
+      t = replace_all(t, "@DOF@", std::to_string(n_));
+      t = replace_all(t, "@INPUTS@", std::to_string(nu_));
+      t = replace_all(t, "@OUTPUTS@", std::to_string(p_));
+      t = replace_all(t, "@STATES@", std::to_string(2 * n_));
+      t = replace_all(t, "@TRANSVERSAL@", std::to_string(2 * (p_ - 1)));
+      t = replace_all(t, "@TANGENTIAL@", m_.has_projection() ? "2" : "0");
+      t = replace_all(t, "@DECOUPLING_ROWS@", std::to_string(decoupling_rows_));
+      t = replace_all(t, "@FEEDBACK_ROWS@", std::to_string(feedback_rows_));
+      t = replace_all(t, "@PARAMETER_COUNT@", std::to_string(m_.parameters.size()));
+      t = replace_all(t, "@PARAMETER_ARRAY@",
+                      std::to_string(std::max<std::size_t>(1, m_.parameters.size())));
+      t = replace_all(t, "@PARAMS_FIELDS@", fields);
+      t = replace_all(t, "@PARAMS_FROM_ARRAY@", from_array);
+      t = replace_all(t, "@PARAMS_TO_ARRAY@", to_array);
+      t = replace_all(t, "@PARAMETER_NAMES@", names);
+      t = replace_all(t, "@DECLARATIONS@", declarations);
+      t = replace_all(t, "@DEFINITIONS@", definitions);
+      t = replace_all(t, "@MASS_SOLVE@", mass_solve());
+      t = replace_all(t, "@PIVOT_TOLERANCE@", lit(o_.use_float ? 1e-6 : 1e-12));
+      t = replace_all(t, "@RANK_TOLERANCE@", lit(o_.use_float ? 1e-8 : 1e-20));
+      return t;
+    };
+    return GeneratedFiles{fill(templates::kHeader), fill(templates::kSource)};
+  }
+
+  const Model& m_;
+  const Mechanics& mech_;
+  const ControlQuantities& c_;
+  const EmitOptions& o_;
+  Inputs inputs_;
+  unsigned n_, nu_, p_;
+  bool diagonal_;
+  unsigned decoupling_rows_ = 0, feedback_rows_ = 0;
+  std::vector<Function> functions_;
+};
+
+}  // namespace
+
+std::string format_literal(double value, bool use_float) {
+  char buffer[64];
+  std::to_chars_result r =
+      use_float ? std::to_chars(buffer, buffer + sizeof buffer, static_cast<float>(value))
+                : std::to_chars(buffer, buffer + sizeof buffer, value);
+  std::string s(buffer, r.ptr);
+  if (s == "inf" || s == "-inf" || s == "nan") throw InternalError("non-finite literal");
+  if (s.find_first_of(".e") == std::string::npos) {
+    s += ".0";
+  } else if (s.find('.') == std::string::npos) {
+    s.insert(s.find('e'), ".0");
+  }
+  return use_float ? s + "f" : s;
+}
+
+GeneratedFiles emit_controller(const Model& model, const Mechanics& mechanics,
+                               const ControlQuantities& control, const EmitOptions& options) {
+  return Emitter(model, mechanics, control, options).run();
+}
+
+void write_generated(const GeneratedFiles& files, const std::string& dir, const std::string& name) {
+  namespace fs = std::filesystem;
+  const fs::path target = fs::absolute(dir).lexically_normal();
+  const fs::path parent = target.parent_path();
+  fs::create_directories(parent);
+  std::string pattern = (parent / ("." + target.filename().string() + ".pfgen-XXXXXX")).string();
+  if (mkdtemp(pattern.data()) == nullptr)
+    throw std::runtime_error("cannot create a folder next to " + dir);
+  const fs::path temp(pattern);
+  try {
+    for (const auto& [file, text] :
+         {std::pair{name + ".hpp", &files.header}, {name + ".cpp", &files.source}}) {
+      std::ofstream out(temp / file, std::ios::binary);
+      out << *text;
+      out.close();
+      if (!out) throw std::runtime_error("cannot write " + (temp / file).string());
+    }
+    fs::permissions(temp, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                              fs::perms::others_read | fs::perms::others_exec);
+    if (fs::exists(target)) {
+      const fs::path old = parent / ("." + target.filename().string() + ".pfgen-old");
+      fs::remove_all(old);
+      fs::rename(target, old);
+      fs::rename(temp, target);
+      fs::remove_all(old);
+    } else {
+      fs::rename(temp, target);
+    }
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove_all(temp, ignored);
+    throw;
+  }
+}
+
+}  // namespace pfgen

@@ -1,0 +1,98 @@
+// Adapters that give the emitted code of every model in models/ one common interface,
+// so that tests can loop over models. EMITTED_SCALAR is double or float.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "five_bar.hpp"
+#include "flexible_five_bar.hpp"
+#include "puck_circle.hpp"
+#include "puck_one_force_circle.hpp"
+#include "puck_one_force_line.hpp"
+#include "puck_rotation_line.hpp"
+#include "three_link_arm.hpp"
+
+namespace pfgen::testing {
+
+template <typename S>
+struct Emitted {
+  using QFn = std::function<void(const S* params, const S* q, S* out)>;
+  using QdqFn = std::function<void(const S* params, const S* q, const S* dq, S* out)>;
+  using XFn = std::function<void(const S* params, const S* x, S* out)>;
+  using XStatusFn = std::function<int(const S* params, const S* x, S* out)>;
+  using XuFn = std::function<int(const S* params, const S* x, const S* u, S* out)>;
+  std::string file;
+  int dof, inputs, outputs, states, transversal, tangential, decoupling_rows, feedback_rows,
+      parameters;
+  std::vector<std::string> parameter_names;
+  std::vector<S> parameter_defaults;  // Params{} through params_to_array
+  QFn mass_matrix, gravity_vector, input_matrix, output, output_jacobian;
+  QdqFn coriolis_matrix, dissipation_vector;
+  XuFn dynamics, feedback, transversal_feedback;
+  XFn transversal_coordinates, tangential_coordinates;
+  XStatusFn decoupling_matrix, drift_terms;
+};
+
+#define PFGEN_EMITTED(NS, S)                                                                   \
+  [] {                                                                                         \
+    Emitted<S> e;                                                                              \
+    e.file = "models/" #NS ".toml";                                                            \
+    e.dof = NS::kDof;                                                                          \
+    e.inputs = NS::kInputs;                                                                    \
+    e.outputs = NS::kOutputs;                                                                  \
+    e.states = NS::kStates;                                                                    \
+    e.transversal = NS::kTransversal;                                                          \
+    e.tangential = NS::kTangential;                                                            \
+    e.decoupling_rows = NS::kDecouplingRows;                                                   \
+    e.feedback_rows = NS::kFeedbackRows;                                                       \
+    e.parameters = NS::kParameters;                                                            \
+    for (int i = 0; i < NS::kParameters; ++i) e.parameter_names.push_back(NS::kParameterNames[i]); \
+    e.parameter_defaults.resize(NS::kParameters);                                              \
+    NS::params_to_array(NS::Params{}, e.parameter_defaults.data());                            \
+    auto P = [](const S* v) { return NS::params_from_array(v); };                              \
+    e.mass_matrix = [P](const S* v, const S* q, S* o) { NS::mass_matrix(P(v), q, o); };        \
+    e.gravity_vector = [P](const S* v, const S* q, S* o) { NS::gravity_vector(P(v), q, o); };  \
+    e.input_matrix = [P](const S* v, const S* q, S* o) { NS::input_matrix(P(v), q, o); };      \
+    e.output = [P](const S* v, const S* q, S* o) { NS::output(P(v), q, o); };                  \
+    e.output_jacobian = [P](const S* v, const S* q, S* o) { NS::output_jacobian(P(v), q, o); }; \
+    e.coriolis_matrix = [P](const S* v, const S* q, const S* dq, S* o) {                       \
+      NS::coriolis_matrix(P(v), q, dq, o);                                                     \
+    };                                                                                         \
+    e.dissipation_vector = [P](const S* v, const S* q, const S* dq, S* o) {                    \
+      NS::dissipation_vector(P(v), q, dq, o);                                                  \
+    };                                                                                         \
+    e.dynamics = [P](const S* v, const S* x, const S* u, S* o) {                               \
+      return static_cast<int>(NS::dynamics(P(v), x, u, o));                                    \
+    };                                                                                         \
+    e.feedback = [P](const S* v, const S* x, const S* w, S* o) {                               \
+      return static_cast<int>(NS::feedback(P(v), x, w, o));                                    \
+    };                                                                                         \
+    e.transversal_feedback = [P](const S* v, const S* x, const S* w, S* o) {                   \
+      return static_cast<int>(NS::transversal_feedback(P(v), x, w, o));                        \
+    };                                                                                         \
+    e.transversal_coordinates = [P](const S* v, const S* x, S* o) {                            \
+      NS::transversal_coordinates(P(v), x, o);                                                 \
+    };                                                                                         \
+    e.tangential_coordinates = [P](const S* v, const S* x, S* o) {                             \
+      NS::tangential_coordinates(P(v), x, o);                                                  \
+    };                                                                                         \
+    e.decoupling_matrix = [P](const S* v, const S* x, S* o) {                                  \
+      return static_cast<int>(NS::decoupling_matrix(P(v), x, o));                              \
+    };                                                                                         \
+    e.drift_terms = [P](const S* v, const S* x, S* o) {                                        \
+      return static_cast<int>(NS::drift_terms(P(v), x, o));                                    \
+    };                                                                                         \
+    return e;                                                                                  \
+  }()
+
+template <typename S>
+std::vector<Emitted<S>> emitted_models() {
+  return {PFGEN_EMITTED(five_bar, S),           PFGEN_EMITTED(flexible_five_bar, S),
+          PFGEN_EMITTED(puck_circle, S),        PFGEN_EMITTED(puck_one_force_circle, S),
+          PFGEN_EMITTED(puck_one_force_line, S), PFGEN_EMITTED(puck_rotation_line, S),
+          PFGEN_EMITTED(three_link_arm, S)};
+}
+
+}  // namespace pfgen::testing

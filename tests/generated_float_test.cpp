@@ -1,0 +1,59 @@
+// The --scalar float variants (generated at build time) against the generator's double
+// evaluation: within 1e-4 relative, and safe on non-finite input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "emitted_models.hpp"
+#include "test_support.hpp"
+
+namespace pfgen {
+namespace {
+
+using testing::RandomStates;
+
+TEST(GeneratedFloatTest, MatchesTheGeneratorWithinFloatPrecision) {
+  for (const auto& e : testing::emitted_models<float>()) {
+    SCOPED_TRACE(e.file);
+    testing::Derived d = testing::derive(e.file);
+    const std::vector<double> pd = d.model.parameter_values();
+    const std::vector<float> pf(pd.begin(), pd.end());
+    RandomStates rng(6);
+    const int n = e.dof, m = e.inputs;
+    for (int k = 0; k < 8; ++k) {
+      Eigen::VectorXd x(2 * n);
+      x << rng.configuration(d.model), rng.vector(n, -1, 1);
+      const Eigen::VectorXd u = rng.vector(m, -1, 1);
+      const Evaluation ev = d.evaluator->evaluate(x.head(n), x.tail(n));
+      const std::vector<float> xf(x.data(), x.data() + x.size()), uf(u.data(), u.data() + u.size());
+      std::vector<float> xdot(2 * n), xi(e.transversal), dm(e.decoupling_rows * m);
+      ASSERT_EQ(e.dynamics(pf.data(), xf.data(), uf.data(), xdot.data()), 0);
+      e.transversal_coordinates(pf.data(), xf.data(), xi.data());
+      ASSERT_EQ(e.decoupling_matrix(pf.data(), xf.data(), dm.data()), 0);
+      const Eigen::VectorXd xdot_expected = ev.f + ev.g * u;
+      auto near = [](const std::vector<float>& a, const Eigen::VectorXd& b) {
+        const double scale = b.cwiseAbs().maxCoeff();
+        for (long i = 0; i < b.size(); ++i) {
+          if (!(std::abs(a[static_cast<std::size_t>(i)] - b[i]) <= 1e-4 * scale + 1e-6))
+            return false;
+        }
+        return true;
+      };
+      EXPECT_TRUE(near(xdot, xdot_expected)) << k;
+      EXPECT_TRUE(near(xi, ev.xi)) << k;
+      Eigen::VectorXd lglf(e.outputs - 1);
+      for (int i = 0; i < e.outputs - 1; ++i) lglf[i] = ev.LgLf_lambda(i, 0);
+      std::vector<float> first_column;
+      for (int i = 0; i < e.outputs - 1; ++i)
+        first_column.push_back(dm[static_cast<std::size_t>(i * m)]);
+      EXPECT_TRUE(near(first_column, lglf)) << k;
+    }
+    std::vector<float> x(2 * n, 0.1f), v(m, 1.0f), uo(m, 3.0f);
+    x[0] = NAN;
+    EXPECT_EQ(e.feedback(pf.data(), x.data(), v.data(), uo.data()), 1);
+    for (float value : uo) EXPECT_EQ(value, 0.0f);
+  }
+}
+
+}  // namespace
+}  // namespace pfgen
