@@ -33,6 +33,7 @@ function(pfgen_set_warnings target)
 endfunction()
 
 add_subdirectory(generator)
+add_subdirectory(runtime)
 
 # `cmake --build build --target regenerate` rewrites generated/ from models/ (committed;
 # a test fails when it is stale).

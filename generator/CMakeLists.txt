@@ -23,15 +23,20 @@ add_library(pfgen_core STATIC
   src/condition_simplify.cpp
   src/inverse_kinematics.cpp
   src/conditions.cpp
-  src/json_writer.cpp
   src/ir.cpp
   src/emit.cpp
   src/cli.cpp
 )
 add_library(pfgen::core ALIAS pfgen_core)
+
+# JSON output, shared by pfgen and pfsim (no GiNaC).
+add_library(pfgen_json STATIC src/json_writer.cpp)
+target_include_directories(pfgen_json PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pfgen_json PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
+pfgen_set_warnings(pfgen_json)
 target_include_directories(pfgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/include)
-target_link_libraries(pfgen_core PUBLIC PkgConfig::GINAC Eigen3::Eigen
+target_link_libraries(pfgen_core PUBLIC PkgConfig::GINAC Eigen3::Eigen pfgen_json
                                  PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11 fmt::fmt)
 target_compile_definitions(pfgen_core PRIVATE PFGEN_VERSION="${PROJECT_VERSION}")
 pfgen_set_warnings(pfgen_core)

@@ -116,7 +116,7 @@ TEST(ModelLoaderTest, BadModelsGetTheirExactDiagnosticsAndExitStatus2) {
 TEST(ModelLoaderTest, AllErrorsOfAFileAreReportedTogether) {
   std::string out, err;
   EXPECT_EQ(run_pfgen({"check", "tests/bad_models/reserved_names.toml"}, out, err), 2);
-  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 6);
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 7);
 }
 
 TEST(ModelLoaderTest, HostileExpressionsInAFileGiveExitStatus2FromTheRealBinary) {

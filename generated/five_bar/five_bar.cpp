@@ -11,6 +11,9 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   12 ops (4 add, 4 mul, 0 div, 4 call)
 //   output_jacobian          8 ops (0 add, 4 mul, 0 div, 4 call)
+//   path_point               5 ops (0 add, 2 mul, 1 div, 2 call)
+//   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
+//   path_interval            1 ops (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 4 ops (2 add, 2 mul, 0 div, 0 call)
 //   transversal_coordinates  32 ops (9 add, 19 mul, 0 div, 4 call)
 //   tangential_coordinates   36 ops (8 add, 19 mul, 4 div, 5 call)
@@ -227,6 +230,39 @@ void output_jacobian(const Params& p, const double* q, double* J) {
   J[1] = t3;
   J[2] = t5;
   J[3] = t7;
+}
+
+bool path_point(const Params& p, double theta, double* y) {
+  (void)p;
+  (void)theta;
+  const double t0 = theta / p.r;
+  const double t1 = std::cos(t0);
+  const double t2 = t1 * p.r;
+  const double t3 = std::sin(t0);
+  const double t4 = t3 * p.r;
+  y[0] = t2;
+  y[1] = t4;
+  return true;
+}
+
+bool path_tangent(const Params& p, double theta, double* dy) {
+  (void)p;
+  (void)theta;
+  const double t0 = theta / p.r;
+  const double t1 = std::sin(t0);
+  const double t2 = -t1;
+  const double t3 = std::cos(t0);
+  dy[0] = t2;
+  dy[1] = t3;
+  return true;
+}
+
+bool path_interval(const Params& p, double* interval) {
+  (void)p;
+  const double t0 = 6.283185307179586 * p.r;
+  interval[0] = 0.0;
+  interval[1] = t0;
+  return true;
 }
 
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) {

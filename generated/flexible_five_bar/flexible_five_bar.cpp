@@ -11,6 +11,9 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   24 ops (7 add, 11 mul, 0 div, 6 call)
 //   output_jacobian          35 ops (5 add, 24 mul, 0 div, 6 call)
+//   path_point               8 ops (2 add, 4 mul, 0 div, 2 call)
+//   path_tangent             6 ops (0 add, 4 mul, 0 div, 2 call)
+//   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 58 ops (11 add, 43 mul, 0 div, 4 call)
 //   transversal_coordinates  112 ops (31 add, 75 mul, 0 div, 6 call)
 //   tangential_coordinates   80 ops (17 add, 48 mul, 8 div, 7 call)
@@ -451,6 +454,43 @@ void output_jacobian(const Params& p, const double* q, double* J) {
   J[15] = 0.0;
   J[16] = 0.0;
   J[17] = 0.0;
+}
+
+bool path_point(const Params& p, double theta, double* y) {
+  (void)p;
+  (void)theta;
+  const double t0 = std::cos(theta);
+  const double t1 = p.r * p.b * t0;
+  const double t2 = p.d + t1;
+  const double t3 = p.r * t0;
+  const double t4 = std::sin(theta);
+  const double t5 = p.r * t4;
+  const double t6 = p.l1 + t5;
+  y[0] = t2;
+  y[1] = t3;
+  y[2] = t6;
+  return true;
+}
+
+bool path_tangent(const Params& p, double theta, double* dy) {
+  (void)p;
+  (void)theta;
+  const double t0 = std::sin(theta);
+  const double t1 = -p.r * p.b * t0;
+  const double t2 = -p.r * t0;
+  const double t3 = std::cos(theta);
+  const double t4 = p.r * t3;
+  dy[0] = t1;
+  dy[1] = t2;
+  dy[2] = t4;
+  return true;
+}
+
+bool path_interval(const Params& p, double* interval) {
+  (void)p;
+  interval[0] = 0.0;
+  interval[1] = 6.283185307179586;
+  return true;
 }
 
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) {

@@ -11,6 +11,9 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   24 ops (7 add, 11 mul, 0 div, 6 call)
 //   output_jacobian          35 ops (5 add, 24 mul, 0 div, 6 call)
+//   path_point               8 ops (2 add, 4 mul, 0 div, 2 call)
+//   path_tangent             6 ops (0 add, 4 mul, 0 div, 2 call)
+//   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 58 ops (11 add, 43 mul, 0 div, 4 call)
 //   transversal_coordinates  112 ops (31 add, 75 mul, 0 div, 6 call)
 //   tangential_coordinates   80 ops (17 add, 48 mul, 8 div, 7 call)
@@ -35,6 +38,8 @@ inline constexpr int kTangential = 2;    // 2 with a projection: eta = (pi, Lf p
 inline constexpr int kDecouplingRows = 3;  // rows of decoupling_matrix / drift_terms
 inline constexpr int kFeedbackRows = 3;    // rows that feedback linearizes
 inline constexpr int kParameters = 21;
+inline constexpr bool kHasCurve = true;     // the model gives sigma(theta)
+inline constexpr bool kPathClosed = true;
 
 // Result of the functions that solve with M or invert the decoupling matrix. On any value
 // but ok, the outputs are set to zero: nothing is ever NaN.
@@ -105,6 +110,18 @@ void output(const Params& p, const double* q, double* y);
 // dh/dq (kOutputs x kDof).
 // Expressions after CSE: 35 ops (5 add, 24 mul, 0 div, 6 call).
 void output_jacobian(const Params& p, const double* q, double* J);
+
+// y = sigma(theta) on the path (kOutputs); false without a curve.
+// Expressions after CSE: 8 ops (2 add, 4 mul, 0 div, 2 call).
+bool path_point(const Params& p, double theta, double* y);
+
+// d sigma / d theta (kOutputs); false without a curve.
+// Expressions after CSE: 6 ops (0 add, 4 mul, 0 div, 2 call).
+bool path_tangent(const Params& p, double theta, double* dy);
+
+// [begin, end] of the curve parameter (2); false without a curve.
+// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+bool path_interval(const Params& p, double* interval);
 
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
 // Expressions after CSE: 58 ops (11 add, 43 mul, 0 div, 4 call).

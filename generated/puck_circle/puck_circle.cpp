@@ -11,6 +11,9 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output_jacobian          0 ops (0 add, 0 mul, 0 div, 0 call)
+//   path_point               2 ops (0 add, 0 mul, 0 div, 2 call)
+//   path_tangent             2 ops (0 add, 0 mul, 0 div, 2 call)
+//   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 0 ops (0 add, 0 mul, 0 div, 0 call)
 //   transversal_coordinates  9 ops (3 add, 6 mul, 0 div, 0 call)
 //   tangential_coordinates   9 ops (2 add, 4 mul, 2 div, 1 call)
@@ -195,6 +198,34 @@ void output_jacobian(const Params& p, const double* q, double* J) {
   J[1] = 0.0;
   J[2] = 0.0;
   J[3] = 1.0;
+}
+
+bool path_point(const Params& p, double theta, double* y) {
+  (void)p;
+  (void)theta;
+  const double t0 = std::cos(theta);
+  const double t1 = std::sin(theta);
+  y[0] = t0;
+  y[1] = t1;
+  return true;
+}
+
+bool path_tangent(const Params& p, double theta, double* dy) {
+  (void)p;
+  (void)theta;
+  const double t0 = std::sin(theta);
+  const double t1 = -t0;
+  const double t2 = std::cos(theta);
+  dy[0] = t1;
+  dy[1] = t2;
+  return true;
+}
+
+bool path_interval(const Params& p, double* interval) {
+  (void)p;
+  interval[0] = 0.0;
+  interval[1] = 6.283185307179586;
+  return true;
 }
 
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) {

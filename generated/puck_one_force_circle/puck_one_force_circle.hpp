@@ -11,6 +11,9 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output_jacobian          0 ops (0 add, 0 mul, 0 div, 0 call)
+//   path_point               2 ops (0 add, 0 mul, 0 div, 2 call)
+//   path_tangent             2 ops (0 add, 0 mul, 0 div, 2 call)
+//   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 0 ops (0 add, 0 mul, 0 div, 0 call)
 //   transversal_coordinates  9 ops (3 add, 6 mul, 0 div, 0 call)
 //   tangential_coordinates   0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -35,6 +38,8 @@ inline constexpr int kTangential = 0;    // 2 with a projection: eta = (pi, Lf p
 inline constexpr int kDecouplingRows = 1;  // rows of decoupling_matrix / drift_terms
 inline constexpr int kFeedbackRows = 1;    // rows that feedback linearizes
 inline constexpr int kParameters = 1;
+inline constexpr bool kHasCurve = true;     // the model gives sigma(theta)
+inline constexpr bool kPathClosed = true;
 
 // Result of the functions that solve with M or invert the decoupling matrix. On any value
 // but ok, the outputs are set to zero: nothing is ever NaN.
@@ -85,6 +90,18 @@ void output(const Params& p, const double* q, double* y);
 // dh/dq (kOutputs x kDof).
 // Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 void output_jacobian(const Params& p, const double* q, double* J);
+
+// y = sigma(theta) on the path (kOutputs); false without a curve.
+// Expressions after CSE: 2 ops (0 add, 0 mul, 0 div, 2 call).
+bool path_point(const Params& p, double theta, double* y);
+
+// d sigma / d theta (kOutputs); false without a curve.
+// Expressions after CSE: 2 ops (0 add, 0 mul, 0 div, 2 call).
+bool path_tangent(const Params& p, double theta, double* dy);
+
+// [begin, end] of the curve parameter (2); false without a curve.
+// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+bool path_interval(const Params& p, double* interval);
 
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
 // Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).

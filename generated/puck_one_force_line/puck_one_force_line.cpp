@@ -11,6 +11,9 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output_jacobian          0 ops (0 add, 0 mul, 0 div, 0 call)
+//   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
+//   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
+//   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 0 ops (0 add, 0 mul, 0 div, 0 call)
 //   transversal_coordinates  2 ops (2 add, 0 mul, 0 div, 0 call)
 //   tangential_coordinates   0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -193,6 +196,29 @@ void output_jacobian(const Params& p, const double* q, double* J) {
   J[1] = 0.0;
   J[2] = 0.0;
   J[3] = 1.0;
+}
+
+bool path_point(const Params& p, double theta, double* y) {
+  (void)p;
+  (void)theta;
+  y[0] = theta;
+  y[1] = theta;
+  return true;
+}
+
+bool path_tangent(const Params& p, double theta, double* dy) {
+  (void)p;
+  (void)theta;
+  dy[0] = 1.0;
+  dy[1] = 1.0;
+  return true;
+}
+
+bool path_interval(const Params& p, double* interval) {
+  (void)p;
+  interval[0] = (-1.0);
+  interval[1] = 1.0;
+  return true;
 }
 
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) {

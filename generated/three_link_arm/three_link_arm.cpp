@@ -11,6 +11,9 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   19 ops (7 add, 6 mul, 0 div, 6 call)
 //   output_jacobian          22 ops (9 add, 7 mul, 0 div, 6 call)
+//   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
+//   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
+//   path_interval            1 ops (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 184 ops (64 add, 114 mul, 0 div, 6 call)
 //   transversal_coordinates  51 ops (22 add, 23 mul, 0 div, 6 call)
 //   tangential_coordinates   57 ops (21 add, 23 mul, 6 div, 7 call)
@@ -436,6 +439,41 @@ void output_jacobian(const Params& p, const double* q, double* J) {
   J[3] = t17;
   J[4] = t18;
   J[5] = t14;
+}
+
+bool path_point(const Params& p, double theta, double* y) {
+  (void)p;
+  (void)theta;
+  const double t0 = theta / p.r;
+  const double t1 = std::cos(t0);
+  const double t2 = p.r * t1;
+  const double t3 = p.cx + t2;
+  const double t4 = std::sin(t0);
+  const double t5 = t4 * p.r;
+  const double t6 = p.cy + t5;
+  y[0] = t3;
+  y[1] = t6;
+  return true;
+}
+
+bool path_tangent(const Params& p, double theta, double* dy) {
+  (void)p;
+  (void)theta;
+  const double t0 = theta / p.r;
+  const double t1 = std::sin(t0);
+  const double t2 = -t1;
+  const double t3 = std::cos(t0);
+  dy[0] = t2;
+  dy[1] = t3;
+  return true;
+}
+
+bool path_interval(const Params& p, double* interval) {
+  (void)p;
+  const double t0 = 6.283185307179586 * p.r;
+  interval[0] = 0.0;
+  interval[1] = t0;
+  return true;
 }
 
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) {

@@ -11,6 +11,9 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   19 ops (7 add, 6 mul, 0 div, 6 call)
 //   output_jacobian          22 ops (9 add, 7 mul, 0 div, 6 call)
+//   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
+//   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
+//   path_interval            1 ops (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 184 ops (64 add, 114 mul, 0 div, 6 call)
 //   transversal_coordinates  51 ops (22 add, 23 mul, 0 div, 6 call)
 //   tangential_coordinates   57 ops (21 add, 23 mul, 6 div, 7 call)
@@ -35,6 +38,8 @@ inline constexpr int kTangential = 2;    // 2 with a projection: eta = (pi, Lf p
 inline constexpr int kDecouplingRows = 2;  // rows of decoupling_matrix / drift_terms
 inline constexpr int kFeedbackRows = 2;    // rows that feedback linearizes
 inline constexpr int kParameters = 13;
+inline constexpr bool kHasCurve = true;     // the model gives sigma(theta)
+inline constexpr bool kPathClosed = true;
 
 // Result of the functions that solve with M or invert the decoupling matrix. On any value
 // but ok, the outputs are set to zero: nothing is ever NaN.
@@ -97,6 +102,18 @@ void output(const Params& p, const double* q, double* y);
 // dh/dq (kOutputs x kDof).
 // Expressions after CSE: 22 ops (9 add, 7 mul, 0 div, 6 call).
 void output_jacobian(const Params& p, const double* q, double* J);
+
+// y = sigma(theta) on the path (kOutputs); false without a curve.
+// Expressions after CSE: 7 ops (2 add, 2 mul, 1 div, 2 call).
+bool path_point(const Params& p, double theta, double* y);
+
+// d sigma / d theta (kOutputs); false without a curve.
+// Expressions after CSE: 3 ops (0 add, 0 mul, 1 div, 2 call).
+bool path_tangent(const Params& p, double theta, double* dy);
+
+// [begin, end] of the curve parameter (2); false without a curve.
+// Expressions after CSE: 1 ops (0 add, 1 mul, 0 div, 0 call).
+bool path_interval(const Params& p, double* interval);
 
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
 // Expressions after CSE: 184 ops (64 add, 114 mul, 0 div, 6 call).

@@ -196,6 +196,7 @@ class Emitter {
     add_matrix_function("output", "y = h(q) (kOutputs)", q_args + ", Scalar* y", c_.output);
     add_matrix_function("output_jacobian", "dh/dq (kOutputs x kDof)", q_args + ", Scalar* J",
                         c_.output_jacobian);
+    add_path();
     add_dynamics();
     add_coordinates();
     add_decoupling();
@@ -343,6 +344,47 @@ class Emitter {
         "  if (!mass_solve(M, {}, {})) {{\n    set_zero({}, {});\n    return "
         "Status::singular_mass_matrix;\n  }}\n",
         rhs, cols, out, out_count);
+  }
+
+  // sigma(theta), its derivative and the interval, so that firmware and the runtime can
+  // place states on the path without the generator.
+  void add_path() {
+    Inputs in;
+    for (const auto& prm : m_.parameters) {
+      in.symbols.emplace_back(prm.symbol, static_cast<int>(in.names.size()));
+      in.names.push_back("p." + prm.name);
+    }
+    in.symbols.emplace_back(m_.theta, static_cast<int>(in.names.size()));
+    in.names.push_back("theta");
+    auto path_function = [&](const std::string& name, const std::string& doc,
+                             const std::vector<ex>& exprs, const std::string& args,
+                             const std::string& out) {
+      Block block(in, o_.use_float);
+      for (const ex& e : exprs) block.add(e);
+      std::vector<std::string> roots;
+      ir::OpCounts counts;
+      std::string body =
+          args.find("theta") != std::string::npos ? "  (void)p;\n  (void)theta;\n" : "  (void)p;\n";
+      if (exprs.empty()) body += fmt::format("  (void){};\n  return false;\n", out);
+      body += block.code(roots, counts);
+      for (std::size_t k = 0; k < roots.size(); ++k)
+        body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
+      if (!exprs.empty()) body += "  return true;\n";
+      add_function(name, "bool", args, doc, body, counts);
+    };
+    std::vector<ex> point, tangent, interval;
+    for (const auto& c : m_.curve) {
+      point.push_back(c.value);
+      tangent.push_back(c.value.diff(m_.theta));
+    }
+    if (m_.has_curve()) interval = {m_.interval_begin->value, m_.interval_end->value};
+    const std::string theta_args = "const Params& p, Scalar theta, Scalar* ";
+    path_function("path_point", "y = sigma(theta) on the path (kOutputs); false without a curve",
+                  point, theta_args + "y", "y");
+    path_function("path_tangent", "d sigma / d theta (kOutputs); false without a curve", tangent,
+                  theta_args + "dy", "dy");
+    path_function("path_interval", "[begin, end] of the curve parameter (2); false without a curve",
+                  interval, "const Params& p, Scalar* interval", "interval");
   }
 
   void add_dynamics() {
@@ -634,6 +676,8 @@ class Emitter {
       t = replace_all(t, "@DECOUPLING_ROWS@", std::to_string(decoupling_rows_));
       t = replace_all(t, "@FEEDBACK_ROWS@", std::to_string(feedback_rows_));
       t = replace_all(t, "@PARAMETER_COUNT@", std::to_string(m_.parameters.size()));
+      t = replace_all(t, "@HAS_CURVE@", m_.has_curve() ? "true" : "false");
+      t = replace_all(t, "@PATH_CLOSED@", m_.closed ? "true" : "false");
       t = replace_all(t, "@PARAMETER_ARRAY@",
                       std::to_string(std::max<std::size_t>(1, m_.parameters.size())));
       t = replace_all(t, "@PARAMS_FIELDS@", fields);

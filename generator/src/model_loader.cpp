@@ -448,6 +448,10 @@ class Loader {
         diag_.error(d.pos, fmt::format("\"{}\" in {} is a reserved C++ name", d.name, d.where));
         continue;
       }
+      if (d.name == "Params" || d.name == "Status") {
+        diag_.error(d.pos, fmt::format("\"{}\" in {} is reserved by the emitted code", d.name, d.where));
+        continue;
+      }
       if (is_reserved_expression_name(d.name)) {
         diag_.error(d.pos, fmt::format("\"{}\" in {} is reserved by the expression language "
                                        "(a constant or function)",

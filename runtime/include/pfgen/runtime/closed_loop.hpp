@@ -1,0 +1,378 @@
+// The path-following closed loop: the emitted feedback (3.5) with the transversal law
+// (4.16) and the tangential law (4.17), the fallback of section 3.3.4, the observer
+// (4.18), disturbances, and a fixed-step simulation of plant and controller together.
+#pragma once
+
+#include <Eigen/Dense>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "pfgen/runtime/control_laws.hpp"
+#include "pfgen/runtime/integrators.hpp"
+
+namespace pfgen::runtime {
+
+// A row-major fixed-size matrix matching the emitted code's layout (Eigen wants a
+// column vector to be column-major; the memory layout is the same).
+template <int R, int C>
+using RowMajorMatrix =
+    Eigen::Matrix<double, R, C, (C == 1 && R != 1) ? Eigen::ColMajor : Eigen::RowMajor>;
+
+struct Disturbance {
+  enum class Kind { kNone, kObstruction, kLock } kind = Kind::kNone;
+  double start = 0.0, end = 0.0;
+  // Obstruction: a spring-damper along the path's tangent at the point where the
+  // end-point is when the obstruction starts: F = -(k s + c s') t.
+  double stiffness = 1e4, damping = 1e2;
+  std::vector<int> joints;  // lock: coordinates held still (their velocities zeroed)
+  bool active(double t) const { return kind != Kind::kNone && t >= start && t < end; }
+};
+
+// x_hat' = f(x_hat) + g(x_hat) u + L (q - q_hat), L = [diag(lc); diag(lv)] (4.18): only
+// positions are measured.
+struct ObserverConfig {
+  bool enabled = false;
+  std::vector<double> lc, lv;
+  double initial_velocity_error = 0.0;  // x_hat(0) has dq scaled by (1 + this)
+};
+
+struct Scenario {
+  std::string name, description;
+  double duration = 1.0, step = 0.002, settle = 0.0;
+  Integrator integrator = Integrator::kRk4;
+  // Initial state: explicit, or on the path at start_theta moving at start_speed (arc
+  // length per second) with the output offset by start_offset (then found by inverse
+  // kinematics from ik_seed, holding the coordinates in hold).
+  std::vector<double> q0, dq0;
+  std::optional<double> start_theta;
+  double start_speed = 0.0;
+  std::vector<double> start_offset, ik_seed;
+  std::vector<int> hold;
+  std::vector<PidGains> transversal;  // one per lambda component
+  TangentialLaw tangential;
+  Disturbance disturbance;
+  ObserverConfig observer;
+};
+
+struct Sample {
+  double t = 0.0;
+  std::vector<double> q, dq, u, xi, eta, y;
+  double reference = 0.0;
+  double observer_error = 0.0;  // |x - x_hat|
+  int status = 0;
+};
+
+struct Summary {
+  long steps = 0;
+  bool finite = true;
+  double max_abs_lambda = 0.0;
+  std::optional<double> max_abs_lambda_disturbed;
+  double final_tangential_error = 0.0;
+  double max_abs_u = 0.0;
+  double wall_seconds = 0.0;
+  long fallback_steps = 0;  // controller evaluations that used the transversal fallback
+};
+
+template <class M>
+class Simulation {
+ public:
+  static constexpr int kN = M::kDof, kX = M::kStates, kL = M::kOutputs - 1, kU = M::kInputs;
+  static constexpr int kS = 2 * kX + kL;  // plant x, observer x_hat, integral z
+  using State = std::array<double, kS>;
+
+  Simulation(const Scenario& scenario, const typename M::Params& params)
+      : sc_(scenario), p_(params) {
+    if (static_cast<int>(sc_.transversal.size()) != kL) {
+      throw std::invalid_argument("scenario needs one transversal gain set per lambda component");
+    }
+    if (M::kPathClosed && M::kHasCurve) {
+      double interval[2];
+      M::path_interval(p_, interval);
+      if (sc_.tangential.period == 0.0) sc_.tangential.period = interval[1] - interval[0];
+    }
+  }
+
+  // The initial state of the scenario (plant and observer).
+  State initial_state() const {
+    State s{};
+    Eigen::Matrix<double, kN, 1> q, dq;
+    if (sc_.start_theta) {
+      place_on_path(*sc_.start_theta, q, dq);
+    } else {
+      if (static_cast<int>(sc_.q0.size()) != kN || static_cast<int>(sc_.dq0.size()) != kN) {
+        throw std::invalid_argument("scenario needs q0 and dq0 with one value per coordinate");
+      }
+      for (int i = 0; i < kN; ++i) {
+        q[i] = sc_.q0[static_cast<std::size_t>(i)];
+        dq[i] = sc_.dq0[static_cast<std::size_t>(i)];
+      }
+    }
+    for (int i = 0; i < kN; ++i) {
+      s[i] = q[i];
+      s[kN + i] = dq[i];
+      s[kX + i] = q[i];
+      s[kX + kN + i] = dq[i] * (1.0 + sc_.observer.initial_velocity_error);
+    }
+    return s;
+  }
+
+  Summary run(std::vector<Sample>* record = nullptr) {
+    const auto wall_start = std::chrono::steady_clock::now();
+    State s = initial_state();
+    Summary summary;
+    const long steps = static_cast<long>(std::llround(sc_.duration / sc_.step));
+    if (record) record->reserve(static_cast<std::size_t>(steps + 1));
+    bool locked = false;
+    for (long k = 0; k <= steps; ++k) {
+      const double t = k * sc_.step;
+      // Events at the start of a step: the lock zeroes the held velocities; the
+      // obstruction remembers where it caught the end-point.
+      const bool disturbed = sc_.disturbance.active(t);
+      if (disturbed && !locked && sc_.disturbance.kind == Disturbance::Kind::kLock) {
+        for (int j : sc_.disturbance.joints) s[kN + j] = 0.0;
+      }
+      if (disturbed && !locked && sc_.disturbance.kind == Disturbance::Kind::kObstruction) {
+        catch_point(s.data());
+      }
+      locked = disturbed;
+      observe(t, s.data(), summary, disturbed, record);
+      if (k == steps) break;
+      auto f = [this](double time, const double* state, double* rate) {
+        derivative(time, state, rate);
+      };
+      integrator_step<kS>(sc_.integrator, f, t, sc_.step, s);
+      summary.steps = k + 1;
+    }
+    summary.wall_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    return summary;
+  }
+
+  // The controller at time t for the state estimate xc and integral z: u, and the status
+  // of the feedback actually used (0 ok; the fallback's status otherwise).
+  int control(double t, const double* xc, const double* z, double* u, bool* fallback) const {
+    std::array<double, (kL > 0 ? 2 * kL : 1)> xi{};
+    M::transversal_coordinates(p_, xc, xi.data());
+    std::array<double, kU> v{};
+    for (int i = 0; i < kL && i < kU; ++i) {
+      v[static_cast<std::size_t>(i)] = pid_output(sc_.transversal[static_cast<std::size_t>(i)],
+                                                  xi[static_cast<std::size_t>(2 * i)],
+                                                  xi[static_cast<std::size_t>(2 * i + 1)], z[i]);
+    }
+    if (M::kFeedbackRows == M::kOutputs) {
+      double eta[2] = {0.0, 0.0};
+      M::tangential_coordinates(p_, xc, eta);
+      v[static_cast<std::size_t>(kL)] = sc_.tangential.output(eta, t);
+    }
+    int status = M::feedback(p_, xc, v.data(), u);
+    *fallback = false;
+    if (status != 0 && M::kFeedbackRows == M::kOutputs) {
+      // Section 3.3.4: without the tangential transformation, keep the output on the path.
+      v[static_cast<std::size_t>(kL)] = 0.0;
+      status = M::transversal_feedback(p_, xc, v.data(), u);
+      *fallback = true;
+    }
+    return status;
+  }
+
+  const Scenario& scenario() const { return sc_; }
+
+ private:
+  void place_on_path(double theta, Eigen::Matrix<double, kN, 1>& q,
+                     Eigen::Matrix<double, kN, 1>& dq) const {
+    Eigen::Matrix<double, M::kOutputs, 1> target, tangent;
+    if (!M::path_point(p_, theta, target.data()) || !M::path_tangent(p_, theta, tangent.data())) {
+      throw std::invalid_argument("start_theta needs a model with a curve");
+    }
+    for (int i = 0; i < M::kOutputs && i < static_cast<int>(sc_.start_offset.size()); ++i) {
+      target[i] += sc_.start_offset[static_cast<std::size_t>(i)];
+    }
+    q.setZero();
+    for (int i = 0; i < kN && i < static_cast<int>(sc_.ik_seed.size()); ++i)
+      q[i] = sc_.ik_seed[static_cast<std::size_t>(i)];
+    auto free_jacobian = [&](const Eigen::Matrix<double, kN, 1>& at) {
+      RowMajorMatrix<M::kOutputs, kN> j;
+      M::output_jacobian(p_, at.data(), j.data());
+      for (int h : sc_.hold) j.col(h).setZero();
+      return Eigen::Matrix<double, M::kOutputs, kN>(j);
+    };
+    // Damped Gauss-Newton (minimum-norm steps for redundant arms).
+    for (int it = 0; it < 200; ++it) {
+      Eigen::Matrix<double, M::kOutputs, 1> y;
+      M::output(p_, q.data(), y.data());
+      const Eigen::Matrix<double, M::kOutputs, 1> r = y - target;
+      if (r.norm() < 1e-14) break;
+      const auto j = free_jacobian(q);
+      const Eigen::Matrix<double, M::kOutputs, M::kOutputs> jj =
+          j * j.transpose() + 1e-12 * Eigen::Matrix<double, M::kOutputs, M::kOutputs>::Identity();
+      q -= j.transpose() * jj.ldlt().solve(r);
+    }
+    Eigen::Matrix<double, M::kOutputs, 1> y;
+    M::output(p_, q.data(), y.data());
+    if (!((y - target).norm() < 1e-9))
+      throw std::runtime_error("inverse kinematics did not reach the start point");
+    // Velocity along the path at start_speed (arc length per second), minimum norm.
+    const auto j = free_jacobian(q);
+    const Eigen::Matrix<double, M::kOutputs, 1> ydot = tangent.normalized() * sc_.start_speed;
+    dq = j.transpose() * (j * j.transpose()).ldlt().solve(ydot);
+  }
+
+  void catch_point(const double* x) {
+    M::output(p_, x, caught_y_.data());
+    // The path's tangent at the closest of many points of the curve.
+    double interval[2] = {0.0, 1.0};
+    M::path_interval(p_, interval);
+    double best = INFINITY, best_theta = interval[0];
+    for (int k = 0; k <= 4000; ++k) {
+      const double th = interval[0] + (interval[1] - interval[0]) * k / 4000.0;
+      Eigen::Matrix<double, M::kOutputs, 1> y;
+      M::path_point(p_, th, y.data());
+      const double d = (y - caught_y_).norm();
+      if (d < best) {
+        best = d;
+        best_theta = th;
+      }
+    }
+    M::path_tangent(p_, best_theta, caught_tangent_.data());
+    caught_tangent_.normalize();
+  }
+
+  // Inputs equivalent to the external generalized force J' F (B u_e = J' F).
+  void external_input(const double* x, std::array<double, kU>& ue) const {
+    RowMajorMatrix<M::kOutputs, kN> j;
+    M::output_jacobian(p_, x, j.data());
+    Eigen::Matrix<double, M::kOutputs, 1> y;
+    M::output(p_, x, y.data());
+    const Eigen::Map<const Eigen::Matrix<double, kN, 1>> dq(x + kN);
+    const double s = (y - caught_y_).dot(caught_tangent_);
+    const double ds = (j * dq).dot(caught_tangent_);
+    const Eigen::Matrix<double, M::kOutputs, 1> force =
+        -(sc_.disturbance.stiffness * s + sc_.disturbance.damping * ds) * caught_tangent_;
+    RowMajorMatrix<kN, kU> b;
+    M::input_matrix(p_, x, b.data());
+    const Eigen::Matrix<double, kN, 1> tau = j.transpose() * force;
+    const Eigen::Matrix<double, kU, 1> e = b.colPivHouseholderQr().solve(tau);
+    for (int i = 0; i < kU; ++i) ue[static_cast<std::size_t>(i)] = e[i];
+  }
+
+  // The plant: emitted dynamics, plus the disturbance.
+  void plant(double t, const double* x, const double* u, double* xdot) const {
+    std::array<double, kU> total{};
+    for (int i = 0; i < kU; ++i) total[static_cast<std::size_t>(i)] = u[i];
+    const bool active = sc_.disturbance.active(t);
+    if (active && sc_.disturbance.kind == Disturbance::Kind::kObstruction) {
+      std::array<double, kU> ue{};
+      external_input(x, ue);
+      for (int i = 0; i < kU; ++i)
+        total[static_cast<std::size_t>(i)] += ue[static_cast<std::size_t>(i)];
+    }
+    M::dynamics(p_, x, total.data(), xdot);
+    if (active && sc_.disturbance.kind == Disturbance::Kind::kLock) {
+      // Held coordinates: the free accelerations solve M_ff a_f = (M a)_f with a_l = 0,
+      // the constraint forces taking up the held rows.
+      RowMajorMatrix<kN, kN> mass;
+      M::mass_matrix(p_, x, mass.data());
+      const Eigen::Map<Eigen::Matrix<double, kN, 1>> a(xdot + kN);
+      const Eigen::Matrix<double, kN, 1> rhs = mass * a;
+      std::array<bool, kN> held{};
+      for (int j : sc_.disturbance.joints) held[static_cast<std::size_t>(j)] = true;
+      Eigen::Matrix<double, kN, kN> mff = Eigen::Matrix<double, kN, kN>::Identity();
+      Eigen::Matrix<double, kN, 1> r = Eigen::Matrix<double, kN, 1>::Zero();
+      for (int i = 0; i < kN; ++i) {
+        if (held[static_cast<std::size_t>(i)]) continue;
+        r[i] = rhs[i];
+        for (int k = 0; k < kN; ++k)
+          mff(i, k) = held[static_cast<std::size_t>(k)] ? (i == k ? 1.0 : 0.0) : mass(i, k);
+      }
+      const Eigen::Matrix<double, kN, 1> af = mff.ldlt().solve(r);
+      for (int i = 0; i < kN; ++i) {
+        xdot[kN + i] = held[static_cast<std::size_t>(i)] ? 0.0 : af[i];
+        if (held[static_cast<std::size_t>(i)]) xdot[i] = 0.0;
+      }
+    }
+  }
+
+  void derivative(double t, const double* s, double* rate) const {
+    const double* x = s;
+    const double* xhat = s + kX;
+    const double* z = s + 2 * kX;
+    const double* xc = sc_.observer.enabled ? xhat : x;
+    std::array<double, kU> u{};
+    bool fallback = false;
+    control(t, xc, z, u.data(), &fallback);
+    plant(t, x, u.data(), rate);
+    if (sc_.observer.enabled) {
+      M::dynamics(p_, xhat, u.data(), rate + kX);
+      for (int i = 0; i < kN; ++i) {
+        const double e = x[i] - xhat[i];
+        rate[kX + i] += sc_.observer.lc[static_cast<std::size_t>(i)] * e;
+        rate[kX + kN + i] += sc_.observer.lv[static_cast<std::size_t>(i)] * e;
+      }
+    } else {
+      for (int i = 0; i < kX; ++i) rate[kX + i] = rate[i];
+    }
+    std::array<double, (kL > 0 ? 2 * kL : 1)> xi{};
+    M::transversal_coordinates(p_, xc, xi.data());
+    for (int i = 0; i < kL; ++i) {
+      rate[2 * kX + i] = integral_rate(sc_.transversal[static_cast<std::size_t>(i)],
+                                       xi[static_cast<std::size_t>(2 * i)], z[i]);
+    }
+  }
+
+  void observe(double t, const double* s, Summary& summary, bool disturbed,
+               std::vector<Sample>* record) {
+    const double* x = s;
+    const double* xc = sc_.observer.enabled ? s + kX : x;
+    std::array<double, kU> u{};
+    bool fallback = false;
+    const int status = control(t, xc, s + 2 * kX, u.data(), &fallback);
+    if (fallback) ++summary.fallback_steps;
+    std::array<double, (kL > 0 ? 2 * kL : 1)> xi{};
+    M::transversal_coordinates(p_, x, xi.data());
+    double eta[2] = {0.0, 0.0};
+    M::tangential_coordinates(p_, x, eta);
+    bool finite = true;
+    for (int i = 0; i < kS; ++i) finite = finite && std::isfinite(s[i]);
+    for (double v : u) finite = finite && std::isfinite(v);
+    summary.finite = summary.finite && finite;
+    double lambda = 0.0;
+    for (int i = 0; i < kL; ++i)
+      lambda = std::max(lambda, std::abs(xi[static_cast<std::size_t>(2 * i)]));
+    if (t >= sc_.settle - 1e-12) summary.max_abs_lambda = std::max(summary.max_abs_lambda, lambda);
+    if (disturbed) {
+      summary.max_abs_lambda_disturbed =
+          std::max(summary.max_abs_lambda_disturbed.value_or(0.0), lambda);
+    }
+    for (double v : u) summary.max_abs_u = std::max(summary.max_abs_u, std::abs(v));
+    if (M::kTangential) summary.final_tangential_error = sc_.tangential.error(eta, t);
+    if (!record) return;
+    Sample sample;
+    sample.t = t;
+    sample.q.assign(x, x + kN);
+    sample.dq.assign(x + kN, x + kX);
+    sample.u.assign(u.begin(), u.end());
+    sample.xi.assign(xi.begin(), xi.begin() + 2 * kL);
+    if (M::kTangential) sample.eta.assign(eta, eta + 2);
+    sample.y.resize(M::kOutputs);
+    M::output(p_, x, sample.y.data());
+    sample.reference = sc_.tangential.reference(t);
+    double e = 0.0;
+    for (int i = 0; i < kX; ++i) e += (x[i] - s[kX + i]) * (x[i] - s[kX + i]);
+    sample.observer_error = std::sqrt(e);
+    sample.status = status;
+    record->push_back(std::move(sample));
+  }
+
+  Scenario sc_;
+  typename M::Params p_;
+  Eigen::Matrix<double, M::kOutputs, 1> caught_y_ = Eigen::Matrix<double, M::kOutputs, 1>::Zero();
+  Eigen::Matrix<double, M::kOutputs, 1> caught_tangent_ =
+      Eigen::Matrix<double, M::kOutputs, 1>::Zero();
+};
+
+}  // namespace pfgen::runtime

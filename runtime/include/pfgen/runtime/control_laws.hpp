@@ -1,0 +1,77 @@
+// The linear laws for the linearized subsystems: the transversal PID (4.16) per lambda
+// component and the tangential law (4.17) with a piecewise reference.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+namespace pfgen::runtime {
+
+// A reference that is constant between breakpoints: value(t) = values[k] for
+// times[k] <= t < times[k+1] (times ascending, times[0] <= 0).
+class PiecewiseConstant {
+ public:
+  PiecewiseConstant() = default;
+  explicit PiecewiseConstant(std::vector<std::pair<double, double>> steps)
+      : steps_(std::move(steps)) {}
+  double operator()(double t) const {
+    double v = steps_.empty() ? 0.0 : steps_.front().second;
+    for (const auto& [time, value] : steps_) {
+      if (t >= time) v = value;
+    }
+    return v;
+  }
+  bool empty() const { return steps_.empty(); }
+
+ private:
+  std::vector<std::pair<double, double>> steps_;
+};
+
+// v_i = -kp e_i - kd e_i' - ki z_i with z_i' = e_i (4.16); the integral is clamped to
+// +-integral_limit (anti-windup: the integral stops growing at the clamp).
+struct PidGains {
+  double kp = 0.0, kd = 0.0, ki = 0.0;
+  double integral_limit = std::numeric_limits<double>::infinity();
+};
+
+inline double pid_output(const PidGains& g, double e, double de, double z) {
+  return -g.kp * e - g.kd * de - g.ki * z;
+}
+
+inline double integral_rate(const PidGains& g, double e, double z) {
+  if ((z >= g.integral_limit && e > 0) || (z <= -g.integral_limit && e < 0)) return 0.0;
+  return e;
+}
+
+// (4.17): v = -k_position (eta1 - eta1_ref) + d/dt eta2_ref - k_speed (eta2 - eta2_ref).
+// Position mode: eta2_ref = 0; speed mode: k_position = 0. References are piecewise
+// constant, so their derivative is zero between the steps.
+enum class TangentialMode { kPosition, kSpeed };
+
+struct TangentialLaw {
+  TangentialMode mode = TangentialMode::kSpeed;
+  double k_position = 0.0, k_speed = 0.0;
+  PiecewiseConstant reference;
+  double period = 0.0;  // > 0 on a closed path: position errors are wrapped to one period
+
+  double position_error(double eta1, double t) const {
+    double e = eta1 - reference(t);
+    if (period > 0) e -= period * std::round(e / period);
+    return e;
+  }
+  double output(const double* eta, double t) const {
+    if (mode == TangentialMode::kPosition)
+      return -k_position * position_error(eta[0], t) - k_speed * eta[1];
+    return -k_speed * (eta[1] - reference(t));
+  }
+  // |pi - pi_ref| (position) or |Lf pi - speed_ref| (speed).
+  double error(const double* eta, double t) const {
+    return mode == TangentialMode::kPosition ? std::abs(position_error(eta[0], t))
+                                             : std::abs(eta[1] - reference(t));
+  }
+};
+
+}  // namespace pfgen::runtime

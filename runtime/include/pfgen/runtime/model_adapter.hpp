@@ -1,0 +1,46 @@
+// PFGEN_RUNTIME_MODEL(NS) gives the emitted code in namespace NS (pfgen generate) the
+// static interface the runtime's templates use: one struct per model, no virtual calls.
+#pragma once
+
+#define PFGEN_RUNTIME_MODEL(NS)                                                               \
+  struct NS##_model {                                                                         \
+    using Params = NS::Params;                                                                \
+    static constexpr const char* kName = #NS;                                                 \
+    static constexpr int kDof = NS::kDof, kInputs = NS::kInputs, kOutputs = NS::kOutputs,     \
+                         kStates = NS::kStates, kTransversal = NS::kTransversal,              \
+                         kTangential = NS::kTangential, kFeedbackRows = NS::kFeedbackRows;    \
+    static constexpr bool kHasCurve = NS::kHasCurve, kPathClosed = NS::kPathClosed;           \
+    static int dynamics(const Params& p, const double* x, const double* u, double* xdot) {    \
+      return static_cast<int>(NS::dynamics(p, x, u, xdot));                                   \
+    }                                                                                         \
+    static int feedback(const Params& p, const double* x, const double* v, double* u) {       \
+      return static_cast<int>(NS::feedback(p, x, v, u));                                      \
+    }                                                                                         \
+    static int transversal_feedback(const Params& p, const double* x, const double* v,        \
+                                    double* u) {                                              \
+      return static_cast<int>(NS::transversal_feedback(p, x, v, u));                          \
+    }                                                                                         \
+    static void transversal_coordinates(const Params& p, const double* x, double* xi) {       \
+      NS::transversal_coordinates(p, x, xi);                                                  \
+    }                                                                                         \
+    static void tangential_coordinates(const Params& p, const double* x, double* eta) {       \
+      NS::tangential_coordinates(p, x, eta);                                                  \
+    }                                                                                         \
+    static void mass_matrix(const Params& p, const double* q, double* m) {                    \
+      NS::mass_matrix(p, q, m);                                                               \
+    }                                                                                         \
+    static void input_matrix(const Params& p, const double* q, double* b) {                   \
+      NS::input_matrix(p, q, b);                                                              \
+    }                                                                                         \
+    static void output(const Params& p, const double* q, double* y) { NS::output(p, q, y); }  \
+    static void output_jacobian(const Params& p, const double* q, double* j) {                \
+      NS::output_jacobian(p, q, j);                                                           \
+    }                                                                                         \
+    static bool path_point(const Params& p, double t, double* y) {                            \
+      return NS::path_point(p, t, y);                                                         \
+    }                                                                                         \
+    static bool path_tangent(const Params& p, double t, double* y) {                          \
+      return NS::path_tangent(p, t, y);                                                       \
+    }                                                                                         \
+    static bool path_interval(const Params& p, double* i) { return NS::path_interval(p, i); } \
+  }
