@@ -24,6 +24,7 @@ add_library(pfgen_core STATIC
   src/inverse_kinematics.cpp
   src/conditions.cpp
   src/ir.cpp
+  src/beam_modes.cpp
   src/emit.cpp
   src/cli.cpp
 )

@@ -4,6 +4,13 @@ add_library(pfgen::runtime ALIAS pfgen_runtime)
 target_include_directories(pfgen_runtime INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pfgen_runtime INTERFACE Eigen3::Eigen)
 
+# Scenario files, CSV/PNG output and summaries, shared by every simulator and the tests.
+add_library(pfsim_support STATIC pfsim/scenario_loader.cpp pfsim/outputs.cpp)
+target_include_directories(pfsim_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pfsim)
+target_link_libraries(pfsim_support PUBLIC pfgen::runtime pfgen_json
+                                    PRIVATE tomlplusplus::tomlplusplus fmt::fmt)
+pfgen_set_warnings(pfsim_support)
+
 # pfgen_add_simulator(TARGET MODELS model.toml...): a pfsim executable with the emitted
 # code of the given models built in. The code is generated at build time (and again when a
 # model file changes); each model's file stem must be its `name`.
@@ -34,17 +41,14 @@ function(pfgen_add_simulator target)
     "  static const std::map<std::string, Runner> models = {\n${entries}  };\n  return models;\n}\n"
     "}  // namespace pfgen::pfsim\n")
   configure_file(${dir}/registry.cpp.in ${dir}/registry.cpp COPYONLY)
-  add_executable(${target}
-    ${PROJECT_SOURCE_DIR}/runtime/pfsim/pfsim_main.cpp
-    ${PROJECT_SOURCE_DIR}/runtime/pfsim/scenario_loader.cpp
-    ${PROJECT_SOURCE_DIR}/runtime/pfsim/outputs.cpp
-    ${dir}/registry.cpp ${sources})
-  target_include_directories(${target} PRIVATE ${dir} ${PROJECT_SOURCE_DIR}/runtime/pfsim)
-  target_link_libraries(${target} PRIVATE pfgen::runtime pfgen_json tomlplusplus::tomlplusplus
-                                          CLI11::CLI11 fmt::fmt)
+  add_executable(${target} ${PROJECT_SOURCE_DIR}/runtime/pfsim/pfsim_main.cpp ${dir}/registry.cpp
+                           ${sources})
+  target_include_directories(${target} PRIVATE ${dir})
+  target_link_libraries(${target} PRIVATE pfsim_support tomlplusplus::tomlplusplus CLI11::CLI11)
 endfunction()
 
 pfgen_add_simulator(pfsim MODELS
-  models/five_bar.toml models/flexible_five_bar.toml models/three_link_arm.toml
+  models/five_bar.toml models/flexible_five_bar.toml models/flexible_five_bar_computed.toml
+  models/three_link_arm.toml
   models/puck_circle.toml models/puck_one_force_circle.toml models/puck_one_force_line.toml
   models/puck_rotation_line.toml)

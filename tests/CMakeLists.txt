@@ -28,7 +28,7 @@ pfgen_add_test(cli_test cli_test.cpp)
 
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.
-set(PFGEN_MODELS five_bar flexible_five_bar puck_circle puck_one_force_circle
+set(PFGEN_MODELS five_bar flexible_five_bar flexible_five_bar_computed puck_circle puck_one_force_circle
                  puck_one_force_line puck_rotation_line three_link_arm)
 
 set(pfgen_generated_sources)
@@ -79,3 +79,12 @@ pfgen_add_test(emission_test emission_test.cpp)
 add_test(NAME emitted_code_builds_for_host_and_cortex_m4
          COMMAND ${PROJECT_SOURCE_DIR}/tests/compile_emitted.sh ${CMAKE_CURRENT_BINARY_DIR}/compile_emitted
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
+# ---- runtime and closed loop ---------------------------------------------------------------
+pfgen_add_test(runtime_test runtime_test.cpp)
+target_link_libraries(runtime_test PRIVATE pfgen_generated_double pfsim_support)
+pfgen_add_test(closed_loop_test closed_loop_test.cpp)
+target_link_libraries(closed_loop_test PRIVATE pfgen_generated_double pfsim_support)
+add_dependencies(closed_loop_test pfsim)
+target_compile_definitions(closed_loop_test PRIVATE PFSIM_BINARY="$<TARGET_FILE:pfsim>")
+pfgen_add_test(beam_modes_test beam_modes_test.cpp)

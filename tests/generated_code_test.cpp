@@ -51,9 +51,10 @@ class GeneratedCodeTest : public ::testing::TestWithParam<int> {
     return out;
   }
   // Second time derivative of every virtual output along dynamics(x, u): the difference
-  // of its velocity entry along xdot (central, step h).
+  // of its velocity entry along xdot (central differences).
   Eigen::VectorXd accelerations(const Eigen::VectorXd& x, const Eigen::VectorXd& u) {
-    const double h = 1e-6;
+    // Truncation h^2 |d3/dt3| (the flexible modes reach 250 rad/s), rounding eps/h.
+    const double h = 1e-7;
     const Eigen::VectorXd v = xdot(x, u);
     const Eigen::VectorXd c = (coordinates(x + h * v) - coordinates(x - h * v)) / (2 * h);
     Eigen::VectorXd a(c.size() / 2);
@@ -180,7 +181,7 @@ TEST_P(GeneratedCodeTest, NonFiniteInputsGiveAStatusAndZeros) {
 }
 
 INSTANTIATE_TEST_SUITE_P(
-    Models, GeneratedCodeTest, ::testing::Range(0, 7),
+    Models, GeneratedCodeTest, ::testing::Range(0, 8),
     [](const ::testing::TestParamInfo<int>& param_info) {
       std::string f =
           testing::emitted_models<double>()[static_cast<std::size_t>(param_info.param)].file;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "pfgen/beam_modes.hpp"
 #include "pfgen/conditions.hpp"
 #include "pfgen/control.hpp"
 #include "pfgen/emit.hpp"
@@ -330,6 +331,19 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       ->add_option("--scalar", scalar, "Scalar type of the emitted code: double (default) or float")
       ->check(CLI::IsMember({"double", "float"}));
 
+  double beam_length = 0.0;
+  int beam_modes = 3;
+  int first_index = 4;
+  auto* beam = app.add_subcommand("beam",
+                                  "Print the assumed-modes constants of a clamped-free beam "
+                                  "((5.3), (5.8)) as model parameters");
+  beam->add_option("--length", beam_length, "Beam length l in metres")
+      ->required()
+      ->check(CLI::PositiveNumber);
+  beam->add_option("--modes", beam_modes, "Number of modes (default 3)")->check(CLI::Range(1, 20));
+  beam->add_option("--first-index", first_index,
+                   "Index of the first mode's coordinate (default 4, as in q4)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -362,6 +376,21 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
         err << model_path << ": warning: some quantities are not finite at this state"
             << (e.mass_singular ? " (the mass matrix is singular)" : "") << "; printed as null\n";
         return kExitPropertyFails;
+      }
+      return kExitOk;
+    }
+    if (beam->parsed()) {
+      out << fmt::format(
+          "# Clamped-free beam, l = {} m, normalized so that int_0^l phi_j^2 da = 1 "
+          "(pfgen beam)\n",
+          beam_length);
+      int j = first_index;
+      for (const BeamMode& m : clamped_free_modes(beam_length, beam_modes)) {
+        out << fmt::format("phi{0}l = {1:.15g}   # phi_{0}(l), k l = {2:.12g}\n", j, m.tip,
+                           m.k * beam_length);
+        out << fmt::format("Phi{0} = {1:.15g}\n", j, m.integral);
+        out << fmt::format("Phi{0}a = {1:.15g}\n", j, m.moment);
+        ++j;
       }
       return kExitOk;
     }

@@ -449,7 +449,8 @@ class Loader {
         continue;
       }
       if (d.name == "Params" || d.name == "Status") {
-        diag_.error(d.pos, fmt::format("\"{}\" in {} is reserved by the emitted code", d.name, d.where));
+        diag_.error(d.pos,
+                    fmt::format("\"{}\" in {} is reserved by the emitted code", d.name, d.where));
         continue;
       }
       if (is_reserved_expression_name(d.name)) {

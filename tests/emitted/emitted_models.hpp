@@ -8,6 +8,7 @@
 
 #include "five_bar.hpp"
 #include "flexible_five_bar.hpp"
+#include "flexible_five_bar_computed.hpp"
 #include "puck_circle.hpp"
 #include "puck_one_force_circle.hpp"
 #include "puck_one_force_line.hpp"
@@ -90,6 +91,7 @@ struct Emitted {
 template <typename S>
 std::vector<Emitted<S>> emitted_models() {
   return {PFGEN_EMITTED(five_bar, S),           PFGEN_EMITTED(flexible_five_bar, S),
+          PFGEN_EMITTED(flexible_five_bar_computed, S),
           PFGEN_EMITTED(puck_circle, S),        PFGEN_EMITTED(puck_one_force_circle, S),
           PFGEN_EMITTED(puck_one_force_line, S), PFGEN_EMITTED(puck_rotation_line, S),
           PFGEN_EMITTED(three_link_arm, S)};

@@ -129,7 +129,7 @@ class Simulation {
     if (record) record->reserve(static_cast<std::size_t>(steps + 1));
     bool locked = false;
     for (long k = 0; k <= steps; ++k) {
-      const double t = k * sc_.step;
+      const double t = static_cast<double>(k) * sc_.step;
       // Events at the start of a step: the lock zeroes the held velocities; the
       // obstruction remembers where it caught the end-point.
       const bool disturbed = sc_.disturbance.active(t);

@@ -1,0 +1,218 @@
+// The closed loop end to end, on the thesis' scenarios (models/scenarios/): path
+// invariance (P2), convergence (P1), the obstruction of experiment 3, the joint lock of
+// simulation 3, the observer (4.18); no allocation while stepping; pfsim's outputs.
+#include "pfgen/runtime/closed_loop.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "five_bar.hpp"
+#include "flexible_five_bar.hpp"
+#include "pfgen/runtime/model_adapter.hpp"
+#include "scenario_loader.hpp"
+#include "test_support.hpp"
+
+extern "C" void* __libc_malloc(std::size_t);
+namespace {
+bool g_counting = false;
+int g_allocations = 0;
+}  // namespace
+extern "C" void* malloc(std::size_t n) {
+  if (g_counting) ++g_allocations;
+  return __libc_malloc(n);
+}
+
+namespace pfgen {
+namespace {
+
+PFGEN_RUNTIME_MODEL(five_bar);
+PFGEN_RUNTIME_MODEL(flexible_five_bar);
+
+using runtime::Sample;
+using runtime::Scenario;
+using runtime::Simulation;
+
+template <class M>
+Scenario scenario(const std::string& name) {
+  const pfsim::ModelShape shape{M::kDof, M::kInputs, M::kOutputs, M::kTangential, M::kFeedbackRows};
+  return pfsim::load_scenario(std::string("models/scenarios/") + M::kName + ".toml", name, shape);
+}
+
+template <class M>
+std::vector<Sample> simulate(const Scenario& s, runtime::Summary* summary = nullptr) {
+  Simulation<M> sim(s, typename M::Params{});
+  std::vector<Sample> samples;
+  const runtime::Summary result = sim.run(&samples);
+  if (summary) *summary = result;
+  EXPECT_TRUE(result.finite);
+  return samples;
+}
+
+double max_lambda(const std::vector<Sample>& samples, double from, double to) {
+  double m = 0.0;
+  for (const auto& s : samples) {
+    if (s.t < from || s.t > to) continue;
+    for (std::size_t i = 0; i < s.xi.size(); i += 2) m = std::max(m, std::abs(s.xi[i]));
+  }
+  return m;
+}
+
+TEST(PathInvarianceTest, StartedOnTheManifoldTheOutputStaysOnThePath) {
+  // Every scenario without a disturbance, started on Gamma* (lambda = Lf lambda = 0): the
+  // speed reversal and the tangential motion must not move the output off the path.
+  for (const char* name : {"position", "velocity"}) {
+    SCOPED_TRACE(std::string("five_bar ") + name);
+    Scenario s = scenario<five_bar_model>(name);
+    s.start_offset.clear();
+    EXPECT_LT(max_lambda(simulate<five_bar_model>(s), 0.0, s.duration), 1e-9);
+  }
+  for (const char* name : {"position", "velocity"}) {
+    SCOPED_TRACE(std::string("flexible_five_bar ") + name);
+    const Scenario s = scenario<flexible_five_bar_model>(name);
+    EXPECT_LT(max_lambda(simulate<flexible_five_bar_model>(s), 0.0, s.duration), 1e-9);
+  }
+}
+
+TEST(ConvergenceTest, StartedOffThePathTheOutputConverges) {
+  for (const char* name : {"position", "velocity"}) {
+    SCOPED_TRACE(name);
+    const Scenario s = scenario<five_bar_model>(name);
+    ASSERT_FALSE(s.start_offset.empty());
+    runtime::Summary summary;
+    const auto samples = simulate<five_bar_model>(s, &summary);
+    EXPECT_GT(max_lambda(samples, 0.0, 0.0), 1e-4);  // it did start off the path
+    EXPECT_LT(summary.max_abs_lambda, 1e-8);         // after the settle time
+    EXPECT_LT(summary.final_tangential_error, 1e-4);
+  }
+}
+
+TEST(ObstructionTest, EndPointStaysOnThePathWhileBlockedAndResumes) {
+  const Scenario s = scenario<five_bar_model>("obstruction");
+  const auto samples = simulate<five_bar_model>(s);
+  const double r = five_bar::Params{}.r, speed = s.tangential.reference(0.0);
+  double max_distance = 0.0, max_speed_error_after = 0.0, min_speed_blocked = INFINITY;
+  for (const auto& x : samples) {
+    const double distance = std::abs(std::hypot(x.y[0], x.y[1]) - r);
+    if (x.t >= s.disturbance.start && x.t < s.disturbance.end) {
+      max_distance = std::max(max_distance, distance);
+      if (x.t > s.disturbance.start + 0.5)
+        min_speed_blocked = std::min(min_speed_blocked, std::abs(x.eta[1]));
+    }
+    if (x.t >= s.disturbance.end + 2.0)
+      max_speed_error_after = std::max(max_speed_error_after, std::abs(x.eta[1] - speed));
+  }
+  EXPECT_LT(max_distance, 1e-3);
+  EXPECT_LT(min_speed_blocked, 1e-3 * speed);  // it really was blocked
+  EXPECT_LT(max_speed_error_after, 1e-3);
+}
+
+TEST(LockTest, FlexibleTipReturnsToThePathAfterTheLock) {
+  const Scenario s = scenario<flexible_five_bar_model>("lock");
+  runtime::Summary summary;
+  const auto samples = simulate<flexible_five_bar_model>(s, &summary);
+  EXPECT_TRUE(summary.finite);
+  ASSERT_TRUE(summary.max_abs_lambda_disturbed.has_value());
+  EXPECT_GT(*summary.max_abs_lambda_disturbed, 1e-7);  // the lock did disturb it
+  EXPECT_LT(max_lambda(samples, s.disturbance.end + 1.0, s.duration), 1e-6);
+  // q1 and q2 did not move while locked.
+  const Sample* first = nullptr;
+  for (const auto& x : samples) {
+    if (x.t < s.disturbance.start + 0.01 || x.t >= s.disturbance.end) continue;
+    if (!first) first = &x;
+    EXPECT_EQ(x.q[0], first->q[0]);
+    EXPECT_EQ(x.q[1], first->q[1]);
+  }
+}
+
+TEST(ObserverTest, EstimateConvergesFromAWrongInitialVelocity) {
+  const Scenario s = scenario<five_bar_model>("observer");
+  ASSERT_TRUE(s.observer.enabled);
+  const auto samples = simulate<five_bar_model>(s);
+  EXPECT_GT(samples.front().observer_error, 1e-3);  // 10 % of the initial velocity
+  for (const auto& x : samples) {
+    if (x.t >= 1.0) {
+      EXPECT_LT(x.observer_error, 1e-6) << x.t;
+    }
+  }
+}
+
+TEST(AllocationFreeTest, SteppingTheClosedLoopDoesNotAllocate) {
+  const Scenario s = scenario<five_bar_model>("velocity");
+  Simulation<five_bar_model> sim(s, five_bar::Params{});
+  g_allocations = 0;
+  g_counting = true;
+  const runtime::Summary summary = sim.run(nullptr);
+  g_counting = false;
+  EXPECT_EQ(g_allocations, 0);
+  EXPECT_EQ(summary.steps, 3000);
+}
+
+TEST(FallbackTest, TransversalFeedbackTakesOverWithoutTheProjection) {
+  // At the circle's centre the projection is undefined: the controller must fall back to
+  // the transversal feedback (section 3.3.4) and stay finite.
+  Scenario s = scenario<five_bar_model>("velocity");
+  Simulation<five_bar_model> sim(s, five_bar::Params{});
+  const double x[4] = {M_PI / 2, M_PI, 0.0, 0.0};
+  const double z[1] = {0.0};
+  double u[2];
+  bool fallback = false;
+  sim.control(0.0, x, z, u, &fallback);
+  EXPECT_TRUE(fallback);
+  EXPECT_TRUE(std::isfinite(u[0]) && std::isfinite(u[1]));
+}
+
+int run(const std::string& command) {
+  const int st = std::system(command.c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+TEST(PfsimTest, JsonSummaryAndPlots) {
+  const std::string dir = ::testing::TempDir() + "/pfsim_velocity";
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(
+      run(std::string(PFSIM_BINARY) + " models/five_bar.toml --scenario velocity --json --out " +
+          dir + " > " + dir + ".json"),
+      0);
+  const std::string json = testing::read_file(dir + ".json");
+  for (const char* key :
+       {"\"steps\": 3000", "\"finite\": true",
+        "\"max_abs_lambda\": ", "\"max_abs_lambda_disturbed\": null",
+        "\"final_tangential_error\": ", "\"max_abs_u\": ", "\"wall_seconds\": "}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << "\n" << json;
+  }
+  for (const char* file :
+       {"series.csv", "path.csv", "trajectory.png", "xi.png", "eta.png", "u.png"}) {
+    EXPECT_GT(std::filesystem::file_size(dir + "/" + file), 100u) << file;
+  }
+  const std::string csv = testing::read_file(dir + "/series.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "t,q1,q2,dq1,dq2,u1,u2,xi1,xi2,eta1,eta2,y1,y2,reference,observer_error,status");
+}
+
+TEST(PfsimTest, BadScenariosAndModelsExitWith2) {
+  EXPECT_EQ(run(std::string(PFSIM_BINARY) + " models/five_bar.toml --scenario nosuch 2>/dev/null"),
+            2);
+  EXPECT_EQ(run(std::string(PFSIM_BINARY) + " models/nosuch.toml --scenario velocity 2>/dev/null"),
+            2);
+  const std::string bad = ::testing::TempDir() + "/bad_scenarios.toml";
+  std::ofstream(bad) << "[velocity]\nduration = 1.0\nintegrator = \"euler\"\nwhatever = 3\n";
+  const std::string err = ::testing::TempDir() + "/bad_scenarios.err";
+  EXPECT_EQ(run(std::string(PFSIM_BINARY) +
+                " models/five_bar.toml --scenario velocity --scenarios " + bad + " 2> " + err),
+            2);
+  const std::string text = testing::read_file(err);
+  EXPECT_NE(text.find(bad + ":4:1: error: unknown key \"whatever\" in [velocity]"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find(bad + ":3:14: error: [velocity].integrator must be \"rk4\" or \"dopri5\""),
+            std::string::npos)
+      << text;
+}
+
+}  // namespace
+}  // namespace pfgen
