@@ -34,6 +34,7 @@ endfunction()
 
 add_subdirectory(generator)
 add_subdirectory(runtime)
+add_subdirectory(bench)
 
 # `cmake --build build --target regenerate` rewrites generated/ from models/ (committed;
 # a test fails when it is stale).

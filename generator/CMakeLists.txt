@@ -25,6 +25,7 @@ add_library(pfgen_core STATIC
   src/conditions.cpp
   src/ir.cpp
   src/beam_modes.cpp
+  src/pipeline.cpp
   src/emit.cpp
   src/cli.cpp
 )

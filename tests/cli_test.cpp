@@ -119,7 +119,7 @@ TEST(CliTest, CheckTextSaysWhatWasCheckedNumerically) {
   EXPECT_NE(out.find("along the path (256 samples, checked numerically)"), std::string::npos)
       << out;
   EXPECT_NE(out.find("fails (3.15) at theta = 1.57079633"), std::string::npos) << out;
-  ASSERT_EQ(run_pfgen({"check", "tests/models/chain6.toml"}, out, err), 0);
+  ASSERT_EQ(run_pfgen({"check", "bench/models/chain6.toml"}, out, err), 0);
   EXPECT_NE(out.find("checked numerically only"), std::string::npos) << out;
 }
 

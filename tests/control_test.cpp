@@ -17,7 +17,7 @@ const char* const kModels[] = {
     "models/five_bar.toml",           "models/flexible_five_bar.toml",
     "models/three_link_arm.toml",     "models/puck_one_force_circle.toml",
     "models/puck_rotation_line.toml", "tests/models/spatial_arm.toml",
-    "tests/models/acrobot.toml",      "tests/models/chain6.toml"};
+    "tests/models/acrobot.toml",      "bench/models/chain6.toml"};
 
 class LieDerivativeTest : public ::testing::TestWithParam<const char*> {
  protected:

@@ -20,12 +20,12 @@ constexpr int kStates = 8;
 
 const char* const kLagrangianModels[] = {
     "models/five_bar.toml",           "models/three_link_arm.toml",    "models/puck_circle.toml",
-    "models/puck_rotation_line.toml", "tests/models/spatial_arm.toml", "tests/models/chain3.toml",
-    "tests/models/chain6.toml"};
+    "models/puck_rotation_line.toml", "tests/models/spatial_arm.toml", "bench/models/chain3.toml",
+    "bench/models/chain6.toml"};
 // Models whose C comes from the Christoffel symbols (Lagrangian or explicit without C).
 const char* const kChristoffelModels[] = {"models/five_bar.toml", "models/three_link_arm.toml",
                                           "tests/models/spatial_arm.toml",
-                                          "tests/models/chain6.toml", "tests/models/acrobot.toml"};
+                                          "bench/models/chain6.toml", "tests/models/acrobot.toml"};
 
 class MechanicsTest : public ::testing::TestWithParam<const char*> {
  protected:

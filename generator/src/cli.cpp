@@ -15,6 +15,7 @@
 #include "pfgen/json_writer.hpp"
 #include "pfgen/mechanics.hpp"
 #include "pfgen/model_loader.hpp"
+#include "pfgen/pipeline.hpp"
 
 #ifndef PFGEN_VERSION
 #define PFGEN_VERSION "unknown"
@@ -267,6 +268,13 @@ std::string check_text(const Model& model, const CheckReport& r) {
   return s;
 }
 
+// The namespace of emitted code: the word after "namespace " in the header.
+std::string model_name_of(const GeneratedFiles& files) {
+  const std::size_t at = files.header.find("\nnamespace ");
+  const std::size_t start = at + 11;
+  return files.header.substr(start, files.header.find(' ', start) - start);
+}
+
 struct Loaded {
   Model model;
   Mechanics mechanics;
@@ -327,6 +335,8 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   generate->add_option("MODEL", model_path, "Model file (TOML)")->required();
   generate->add_option("-o,--output", output_dir, "Output folder (replaced only when complete)")
       ->required();
+  bool quiet = false;
+  generate->add_flag("-q,--quiet", quiet, "No progress or summary on stderr");
   generate
       ->add_option("--scalar", scalar, "Scalar type of the emitted code: double (default) or float")
       ->check(CLI::IsMember({"double", "float"}));
@@ -395,18 +405,25 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       return kExitOk;
     }
     if (generate->parsed()) {
-      Loaded l = load(model_path);
       EmitOptions options;
       options.use_float = scalar == "float";
       options.generator_version = PFGEN_VERSION;
-      const GeneratedFiles files = emit_controller(l.model, l.mechanics, l.control, options);
+      StageTimes times;
+      // Progress once a generation has taken a second (stage and elapsed time).
+      bool reporting = false;
+      const ProgressFn progress = [&](const std::string& stage, double elapsed) {
+        if (quiet || (!reporting && elapsed < 1.0)) return;
+        reporting = true;
+        err << fmt::format("pfgen: {} done, {:.2f} s\n", stage, elapsed);
+      };
+      const GeneratedFiles files = generate_from_file(model_path, options, times, progress);
+      const std::string name = model_name_of(files);
       try {
-        write_generated(files, output_dir, l.model.name);
+        write_generated(files, output_dir, name);
       } catch (const std::exception& e) {
         throw OptionError{fmt::format("cannot write {}: {}", output_dir, e.what())};
       }
-      err << "pfgen: wrote " << output_dir << "/" << l.model.name << ".hpp and " << l.model.name
-          << ".cpp\n";
+      if (!quiet) err << "pfgen: wrote " << output_dir << "/" << name << ".hpp and " << name << ".cpp\n";
       return kExitOk;
     }
     Loaded l = load(model_path);

@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <charconv>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -54,11 +55,16 @@ Inputs function_inputs(const Model& m) {
 
 class Block {
  public:
-  Block(const Inputs& inputs, bool use_float)
-      : inputs_(inputs), use_float_(use_float), lowering_(graph_, inputs.symbols) {}
+  Block(const Inputs& inputs, bool use_float, EmitStats* stats = nullptr)
+      : inputs_(inputs), use_float_(use_float), stats_(stats), lowering_(graph_, inputs.symbols) {}
 
   int add(const ex& e) {
+    const auto start = std::chrono::steady_clock::now();
     roots_.push_back(lowering_.lower(e));
+    if (stats_) {
+      stats_->lowering_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
     return static_cast<int>(roots_.size() - 1);
   }
 
@@ -146,6 +152,7 @@ class Block {
 
   const Inputs& inputs_;
   bool use_float_;
+  EmitStats* stats_;
   ir::Graph graph_;
   ir::Lowering lowering_;
   std::vector<int> roots_;
@@ -236,7 +243,7 @@ class Emitter {
 
   void add_matrix_function(const std::string& name, const std::string& doc, const std::string& args,
                            const Matrix& m) {
-    Block block(inputs_, o_.use_float);
+    Block block(inputs_, o_.use_float, o_.stats);
     for (unsigned i = 0; i < m.rows(); ++i) {
       for (unsigned j = 0; j < m.cols(); ++j) block.add(m(i, j));
     }
@@ -268,7 +275,7 @@ class Emitter {
 
   // Declares arrays M, B, r (B u - C dq - d - G) or f0 (-C dq - d - G), grad, vel.
   std::string pieces_code(const Pieces& pc, ir::OpCounts& counts) {
-    Block block(inputs_, o_.use_float);
+    Block block(inputs_, o_.use_float, o_.stats);
     std::vector<std::pair<std::string, int>> assignments;
     auto put = [&](const std::string& target, const ex& e) {
       assignments.emplace_back(target, block.add(e));
@@ -359,7 +366,7 @@ class Emitter {
     auto path_function = [&](const std::string& name, const std::string& doc,
                              const std::vector<ex>& exprs, const std::string& args,
                              const std::string& out) {
-      Block block(in, o_.use_float);
+      Block block(in, o_.use_float, o_.stats);
       for (const ex& e : exprs) block.add(e);
       std::vector<std::string> roots;
       ir::OpCounts counts;
@@ -409,7 +416,7 @@ class Emitter {
   void add_coordinates() {
     auto coordinates = [&](const std::string& name, const std::string& doc,
                            const std::vector<const VirtualOutput*>& outs, const std::string& out) {
-      Block block(inputs_, o_.use_float);
+      Block block(inputs_, o_.use_float, o_.stats);
       for (const auto* v : outs) {
         block.add(v->value);
         block.add(v->lie_f);

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "pfgen/mechanics.hpp"
+#include "pfgen/numeric_function.hpp"
 
 namespace pfgen {
 namespace {
@@ -19,47 +20,53 @@ using GiNaC::ex;
 // a trigonometric simplifier (sin^2 + cos^2 = 1) are decided this way.
 class Probe {
  public:
-  explicit Probe(const Model& model) : model_(model), rng_(20261214u) {}
+  explicit Probe(const Model& model) : model_(model), rng_(20261214u) {
+    for (const auto& p : model.parameters) symbols_.push_back(p.symbol);
+    for (const auto* list : {&model.q, &model.dq, &model.u, &model.y}) {
+      for (const auto& s : *list) symbols_.push_back(s);
+    }
+  }
 
   // A fresh random point: q near the seed (or in [-1.5, 1.5]), dq, u, y in +-[0.5, 1.5].
   void next() {
-    values_.clear();
     std::uniform_real_distribution<double> spread(-1.5, 1.5);
     std::uniform_real_distribution<double> mag(0.5, 1.5);
     std::bernoulli_distribution sign(0.5);
     auto nonzero = [&] { return (sign(rng_) ? 1.0 : -1.0) * mag(rng_); };
-    for (const auto& p : model_.parameters) values_[p.symbol] = p.value;
+    point_.clear();
+    for (const auto& p : model_.parameters) point_.push_back(p.value);
     for (std::size_t i = 0; i < model_.q.size(); ++i) {
       const double base = model_.seed.empty() ? 0.0 : model_.seed[i];
-      values_[model_.q[i]] = base + (model_.seed.empty() ? spread(rng_) : 0.2 * spread(rng_));
+      point_.push_back(base + (model_.seed.empty() ? spread(rng_) : 0.2 * spread(rng_)));
     }
-    for (const auto& s : model_.dq) values_[s] = nonzero();
-    for (const auto& s : model_.u) values_[s] = nonzero();
-    for (const auto& s : model_.y) values_[s] = nonzero();
-  }
-
-  void set(const GiNaC::realsymbol& s, double v) { values_[s] = v; }
-
-  std::optional<double> value(const ex& e) const {
-    try {
-      const ex v = GiNaC::evalf(e.subs(values_));
-      if (!GiNaC::is_a<GiNaC::numeric>(v)) return std::nullopt;
-      const GiNaC::numeric n = GiNaC::ex_to<GiNaC::numeric>(v);
-      if (!n.is_real()) return std::nullopt;
-      const double d = n.to_double();
-      if (!std::isfinite(d)) return std::nullopt;
-      return d;
-    } catch (const std::exception&) {
-      return std::nullopt;
+    for (std::size_t i = 0; i < model_.dq.size() + model_.u.size() + model_.y.size(); ++i) {
+      point_.push_back(nonzero());
     }
   }
 
-  const GiNaC::exmap& values() const { return values_; }
+  void set(const GiNaC::realsymbol& s, double v) {
+    for (std::size_t i = 0; i < symbols_.size(); ++i) {
+      if (symbols_[i].is_equal(s)) point_[i] = v;
+    }
+  }
+
+  // Values of several expressions at the point, through one compiled tape (GiNaC's
+  // subs + evalf is far slower on large kinetic energies); nullopt where not finite.
+  std::vector<std::optional<double>> values(const std::vector<ex>& exprs) const {
+    const NumericFunction f(exprs, symbols_);
+    std::vector<double> out(exprs.size());
+    f.evaluate(point_.data(), out.data());
+    std::vector<std::optional<double>> result;
+    for (double v : out) result.push_back(std::isfinite(v) ? std::optional<double>(v) : std::nullopt);
+    return result;
+  }
+  std::optional<double> value(const ex& e) const { return values({e})[0]; }
 
  private:
   const Model& model_;
   std::mt19937 rng_;
-  GiNaC::exmap values_;
+  std::vector<ex> symbols_;
+  std::vector<double> point_;
 };
 
 constexpr int kProbePoints = 4;
@@ -71,10 +78,15 @@ bool close(double a, double b, double scale) {
 }
 
 std::optional<Eigen::MatrixXd> numeric_matrix(const GiNaC::matrix& m, const Probe& probe) {
+  std::vector<ex> entries;
+  for (unsigned i = 0; i < m.rows(); ++i) {
+    for (unsigned j = 0; j < m.cols(); ++j) entries.push_back(m(i, j));
+  }
+  const auto values = probe.values(entries);
   Eigen::MatrixXd out(m.rows(), m.cols());
   for (unsigned i = 0; i < m.rows(); ++i) {
     for (unsigned j = 0; j < m.cols(); ++j) {
-      auto v = probe.value(m(i, j));
+      const auto& v = values[i * m.cols() + j];
       if (!v) return std::nullopt;
       out(i, j) = *v;
     }

@@ -11,9 +11,15 @@
 
 namespace pfgen {
 
+// Time spent lowering expressions into the IR (with CSE), filled by emit_controller.
+struct EmitStats {
+  double lowering_seconds = 0.0;
+};
+
 struct EmitOptions {
   bool use_float = false;         // --scalar float
   std::string generator_version;  // for the banner
+  EmitStats* stats = nullptr;     // optional
 };
 
 struct GeneratedFiles {

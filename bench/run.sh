@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The chain benchmark, pfgen and SymPy side by side in one run (docs/performance.md).
+# usage: bench/run.sh [N ...]   (default: 2 3 4 6 8 10 12; models from bench/models/chainN.toml)
+# Needs Debian's python3-sympy (installed if missing).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+sizes=${*:-"2 3 4 6 8 10 12"}
+if ! /usr/bin/python3 -c "import sympy" 2>/dev/null; then
+  sudo=""; [[ $(id -u) -ne 0 ]] && sudo=sudo
+  $sudo apt-get install -y --no-install-recommends python3-sympy
+fi
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+cmake --build build -j "$(nproc)" --target pfgen generation_timer > /dev/null
+work=build/bench_work
+mkdir -p "$work"
+flags="-std=c++17 -O2 -march=x86-64"
+results="$work/results.jsonl"
+: > "$results"
+for n in $sizes; do
+  model=bench/models/chain$n.toml
+  echo "chain$n ..." >&2
+  gen=$(build/bench/generation_timer 5 "$model")
+  build/generator/pfgen generate "$model" -o "$work/chain$n" --quiet
+  ours_ops=$(grep -E "^//   feedback " "$work/chain$n/chain$n.hpp" | sed -E 's/.* ([0-9]+) ops.*/\1/')
+  g++ $flags -DEMITTED -DEMITTED_HEADER="\"$work/chain$n/chain$n.hpp\"" -DNS=chain$n -DFUNCTION=feedback \
+      bench/call_timer.cpp "$work/chain$n/chain$n.cpp" -o "$work/feedback$n"
+  ours_ns=$("$work/feedback$n")
+  /usr/bin/time -f "%M" -o "$work/mem$n" build/generator/pfgen generate "$model" -o "$work/chain${n}_mem" --quiet
+  sym=$(/usr/bin/python3 bench/sympy_chain.py "$model" "$work/sympy$n.cpp")
+  params=$(echo "$sym" | /usr/bin/python3 -c "import json,sys; print(json.load(sys.stdin)['parameters'])")
+  g++ $flags -DSYMPY -DDOF=$n -DPARAMETERS=$params bench/call_timer.cpp "$work/sympy$n.cpp" -o "$work/sympy$n"
+  sympy_ns=$("$work/sympy$n")
+  echo "{\"n\": $n, \"pfgen\": $gen, \"feedback_ops\": $ours_ops, \"feedback_ns\": $ours_ns, \"peak_kib\": $(cat "$work/mem$n"), \"sympy\": $sym, \"sympy_ns\": $sympy_ns}" >> "$results"
+done
+/usr/bin/python3 bench/table.py "$results"
