@@ -11,7 +11,7 @@ if ! /usr/bin/python3 -c "import sympy" 2>/dev/null; then
 fi
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build build -j "$(nproc)" --target pfgen generation_timer > /dev/null
-work=build/bench_work
+work=$(pwd)/build/bench_work
 mkdir -p "$work"
 flags="-std=c++17 -O2 -march=x86-64"
 results="$work/results.jsonl"

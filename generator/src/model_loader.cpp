@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "pfgen/expression_parser.hpp"
+#include "pfgen/mechanics.hpp"
 #include "pfgen/model_validation.hpp"
 
 namespace pfgen {
@@ -743,6 +744,9 @@ Model load_model_from_string(const std::string& text, const std::string& path) {
     throw InputError(diagnostics);
   }
   Loader(model, diagnostics).load(root);
+  if (!diagnostics.has_errors() && model.form == ModelForm::kLagrangian) {
+    model.kinetic_mass = mass_from_kinetic(model.kinetic.value, model.dq);
+  }
   if (!diagnostics.has_errors()) validate_model(model, diagnostics);
   if (diagnostics.has_errors()) throw InputError(diagnostics);
   return model;

@@ -5,6 +5,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <cmath>
+#include <map>
+#include <memory>
 #include <random>
 
 #include "pfgen/mechanics.hpp"
@@ -62,11 +64,31 @@ class Probe {
   }
   std::optional<double> value(const ex& e) const { return values({e})[0]; }
 
+  // The same for one matrix, its tape compiled once per Probe and matrix.
+  std::vector<std::optional<double>> matrix_values(const GiNaC::matrix& m) const {
+    auto it = tapes_->find(&m);
+    if (it == tapes_->end()) {
+      std::vector<ex> entries;
+      for (unsigned i = 0; i < m.rows(); ++i) {
+        for (unsigned j = 0; j < m.cols(); ++j) entries.push_back(m(i, j));
+      }
+      it = tapes_->emplace(&m, NumericFunction(entries, symbols_)).first;
+    }
+    std::vector<double> out(it->second.output_count());
+    it->second.evaluate(point_.data(), out.data());
+    std::vector<std::optional<double>> result;
+    for (double v : out) result.push_back(std::isfinite(v) ? std::optional<double>(v) : std::nullopt);
+    return result;
+  }
+
  private:
   const Model& model_;
   std::mt19937 rng_;
   std::vector<ex> symbols_;
   std::vector<double> point_;
+  // Shared by copies of the probe (a copy only moves the point).
+  std::shared_ptr<std::map<const GiNaC::matrix*, NumericFunction>> tapes_ =
+      std::make_shared<std::map<const GiNaC::matrix*, NumericFunction>>();
 };
 
 constexpr int kProbePoints = 4;
@@ -78,11 +100,7 @@ bool close(double a, double b, double scale) {
 }
 
 std::optional<Eigen::MatrixXd> numeric_matrix(const GiNaC::matrix& m, const Probe& probe) {
-  std::vector<ex> entries;
-  for (unsigned i = 0; i < m.rows(); ++i) {
-    for (unsigned j = 0; j < m.cols(); ++j) entries.push_back(m(i, j));
-  }
-  const auto values = probe.values(entries);
+  const auto values = probe.matrix_values(m);
   Eigen::MatrixXd out(m.rows(), m.cols());
   for (unsigned i = 0; i < m.rows(); ++i) {
     for (unsigned j = 0; j < m.cols(); ++j) {
@@ -115,7 +133,7 @@ void check_kinetic(const Model& model, Diagnostics& diag) {
   GiNaC::exmap at_rest;
   for (const auto& s : model.dq) at_rest[s] = 0;
   const ex k0 = k.subs(at_rest);
-  const GiNaC::matrix m = mass_from_kinetic(k, model.dq);
+  const GiNaC::matrix& m = model.kinetic_mass;
   bool constant_reported = false, linear_reported = false, quadratic_reported = false;
   for (int point = 0; point < kProbePoints; ++point) {
     probe.next();
@@ -268,7 +286,7 @@ void validate_model(const Model& model, Diagnostics& diagnostics) {
     const std::size_t before = diagnostics.count();
     check_kinetic(model, diagnostics);
     if (diagnostics.count() == before) {
-      check_mass_positive(model, mass_from_kinetic(model.kinetic.value, model.dq),
+      check_mass_positive(model, model.kinetic_mass,
                           model.kinetic.pos, "the mass matrix of [lagrangian].kinetic",
                           diagnostics);
     }

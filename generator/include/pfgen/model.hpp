@@ -44,6 +44,7 @@ struct Model {
   ModelForm form = ModelForm::kLagrangian;
   // [lagrangian]
   LocatedExpr kinetic;
+  GiNaC::matrix kinetic_mass;  // d^2 K / d dq^2, derived once when the model is loaded
   LocatedExpr potential;
   LocatedExpr dissipation;
   // [equations]: N x N and N-vectors; coriolis empty when defaulted to Christoffel symbols
