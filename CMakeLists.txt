@@ -44,6 +44,14 @@ add_custom_target(regenerate
   DEPENDS pfgen
   COMMENT "Regenerating generated/ from models/")
 
+option(PFGEN_FUZZ "Build the libFuzzer target (clang; see scripts/fuzz.sh)" OFF)
+if(PFGEN_FUZZ)
+  add_executable(model_fuzzer tests/fuzz/model_fuzzer.cpp)
+  set_target_properties(model_fuzzer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/fuzz)
+  target_link_libraries(model_fuzzer PRIVATE pfgen_core)
+  target_link_options(model_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+endif()
+
 if(PFGEN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

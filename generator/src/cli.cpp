@@ -335,8 +335,9 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   generate->add_option("MODEL", model_path, "Model file (TOML)")->required();
   generate->add_option("-o,--output", output_dir, "Output folder (replaced only when complete)")
       ->required();
-  bool quiet = false;
+  bool quiet = false, force = false;
   generate->add_flag("-q,--quiet", quiet, "No progress or summary on stderr");
+  generate->add_flag("--force", force, "Replace the output folder even if it holds files pfgen did not generate");
   generate
       ->add_option("--scalar", scalar, "Scalar type of the emitted code: double (default) or float")
       ->check(CLI::IsMember({"double", "float"}));
@@ -419,7 +420,7 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       const GeneratedFiles files = generate_from_file(model_path, options, times, progress);
       const std::string name = model_name_of(files);
       try {
-        write_generated(files, output_dir, name);
+        write_generated(files, output_dir, name, force);
       } catch (const std::exception& e) {
         throw OptionError{fmt::format("cannot write {}: {}", output_dir, e.what())};
       }
