@@ -16,6 +16,13 @@ endif()
 option(PFGEN_BUILD_TESTS "Build pfgen's tests" ${pfgen_is_top_level})
 option(PFGEN_WERROR "Treat warnings as errors in pfgen's own targets" ${pfgen_is_top_level})
 
+option(PFGEN_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(PFGEN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(PFGEN_SANITIZE=1)
+endif()
+
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(GINAC REQUIRED IMPORTED_TARGET ginac cln)
 find_package(tomlplusplus REQUIRED)

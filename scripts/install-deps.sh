@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Installs the Debian packages pfgen needs, and only those that are missing.
-# Usage: scripts/install-deps.sh [--with-firmware] [--with-plots]
-#   The core set (generator, runtime, tests) is always installed. The ARM toolchain
-#   (firmware build check) and gnuplot (plots) are installed too unless --minimal is given.
+# Usage: scripts/install-deps.sh [--minimal]
+#   The core set (generator, runtime, tests) is always installed; the ARM toolchain
+#   (firmware build check), gnuplot (plots) and clang (fuzzing) too unless --minimal is given.
+#   bench/run.sh installs python3-sympy itself (a benchmark dependency only).
 set -euo pipefail
 
 core=(cmake g++ make pkg-config libginac-dev libcln-dev libeigen3-dev libfmt-dev
       libgtest-dev libtomlplusplus-dev libcli11-dev libbenchmark-dev)
-extra=(gnuplot-nox gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib)
+# Plots, the firmware build check, and clang's libFuzzer for scripts/fuzz.sh.
+extra=(gnuplot-nox gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib clang libclang-rt-14-dev)
 
 packages=("${core[@]}")
 if [[ "${1:-}" != "--minimal" ]]; then

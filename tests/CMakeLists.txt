@@ -46,9 +46,12 @@ pfgen_add_test(generated_code_test generated_code_test.cpp)
 target_include_directories(generated_code_test PRIVATE emitted)
 target_link_libraries(generated_code_test PRIVATE pfgen_generated_double)
 
-pfgen_add_test(allocation_test allocation_test.cpp)
-target_include_directories(allocation_test PRIVATE emitted)
-target_link_libraries(allocation_test PRIVATE pfgen_generated_double)
+# The allocation guard interposes malloc, which AddressSanitizer owns: only without it.
+if(NOT PFGEN_SANITIZE)
+  pfgen_add_test(allocation_test allocation_test.cpp)
+  target_include_directories(allocation_test PRIVATE emitted)
+  target_link_libraries(allocation_test PRIVATE pfgen_generated_double)
+endif()
 
 # The float variants are generated at build time (pfgen generate --scalar float).
 set(pfgen_float_sources)

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <regex>
 
@@ -36,7 +37,14 @@ TEST(CliTest, EvalPrintsEveryKeyInOrder) {
       "LgLf_lambda", "xi", "pi", "Lf_pi", "Lf2_pi", "LgLf_pi",     "eta"};
   EXPECT_EQ(top_level_keys(out), expected);
   EXPECT_NE(out.find("\"g\": [[0, 0], [0, 0], [3.125, 0], [0, 20]]"), std::string::npos) << out;
-  EXPECT_NE(out.find("\"lambda\": [0.03219892225440471]"), std::string::npos) << out;
+  // lambda = (l1 cos q1 - l4 cos q2 - l4)^2 + (l1 sin q1 - l4 sin q2 - l1)^2 - r^2
+  std::smatch lambda;
+  ASSERT_TRUE(std::regex_search(out, lambda, std::regex("\"lambda\": \\[([-0-9.e]+)\\]"))) << out;
+  const double lambda_expected = std::pow(0.3 * std::cos(1.2) - 0.593 * std::cos(2.9) - 0.593, 2) +
+                                 std::pow(0.3 * std::sin(1.2) - 0.593 * std::sin(2.9) - 0.3, 2) -
+                                 0.05 * 0.05;
+  EXPECT_NEAR(std::stod(lambda[1]), lambda_expected, 1e-16);
+  EXPECT_EQ(lambda[1].str().size(), 20u);  // 17 significant digits
   EXPECT_EQ(err, "");
 }
 

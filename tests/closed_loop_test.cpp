@@ -17,6 +17,7 @@
 #include "scenario_loader.hpp"
 #include "test_support.hpp"
 
+#ifndef PFGEN_SANITIZE  // AddressSanitizer owns malloc; the allocation test runs without it
 extern "C" void* __libc_malloc(std::size_t);
 namespace {
 bool g_counting = false;
@@ -26,6 +27,7 @@ extern "C" void* malloc(std::size_t n) {
   if (g_counting) ++g_allocations;
   return __libc_malloc(n);
 }
+#endif
 
 namespace pfgen {
 namespace {
@@ -141,6 +143,7 @@ TEST(ObserverTest, EstimateConvergesFromAWrongInitialVelocity) {
   }
 }
 
+#ifndef PFGEN_SANITIZE
 TEST(AllocationFreeTest, SteppingTheClosedLoopDoesNotAllocate) {
   const Scenario s = scenario<five_bar_model>("velocity");
   Simulation<five_bar_model> sim(s, five_bar::Params{});
@@ -151,6 +154,7 @@ TEST(AllocationFreeTest, SteppingTheClosedLoopDoesNotAllocate) {
   EXPECT_EQ(g_allocations, 0);
   EXPECT_EQ(summary.steps, 3000);
 }
+#endif
 
 TEST(FallbackTest, TransversalFeedbackTakesOverWithoutTheProjection) {
   // At the circle's centre the projection is undefined: the controller must fall back to

@@ -135,14 +135,18 @@ TEST(EmissionTest, RefusesToReplaceAFolderWithForeignFilesUnlessForced) {
   std::ofstream(dir + "/notes.txt") << "mine\n";
   std::string out, err;
   EXPECT_EQ(testing::run_pfgen({"generate", "models/five_bar.toml", "-o", dir}, out, err), 2);
-  EXPECT_NE(err.find("notes.txt, which pfgen did not generate (use --force"), std::string::npos) << err;
+  EXPECT_NE(err.find("notes.txt, which pfgen did not generate (use --force"), std::string::npos)
+      << err;
   EXPECT_TRUE(fs::exists(dir + "/notes.txt"));
   EXPECT_FALSE(fs::exists(dir + "/five_bar.hpp"));
-  EXPECT_EQ(testing::run_pfgen({"generate", "models/five_bar.toml", "-o", dir, "--force", "-q"}, out, err), 0);
+  EXPECT_EQ(testing::run_pfgen({"generate", "models/five_bar.toml", "-o", dir, "--force", "-q"},
+                               out, err),
+            0);
   EXPECT_FALSE(fs::exists(dir + "/notes.txt"));
   EXPECT_TRUE(fs::exists(dir + "/five_bar.hpp"));
   // A folder of earlier pfgen output is replaced without --force.
-  EXPECT_EQ(testing::run_pfgen({"generate", "models/puck_circle.toml", "-o", dir, "-q"}, out, err), 0);
+  EXPECT_EQ(testing::run_pfgen({"generate", "models/puck_circle.toml", "-o", dir, "-q"}, out, err),
+            0);
   EXPECT_TRUE(fs::exists(dir + "/puck_circle.hpp"));
   EXPECT_FALSE(fs::exists(dir + "/five_bar.hpp"));
 }

@@ -337,7 +337,8 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       ->required();
   bool quiet = false, force = false;
   generate->add_flag("-q,--quiet", quiet, "No progress or summary on stderr");
-  generate->add_flag("--force", force, "Replace the output folder even if it holds files pfgen did not generate");
+  generate->add_flag("--force", force,
+                     "Replace the output folder even if it holds files pfgen did not generate");
   generate
       ->add_option("--scalar", scalar, "Scalar type of the emitted code: double (default) or float")
       ->check(CLI::IsMember({"double", "float"}));
@@ -424,7 +425,8 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       } catch (const std::exception& e) {
         throw OptionError{fmt::format("cannot write {}: {}", output_dir, e.what())};
       }
-      if (!quiet) err << "pfgen: wrote " << output_dir << "/" << name << ".hpp and " << name << ".cpp\n";
+      if (!quiet)
+        err << "pfgen: wrote " << output_dir << "/" << name << ".hpp and " << name << ".cpp\n";
       return kExitOk;
     }
     Loaded l = load(model_path);

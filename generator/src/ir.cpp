@@ -458,39 +458,47 @@ OpCounts count_ops(const Graph& graph, const std::vector<int>& scheduled) {
   return c;
 }
 
-std::vector<double> evaluate(const Graph& graph, const std::vector<double>& inputs) {
-  std::vector<double> v(graph.size());
-  // Nodes are created after their operands, so index order is a valid order.
-  for (std::size_t id = 0; id < graph.size(); ++id) {
-    const Node& n = graph.node(static_cast<int>(id));
+void evaluate_nodes(const Graph& graph, const std::vector<int>& order, const double* inputs,
+                    double* v) {
+  for (int id : order) {
+    const Node& n = graph.node(id);
     auto arg = [&](std::size_t i) { return v[static_cast<std::size_t>(n.args[i])]; };
+    double& out = v[static_cast<std::size_t>(id)];
     switch (n.op) {
       case Op::kConst:
-        v[id] = n.value;
+        out = n.value;
         break;
       case Op::kInput:
-        v[id] = inputs[static_cast<std::size_t>(n.input)];
+        out = inputs[n.input];
         break;
       case Op::kAdd: {
         double s = n.value;
         for (std::size_t i = 0; i < n.args.size(); ++i) s += n.coeffs[i] * arg(i);
-        v[id] = s;
+        out = s;
         break;
       }
       case Op::kMul: {
         double p = n.value;
         for (std::size_t i = 0; i < n.args.size(); ++i)
           p = n.coeffs[i] > 0 ? p * arg(i) : p / arg(i);
-        v[id] = p;
+        out = p;
         break;
       }
       case Op::kPowInt:
-        v[id] = power(arg(0), static_cast<int>(n.value));
+        out = power(arg(0), static_cast<int>(n.value));
         break;
       default:
-        v[id] = apply(n.op, arg(0), n.args.size() > 1 ? arg(1) : 0.0);
+        out = apply(n.op, arg(0), n.args.size() > 1 ? arg(1) : 0.0);
     }
   }
+}
+
+std::vector<double> evaluate(const Graph& graph, const std::vector<double>& inputs) {
+  // Nodes are created after their operands, so index order is a valid schedule.
+  std::vector<int> order(graph.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::vector<double> v(graph.size());
+  evaluate_nodes(graph, order, inputs.data(), v.data());
   return v;
 }
 

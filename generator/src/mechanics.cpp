@@ -74,8 +74,9 @@ Mechanics derive_mechanics(const Model& model) {
   const unsigned n = static_cast<unsigned>(model.dof());
   Mechanics mech;
   if (model.form == ModelForm::kLagrangian) {
-    mech.mass = model.kinetic_mass.rows() == model.dof() ? model.kinetic_mass
-                                                         : mass_from_kinetic(model.kinetic.value, model.dq);
+    mech.mass = model.kinetic_mass.rows() == model.dof()
+                    ? model.kinetic_mass
+                    : mass_from_kinetic(model.kinetic.value, model.dq);
     mech.coriolis = christoffel_coriolis(mech.mass, model.q, model.dq);
     mech.gravity = gradient(model.potential.value, model.q);
     mech.dissipation = gradient(model.dissipation.value, model.dq);

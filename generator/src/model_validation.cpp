@@ -59,7 +59,8 @@ class Probe {
     std::vector<double> out(exprs.size());
     f.evaluate(point_.data(), out.data());
     std::vector<std::optional<double>> result;
-    for (double v : out) result.push_back(std::isfinite(v) ? std::optional<double>(v) : std::nullopt);
+    for (double v : out)
+      result.push_back(std::isfinite(v) ? std::optional<double>(v) : std::nullopt);
     return result;
   }
   std::optional<double> value(const ex& e) const { return values({e})[0]; }
@@ -77,7 +78,8 @@ class Probe {
     std::vector<double> out(it->second.output_count());
     it->second.evaluate(point_.data(), out.data());
     std::vector<std::optional<double>> result;
-    for (double v : out) result.push_back(std::isfinite(v) ? std::optional<double>(v) : std::nullopt);
+    for (double v : out)
+      result.push_back(std::isfinite(v) ? std::optional<double>(v) : std::nullopt);
     return result;
   }
 
@@ -286,9 +288,8 @@ void validate_model(const Model& model, Diagnostics& diagnostics) {
     const std::size_t before = diagnostics.count();
     check_kinetic(model, diagnostics);
     if (diagnostics.count() == before) {
-      check_mass_positive(model, model.kinetic_mass,
-                          model.kinetic.pos, "the mass matrix of [lagrangian].kinetic",
-                          diagnostics);
+      check_mass_positive(model, model.kinetic_mass, model.kinetic.pos,
+                          "the mass matrix of [lagrangian].kinetic", diagnostics);
     }
   } else {
     const std::size_t before = diagnostics.count();

@@ -8,8 +8,8 @@
 
 namespace pfgen {
 
-GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options, StageTimes& times,
-                                  const ProgressFn& progress) {
+GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options,
+                                  StageTimes& times, const ProgressFn& progress) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   auto mark = Clock::now();
@@ -30,7 +30,8 @@ GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& op
   with_stats.stats = &stats;
   GeneratedFiles files = emit_controller(model, mechanics, control, with_stats);
   times.lowering = stats.lowering_seconds;
-  times.printing = std::chrono::duration<double>(Clock::now() - mark).count() - stats.lowering_seconds;
+  times.printing =
+      std::chrono::duration<double>(Clock::now() - mark).count() - stats.lowering_seconds;
   mark = Clock::now();
   if (progress) progress("emit", std::chrono::duration<double>(mark - start).count());
   return files;

@@ -114,7 +114,11 @@ std::vector<int> schedule(const Graph& graph, const std::vector<int>& roots);
 
 OpCounts count_ops(const Graph& graph, const std::vector<int>& scheduled);
 
-// Evaluates the graph (for tests): values of every node given the inputs.
+// Evaluates the nodes of `order` (a schedule) into values[node id].
+void evaluate_nodes(const Graph& graph, const std::vector<int>& order, const double* inputs,
+                    double* values);
+
+// Values of every node given the inputs.
 std::vector<double> evaluate(const Graph& graph, const std::vector<double>& inputs);
 
 const char* function_name(Op op);

@@ -18,7 +18,7 @@ struct StageTimes {
 // Called after each stage with its name and the time since the start.
 using ProgressFn = std::function<void(const std::string& stage, double elapsed)>;
 
-GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options, StageTimes& times,
-                                  const ProgressFn& progress = nullptr);
+GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options,
+                                  StageTimes& times, const ProgressFn& progress = nullptr);
 
 }  // namespace pfgen
