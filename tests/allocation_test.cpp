@@ -5,44 +5,14 @@
 #include <cstddef>
 #include <cstdlib>
 
+#include "allocation_guard.hpp"
 #include "emitted_models.hpp"
 #include "test_support.hpp"
-
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
-
-namespace {
-bool g_counting = false;
-int g_allocations = 0;
-}  // namespace
-
-extern "C" void* malloc(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(std::size_t n, std::size_t s) {
-  if (g_counting) ++g_allocations;
-  return __libc_calloc(n, s);
-}
-extern "C" void* realloc(void* p, std::size_t n) {
-  if (g_counting) ++g_allocations;
-  return __libc_realloc(p, n);
-}
 
 namespace pfgen {
 namespace {
 
-// Counts allocations made while it is alive.
-class AllocationGuard {
- public:
-  AllocationGuard() {
-    g_allocations = 0;
-    g_counting = true;
-  }
-  ~AllocationGuard() { g_counting = false; }
-  int count() const { return g_allocations; }
-};
+using testing::AllocationGuard;
 
 TEST(AllocationTest, TheGuardSeesAllocations) {
   AllocationGuard guard;

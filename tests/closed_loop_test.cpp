@@ -18,15 +18,7 @@
 #include "test_support.hpp"
 
 #ifndef PFGEN_SANITIZE  // AddressSanitizer owns malloc; the allocation test runs without it
-extern "C" void* __libc_malloc(std::size_t);
-namespace {
-bool g_counting = false;
-int g_allocations = 0;
-}  // namespace
-extern "C" void* malloc(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  return __libc_malloc(n);
-}
+#include "allocation_guard.hpp"
 #endif
 
 namespace pfgen {
@@ -147,11 +139,14 @@ TEST(ObserverTest, EstimateConvergesFromAWrongInitialVelocity) {
 TEST(AllocationFreeTest, SteppingTheClosedLoopDoesNotAllocate) {
   const Scenario s = scenario<five_bar_model>("velocity");
   Simulation<five_bar_model> sim(s, five_bar::Params{});
-  g_allocations = 0;
-  g_counting = true;
-  const runtime::Summary summary = sim.run(nullptr);
-  g_counting = false;
-  EXPECT_EQ(g_allocations, 0);
+  runtime::Summary summary;
+  int allocations = -1;
+  {
+    testing::AllocationGuard guard;
+    summary = sim.run(nullptr);
+    allocations = guard.count();
+  }
+  EXPECT_EQ(allocations, 0);
   EXPECT_EQ(summary.steps, 3000);
 }
 #endif
