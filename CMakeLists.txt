@@ -18,7 +18,9 @@ option(PFGEN_WERROR "Treat warnings as errors in pfgen's own targets" ${pfgen_is
 
 option(PFGEN_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(PFGEN_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  # GCC 12 reports false maybe-uninitialized warnings inside libstdc++ (std::regex) under ASan.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+                      -Wno-maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
   add_compile_definitions(PFGEN_SANITIZE=1)
 endif()
