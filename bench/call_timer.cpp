@@ -1,6 +1,7 @@
 // ns per call of a function of the state, the same harness for pfgen's emitted code and
 // for SymPy's: the median over repeats of a loop over a few states (so branch predictors
-// and caches see realistic data). Compiled by bench/run.sh with -DEMITTED or -DSYMPY.
+// and caches see realistic data). Compiled by bench/run.sh with -DEMITTED (and FUNCTION,
+// KIND: 1 = f(p, x, out), 2 = f(p, q, dq, out), 3 = f(p, x, v, out)) or -DSYMPY.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -15,7 +16,7 @@ int sympy_outputs();
 
 int main() {
 #ifdef EMITTED
-  constexpr int n = NS::kDof, m = NS::kInputs;
+  constexpr int n = NS::kDof;
   const NS::Params params{};
 #else
   constexpr int n = DOF;
@@ -38,7 +39,11 @@ int main() {
     const auto start = std::chrono::steady_clock::now();
     for (int c = 0; c < calls; ++c) {
       const std::vector<double>& x = states[c % 8];
-#ifdef EMITTED
+#if defined(EMITTED) && KIND == 1
+      NS::FUNCTION(params, x.data(), out.data());
+#elif defined(EMITTED) && KIND == 2
+      NS::FUNCTION(params, x.data(), x.data() + n, out.data());
+#elif defined(EMITTED)
       NS::FUNCTION(params, x.data(), v.data(), out.data());
 #else
       sympy_terms(params.data(), x.data(), x.data() + n, out.data());

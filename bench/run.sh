@@ -22,14 +22,22 @@ for n in $sizes; do
   gen=$(build/bench/generation_timer 5 "$model")
   build/generator/pfgen generate "$model" -o "$work/chain$n" --quiet
   ours_ops=$(grep -E "^//   feedback " "$work/chain$n/chain$n.hpp" | sed -E 's/.* ([0-9]+) ops.*/\1/')
-  g++ $flags -DEMITTED -DEMITTED_HEADER="\"$work/chain$n/chain$n.hpp\"" -DNS=chain$n -DFUNCTION=feedback \
-      bench/call_timer.cpp "$work/chain$n/chain$n.cpp" -o "$work/feedback$n"
+  g++ $flags -c "$work/chain$n/chain$n.cpp" -o "$work/chain$n.o"
+  functions=""
+  for spec in mass_matrix:1 coriolis_matrix:2 gravity_vector:1 dissipation_vector:2 input_matrix:1 \
+              output:1 output_jacobian:1 dynamics:3 transversal_coordinates:1 tangential_coordinates:1 \
+              decoupling_matrix:1 drift_terms:1 feedback:3 transversal_feedback:3; do
+    f=${spec%:*}
+    g++ $flags -DEMITTED -DEMITTED_HEADER="\"$work/chain$n/chain$n.hpp\"" -DNS=chain$n -DFUNCTION=$f \
+        -DKIND=${spec#*:} bench/call_timer.cpp "$work/chain$n.o" -o "$work/$f$n"
+    functions="$functions${functions:+, }\"$f\": $("$work/$f$n")"
+  done
   ours_ns=$("$work/feedback$n")
   /usr/bin/time -f "%M" -o "$work/mem$n" build/generator/pfgen generate "$model" -o "$work/chain${n}_mem" --quiet
   sym=$(/usr/bin/python3 bench/sympy_chain.py "$model" "$work/sympy$n.cpp")
   params=$(echo "$sym" | /usr/bin/python3 -c "import json,sys; print(json.load(sys.stdin)['parameters'])")
   g++ $flags -DSYMPY -DDOF=$n -DPARAMETERS=$params bench/call_timer.cpp "$work/sympy$n.cpp" -o "$work/sympy$n"
   sympy_ns=$("$work/sympy$n")
-  echo "{\"n\": $n, \"pfgen\": $gen, \"feedback_ops\": $ours_ops, \"feedback_ns\": $ours_ns, \"peak_kib\": $(cat "$work/mem$n"), \"sympy\": $sym, \"sympy_ns\": $sympy_ns}" >> "$results"
+  echo "{\"n\": $n, \"pfgen\": $gen, \"feedback_ops\": $ours_ops, \"feedback_ns\": $ours_ns, \"peak_kib\": $(cat "$work/mem$n"), \"sympy\": $sym, \"sympy_ns\": $sympy_ns, \"functions\": {$functions}}" >> "$results"
 done
 /usr/bin/python3 bench/table.py "$results"

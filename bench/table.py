@@ -27,3 +27,13 @@ def exponent(key):
 print()
 print(f"growth (least-squares fit of log time against log N, N >= 4): pfgen N^{exponent(lambda r: r['pfgen']['total']):.2f}, "
       f"SymPy N^{exponent(lambda r: r['sympy']['seconds']):.2f}, feedback ops N^{exponent(lambda r: r['feedback_ops']):.2f}")
+
+names = list(rows[0].get("functions", {}))
+if names:
+    print()
+    print("ns per call of each emitted function (same harness):")
+    print()
+    print("| N | " + " | ".join(names) + " |")
+    print("|---|" + "---|" * len(names))
+    for r in rows:
+        print(f"| {r['n']} | " + " | ".join(f"{r['functions'][k]:.0f}" for k in names) + " |")
