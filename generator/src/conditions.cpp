@@ -153,10 +153,12 @@ std::optional<std::string> run_with_timeout(double seconds, Work&& work) {
   }
   if (pid == 0) {
     close(fds[0]);
+#ifndef __SANITIZE_ADDRESS__  // AddressSanitizer reserves far more address space than this
     // A derivation that explodes must fail in the child, not take the machine's memory.
     const rlim_t limit = rlim_t{4} << 30;
     const rlimit memory{limit, limit};
     setrlimit(RLIMIT_AS, &memory);
+#endif
     std::string out;
     try {
       out = "ok\n" + work();
