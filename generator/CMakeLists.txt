@@ -25,6 +25,8 @@ add_library(pfgen_core STATIC
   src/conditions.cpp
   src/ir.cpp
   src/beam_modes.cpp
+  src/child_process.cpp
+  src/derivation_budget.cpp
   src/pipeline.cpp
   src/emit.cpp
   src/cli.cpp

@@ -25,6 +25,7 @@ pfgen_add_test(control_test control_test.cpp)
 pfgen_add_test(conditions_test conditions_test.cpp)
 pfgen_add_test(canonical_print_test canonical_print_test.cpp)
 pfgen_add_test(cli_test cli_test.cpp)
+pfgen_add_test(robustness_test robustness_test.cpp)
 
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.

@@ -119,6 +119,13 @@ TEST(ModelLoaderTest, AllErrorsOfAFileAreReportedTogether) {
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 7);
 }
 
+std::string repeat(const std::string& piece, std::size_t times) {
+  std::string s;
+  s.reserve(piece.size() * times);
+  for (std::size_t i = 0; i < times; ++i) s += piece;
+  return s;
+}
+
 TEST(ModelLoaderTest, HostileExpressionsInAFileGiveExitStatus2FromTheRealBinary) {
   const std::string base = read_file(source_path("models/puck_circle.toml"));
   const std::string dir = ::testing::TempDir();
@@ -133,6 +140,11 @@ TEST(ModelLoaderTest, HostileExpressionsInAFileGiveExitStatus2FromTheRealBinary)
        "exponent in [output].y[0] is too large"},
       {"long.toml", "y = [\"x1\", \"x2\"]", "y = [\"x1" + std::string(1 << 21, ' ') + "\", \"x2\"]",
        "is longer than 1048576 bytes"},
+      {"ten_megabytes.toml", "y = [\"x1\", \"x2\"]",
+       "y = [\"x1" + repeat("+x1", 3500000) + "\", \"x2\"]",
+       "expression in [output].y[0] is longer than 1048576 bytes"},
+      {"huge_file.toml", "# The magnetized", "#" + std::string(17 << 20, 'x'),
+       "error: file is larger than 16777216 bytes"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.name);

@@ -1,12 +1,16 @@
 #include "pfgen/cli.hpp"
 
 #include <fmt/format.h>
+#include <pthread.h>
+#include <signal.h>
 
 #include <CLI/CLI.hpp>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 #include "pfgen/beam_modes.hpp"
+#include "pfgen/child_process.hpp"
 #include "pfgen/conditions.hpp"
 #include "pfgen/control.hpp"
 #include "pfgen/emit.hpp"
@@ -275,17 +279,86 @@ std::string model_name_of(const GeneratedFiles& files) {
   return files.header.substr(start, files.header.find(' ', start) - start);
 }
 
-struct Loaded {
-  Model model;
-  Mechanics mechanics;
-  ControlQuantities control;
+// The result of a child that derived: its exit status and standard output, and for
+// `generate` the emitted files, which the parent writes (see write_files).
+struct DerivedOutput {
+  int status = kExitOk;
+  std::string out;
+  GeneratedFiles files;
 };
 
-Loaded load(const std::string& path) {
-  Loaded l{load_model(path), {}, {}};
-  l.mechanics = derive_mechanics(l.model);
-  l.control = derive_control(l.model);
-  return l;
+std::string frame(const std::string& text) {
+  return std::to_string(text.size()) + "\n" + text;
+}
+
+bool unframe(const std::string& data, std::size_t& at, std::string& text) {
+  const std::size_t newline = data.find('\n', at);
+  if (newline == std::string::npos) return false;
+  const std::size_t size = std::stoul(data.substr(at, newline - at));
+  if (newline + 1 + size > data.size()) return false;
+  text = data.substr(newline + 1, size);
+  at = newline + 1 + size;
+  return true;
+}
+
+std::string serialize(const DerivedOutput& d) {
+  return frame(std::to_string(d.status)) + frame(d.out) + frame(d.files.header) +
+         frame(d.files.source);
+}
+
+bool deserialize(const std::string& data, DerivedOutput& d) {
+  std::size_t at = 0;
+  std::string status;
+  if (!unframe(data, at, status) || !unframe(data, at, d.out) ||
+      !unframe(data, at, d.files.header) || !unframe(data, at, d.files.source)) {
+    return false;
+  }
+  d.status = std::stoi(status);
+  return true;
+}
+
+// Writes the emitted files with SIGINT and SIGTERM held back: an interrupt arrives either
+// before anything is written (the derivation runs in a child) or after the rename.
+void write_files(const GeneratedFiles& files, const std::string& dir, bool force) {
+  sigset_t interrupts, previous;
+  sigemptyset(&interrupts);
+  sigaddset(&interrupts, SIGINT);
+  sigaddset(&interrupts, SIGTERM);
+  sigaddset(&interrupts, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &interrupts, &previous);
+  std::string failure;
+  try {
+    write_generated(files, dir, model_name_of(files), force);
+  } catch (const std::exception& e) {
+    failure = e.what();
+  }
+  pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+  if (!failure.empty()) throw OptionError{fmt::format("cannot write {}: {}", dir, failure)};
+}
+
+// What a child that ran out of its budget (or died) tells the user.
+std::string budget_failure(const std::string& model_path, const ChildResult& r,
+                           const DerivationBudget& budget) {
+  switch (r.outcome) {
+    case ChildOutcome::timed_out:
+      return fmt::format(
+          "{}: error: the derivation did not finish within its budget of {:g} s (raise it "
+          "with --budget-seconds)\n",
+          model_path, budget.seconds);
+    case ChildOutcome::out_of_memory:
+      return fmt::format(
+          "{}: error: the derivation needs more memory than its budget of {} MiB (raise it "
+          "with --budget-memory)\n",
+          model_path, budget.memory_mib);
+    case ChildOutcome::failed:
+      return fmt::format("{}: error: the model's expressions cannot be derived: {}\n", model_path,
+                         r.output);
+    default:
+      return fmt::format(
+          "{}: error: internal error, please report: the derivation stopped{}\n", model_path,
+          r.signal != 0 ? fmt::format(" with signal {} ({})", r.signal, strsignal(r.signal))
+                        : std::string());
+  }
 }
 
 }  // namespace
@@ -343,6 +416,20 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       ->add_option("--scalar", scalar, "Scalar type of the emitted code: double (default) or float")
       ->check(CLI::IsMember({"double", "float"}));
 
+  // The derivation budget (derivation_budget.hpp) of every subcommand that derives.
+  DerivationBudget budget;
+  for (CLI::App* sub : {eval, check, generate}) {
+    sub->add_option("--budget-seconds", budget.seconds,
+                    "Seconds the derivation may take before pfgen gives up (default 120)")
+        ->check(CLI::PositiveNumber);
+    sub->add_option("--budget-memory", budget.memory_mib,
+                    "MiB of memory the derivation may use (default 4096)")
+        ->check(CLI::PositiveNumber);
+    sub->add_option("--budget-size", budget.size,
+                    "Nodes the derived expressions may have together (default 20000000)")
+        ->check(CLI::PositiveNumber);
+  }
+
   double beam_length = 0.0;
   int beam_modes = 3;
   int first_index = 4;
@@ -373,102 +460,130 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
     return kExitBadInput;
   }
 
-  try {
-    if (eval->parsed()) {
-      Loaded l = load(model_path);
-      Evaluator evaluator(l.model, l.mechanics, l.control);
-      evaluator.set_parameters(l.model.parameter_values(parse_overrides(params, l.model)));
-      const Eigen::VectorXd q = parse_vector(q_text, l.model.dof(), "--q");
-      const Eigen::VectorXd dq = dq_text.empty()
-                                     ? Eigen::VectorXd::Zero(static_cast<long>(l.model.dof()))
-                                     : parse_vector(dq_text, l.model.dof(), "--dq");
-      const Evaluation e = evaluator.evaluate(q, dq);
-      out << eval_json(e);
-      if (!all_finite(e)) {
-        err << model_path << ": warning: some quantities are not finite at this state"
-            << (e.mass_singular ? " (the mass matrix is singular)" : "") << "; printed as null\n";
-        return kExitPropertyFails;
-      }
-      return kExitOk;
-    }
-    if (beam->parsed()) {
-      out << fmt::format(
-          "# Clamped-free beam, l = {} m, normalized so that int_0^l phi_j^2 da = 1 "
-          "(pfgen beam)\n",
-          beam_length);
-      int j = first_index;
-      for (const BeamMode& m : clamped_free_modes(beam_length, beam_modes)) {
-        out << fmt::format("phi{0}l = {1:.15g}   # phi_{0}(l), k l = {2:.12g}\n", j, m.tip,
-                           m.k * beam_length);
-        out << fmt::format("Phi{0} = {1:.15g}\n", j, m.integral);
-        out << fmt::format("Phi{0}a = {1:.15g}\n", j, m.moment);
-        ++j;
-      }
-      return kExitOk;
-    }
-    if (generate->parsed()) {
-      EmitOptions options;
-      options.use_float = scalar == "float";
-      options.generator_version = PFGEN_VERSION;
-      StageTimes times;
-      // Progress once a generation has taken a second (stage and elapsed time).
-      bool reporting = false;
-      const ProgressFn progress = [&](const std::string& stage, double elapsed) {
-        if (quiet || (!reporting && elapsed < 1.0)) return;
-        reporting = true;
-        err << fmt::format("pfgen: {} done, {:.2f} s\n", stage, elapsed);
-      };
-      const GeneratedFiles files = generate_from_file(model_path, options, times, progress);
-      const std::string name = model_name_of(files);
-      try {
-        write_generated(files, output_dir, name, force);
-      } catch (const std::exception& e) {
-        throw OptionError{fmt::format("cannot write {}: {}", output_dir, e.what())};
-      }
-      if (!quiet)
-        err << "pfgen: wrote " << output_dir << "/" << name << ".hpp and " << name << ".cpp\n";
-      return kExitOk;
-    }
-    Loaded l = load(model_path);
-    Evaluator evaluator(l.model, l.mechanics, l.control);
-    CheckOptions options;
-    options.symbolic_timeout_seconds = symbolic_timeout;
-    const CheckReport report = check_model(l.model, l.mechanics, l.control, evaluator, options);
-    out << (json ? check_json(report) : check_text(l.model, report));
-    if (require == "transversal" || require == "tangential") {
-      const bool tangential = require == "tangential";
-      bool holds = report.relative_degree &&
-                   (tangential ? report.tangential_feasible && report.inputs >= report.outputs
-                               : report.transversal_feasible);
-      const SymbolicCondition& c = tangential ? report.condition_3_26 : report.condition_3_15;
-      if (report.along_path) {
-        holds = holds &&
-                (tangential ? report.along_path->tangential_ok : report.along_path->transversal_ok);
-      } else {
-        holds = holds && c.applies && !c.identically_zero;
-        err << model_path << ": note: " << report.along_path_note
-            << "; --require decided from the counts and the symbolic condition only\n";
-      }
-      if (!holds) {
-        err << model_path << ": error: required property '" << require << "' does not hold\n";
-        return kExitPropertyFails;
-      }
+  if (beam->parsed()) {
+    out << fmt::format(
+        "# Clamped-free beam, l = {} m, normalized so that int_0^l phi_j^2 da = 1 "
+        "(pfgen beam)\n",
+        beam_length);
+    int j = first_index;
+    for (const BeamMode& m : clamped_free_modes(beam_length, beam_modes)) {
+      out << fmt::format("phi{0}l = {1:.15g}   # phi_{0}(l), k l = {2:.12g}\n", j, m.tip,
+                         m.k * beam_length);
+      out << fmt::format("Phi{0} = {1:.15g}\n", j, m.integral);
+      out << fmt::format("Phi{0}a = {1:.15g}\n", j, m.moment);
+      ++j;
     }
     return kExitOk;
-  } catch (const InputError& e) {
-    err << e.what();
+  }
+
+  // eval, check and generate: the work that derives. It runs in a child process (below).
+  auto derive_command = [&](std::ostream& cout, std::ostream& cerr, GeneratedFiles& files) {
+    StageTimes times;
+    // Progress of a generation once it has taken a second (stage and elapsed time); eval
+    // and check print nothing that depends on timing.
+    bool reporting = false;
+    const ProgressFn progress = [&](const std::string& stage, double elapsed) {
+      if (!generate->parsed() || quiet || (!reporting && elapsed < 1.0)) return;
+      reporting = true;
+      cerr << fmt::format("pfgen: {} done, {:.2f} s\n", stage, elapsed);
+    };
+    try {
+      if (generate->parsed()) {
+        EmitOptions options;
+        options.use_float = scalar == "float";
+        options.generator_version = PFGEN_VERSION;
+        files = generate_from_file(model_path, options, times, progress, budget);
+        return kExitOk;
+      }
+      const Derivation d = derive_from_file(model_path, budget, times, progress);
+      Evaluator evaluator(d.model, d.mechanics, d.control);
+      if (eval->parsed()) {
+        evaluator.set_parameters(d.model.parameter_values(parse_overrides(params, d.model)));
+        const Eigen::VectorXd q = parse_vector(q_text, d.model.dof(), "--q");
+        const Eigen::VectorXd dq = dq_text.empty()
+                                       ? Eigen::VectorXd::Zero(static_cast<long>(d.model.dof()))
+                                       : parse_vector(dq_text, d.model.dof(), "--dq");
+        const Evaluation e = evaluator.evaluate(q, dq);
+        cout << eval_json(e);
+        if (!all_finite(e)) {
+          cerr << model_path << ": warning: some quantities are not finite at this state"
+               << (e.mass_singular ? " (the mass matrix is singular)" : "")
+               << "; printed as null\n";
+          return kExitPropertyFails;
+        }
+        return kExitOk;
+      }
+      CheckOptions options;
+      options.symbolic_timeout_seconds = symbolic_timeout;
+      options.memory_mib = budget.memory_mib;
+      const CheckReport report = check_model(d.model, d.mechanics, d.control, evaluator, options);
+      cout << (json ? check_json(report) : check_text(d.model, report));
+      if (require == "transversal" || require == "tangential") {
+        const bool tangential = require == "tangential";
+        bool holds = report.relative_degree &&
+                     (tangential ? report.tangential_feasible && report.inputs >= report.outputs
+                                 : report.transversal_feasible);
+        const SymbolicCondition& c = tangential ? report.condition_3_26 : report.condition_3_15;
+        if (report.along_path) {
+          holds = holds && (tangential ? report.along_path->tangential_ok
+                                       : report.along_path->transversal_ok);
+        } else {
+          holds = holds && c.applies && !c.identically_zero;
+          cerr << model_path << ": note: " << report.along_path_note
+               << "; --require decided from the counts and the symbolic condition only\n";
+        }
+        if (!holds) {
+          cerr << model_path << ": error: required property '" << require << "' does not hold\n";
+          return kExitPropertyFails;
+        }
+      }
+      return kExitOk;
+    } catch (const std::bad_alloc&) {
+      throw;  // the memory budget: reported by the parent
+    } catch (const InputError& e) {
+      cerr << e.what();
+    } catch (const OptionError& e) {
+      cerr << "pfgen: error: " << e.message << "\n";
+    } catch (const InternalError& e) {
+      cerr << model_path << ": " << e.what() << "\n";
+    } catch (const std::exception& e) {
+      // GiNaC or CLN refusing an operation on this model's expressions.
+      cerr << model_path << ": error: the model's expressions cannot be derived: " << e.what()
+           << "\n";
+    }
     return kExitBadInput;
+  };
+
+  // The child keeps a hostile model from hanging pfgen or taking the machine's memory, and
+  // keeps an interrupted generation from writing anything: the parent writes the files.
+  DerivedOutput derived;
+  const ChildResult child = run_in_child(
+      {budget.seconds, budget.memory_mib},
+      [&](std::ostream& live) {
+        DerivedOutput d;
+        std::ostringstream child_out;
+        d.status = derive_command(child_out, live, d.files);
+        d.out = child_out.str();
+        return serialize(d);
+      },
+      err);
+  if (child.outcome != ChildOutcome::finished || !deserialize(child.output, derived)) {
+    err << budget_failure(model_path, child, budget);
+    return kExitBadInput;
+  }
+  out << derived.out;
+  if (!generate->parsed() || derived.status != kExitOk) return derived.status;
+  try {
+    write_files(derived.files, output_dir, force);
   } catch (const OptionError& e) {
     err << "pfgen: error: " << e.message << "\n";
     return kExitBadInput;
-  } catch (const InternalError& e) {
-    err << model_path << ": " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const std::exception& e) {
-    // GiNaC or CLN refusing an operation on this model's expressions.
-    err << model_path << ": error: the model's expressions cannot be derived: " << e.what() << "\n";
-    return kExitBadInput;
   }
+  if (!quiet) {
+    const std::string name = model_name_of(derived.files);
+    err << "pfgen: wrote " << output_dir << "/" << name << ".hpp and " << name << ".cpp\n";
+  }
+  return kExitOk;
 }
 
 }  // namespace pfgen

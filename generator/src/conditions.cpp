@@ -1,18 +1,13 @@
 #include "pfgen/conditions.hpp"
 
 #include <fmt/format.h>
-#include <poll.h>
-#include <signal.h>
-#include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
 
 #include "pfgen/canonical_print.hpp"
+#include "pfgen/child_process.hpp"
 #include "pfgen/condition_simplify.hpp"
 #include "pfgen/inverse_kinematics.hpp"
 
@@ -136,71 +131,6 @@ bool deserialize(std::istringstream& in, SymbolicCondition& c) {
   c.identically_zero = zero == "1";
   c.sufficient_only = sufficient == "1";
   return true;
-}
-
-// Runs `work` in a child process (GiNaC cannot be interrupted, and a derivation can
-// explode); returns its output, or nullopt after `seconds`.
-template <typename Work>
-std::optional<std::string> run_with_timeout(double seconds, Work&& work) {
-  int fds[2];
-  if (pipe(fds) != 0) return std::nullopt;
-  std::fflush(nullptr);
-  const pid_t pid = fork();
-  if (pid < 0) {
-    close(fds[0]);
-    close(fds[1]);
-    return std::nullopt;
-  }
-  if (pid == 0) {
-    close(fds[0]);
-#ifndef __SANITIZE_ADDRESS__  // AddressSanitizer reserves far more address space than this
-    // A derivation that explodes must fail in the child, not take the machine's memory.
-    const rlim_t limit = rlim_t{4} << 30;
-    const rlimit memory{limit, limit};
-    setrlimit(RLIMIT_AS, &memory);
-#endif
-    std::string out;
-    try {
-      out = "ok\n" + work();
-    } catch (const std::exception& e) {
-      out = std::string("error\n") + e.what();
-    }
-    std::size_t written = 0;
-    while (written < out.size()) {
-      const ssize_t w = write(fds[1], out.data() + written, out.size() - written);
-      if (w <= 0) break;
-      written += static_cast<std::size_t>(w);
-    }
-    close(fds[1]);
-    _exit(0);
-  }
-  close(fds[1]);
-  std::string result;
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::milliseconds(static_cast<long>(seconds * 1000));
-  bool finished = false;
-  char buffer[4096];
-  while (true) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-                          deadline - std::chrono::steady_clock::now())
-                          .count();
-    if (left <= 0) break;
-    pollfd pfd{fds[0], POLLIN, 0};
-    const int ready = poll(&pfd, 1, static_cast<int>(left));
-    if (ready <= 0) continue;
-    const ssize_t r = read(fds[0], buffer, sizeof buffer);
-    if (r <= 0) {
-      finished = true;
-      break;
-    }
-    result.append(buffer, static_cast<std::size_t>(r));
-  }
-  close(fds[0]);
-  if (!finished) kill(pid, SIGKILL);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  if (!finished || result.rfind("ok\n", 0) != 0) return std::nullopt;
-  return result.substr(3);
 }
 
 std::vector<double> sample_points(double a, double b, int samples, bool closed) {
@@ -460,13 +390,19 @@ CheckReport check_model(const Model& model, const Mechanics& mech, const Control
   r.transversal_feasible = r.inputs + 1 >= r.outputs;
   r.tangential_feasible = r.inputs + 1 > r.outputs;
 
-  const auto symbolic = run_with_timeout(options.symbolic_timeout_seconds, [&] {
-    const auto [c315, c326] = symbolic_conditions(model, mech, control);
-    return serialize(c315) + serialize(c326);
-  });
+  // The symbolic forms are a nicety: a model whose determinant explodes is still checked
+  // numerically along the path, so this child gets its own, shorter time limit.
+  std::ostringstream no_messages;
+  const ChildResult symbolic = run_in_child(
+      {options.symbolic_timeout_seconds, options.memory_mib},
+      [&](std::ostream&) {
+        const auto [c315, c326] = symbolic_conditions(model, mech, control);
+        return serialize(c315) + serialize(c326);
+      },
+      no_messages);
   bool parsed = false;
-  if (symbolic) {
-    std::istringstream in(*symbolic);
+  if (symbolic.outcome == ChildOutcome::finished) {
+    std::istringstream in(symbolic.output);
     parsed = deserialize(in, r.condition_3_15) && deserialize(in, r.condition_3_26);
   }
   if (!parsed) {

@@ -1,11 +1,13 @@
 #include "pfgen/emit.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <unistd.h>
 
 #include <Eigen/Dense>
 #include <charconv>
 #include <chrono>
+#include <cstdio>  // renameat2 (glibc, _GNU_SOURCE)
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -768,6 +770,12 @@ void write_generated(const GeneratedFiles& files, const std::string& dir, const 
     fs::permissions(temp, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
                               fs::perms::others_read | fs::perms::others_exec);
     if (fs::exists(target)) {
+      // One atomic swap where the file system supports it: there is no moment at which
+      // DIR is missing. Otherwise two renames, the earlier output kept until the second.
+      if (renameat2(AT_FDCWD, temp.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) == 0) {
+        fs::remove_all(temp);
+        return;
+      }
       const fs::path old = parent / ("." + target.filename().string() + ".pfgen-old");
       fs::remove_all(old);
       fs::rename(target, old);

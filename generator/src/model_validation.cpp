@@ -4,6 +4,8 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
+#include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -281,6 +283,84 @@ void check_interval(const Model& model, Diagnostics& diag) {
   }
 }
 
+// The path must be a regular level set where the curve runs (ds/dy of full rank p - 1:
+// otherwise the transversal output lambda = s o h has no well-defined relative degree,
+// Section 3.1) and the curve must lie on it. Checked at sample points of the interval.
+void check_path(const Model& model, Diagnostics& diag) {
+  if (!model.has_curve() || !model.interval_begin || !model.interval_end) return;
+  if (model.curve.size() != model.y.size() || model.constraint.size() + 1 != model.y.size()) return;
+  const std::size_t p = model.y.size(), rows = model.constraint.size();
+  GiNaC::exmap on_curve;
+  for (std::size_t k = 0; k < p; ++k) on_curve[model.y[k]] = model.curve[k].value;
+  std::vector<ex> exprs, symbols;
+  for (const auto& c : model.curve) exprs.push_back(c.value);
+  for (const auto& c : model.constraint) {
+    exprs.push_back(c.value.subs(on_curve));
+    for (std::size_t k = 0; k < p; ++k) exprs.push_back(c.value.diff(model.y[k]).subs(on_curve));
+  }
+  for (const auto& par : model.parameters) symbols.push_back(par.symbol);
+  symbols.push_back(model.theta);
+  const NumericFunction f(exprs, symbols);
+  std::vector<double> in;
+  for (const auto& par : model.parameters) in.push_back(par.value);
+  in.push_back(0.0);
+  Probe probe(model);
+  probe.next();
+  const auto a = probe.value(model.interval_begin->value);
+  const auto b = probe.value(model.interval_end->value);
+  if (!a || !b || !(*a < *b)) return;  // reported by check_interval
+  constexpr int kSamples = 64;
+  std::vector<double> out(exprs.size());
+  for (int i = 0; i < kSamples; ++i) {
+    const double theta = *a + (*b - *a) * i / (model.closed ? kSamples : kSamples - 1);
+    in.back() = theta;
+    f.evaluate(in.data(), out.data());
+    const Eigen::Map<const Eigen::VectorXd> y(out.data(), static_cast<long>(p));
+    std::string where;
+    for (std::size_t k = 0; k < p; ++k) where += fmt::format("{}{:.6g}", k ? ", " : "", y[k]);
+    if (!y.allFinite()) {
+      diag.error(model.curve[0].pos,
+                 fmt::format("[path].curve is not finite at {} = {:.6g}", model.theta_name, theta));
+      return;
+    }
+    Eigen::VectorXd s(static_cast<long>(rows));
+    Eigen::MatrixXd ds(static_cast<long>(rows), static_cast<long>(p));
+    for (std::size_t j = 0; j < rows; ++j) {
+      s[static_cast<long>(j)] = out[p + j * (p + 1)];
+      for (std::size_t k = 0; k < p; ++k)
+        ds(static_cast<long>(j), static_cast<long>(k)) = out[p + j * (p + 1) + 1 + k];
+    }
+    if (!s.allFinite() || !ds.allFinite()) {
+      diag.error(model.constraint[0].pos,
+                 fmt::format("[path].constraint or its gradient is not finite on the curve at "
+                             "{} = {:.6g} (y = ({}))",
+                             model.theta_name, theta, where));
+      return;
+    }
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(ds);
+    const auto& sigma = svd.singularValues();
+    const double scale = std::max(1.0, y.norm());
+    if (sigma[sigma.size() - 1] <= 1e-9 * std::max(1.0, sigma[0])) {
+      diag.error(model.constraint[0].pos,
+                 fmt::format("[path].constraint is not regular on the curve: {} at {} = {:.6g} "
+                             "(y = ({})); the path must be a regular level set",
+                             rows == 1 ? std::string("its gradient vanishes")
+                                       : fmt::format("ds/dy has rank below {}", rows),
+                             model.theta_name, theta, where));
+      return;
+    }
+    // |s| / smallest singular value bounds the distance from y to the level set, to
+    // first order.
+    const double distance = s.norm() / sigma[sigma.size() - 1];
+    if (distance > 1e-6 * scale) {
+      diag.error(model.curve[0].pos,
+                 fmt::format("[path].curve leaves [path].constraint: at {} = {:.6g}, y = ({}) is "
+                             "{:.3g} away from s(y) = 0",
+                             model.theta_name, theta, where, distance));
+      return;
+    }
+  }
+}
 }  // namespace
 
 void validate_model(const Model& model, Diagnostics& diagnostics) {
@@ -304,6 +384,7 @@ void validate_model(const Model& model, Diagnostics& diagnostics) {
   }
   check_forces(model, diagnostics);
   check_interval(model, diagnostics);
+  check_path(model, diagnostics);
 }
 
 }  // namespace pfgen

@@ -7,33 +7,55 @@
 #include "pfgen/model_loader.hpp"
 
 namespace pfgen {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Fills one StageTimes slot per call with the time since the previous call.
+class StageClock {
+ public:
+  explicit StageClock(const ProgressFn& progress) : progress_(progress) {}
+  void stage(const char* name, double& slot) {
+    const auto now = Clock::now();
+    slot = std::chrono::duration<double>(now - mark_).count();
+    mark_ = now;
+    if (progress_) progress_(name, std::chrono::duration<double>(now - start_).count());
+  }
+
+ private:
+  const ProgressFn& progress_;
+  Clock::time_point start_ = Clock::now(), mark_ = start_;
+};
+
+}  // namespace
+
+Derivation derive_from_file(const std::string& path, const DerivationBudget& budget,
+                            StageTimes& times, const ProgressFn& progress) {
+  StageClock clock(progress);
+  Derivation d{load_model(path), {}, {}};
+  clock.stage("load", times.load);
+  d.mechanics = derive_mechanics(d.model);
+  clock.stage("mechanics", times.mechanics);
+  d.control = derive_control(d.model);
+  clock.stage("control", times.control);
+  enforce_size_budget(path, d.mechanics, d.control, budget);
+  return d;
+}
 
 GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options,
-                                  StageTimes& times, const ProgressFn& progress) {
-  using Clock = std::chrono::steady_clock;
+                                  StageTimes& times, const ProgressFn& progress,
+                                  const DerivationBudget& budget) {
   const auto start = Clock::now();
-  auto mark = Clock::now();
-  auto stage = [&](const char* name, double& slot) {
-    const auto now = Clock::now();
-    slot = std::chrono::duration<double>(now - mark).count();
-    mark = now;
-    if (progress) progress(name, std::chrono::duration<double>(now - start).count());
-  };
-  const Model model = load_model(path);
-  stage("load", times.load);
-  const Mechanics mechanics = derive_mechanics(model);
-  stage("mechanics", times.mechanics);
-  const ControlQuantities control = derive_control(model);
-  stage("control", times.control);
+  const Derivation d = derive_from_file(path, budget, times, progress);
+  const auto emit_start = Clock::now();
   EmitStats stats;
   EmitOptions with_stats = options;
   with_stats.stats = &stats;
-  GeneratedFiles files = emit_controller(model, mechanics, control, with_stats);
+  GeneratedFiles files = emit_controller(d.model, d.mechanics, d.control, with_stats);
+  const auto end = Clock::now();
   times.lowering = stats.lowering_seconds;
-  times.printing =
-      std::chrono::duration<double>(Clock::now() - mark).count() - stats.lowering_seconds;
-  mark = Clock::now();
-  if (progress) progress("emit", std::chrono::duration<double>(mark - start).count());
+  times.printing = std::chrono::duration<double>(end - emit_start).count() - stats.lowering_seconds;
+  if (progress) progress("emit", std::chrono::duration<double>(end - start).count());
   return files;
 }
 

@@ -56,6 +56,7 @@ struct CheckReport {
 
 struct CheckOptions {
   double symbolic_timeout_seconds = 10.0;
+  std::size_t memory_mib = 4096;  // address-space limit of the symbolic child
 };
 
 CheckReport check_model(const Model& model, const Mechanics& mechanics,

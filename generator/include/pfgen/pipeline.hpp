@@ -1,11 +1,12 @@
 // The generation pipeline with per-stage wall times: load -> mechanics -> control ->
-// emit (IR lowering with CSE, then printing). Used by `pfgen generate` (progress on
-// stderr past one second) and by bench/.
+// emit (IR lowering with CSE, then printing). Used by `pfgen` (progress on stderr past
+// one second) and by bench/.
 #pragma once
 
 #include <functional>
 #include <string>
 
+#include "pfgen/derivation_budget.hpp"
 #include "pfgen/emit.hpp"
 
 namespace pfgen {
@@ -18,7 +19,20 @@ struct StageTimes {
 // Called after each stage with its name and the time since the start.
 using ProgressFn = std::function<void(const std::string& stage, double elapsed)>;
 
+struct Derivation {
+  Model model;
+  Mechanics mechanics;
+  ControlQuantities control;
+};
+
+// Loads a model file and derives its mechanics and control quantities; throws InputError
+// when the file is bad or the derived expressions exceed budget.size. (Time and memory are
+// the caller's to limit: see child_process.hpp.)
+Derivation derive_from_file(const std::string& path, const DerivationBudget& budget,
+                            StageTimes& times, const ProgressFn& progress = nullptr);
+
 GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options,
-                                  StageTimes& times, const ProgressFn& progress = nullptr);
+                                  StageTimes& times, const ProgressFn& progress = nullptr,
+                                  const DerivationBudget& budget = {});
 
 }  // namespace pfgen

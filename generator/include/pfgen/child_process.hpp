@@ -1,0 +1,45 @@
+// Runs work that may not finish in a forked child process with a time and a memory limit.
+// GiNaC cannot be interrupted, and a derivation of a hostile model can grow without
+// bound: a child that is killed on time, or whose allocations fail past its address-space
+// limit, turns both into an outcome the caller reports instead of a hang or an OOM kill.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <ostream>
+#include <string>
+
+namespace pfgen {
+
+struct ChildLimits {
+  double seconds = 60.0;
+  // Address space of the child; 0 = unlimited. Not applied under AddressSanitizer, which
+  // reserves terabytes of address space for its shadow memory.
+  std::size_t memory_mib = 4096;
+};
+
+enum class ChildOutcome {
+  finished,       // work returned; `output` is its result
+  failed,         // work threw; `output` is the exception's message
+  timed_out,      // killed after `seconds`
+  out_of_memory,  // an allocation failed at the memory limit
+  died,           // the child ended otherwise (`signal` says how)
+};
+
+struct ChildResult {
+  ChildOutcome outcome = ChildOutcome::died;
+  std::string output;
+  int signal = 0;
+};
+
+// `work` runs in the child. What it writes to the stream it is given reaches `live` as it
+// is written (progress messages); what it returns comes back as the result. The parent
+// must not have started threads (fork).
+ChildResult run_in_child(const ChildLimits& limits,
+                         const std::function<std::string(std::ostream& live)>& work,
+                         std::ostream& live);
+
+// True when this build cannot enforce ChildLimits::memory_mib.
+bool memory_limit_unsupported();
+
+}  // namespace pfgen
