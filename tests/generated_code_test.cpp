@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <optional>
 
 #include "emitted_models.hpp"
 #include "test_support.hpp"
@@ -188,37 +190,213 @@ INSTANTIATE_TEST_SUITE_P(
       return f.substr(7, f.size() - 12);
     });
 
-TEST(GeneratedCodeSafetyTest, StretchedFiveBarIsRankDeficientAndSafe) {
-  // q1 - q2 = 0: the parallelogram collapses, det(dh g_v) = 0 (4.12).
-  const Emitted<double> e = testing::emitted_models<double>()[0];
-  ASSERT_EQ(e.file, "models/five_bar.toml");
-  Derived d = testing::derive(e.file);
-  const std::vector<double> params = d.model.parameter_values();
-  const double x[4] = {0.7, 0.7, 0.1, -0.2};
-  const double v[2] = {1.0, 2.0};
-  double u[2] = {5.0, 5.0};
-  EXPECT_EQ(e.feedback(params.data(), x, v, u), 3);  // rank_deficient
-  EXPECT_EQ(u[0], 0.0);
-  EXPECT_EQ(u[1], 0.0);
-  // The transversal rows alone still have rank 1 there (the end-point is not at the
-  // circle's centre), so the fallback works.
-  EXPECT_EQ(e.transversal_feedback(params.data(), x, v, u), 0);
-  EXPECT_TRUE(std::isfinite(u[0]) && std::isfinite(u[1]));
+// Every function of the emitted code at state x: all outputs finite, and zero wherever the
+// status is not ok. Returns the statuses by function name.
+std::map<std::string, int> call_everything(const Emitted<double>& e,
+                                           const std::vector<double>& params,
+                                           const Eigen::VectorXd& x) {
+  std::map<std::string, int> status;
+  const int n = e.dof, m = e.inputs;
+  const double* q = x.data();
+  const double* dq = x.data() + n;
+  const Eigen::VectorXd v = Eigen::VectorXd::LinSpaced(m, 0.5, 1.5);
+  auto check = [&](const std::string& name, int s, const std::vector<double>& out) {
+    status[name] = s;
+    for (double value : out) {
+      EXPECT_TRUE(std::isfinite(value)) << name << " status " << s;
+      if (s != 0) {
+        EXPECT_EQ(value, 0.0) << name << " status " << s;
+      }
+    }
+  };
+  auto sized = [](int size) { return std::vector<double>(static_cast<std::size_t>(size), 7.0); };
+  std::vector<double> out;
+  out = sized(n * n), check("mass_matrix", e.mass_matrix(params.data(), q, out.data()), out);
+  out = sized(n * n),
+  check("coriolis_matrix", e.coriolis_matrix(params.data(), q, dq, out.data()), out);
+  out = sized(n), check("gravity_vector", e.gravity_vector(params.data(), q, out.data()), out);
+  out = sized(n),
+  check("dissipation_vector", e.dissipation_vector(params.data(), q, dq, out.data()), out);
+  out = sized(n * m), check("input_matrix", e.input_matrix(params.data(), q, out.data()), out);
+  out = sized(e.outputs), check("output", e.output(params.data(), q, out.data()), out);
+  out = sized(e.outputs * n),
+  check("output_jacobian", e.output_jacobian(params.data(), q, out.data()), out);
+  out = sized(2 * n),
+  check("dynamics", e.dynamics(params.data(), x.data(), v.data(), out.data()), out);
+  out = sized(e.transversal),
+  check("transversal_coordinates", e.transversal_coordinates(params.data(), x.data(), out.data()),
+        out);
+  out = sized(e.tangential),
+  check("tangential_coordinates", e.tangential_coordinates(params.data(), x.data(), out.data()),
+        out);
+  out = sized(e.decoupling_rows * m),
+  check("decoupling_matrix", e.decoupling_matrix(params.data(), x.data(), out.data()), out);
+  out = sized(e.decoupling_rows),
+  check("drift_terms", e.drift_terms(params.data(), x.data(), out.data()), out);
+  out = sized(m), check("feedback", e.feedback(params.data(), x.data(), v.data(), out.data()), out);
+  out = sized(m), check("transversal_feedback",
+                        e.transversal_feedback(params.data(), x.data(), v.data(), out.data()), out);
+  return status;
 }
 
-TEST(GeneratedCodeSafetyTest, ProjectionCentreIsSafe) {
-  // At q = (pi/2, pi) the five-bar's end-point is at the circle's centre: grad(lambda) = 0
-  // and atan2 is singular there. Whatever the status, nothing may be NaN.
-  const Emitted<double> e = testing::emitted_models<double>()[0];
-  Derived d = testing::derive(e.file);
-  const std::vector<double> params = d.model.parameter_values();
-  const double x[4] = {M_PI / 2, M_PI, 0.0, 0.0};
-  const double v[2] = {1.0, 2.0};
-  double u[2] = {5.0, 5.0};
-  const int status = e.feedback(params.data(), x, v, u);
-  EXPECT_NE(status, 0);
-  EXPECT_TRUE(std::isfinite(u[0]) && std::isfinite(u[1]));
-  EXPECT_EQ(u[0], 0.0);
+// q with output(q) = target, by Gauss-Newton with minimum-norm steps from q0.
+Eigen::VectorXd solve_output(const Emitted<double>& e, const std::vector<double>& params,
+                             const Eigen::VectorXd& target, Eigen::VectorXd q) {
+  for (int k = 0; k < 100; ++k) {
+    Eigen::VectorXd y(e.outputs);
+    Eigen::MatrixXd j(e.outputs, e.dof);
+    std::vector<double> jac(static_cast<std::size_t>(e.outputs * e.dof));
+    e.output(params.data(), q.data(), y.data());
+    e.output_jacobian(params.data(), q.data(), jac.data());
+    j = as_matrix(jac, e.outputs, e.dof);
+    q += j.completeOrthogonalDecomposition().solve(target - y);
+  }
+  return q;
+}
+
+// Where each model of models/ is singular, with the documented status of feedback there.
+struct SingularPose {
+  std::vector<double> q;  // empty: the model has no singular pose
+  int feedback_status = 0;
+  const char* why;
+};
+
+const std::map<std::string, SingularPose>& singular_poses() {
+  static const std::map<std::string, SingularPose> poses = {
+      {"models/five_bar.toml", {{0.7, 0.7}, 3, "q1 = q2: the parallelogram collapses, (4.12)"}},
+      {"models/flexible_five_bar.toml",
+       {{0.7, 0.7, 0.1, 0.0, 0.0, 0.0}, 3, "q1 = q2: the factor sin(q1 - q2) of (5.20)"}},
+      {"models/flexible_five_bar_computed.toml",
+       {{0.7, 0.7, 0.1, 0.0, 0.0, 0.0}, 3, "q1 = q2: the factor sin(q1 - q2) of (5.20)"}},
+      {"models/puck_circle.toml", {{0.0, 0.0}, 3, "the circle's centre: grad s = 0"}},
+      {"models/puck_one_force_circle.toml",
+       {{0.0, 1.0}, 3, "y1 = 0: LgLf lambda = 2 y1 / M vanishes (Example 3.3.2)"}},
+      {"models/puck_one_force_line.toml", {{}, 0, "none: LgLf lambda = 1/M is constant"}},
+      {"models/puck_rotation_line.toml", {{}, 0, "none: LgLf lambda = (1/M, 0) is constant"}},
+      {"models/three_link_arm.toml", {{0.3, 0.0, 0.0}, 3, "the stretched arm: dh has rank 1"}},
+  };
+  return poses;
+}
+
+double parameter(const Emitted<double>& e, const std::vector<double>& params,
+                 const std::string& name) {
+  for (std::size_t i = 0; i < e.parameter_names.size(); ++i) {
+    if (e.parameter_names[i] == name) return params[i];
+  }
+  ADD_FAILURE() << "no parameter " << name;
+  return 0.0;
+}
+
+// The centre of each projection's circle, where varpi = atan2(..) is not defined.
+std::optional<Eigen::VectorXd> projection_singularity(const Emitted<double>& e,
+                                                      const std::vector<double>& params) {
+  Eigen::VectorXd y(e.outputs);
+  if (e.file == "models/five_bar.toml" || e.file == "models/puck_circle.toml") {
+    y << 0.0, 0.0;
+  } else if (e.file == "models/three_link_arm.toml") {
+    y << parameter(e, params, "cx"), parameter(e, params, "cy");
+  } else if (e.file.rfind("models/flexible_five_bar", 0) == 0) {
+    y << parameter(e, params, "d"), 0.0, parameter(e, params, "l1");
+  } else {
+    return std::nullopt;
+  }
+  return y;
+}
+
+TEST(GeneratedCodeFaultTest, EveryModelHasItsFaultsListed) {
+  for (const auto& e : testing::emitted_models<double>()) {
+    SCOPED_TRACE(e.file);
+    EXPECT_EQ(singular_poses().count(e.file), 1u) << "list the model's singular pose";
+    const std::vector<double> params = e.parameter_defaults;
+    EXPECT_EQ(projection_singularity(e, params).has_value(), e.tangential > 0)
+        << "list where the model's projection is undefined";
+  }
+}
+
+TEST(GeneratedCodeFaultTest, SingularPosesGiveTheirStatusAndFiniteOutputs) {
+  for (const auto& e : testing::emitted_models<double>()) {
+    SCOPED_TRACE(e.file);
+    const SingularPose& pose = singular_poses().at(e.file);
+    SCOPED_TRACE(pose.why);
+    if (pose.q.empty())
+      continue;  // listed as having none (checked by the next test's random states)
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(e.states);
+    for (int i = 0; i < e.dof; ++i) x[i] = pose.q[static_cast<std::size_t>(i)];
+    x.tail(e.dof).setConstant(0.1);
+    const auto status = call_everything(e, e.parameter_defaults, x);
+    EXPECT_EQ(status.at("feedback"), pose.feedback_status);
+    EXPECT_EQ(status.at("dynamics"), 0);
+    EXPECT_EQ(status.at("mass_matrix"), 0);
+  }
+}
+
+TEST(GeneratedCodeFaultTest, ModelsWithoutASingularPoseAreRegularAtRandomStates) {
+  RandomStates rng(7);
+  for (const auto& e : testing::emitted_models<double>()) {
+    if (!singular_poses().at(e.file).q.empty()) continue;
+    SCOPED_TRACE(e.file);
+    for (int k = 0; k < 50; ++k) {
+      const Eigen::VectorXd x = rng.vector(e.states, -10, 10);
+      EXPECT_EQ(call_everything(e, e.parameter_defaults, x).at("feedback"), 0);
+    }
+  }
+}
+
+TEST(GeneratedCodeFaultTest, OutsideTheProjectionsDomainTheStatusIsNotOkAndNothingIsNaN) {
+  for (const auto& e : testing::emitted_models<double>()) {
+    const std::vector<double> params = e.parameter_defaults;
+    const auto centre = projection_singularity(e, params);
+    if (!centre) continue;  // no projection (checked by EveryModelHasItsFaultsListed)
+    SCOPED_TRACE(e.file);
+    Derived d = testing::derive(e.file);
+    Eigen::VectorXd seed(e.dof);
+    for (int i = 0; i < e.dof; ++i) seed[i] = d.model.seed[static_cast<std::size_t>(i)];
+    Eigen::VectorXd x(e.states);
+    x << solve_output(e, params, *centre, seed), Eigen::VectorXd::Constant(e.dof, 0.1);
+    Eigen::VectorXd y(e.outputs);
+    e.output(params.data(), x.data(), y.data());
+    ASSERT_LT((y - *centre).norm(), 1e-10) << "not at the centre: " << y.transpose();
+    const auto status = call_everything(e, params, x);
+    // Exactly at the centre grad varpi = 0/0 (non_finite_result); a rounding error away
+    // from it, huge but finite (call_everything has checked that nothing is NaN).
+    const int tangential = status.at("tangential_coordinates");
+    EXPECT_TRUE(tangential == 4 || (tangential == 0 && y != *centre)) << tangential;
+    EXPECT_EQ(status.at("feedback"), 3);                 // grad lambda = 0: rank_deficient
+    EXPECT_EQ(status.at("transversal_coordinates"), 0);  // lambda is defined there
+    EXPECT_EQ(status.at("dynamics"), 0);
+  }
+}
+
+TEST(GeneratedCodeFaultTest, DegenerateParametersGiveAStatusAndFiniteOutputs) {
+  // Every parameter zero: no mass, no lengths. M = 0 cannot be solved with.
+  for (const auto& e : testing::emitted_models<double>()) {
+    SCOPED_TRACE(e.file);
+    const std::vector<double> zero(e.parameter_defaults.size(), 0.0);
+    Eigen::VectorXd x = Eigen::VectorXd::Constant(e.states, 0.3);
+    const auto status = call_everything(e, zero, x);
+    EXPECT_EQ(status.at("dynamics"), 2);  // singular_mass_matrix
+    EXPECT_EQ(status.at("feedback"), 2);
+    EXPECT_EQ(status.at("mass_matrix"), 0);  // M = 0 itself is a finite answer
+  }
+}
+
+TEST(GeneratedCodeFaultTest, NonFiniteInputsGiveStatus1FromEveryFunction) {
+  for (const auto& e : testing::emitted_models<double>()) {
+    SCOPED_TRACE(e.file);
+    for (int i = 0; i < e.states; ++i) {
+      Eigen::VectorXd x = Eigen::VectorXd::Constant(e.states, 0.3);
+      x[i] = std::nan("");
+      const auto status = call_everything(e, e.parameter_defaults, x);
+      for (const auto& [name, s] : status) {
+        const bool reads_dq = name != "mass_matrix" && name != "gravity_vector" &&
+                              name != "input_matrix" && name != "output" &&
+                              name != "output_jacobian";
+        if (i < e.dof || reads_dq) {
+          EXPECT_EQ(s, 1) << name << " with x[" << i << "] = NaN";
+        }
+      }
+    }
+  }
 }
 
 TEST(GeneratedCodeSafetyTest, ParamsCarryTheModelDefaults) {

@@ -35,7 +35,7 @@ using Scalar = double;
 constexpr Scalar kPivotTolerance = 1.0e-12;
 // Decoupling rows are rank-deficient when a Cholesky pivot of D D' falls below this
 // fraction of its largest diagonal entry (a condition number of about 1/sqrt of it).
-constexpr Scalar kRankTolerance = 1.0e-20;
+constexpr Scalar kRankTolerance = 1.0e-13;
 
 bool all_finite(const Scalar* v, int n) {
   for (int i = 0; i < n; ++i) {
@@ -153,54 +153,95 @@ void params_to_array(const Params& p, Scalar* values) {
 
 }
 
-void mass_matrix(const Params& p, const double* q, double* M) {
+Status mass_matrix(const Params& p, const double* q, double* M) {
+  if (!all_finite(q, kDof)) {
+    set_zero(M, 4);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   M[0] = p.M11;
   M[1] = 0.0;
   M[2] = 0.0;
   M[3] = p.M22;
+  if (!all_finite(M, 4)) {
+    set_zero(M, 4);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(C, 4);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
-  (void)dq;
   C[0] = 0.0;
   C[1] = 0.0;
   C[2] = 0.0;
   C[3] = 0.0;
+  if (!all_finite(C, 4)) {
+    set_zero(C, 4);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void gravity_vector(const Params& p, const double* q, double* G) {
+Status gravity_vector(const Params& p, const double* q, double* G) {
+  if (!all_finite(q, kDof)) {
+    set_zero(G, 2);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   G[0] = 0.0;
   G[1] = 0.0;
+  if (!all_finite(G, 2)) {
+    set_zero(G, 2);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(d, 2);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = dq[0] * p.b1;
   const double t1 = dq[1] * p.b2;
   d[0] = t0;
   d[1] = t1;
+  if (!all_finite(d, 2)) {
+    set_zero(d, 2);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void input_matrix(const Params& p, const double* q, double* B) {
+Status input_matrix(const Params& p, const double* q, double* B) {
+  if (!all_finite(q, kDof)) {
+    set_zero(B, 4);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   B[0] = 1.0;
   B[1] = 0.0;
   B[2] = 0.0;
   B[3] = 1.0;
+  if (!all_finite(B, 4)) {
+    set_zero(B, 4);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void output(const Params& p, const double* q, double* y) {
+Status output(const Params& p, const double* q, double* y) {
+  if (!all_finite(q, kDof)) {
+    set_zero(y, 2);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   const double t0 = std::cos(q[0]);
   const double t1 = t0 * p.l1;
   const double t2 = std::cos(q[1]);
@@ -213,11 +254,19 @@ void output(const Params& p, const double* q, double* y) {
   const double t9 = t6 - p.l1 - t8;
   y[0] = t4;
   y[1] = t9;
+  if (!all_finite(y, 2)) {
+    set_zero(y, 2);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void output_jacobian(const Params& p, const double* q, double* J) {
+Status output_jacobian(const Params& p, const double* q, double* J) {
+  if (!all_finite(q, kDof)) {
+    set_zero(J, 4);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   const double t0 = std::sin(q[0]);
   const double t1 = -p.l1 * t0;
   const double t2 = std::sin(q[1]);
@@ -230,6 +279,11 @@ void output_jacobian(const Params& p, const double* q, double* J) {
   J[1] = t3;
   J[2] = t5;
   J[3] = t7;
+  if (!all_finite(J, 4)) {
+    set_zero(J, 4);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
 bool path_point(const Params& p, double theta, double* y) {
@@ -300,7 +354,11 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   return Status::ok;
 }
 
-void transversal_coordinates(const Params& p, const double* x, double* xi) {
+Status transversal_coordinates(const Params& p, const double* x, double* xi) {
+  if (!all_finite(x, kStates)) {
+    set_zero(xi, 2);
+    return Status::non_finite_input;
+  }
   const double* q = x;
   const double* dq = x + kDof;
   (void)p;
@@ -331,9 +389,18 @@ void transversal_coordinates(const Params& p, const double* x, double* xi) {
   const double t22 = -2.0 * t17 + 2.0 * t21;
   xi[0] = t13;
   xi[1] = t22;
+  if (!all_finite(xi, 2)) {
+    set_zero(xi, 2);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void tangential_coordinates(const Params& p, const double* x, double* eta) {
+Status tangential_coordinates(const Params& p, const double* x, double* eta) {
+  if (!all_finite(x, kStates)) {
+    set_zero(eta, 2);
+    return Status::non_finite_input;
+  }
   const double* q = x;
   const double* dq = x + kDof;
   (void)p;
@@ -365,6 +432,11 @@ void tangential_coordinates(const Params& p, const double* x, double* eta) {
   const double t23 = -t18 + t22;
   eta[0] = t11;
   eta[1] = t23;
+  if (!all_finite(eta, 2)) {
+    set_zero(eta, 2);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
 Status decoupling_matrix(const Params& p, const double* x, double* D) {

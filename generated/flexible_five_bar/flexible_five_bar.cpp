@@ -35,7 +35,7 @@ using Scalar = double;
 constexpr Scalar kPivotTolerance = 1.0e-12;
 // Decoupling rows are rank-deficient when a Cholesky pivot of D D' falls below this
 // fraction of its largest diagonal entry (a condition number of about 1/sqrt of it).
-constexpr Scalar kRankTolerance = 1.0e-20;
+constexpr Scalar kRankTolerance = 1.0e-13;
 
 bool all_finite(const Scalar* v, int n) {
   for (int i = 0; i < n; ++i) {
@@ -211,9 +211,12 @@ void params_to_array(const Params& p, Scalar* values) {
 
 }
 
-void mass_matrix(const Params& p, const double* q, double* M) {
+Status mass_matrix(const Params& p, const double* q, double* M) {
+  if (!all_finite(q, kDof)) {
+    set_zero(M, 36);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   const double t0 = std::cos(q[0]);
   const double t1 = t0 * t0;
   const double t2 = p.M11 * t1;
@@ -269,12 +272,19 @@ void mass_matrix(const Params& p, const double* q, double* M) {
   M[33] = 0.0;
   M[34] = 0.0;
   M[35] = 1.0;
+  if (!all_finite(M, 36)) {
+    set_zero(M, 36);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(C, 36);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = std::sin(q[0]);
   const double t1 = -dq[2] * p.l1 * p.Phi4 * t0;
   const double t2 = std::sin(q[1]);
@@ -319,11 +329,19 @@ void coriolis_matrix(const Params& p, const double* q, const double* dq, double*
   C[33] = 0.0;
   C[34] = 0.0;
   C[35] = 0.0;
+  if (!all_finite(C, 36)) {
+    set_zero(C, 36);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void gravity_vector(const Params& p, const double* q, double* G) {
+Status gravity_vector(const Params& p, const double* q, double* G) {
+  if (!all_finite(q, kDof)) {
+    set_zero(G, 6);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   const double t0 = p.w4 * p.w4;
   const double t1 = t0 * q[3];
   const double t2 = p.w5 * p.w5;
@@ -336,23 +354,38 @@ void gravity_vector(const Params& p, const double* q, double* G) {
   G[3] = t1;
   G[4] = t3;
   G[5] = t5;
+  if (!all_finite(G, 6)) {
+    set_zero(G, 6);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(d, 6);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
-  (void)dq;
   d[0] = 0.0;
   d[1] = 0.0;
   d[2] = 0.0;
   d[3] = 0.0;
   d[4] = 0.0;
   d[5] = 0.0;
+  if (!all_finite(d, 6)) {
+    set_zero(d, 6);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void input_matrix(const Params& p, const double* q, double* B) {
+Status input_matrix(const Params& p, const double* q, double* B) {
+  if (!all_finite(q, kDof)) {
+    set_zero(B, 18);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   B[0] = 1.0;
   B[1] = 0.0;
   B[2] = 0.0;
@@ -371,11 +404,19 @@ void input_matrix(const Params& p, const double* q, double* B) {
   B[15] = 0.0;
   B[16] = 0.0;
   B[17] = 0.0;
+  if (!all_finite(B, 18)) {
+    set_zero(B, 18);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void output(const Params& p, const double* q, double* y) {
+Status output(const Params& p, const double* q, double* y) {
+  if (!all_finite(q, kDof)) {
+    set_zero(y, 3);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   const double t0 = std::cos(q[0]);
   const double t1 = p.l1 * t0;
   const double t2 = std::cos(q[1]);
@@ -401,11 +442,19 @@ void output(const Params& p, const double* q, double* y) {
   y[0] = t13;
   y[1] = t16;
   y[2] = t21;
+  if (!all_finite(y, 3)) {
+    set_zero(y, 3);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void output_jacobian(const Params& p, const double* q, double* J) {
+Status output_jacobian(const Params& p, const double* q, double* J) {
+  if (!all_finite(q, kDof)) {
+    set_zero(J, 18);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   const double t0 = std::cos(q[2]);
   const double t1 = std::sin(q[0]);
   const double t2 = -p.l1 * t0 * t1;
@@ -454,6 +503,11 @@ void output_jacobian(const Params& p, const double* q, double* J) {
   J[15] = 0.0;
   J[16] = 0.0;
   J[17] = 0.0;
+  if (!all_finite(J, 18)) {
+    set_zero(J, 18);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
 bool path_point(const Params& p, double theta, double* y) {
@@ -571,7 +625,11 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   return Status::ok;
 }
 
-void transversal_coordinates(const Params& p, const double* x, double* xi) {
+Status transversal_coordinates(const Params& p, const double* x, double* xi) {
+  if (!all_finite(x, kStates)) {
+    set_zero(xi, 4);
+    return Status::non_finite_input;
+  }
   const double* q = x;
   const double* dq = x + kDof;
   (void)p;
@@ -646,9 +704,18 @@ void transversal_coordinates(const Params& p, const double* x, double* xi) {
   xi[1] = t38;
   xi[2] = t40;
   xi[3] = t64;
+  if (!all_finite(xi, 4)) {
+    set_zero(xi, 4);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void tangential_coordinates(const Params& p, const double* x, double* eta) {
+Status tangential_coordinates(const Params& p, const double* x, double* eta) {
+  if (!all_finite(x, kStates)) {
+    set_zero(eta, 2);
+    return Status::non_finite_input;
+  }
   const double* q = x;
   const double* dq = x + kDof;
   (void)p;
@@ -696,6 +763,11 @@ void tangential_coordinates(const Params& p, const double* x, double* eta) {
   const double t39 = 0.5 * t24 + 0.5 * t28 + 0.25 * t32 - 0.25 * t36 + 0.5 * t37 + 0.5 * t38;
   eta[0] = t19;
   eta[1] = t39;
+  if (!all_finite(eta, 2)) {
+    set_zero(eta, 2);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
 Status decoupling_matrix(const Params& p, const double* x, double* D) {

@@ -41,8 +41,8 @@ inline constexpr int kParameters = 21;
 inline constexpr bool kHasCurve = true;     // the model gives sigma(theta)
 inline constexpr bool kPathClosed = true;
 
-// Result of the functions that solve with M or invert the decoupling matrix. On any value
-// but ok, the outputs are set to zero: nothing is ever NaN.
+// Result of every function of q, dq, x, u or v. On any value but ok, the outputs are set to
+// zero: nothing is ever NaN. (Callers that ignore it still get finite outputs.)
 enum class Status : int {
   ok = 0,
   non_finite_input = 1,      // an entry of x, u or v is NaN or infinite
@@ -85,31 +85,31 @@ void params_to_array(const Params& p, double* values);
 // No function allocates, throws, locks or keeps mutable static state.
 // M(q), the mass matrix (kDof x kDof).
 // Expressions after CSE: 23 ops (5 add, 16 mul, 0 div, 2 call).
-void mass_matrix(const Params& p, const double* q, double* M);
+Status mass_matrix(const Params& p, const double* q, double* M);
 
 // C(q, dq), Coriolis matrix (kDof x kDof).
 // Expressions after CSE: 17 ops (0 add, 15 mul, 0 div, 2 call).
-void coriolis_matrix(const Params& p, const double* q, const double* dq, double* C);
+Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C);
 
 // G(q) = dV/dq (kDof).
 // Expressions after CSE: 6 ops (0 add, 6 mul, 0 div, 0 call).
-void gravity_vector(const Params& p, const double* q, double* G);
+Status gravity_vector(const Params& p, const double* q, double* G);
 
 // dR/d dq (kDof).
 // Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
-void dissipation_vector(const Params& p, const double* q, const double* dq, double* d);
+Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d);
 
 // B(q) = d forces / du (kDof x kInputs).
 // Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
-void input_matrix(const Params& p, const double* q, double* B);
+Status input_matrix(const Params& p, const double* q, double* B);
 
 // y = h(q) (kOutputs).
 // Expressions after CSE: 24 ops (7 add, 11 mul, 0 div, 6 call).
-void output(const Params& p, const double* q, double* y);
+Status output(const Params& p, const double* q, double* y);
 
 // dh/dq (kOutputs x kDof).
 // Expressions after CSE: 35 ops (5 add, 24 mul, 0 div, 6 call).
-void output_jacobian(const Params& p, const double* q, double* J);
+Status output_jacobian(const Params& p, const double* q, double* J);
 
 // y = sigma(theta) on the path (kOutputs); false without a curve.
 // Expressions after CSE: 8 ops (2 add, 4 mul, 0 div, 2 call).
@@ -129,11 +129,11 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda = s(h(q)).
 // Expressions after CSE: 112 ops (31 add, 75 mul, 0 div, 6 call).
-void transversal_coordinates(const Params& p, const double* x, double* xi);
+Status transversal_coordinates(const Params& p, const double* x, double* xi);
 
 // eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)).
 // Expressions after CSE: 80 ops (17 add, 48 mul, 8 div, 7 call).
-void tangential_coordinates(const Params& p, const double* x, double* eta);
+Status tangential_coordinates(const Params& p, const double* x, double* eta);
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi.
 // Expressions after CSE: 140 ops (24 add, 102 mul, 8 div, 6 call).

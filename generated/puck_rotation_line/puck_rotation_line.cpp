@@ -35,7 +35,7 @@ using Scalar = double;
 constexpr Scalar kPivotTolerance = 1.0e-12;
 // Decoupling rows are rank-deficient when a Cholesky pivot of D D' falls below this
 // fraction of its largest diagonal entry (a condition number of about 1/sqrt of it).
-constexpr Scalar kRankTolerance = 1.0e-20;
+constexpr Scalar kRankTolerance = 1.0e-13;
 
 bool all_finite(const Scalar* v, int n) {
   for (int i = 0; i < n; ++i) {
@@ -146,9 +146,12 @@ void params_to_array(const Params& p, Scalar* values) {
 
 }
 
-void mass_matrix(const Params& p, const double* q, double* M) {
+Status mass_matrix(const Params& p, const double* q, double* M) {
+  if (!all_finite(q, kDof)) {
+    set_zero(M, 9);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   M[0] = p.M;
   M[1] = 0.0;
   M[2] = 0.0;
@@ -158,12 +161,19 @@ void mass_matrix(const Params& p, const double* q, double* M) {
   M[6] = 0.0;
   M[7] = 0.0;
   M[8] = p.J;
+  if (!all_finite(M, 9)) {
+    set_zero(M, 9);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(C, 9);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
-  (void)dq;
   C[0] = 0.0;
   C[1] = 0.0;
   C[2] = 0.0;
@@ -173,52 +183,96 @@ void coriolis_matrix(const Params& p, const double* q, const double* dq, double*
   C[6] = 0.0;
   C[7] = 0.0;
   C[8] = 0.0;
+  if (!all_finite(C, 9)) {
+    set_zero(C, 9);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void gravity_vector(const Params& p, const double* q, double* G) {
+Status gravity_vector(const Params& p, const double* q, double* G) {
+  if (!all_finite(q, kDof)) {
+    set_zero(G, 3);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   G[0] = 0.0;
   G[1] = 0.0;
   G[2] = 0.0;
+  if (!all_finite(G, 3)) {
+    set_zero(G, 3);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(d, 3);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
-  (void)dq;
   d[0] = 0.0;
   d[1] = 0.0;
   d[2] = 0.0;
+  if (!all_finite(d, 3)) {
+    set_zero(d, 3);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void input_matrix(const Params& p, const double* q, double* B) {
+Status input_matrix(const Params& p, const double* q, double* B) {
+  if (!all_finite(q, kDof)) {
+    set_zero(B, 6);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   B[0] = 1.0;
   B[1] = 0.0;
   B[2] = 0.0;
   B[3] = 0.0;
   B[4] = 0.0;
   B[5] = 1.0;
+  if (!all_finite(B, 6)) {
+    set_zero(B, 6);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void output(const Params& p, const double* q, double* y) {
+Status output(const Params& p, const double* q, double* y) {
+  if (!all_finite(q, kDof)) {
+    set_zero(y, 2);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   y[0] = q[0];
   y[1] = q[1];
+  if (!all_finite(y, 2)) {
+    set_zero(y, 2);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void output_jacobian(const Params& p, const double* q, double* J) {
+Status output_jacobian(const Params& p, const double* q, double* J) {
+  if (!all_finite(q, kDof)) {
+    set_zero(J, 6);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   J[0] = 1.0;
   J[1] = 0.0;
   J[2] = 0.0;
   J[3] = 0.0;
   J[4] = 1.0;
   J[5] = 0.0;
+  if (!all_finite(J, 6)) {
+    set_zero(J, 6);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
 bool path_point(const Params& p, double theta, double* y) {
@@ -277,7 +331,11 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   return Status::ok;
 }
 
-void transversal_coordinates(const Params& p, const double* x, double* xi) {
+Status transversal_coordinates(const Params& p, const double* x, double* xi) {
+  if (!all_finite(x, kStates)) {
+    set_zero(xi, 2);
+    return Status::non_finite_input;
+  }
   const double* q = x;
   const double* dq = x + kDof;
   (void)p;
@@ -287,15 +345,28 @@ void transversal_coordinates(const Params& p, const double* x, double* xi) {
   const double t1 = dq[0] - dq[1];
   xi[0] = t0;
   xi[1] = t1;
+  if (!all_finite(xi, 2)) {
+    set_zero(xi, 2);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void tangential_coordinates(const Params& p, const double* x, double* eta) {
+Status tangential_coordinates(const Params& p, const double* x, double* eta) {
+  if (!all_finite(x, kStates)) {
+    set_zero(eta, 0);
+    return Status::non_finite_input;
+  }
   const double* q = x;
   const double* dq = x + kDof;
   (void)p;
   (void)q;
   (void)dq;
-  (void)eta;
+  if (!all_finite(eta, 0)) {
+    set_zero(eta, 0);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
 Status decoupling_matrix(const Params& p, const double* x, double* D) {

@@ -35,7 +35,7 @@ using Scalar = double;
 constexpr Scalar kPivotTolerance = 1.0e-12;
 // Decoupling rows are rank-deficient when a Cholesky pivot of D D' falls below this
 // fraction of its largest diagonal entry (a condition number of about 1/sqrt of it).
-constexpr Scalar kRankTolerance = 1.0e-20;
+constexpr Scalar kRankTolerance = 1.0e-13;
 
 bool all_finite(const Scalar* v, int n) {
   for (int i = 0; i < n; ++i) {
@@ -177,9 +177,12 @@ void params_to_array(const Params& p, Scalar* values) {
 
 }
 
-void mass_matrix(const Params& p, const double* q, double* M) {
+Status mass_matrix(const Params& p, const double* q, double* M) {
+  if (!all_finite(q, kDof)) {
+    set_zero(M, 9);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   const double t0 = q[1] + q[0] + q[2];
   const double t1 = std::sin(t0);
   const double t2 = t1 * p.l3;
@@ -256,12 +259,19 @@ void mass_matrix(const Params& p, const double* q, double* M) {
   M[6] = t43;
   M[7] = t59;
   M[8] = t66;
+  if (!all_finite(M, 9)) {
+    set_zero(M, 9);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(C, 9);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = q[1] + q[0];
   const double t1 = std::cos(t0);
   const double t2 = t1 * p.l2;
@@ -331,11 +341,19 @@ void coriolis_matrix(const Params& p, const double* q, const double* dq, double*
   C[6] = t58;
   C[7] = t59;
   C[8] = 0.0;
+  if (!all_finite(C, 9)) {
+    set_zero(C, 9);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void gravity_vector(const Params& p, const double* q, double* G) {
+Status gravity_vector(const Params& p, const double* q, double* G) {
+  if (!all_finite(q, kDof)) {
+    set_zero(G, 3);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   const double t0 = q[1] + q[0];
   const double t1 = std::cos(t0);
   const double t2 = t1 * p.l2;
@@ -360,23 +378,38 @@ void gravity_vector(const Params& p, const double* q, double* G) {
   G[0] = t14;
   G[1] = t19;
   G[2] = t20;
+  if (!all_finite(G, 3)) {
+    set_zero(G, 3);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(d, 3);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = dq[0] * p.b1;
   const double t1 = dq[1] * p.b2;
   const double t2 = dq[2] * p.b3;
   d[0] = t0;
   d[1] = t1;
   d[2] = t2;
+  if (!all_finite(d, 3)) {
+    set_zero(d, 3);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void input_matrix(const Params& p, const double* q, double* B) {
+Status input_matrix(const Params& p, const double* q, double* B) {
+  if (!all_finite(q, kDof)) {
+    set_zero(B, 9);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   B[0] = 1.0;
   B[1] = 0.0;
   B[2] = 0.0;
@@ -386,11 +419,19 @@ void input_matrix(const Params& p, const double* q, double* B) {
   B[6] = 0.0;
   B[7] = 0.0;
   B[8] = 1.0;
+  if (!all_finite(B, 9)) {
+    set_zero(B, 9);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void output(const Params& p, const double* q, double* y) {
+Status output(const Params& p, const double* q, double* y) {
+  if (!all_finite(q, kDof)) {
+    set_zero(y, 2);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   const double t0 = q[1] + q[0];
   const double t1 = std::cos(t0);
   const double t2 = t1 * p.l2;
@@ -409,11 +450,19 @@ void output(const Params& p, const double* q, double* y) {
   const double t15 = t10 + t12 + t14;
   y[0] = t8;
   y[1] = t15;
+  if (!all_finite(y, 2)) {
+    set_zero(y, 2);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void output_jacobian(const Params& p, const double* q, double* J) {
+Status output_jacobian(const Params& p, const double* q, double* J) {
+  if (!all_finite(q, kDof)) {
+    set_zero(J, 6);
+    return Status::non_finite_input;
+  }
   (void)p;
-  (void)q;
   const double t0 = q[1] + q[0] + q[2];
   const double t1 = std::sin(t0);
   const double t2 = t1 * p.l3;
@@ -439,6 +488,11 @@ void output_jacobian(const Params& p, const double* q, double* J) {
   J[3] = t17;
   J[4] = t18;
   J[5] = t14;
+  if (!all_finite(J, 6)) {
+    set_zero(J, 6);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
 bool path_point(const Params& p, double theta, double* y) {
@@ -642,7 +696,11 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   return Status::ok;
 }
 
-void transversal_coordinates(const Params& p, const double* x, double* xi) {
+Status transversal_coordinates(const Params& p, const double* x, double* xi) {
+  if (!all_finite(x, kStates)) {
+    set_zero(xi, 2);
+    return Status::non_finite_input;
+  }
   const double* q = x;
   const double* dq = x + kDof;
   (void)p;
@@ -687,9 +745,18 @@ void transversal_coordinates(const Params& p, const double* x, double* xi) {
   const double t36 = 2.0 * t25 + 2.0 * t31 - 2.0 * t35;
   xi[0] = t19;
   xi[1] = t36;
+  if (!all_finite(xi, 2)) {
+    set_zero(xi, 2);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
-void tangential_coordinates(const Params& p, const double* x, double* eta) {
+Status tangential_coordinates(const Params& p, const double* x, double* eta) {
+  if (!all_finite(x, kStates)) {
+    set_zero(eta, 2);
+    return Status::non_finite_input;
+  }
   const double* q = x;
   const double* dq = x + kDof;
   (void)p;
@@ -735,6 +802,11 @@ void tangential_coordinates(const Params& p, const double* x, double* eta) {
   const double t37 = t26 + t32 + t36;
   eta[0] = t17;
   eta[1] = t37;
+  if (!all_finite(eta, 2)) {
+    set_zero(eta, 2);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
 }
 
 Status decoupling_matrix(const Params& p, const double* x, double* D) {

@@ -251,13 +251,18 @@ class Emitter {
     }
     std::vector<std::string> roots;
     ir::OpCounts counts;
-    std::string body = block.code(roots, counts);
     const std::string out = args.substr(args.rfind('*') + 2);
+    const bool with_dq = args.find("dq") != std::string::npos;
+    const int count = static_cast<int>(m.rows() * m.cols());
+    std::string body = fmt::format(
+        "  if (!all_finite(q, kDof){}) {{\n    set_zero({}, {});\n    return "
+        "Status::non_finite_input;\n  }}\n  (void)p;\n",
+        with_dq ? " || !all_finite(dq, kDof)" : "", out, count);
+    body += block.code(roots, counts);
     for (std::size_t k = 0; k < roots.size(); ++k)
       body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
-    body = std::string("  (void)p;\n  (void)q;\n") +
-           (args.find("dq") != std::string::npos ? "  (void)dq;\n" : "") + body;
-    add_function(name, "void", args, doc, body, counts);
+    body += finish(out, count);
+    add_function(name, "Status", args, doc, body, counts);
   }
 
   // The symbolic pieces a function of the state needs, computed in one block.
@@ -425,15 +430,13 @@ class Emitter {
       }
       std::vector<std::string> roots;
       ir::OpCounts counts;
-      std::string body = replace_all(
-          "  const Scalar* q = x;\n  const Scalar* dq = x + kDof;\n  (void)p;\n  (void)q;\n  "
-          "(void)dq;\n",
-          "Scalar", scalar());
-      if (outs.empty()) body += fmt::format("  (void){};\n", out);
+      const int count = static_cast<int>(2 * outs.size());
+      std::string body = state_prelude(false, count, out);
       body += block.code(roots, counts);
       for (std::size_t k = 0; k < roots.size(); ++k)
         body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
-      add_function(name, "void", "const Params& p, const Scalar* x, Scalar* " + out, doc, body,
+      body += finish(out, count);
+      add_function(name, "Status", "const Params& p, const Scalar* x, Scalar* " + out, doc, body,
                    counts);
     };
     std::vector<const VirtualOutput*> lambdas;
@@ -697,7 +700,7 @@ class Emitter {
       t = replace_all(t, "@DEFINITIONS@", definitions);
       t = replace_all(t, "@MASS_SOLVE@", mass_solve());
       t = replace_all(t, "@PIVOT_TOLERANCE@", lit(o_.use_float ? 1e-6 : 1e-12));
-      t = replace_all(t, "@RANK_TOLERANCE@", lit(o_.use_float ? 1e-8 : 1e-20));
+      t = replace_all(t, "@RANK_TOLERANCE@", lit(o_.use_float ? 1e-5 : 1e-13));
       return t;
     };
     return GeneratedFiles{fill(templates::kHeader), fill(templates::kSource)};

@@ -19,9 +19,10 @@ namespace pfgen::testing {
 
 template <typename S>
 struct Emitted {
-  using QFn = std::function<void(const S* params, const S* q, S* out)>;
-  using QdqFn = std::function<void(const S* params, const S* q, const S* dq, S* out)>;
-  using XFn = std::function<void(const S* params, const S* x, S* out)>;
+  // Every function returns its Status as an int (0 = ok).
+  using QFn = std::function<int(const S* params, const S* q, S* out)>;
+  using QdqFn = std::function<int(const S* params, const S* q, const S* dq, S* out)>;
+  using XFn = std::function<int(const S* params, const S* x, S* out)>;
   using XStatusFn = std::function<int(const S* params, const S* x, S* out)>;
   using XuFn = std::function<int(const S* params, const S* x, const S* u, S* out)>;
   std::string file;
@@ -36,64 +37,77 @@ struct Emitted {
   XStatusFn decoupling_matrix, drift_terms;
 };
 
-#define PFGEN_EMITTED(NS, S)                                                                   \
-  [] {                                                                                         \
-    Emitted<S> e;                                                                              \
-    e.file = "models/" #NS ".toml";                                                            \
-    e.dof = NS::kDof;                                                                          \
-    e.inputs = NS::kInputs;                                                                    \
-    e.outputs = NS::kOutputs;                                                                  \
-    e.states = NS::kStates;                                                                    \
-    e.transversal = NS::kTransversal;                                                          \
-    e.tangential = NS::kTangential;                                                            \
-    e.decoupling_rows = NS::kDecouplingRows;                                                   \
-    e.feedback_rows = NS::kFeedbackRows;                                                       \
-    e.parameters = NS::kParameters;                                                            \
+#define PFGEN_EMITTED(NS, S)                                                                       \
+  [] {                                                                                             \
+    Emitted<S> e;                                                                                  \
+    e.file = "models/" #NS ".toml";                                                                \
+    e.dof = NS::kDof;                                                                              \
+    e.inputs = NS::kInputs;                                                                        \
+    e.outputs = NS::kOutputs;                                                                      \
+    e.states = NS::kStates;                                                                        \
+    e.transversal = NS::kTransversal;                                                              \
+    e.tangential = NS::kTangential;                                                                \
+    e.decoupling_rows = NS::kDecouplingRows;                                                       \
+    e.feedback_rows = NS::kFeedbackRows;                                                           \
+    e.parameters = NS::kParameters;                                                                \
     for (int i = 0; i < NS::kParameters; ++i) e.parameter_names.push_back(NS::kParameterNames[i]); \
-    e.parameter_defaults.resize(NS::kParameters);                                              \
-    NS::params_to_array(NS::Params{}, e.parameter_defaults.data());                            \
-    auto P = [](const S* v) { return NS::params_from_array(v); };                              \
-    e.mass_matrix = [P](const S* v, const S* q, S* o) { NS::mass_matrix(P(v), q, o); };        \
-    e.gravity_vector = [P](const S* v, const S* q, S* o) { NS::gravity_vector(P(v), q, o); };  \
-    e.input_matrix = [P](const S* v, const S* q, S* o) { NS::input_matrix(P(v), q, o); };      \
-    e.output = [P](const S* v, const S* q, S* o) { NS::output(P(v), q, o); };                  \
-    e.output_jacobian = [P](const S* v, const S* q, S* o) { NS::output_jacobian(P(v), q, o); }; \
-    e.coriolis_matrix = [P](const S* v, const S* q, const S* dq, S* o) {                       \
-      NS::coriolis_matrix(P(v), q, dq, o);                                                     \
-    };                                                                                         \
-    e.dissipation_vector = [P](const S* v, const S* q, const S* dq, S* o) {                    \
-      NS::dissipation_vector(P(v), q, dq, o);                                                  \
-    };                                                                                         \
-    e.dynamics = [P](const S* v, const S* x, const S* u, S* o) {                               \
-      return static_cast<int>(NS::dynamics(P(v), x, u, o));                                    \
-    };                                                                                         \
-    e.feedback = [P](const S* v, const S* x, const S* w, S* o) {                               \
-      return static_cast<int>(NS::feedback(P(v), x, w, o));                                    \
-    };                                                                                         \
-    e.transversal_feedback = [P](const S* v, const S* x, const S* w, S* o) {                   \
-      return static_cast<int>(NS::transversal_feedback(P(v), x, w, o));                        \
-    };                                                                                         \
-    e.transversal_coordinates = [P](const S* v, const S* x, S* o) {                            \
-      NS::transversal_coordinates(P(v), x, o);                                                 \
-    };                                                                                         \
-    e.tangential_coordinates = [P](const S* v, const S* x, S* o) {                             \
-      NS::tangential_coordinates(P(v), x, o);                                                  \
-    };                                                                                         \
-    e.decoupling_matrix = [P](const S* v, const S* x, S* o) {                                  \
-      return static_cast<int>(NS::decoupling_matrix(P(v), x, o));                              \
-    };                                                                                         \
-    e.drift_terms = [P](const S* v, const S* x, S* o) {                                        \
-      return static_cast<int>(NS::drift_terms(P(v), x, o));                                    \
-    };                                                                                         \
-    return e;                                                                                  \
+    e.parameter_defaults.resize(NS::kParameters);                                                  \
+    NS::params_to_array(NS::Params{}, e.parameter_defaults.data());                                \
+    auto P = [](const S* v) { return NS::params_from_array(v); };                                  \
+    e.mass_matrix = [P](const S* v, const S* q, S* o) {                                            \
+      return static_cast<int>(NS::mass_matrix(P(v), q, o));                                        \
+    };                                                                                             \
+    e.gravity_vector = [P](const S* v, const S* q, S* o) {                                         \
+      return static_cast<int>(NS::gravity_vector(P(v), q, o));                                     \
+    };                                                                                             \
+    e.input_matrix = [P](const S* v, const S* q, S* o) {                                           \
+      return static_cast<int>(NS::input_matrix(P(v), q, o));                                       \
+    };                                                                                             \
+    e.output = [P](const S* v, const S* q, S* o) {                                                 \
+      return static_cast<int>(NS::output(P(v), q, o));                                             \
+    };                                                                                             \
+    e.output_jacobian = [P](const S* v, const S* q, S* o) {                                        \
+      return static_cast<int>(NS::output_jacobian(P(v), q, o));                                    \
+    };                                                                                             \
+    e.coriolis_matrix = [P](const S* v, const S* q, const S* dq, S* o) {                           \
+      return static_cast<int>(NS::coriolis_matrix(P(v), q, dq, o));                                \
+    };                                                                                             \
+    e.dissipation_vector = [P](const S* v, const S* q, const S* dq, S* o) {                        \
+      return static_cast<int>(NS::dissipation_vector(P(v), q, dq, o));                             \
+    };                                                                                             \
+    e.dynamics = [P](const S* v, const S* x, const S* u, S* o) {                                   \
+      return static_cast<int>(NS::dynamics(P(v), x, u, o));                                        \
+    };                                                                                             \
+    e.feedback = [P](const S* v, const S* x, const S* w, S* o) {                                   \
+      return static_cast<int>(NS::feedback(P(v), x, w, o));                                        \
+    };                                                                                             \
+    e.transversal_feedback = [P](const S* v, const S* x, const S* w, S* o) {                       \
+      return static_cast<int>(NS::transversal_feedback(P(v), x, w, o));                            \
+    };                                                                                             \
+    e.transversal_coordinates = [P](const S* v, const S* x, S* o) {                                \
+      return static_cast<int>(NS::transversal_coordinates(P(v), x, o));                            \
+    };                                                                                             \
+    e.tangential_coordinates = [P](const S* v, const S* x, S* o) {                                 \
+      return static_cast<int>(NS::tangential_coordinates(P(v), x, o));                             \
+    };                                                                                             \
+    e.decoupling_matrix = [P](const S* v, const S* x, S* o) {                                      \
+      return static_cast<int>(NS::decoupling_matrix(P(v), x, o));                                  \
+    };                                                                                             \
+    e.drift_terms = [P](const S* v, const S* x, S* o) {                                            \
+      return static_cast<int>(NS::drift_terms(P(v), x, o));                                        \
+    };                                                                                             \
+    return e;                                                                                      \
   }()
 
 template <typename S>
 std::vector<Emitted<S>> emitted_models() {
-  return {PFGEN_EMITTED(five_bar, S),           PFGEN_EMITTED(flexible_five_bar, S),
+  return {PFGEN_EMITTED(five_bar, S),
+          PFGEN_EMITTED(flexible_five_bar, S),
           PFGEN_EMITTED(flexible_five_bar_computed, S),
-          PFGEN_EMITTED(puck_circle, S),        PFGEN_EMITTED(puck_one_force_circle, S),
-          PFGEN_EMITTED(puck_one_force_line, S), PFGEN_EMITTED(puck_rotation_line, S),
+          PFGEN_EMITTED(puck_circle, S),
+          PFGEN_EMITTED(puck_one_force_circle, S),
+          PFGEN_EMITTED(puck_one_force_line, S),
+          PFGEN_EMITTED(puck_rotation_line, S),
           PFGEN_EMITTED(three_link_arm, S)};
 }
 
