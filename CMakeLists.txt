@@ -42,6 +42,7 @@ function(pfgen_set_warnings target)
 endfunction()
 
 add_subdirectory(generator)
+include(cmake/PfgenController.cmake)
 add_subdirectory(runtime)
 add_subdirectory(bench)
 

@@ -6,6 +6,9 @@ add_custom_command(
           -P ${CMAKE_CURRENT_SOURCE_DIR}/templates.cmake
   DEPENDS ${PROJECT_SOURCE_DIR}/templates/controller.hpp.in
           ${PROJECT_SOURCE_DIR}/templates/controller.cpp.in
+          ${PROJECT_SOURCE_DIR}/templates/controller_test.cpp.in
+          ${PROJECT_SOURCE_DIR}/templates/test_runner_gtest.in
+          ${PROJECT_SOURCE_DIR}/templates/test_runner_plain.in
           ${CMAKE_CURRENT_SOURCE_DIR}/templates.cmake
   COMMENT "Embedding templates/")
 

@@ -1,10 +1,15 @@
 # Embeds templates/*.in into the generator as string literals, so that pfgen needs no
 # files at run time. Invoked as a script: cmake -DSOURCE_DIR=... -DOUTPUT=... -P templates.cmake
-file(READ "${SOURCE_DIR}/templates/controller.hpp.in" header)
-file(READ "${SOURCE_DIR}/templates/controller.cpp.in" source)
-file(WRITE "${OUTPUT}.tmp"
-  "// Generated from templates/ at build time.\n#pragma once\nnamespace pfgen::templates {\n"
-  "inline constexpr const char* kHeader = R\"pfgen_template(${header})pfgen_template\";\n"
-  "inline constexpr const char* kSource = R\"pfgen_template(${source})pfgen_template\";\n"
-  "}  // namespace pfgen::templates\n")
+set(text "// Generated from templates/ at build time.\n#pragma once\nnamespace pfgen::templates {\n")
+foreach(pair "kHeader;controller.hpp.in" "kSource;controller.cpp.in"
+             "kSelfTest;controller_test.cpp.in" "kRunnerGtest;test_runner_gtest.in"
+             "kRunnerPlain;test_runner_plain.in")
+  list(GET pair 0 name)
+  list(GET pair 1 file)
+  file(READ "${SOURCE_DIR}/templates/${file}" content)
+  string(APPEND text
+         "inline constexpr const char* ${name} = R\"pfgen_template(${content})pfgen_template\";\n")
+endforeach()
+string(APPEND text "}  // namespace pfgen::templates\n")
+file(WRITE "${OUTPUT}.tmp" "${text}")
 file(COPY_FILE "${OUTPUT}.tmp" "${OUTPUT}" ONLY_IF_DIFFERENT)

@@ -92,3 +92,25 @@ target_link_libraries(closed_loop_test PRIVATE pfgen_generated_double pfsim_supp
 add_dependencies(closed_loop_test pfsim)
 target_compile_definitions(closed_loop_test PRIVATE PFSIM_BINARY="$<TARGET_FILE:pfsim>")
 pfgen_add_test(beam_modes_test beam_modes_test.cpp)
+
+# ---- emitted self-tests (pfgen generate --tests) ---------------------------------------------
+# Every model's self-test in both variants, built with the controller's own strict flags, and
+# a corrupted copy of each that must fail (tests/corrupt_emitted.sh).
+foreach(model ${PFGEN_MODELS})
+  foreach(variant gtest plain)
+    pfgen_add_controller(self_${variant}_${model} ${PROJECT_SOURCE_DIR}/models/${model}.toml
+                         TESTS ${variant})
+    target_compile_options(self_${variant}_${model} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+    target_compile_options(self_${variant}_${model}_test PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  endforeach()
+endforeach()
+set(pfgen_model_files)
+foreach(model ${PFGEN_MODELS})
+  list(APPEND pfgen_model_files models/${model}.toml)
+endforeach()
+pfgen_add_controller(self_plain_float_flexible_five_bar ${PROJECT_SOURCE_DIR}/models/flexible_five_bar.toml
+                     SCALAR float TESTS plain)
+add_test(NAME emitted_self_tests_fail_on_corrupted_code
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/corrupt_emitted.sh $<TARGET_FILE:pfgen> ${pfgen_model_files}
+                 tests/models/acrobot.toml tests/models/spatial_arm.toml bench/models/chain3.toml
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

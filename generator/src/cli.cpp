@@ -303,14 +303,15 @@ bool unframe(const std::string& data, std::size_t& at, std::string& text) {
 
 std::string serialize(const DerivedOutput& d) {
   return frame(std::to_string(d.status)) + frame(d.out) + frame(d.files.header) +
-         frame(d.files.source);
+         frame(d.files.source) + frame(d.files.test);
 }
 
 bool deserialize(const std::string& data, DerivedOutput& d) {
   std::size_t at = 0;
   std::string status;
   if (!unframe(data, at, status) || !unframe(data, at, d.out) ||
-      !unframe(data, at, d.files.header) || !unframe(data, at, d.files.source)) {
+      !unframe(data, at, d.files.header) || !unframe(data, at, d.files.source) ||
+      !unframe(data, at, d.files.test)) {
     return false;
   }
   d.status = std::stoi(status);
@@ -415,6 +416,12 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   generate
       ->add_option("--scalar", scalar, "Scalar type of the emitted code: double (default) or float")
       ->check(CLI::IsMember({"double", "float"}));
+  std::string tests;
+  generate
+      ->add_flag("--tests{gtest}", tests,
+                 "Also write NAME_test.cpp, a self-test of the emitted code: --tests (or "
+                 "--tests=gtest) for GoogleTest, --tests=plain for a main() without it")
+      ->check(CLI::IsMember({"gtest", "plain"}));
 
   // The derivation budget (derivation_budget.hpp) of every subcommand that derives.
   DerivationBudget budget;
@@ -492,6 +499,9 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
         EmitOptions options;
         options.use_float = scalar == "float";
         options.generator_version = PFGEN_VERSION;
+        if (generate->count("--tests") > 0) {
+          options.tests = tests == "plain" ? SelfTest::plain : SelfTest::gtest;
+        }
         files = generate_from_file(model_path, options, times, progress, budget);
         return kExitOk;
       }
@@ -581,7 +591,10 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   }
   if (!quiet) {
     const std::string name = model_name_of(derived.files);
-    err << "pfgen: wrote " << output_dir << "/" << name << ".hpp and " << name << ".cpp\n";
+    err << "pfgen: wrote " << output_dir << "/" << name << ".hpp"
+        << (derived.files.test.empty() ? " and " + name + ".cpp"
+                                       : ", " + name + ".cpp and " + name + "_test.cpp")
+        << "\n";
   }
   return kExitOk;
 }

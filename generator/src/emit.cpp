@@ -700,10 +700,45 @@ class Emitter {
       t = replace_all(t, "@DEFINITIONS@", definitions);
       t = replace_all(t, "@MASS_SOLVE@", mass_solve());
       t = replace_all(t, "@PIVOT_TOLERANCE@", lit(o_.use_float ? 1e-6 : 1e-12));
-      t = replace_all(t, "@RANK_TOLERANCE@", lit(o_.use_float ? 1e-5 : 1e-13));
+      t = replace_all(t, "@RANK_TOLERANCE@", lit(o_.use_float ? 1e-6 : 1e-13));
       return t;
     };
-    return GeneratedFiles{fill(templates::kHeader), fill(templates::kSource)};
+    return GeneratedFiles{fill(templates::kHeader), fill(templates::kSource), self_test()};
+  }
+
+  // NAME_test.cpp: the checks of templates/controller_test.cpp.in with the runner of the
+  // chosen variant (the part of the runner template after its "runner" line).
+  std::string self_test() const {
+    if (o_.tests == SelfTest::none) return "";
+    const bool gtest = o_.tests == SelfTest::gtest;
+    const std::string runner = gtest ? templates::kRunnerGtest : templates::kRunnerPlain;
+    const std::string split = "// ---- runner ----\n";
+    const std::size_t at = runner.find(split);
+    const std::string prelude = runner.substr(runner.find('\n') + 1, at - runner.find('\n') - 1);
+    std::string seed;
+    for (unsigned i = 0; i < n_; ++i) {
+      seed += (i ? ", " : "") + format_literal(m_.seed.empty() ? 0.0 : m_.seed[i], false);
+    }
+    const std::string flags = "-std=c++17 -O2 -Wall -Wextra -Wpedantic -Werror";
+    std::string t = templates::kSelfTest;
+    t = replace_all(t, "@RUNNER_PRELUDE@", prelude);
+    t = replace_all(t, "@RUNNER@", runner.substr(at + split.size()));
+    t = replace_all(t, "@INCLUDES@", gtest ? "#include <gtest/gtest.h>\n\n" : "");
+    t = replace_all(t, "@GTEST_NOTE@", gtest ? " and GoogleTest (link gtest_main)" : "");
+    t = replace_all(t, "@VARIANT@", gtest ? "GoogleTest" : "plain");
+    t = replace_all(t, "@BUILD_HINT@",
+                    fmt::format(gtest ? "c++ {0} {1}.cpp {1}_test.cpp -lgtest -lgtest_main -pthread"
+                                      : "c++ {0} {1}.cpp {1}_test.cpp && ./a.out",
+                                flags, m_.name));
+    t = replace_all(t, "@VERSION@", o_.generator_version);
+    t = replace_all(t, "@MODEL_FILE@", m_.file);
+    t = replace_all(t, "@HASH@", m_.content_hash);
+    t = replace_all(t, "@NAME@", m_.name);
+    t = replace_all(t, "@SCALAR@", scalar());
+    t = replace_all(t, "@SEED@", seed);
+    t = replace_all(t, "@CHRISTOFFEL@",
+                    m_.form == ModelForm::kLagrangian || m_.coriolis.empty() ? "true" : "false");
+    return t;
   }
 
   const Model& m_;
@@ -763,8 +798,10 @@ void write_generated(const GeneratedFiles& files, const std::string& dir, const 
     throw std::runtime_error("cannot create a folder next to " + dir);
   const fs::path temp(pattern);
   try {
-    for (const auto& [file, text] :
-         {std::pair{name + ".hpp", &files.header}, {name + ".cpp", &files.source}}) {
+    for (const auto& [file, text] : {std::pair{name + ".hpp", &files.header},
+                                     {name + ".cpp", &files.source},
+                                     {name + "_test.cpp", &files.test}}) {
+      if (text->empty()) continue;
       std::ofstream out(temp / file, std::ios::binary);
       out << *text;
       out.close();

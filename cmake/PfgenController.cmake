@@ -1,0 +1,56 @@
+# pfgen_add_controller(TARGET MODEL [SCALAR double|float] [TESTS gtest|plain] [NAME name])
+#
+# Generates the controller code of MODEL at build time (again whenever the model file or
+# pfgen changes) into ${CMAKE_CURRENT_BINARY_DIR}/TARGET/ and builds it as the static
+# library TARGET (include "NAME.hpp"; NAME is the model's `name`, by default the file stem).
+# With TESTS, also builds the emitted self-test as TARGET_test and registers it with CTest:
+# `gtest` links GoogleTest (find_package(GTest) must have found it), `plain` needs nothing.
+#
+# The generator is ${PFGEN_EXECUTABLE}, or the `pfgen` target when pfgen is built in the
+# same project.
+function(pfgen_add_controller target model)
+  cmake_parse_arguments(ARG "" "SCALAR;TESTS;NAME" "" ${ARGN})
+  if(NOT ARG_SCALAR)
+    set(ARG_SCALAR double)
+  endif()
+  get_filename_component(model_path ${model} ABSOLUTE)
+  if(NOT ARG_NAME)
+    get_filename_component(ARG_NAME ${model} NAME_WE)
+  endif()
+  if(PFGEN_EXECUTABLE)
+    set(generator ${PFGEN_EXECUTABLE})
+    set(generator_dependency ${PFGEN_EXECUTABLE})
+  elseif(TARGET pfgen)
+    set(generator $<TARGET_FILE:pfgen>)
+    set(generator_dependency pfgen)
+  else()
+    message(FATAL_ERROR "pfgen_add_controller: set PFGEN_EXECUTABLE or build the pfgen target")
+  endif()
+  set(dir ${CMAKE_CURRENT_BINARY_DIR}/${target})
+  set(outputs ${dir}/${ARG_NAME}.hpp ${dir}/${ARG_NAME}.cpp)
+  set(test_option "")
+  if(ARG_TESTS)
+    if(NOT ARG_TESTS MATCHES "^(gtest|plain)$")
+      message(FATAL_ERROR "pfgen_add_controller: TESTS must be gtest or plain, not ${ARG_TESTS}")
+    endif()
+    list(APPEND outputs ${dir}/${ARG_NAME}_test.cpp)
+    set(test_option --tests=${ARG_TESTS})
+  endif()
+  add_custom_command(
+    OUTPUT ${outputs}
+    COMMAND ${generator} generate ${model_path} -o ${dir} --scalar ${ARG_SCALAR} ${test_option} -q
+    DEPENDS ${generator_dependency} ${model_path}
+    COMMENT "pfgen generate ${ARG_NAME} (${target})"
+    VERBATIM)
+  add_library(${target} STATIC ${dir}/${ARG_NAME}.cpp ${dir}/${ARG_NAME}.hpp)
+  target_include_directories(${target} PUBLIC ${dir})
+  target_compile_features(${target} PUBLIC cxx_std_17)
+  if(ARG_TESTS)
+    add_executable(${target}_test ${dir}/${ARG_NAME}_test.cpp)
+    target_link_libraries(${target}_test PRIVATE ${target})
+    if(ARG_TESTS STREQUAL "gtest")
+      target_link_libraries(${target}_test PRIVATE GTest::gtest_main)
+    endif()
+    add_test(NAME ${target}_self_test COMMAND ${target}_test)
+  endif()
+endfunction()
