@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <new>
 #include <set>
 #include <sstream>
 
@@ -744,10 +745,17 @@ Model load_model_from_string(const std::string& text, const std::string& path) {
     throw InputError(diagnostics);
   }
   Loader(model, diagnostics).load(root);
-  if (!diagnostics.has_errors() && model.form == ModelForm::kLagrangian) {
-    model.kinetic_mass = mass_from_kinetic(model.kinetic.value, model.dq);
+  try {
+    if (!diagnostics.has_errors() && model.form == ModelForm::kLagrangian) {
+      model.kinetic_mass = mass_from_kinetic(model.kinetic.value, model.dq);
+    }
+    if (!diagnostics.has_errors()) validate_model(model, diagnostics);
+  } catch (const std::bad_alloc&) {
+    throw;  // the memory budget
+  } catch (const std::exception& e) {
+    // GiNaC refusing an operation (a pole, a division by zero) on the model's expressions.
+    diagnostics.error(fmt::format("the model's expressions cannot be derived: {}", e.what()));
   }
-  if (!diagnostics.has_errors()) validate_model(model, diagnostics);
   if (diagnostics.has_errors()) throw InputError(diagnostics);
   return model;
 }

@@ -136,7 +136,16 @@ void check_kinetic(const Model& model, Diagnostics& diag) {
   Probe probe(model);
   GiNaC::exmap at_rest;
   for (const auto& s : model.dq) at_rest[s] = 0;
-  const ex k0 = k.subs(at_rest);
+  ex k0;
+  try {
+    k0 = k.subs(at_rest);
+  } catch (const std::exception& e) {
+    // GiNaC evaluates 1/dq at dq = 0 eagerly (found by fuzzing).
+    diag.error(pos, fmt::format("[lagrangian].kinetic is not defined at zero velocity ({}): it "
+                                "must be a quadratic form 1/2 dq' M(q) dq",
+                                e.what()));
+    return;
+  }
   const GiNaC::matrix& m = model.kinetic_mass;
   bool constant_reported = false, linear_reported = false, quadratic_reported = false;
   for (int point = 0; point < kProbePoints; ++point) {
