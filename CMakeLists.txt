@@ -62,6 +62,25 @@ if(PFGEN_FUZZ)
   target_link_options(model_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
 endif()
 
+# ---- install and package: find_package(pfgen CONFIG) -------------------------------------
+# bin/pfgen, bin/pfsim, include/pfgen/runtime/ (pfgen::runtime), share/pfgen/templates/ and
+# lib/cmake/pfgen/ (targets pfgen::pfgen and pfgen::runtime, pfgen_add_controller).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS pfgen pfgen_runtime EXPORT pfgenTargets
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS pfsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY runtime/include/pfgen DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY templates/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pfgen/templates)
+set(pfgen_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/pfgen)
+install(EXPORT pfgenTargets NAMESPACE pfgen:: DESTINATION ${pfgen_cmake_dir})
+configure_package_config_file(cmake/pfgenConfig.cmake.in ${CMAKE_BINARY_DIR}/pfgenConfig.cmake
+                              INSTALL_DESTINATION ${pfgen_cmake_dir})
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/pfgenConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/pfgenConfig.cmake ${CMAKE_BINARY_DIR}/pfgenConfigVersion.cmake
+              cmake/PfgenController.cmake DESTINATION ${pfgen_cmake_dir})
+
 if(PFGEN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -6,8 +6,8 @@
 # With TESTS, also builds the emitted self-test as TARGET_test and registers it with CTest:
 # `gtest` links GoogleTest (find_package(GTest) must have found it), `plain` needs nothing.
 #
-# The generator is ${PFGEN_EXECUTABLE}, or the `pfgen` target when pfgen is built in the
-# same project.
+# The generator is ${PFGEN_EXECUTABLE} if set, else pfgen::pfgen (find_package(pfgen)), else
+# the `pfgen` target when pfgen is built in the same project.
 function(pfgen_add_controller target model)
   cmake_parse_arguments(ARG "" "SCALAR;TESTS;NAME" "" ${ARGN})
   if(NOT ARG_SCALAR)
@@ -20,7 +20,10 @@ function(pfgen_add_controller target model)
   if(PFGEN_EXECUTABLE)
     set(generator ${PFGEN_EXECUTABLE})
     set(generator_dependency ${PFGEN_EXECUTABLE})
-  elseif(TARGET pfgen)
+  elseif(TARGET pfgen::pfgen)  # find_package(pfgen): the installed generator
+    set(generator $<TARGET_FILE:pfgen::pfgen>)
+    set(generator_dependency ${generator})
+  elseif(TARGET pfgen)  # pfgen built in the same project
     set(generator $<TARGET_FILE:pfgen>)
     set(generator_dependency pfgen)
   else()

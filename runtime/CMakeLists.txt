@@ -1,7 +1,9 @@
 # The runtime: header-only integrators, control laws, LQR gains, observer, closed loop.
 add_library(pfgen_runtime INTERFACE)
 add_library(pfgen::runtime ALIAS pfgen_runtime)
-target_include_directories(pfgen_runtime INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(pfgen_runtime INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                   $<INSTALL_INTERFACE:include>)
+set_target_properties(pfgen_runtime PROPERTIES EXPORT_NAME runtime)
 target_link_libraries(pfgen_runtime INTERFACE Eigen3::Eigen)
 
 # Scenario files, CSV/PNG output and summaries, shared by every simulator and the tests.

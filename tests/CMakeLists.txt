@@ -114,3 +114,8 @@ add_test(NAME emitted_self_tests_fail_on_corrupted_code
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/corrupt_emitted.sh $<TARGET_FILE:pfgen> ${pfgen_model_files}
                  tests/models/acrobot.toml tests/models/spatial_arm.toml bench/models/chain3.toml
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
+# The installed package, used by a consumer project (find_package(pfgen CONFIG)).
+add_test(NAME installed_package_builds_a_consumer_project
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${CMAKE_BINARY_DIR}
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

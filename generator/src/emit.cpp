@@ -736,6 +736,7 @@ class Emitter {
     t = replace_all(t, "@NAME@", m_.name);
     t = replace_all(t, "@SCALAR@", scalar());
     t = replace_all(t, "@SEED@", seed);
+    t = replace_all(t, "@HAS_SEED@", m_.seed.empty() ? "false" : "true");
     t = replace_all(t, "@CHRISTOFFEL@",
                     m_.form == ModelForm::kLagrangian || m_.coriolis.empty() ? "true" : "false");
     return t;

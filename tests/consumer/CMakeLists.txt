@@ -1,0 +1,17 @@
+# A user's project built against the installed pfgen package (tests/package_test.sh):
+# find_package(pfgen CONFIG), a controller generated at build time from a model file, its
+# self-test registered with CTest, and the runtime's integrator driving the closed loop.
+cmake_minimum_required(VERSION 3.20)
+project(pfgen_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+
+find_package(pfgen 0.1 CONFIG REQUIRED)
+enable_testing()
+
+set(PFGEN_CONSUMER_MODEL "" CACHE FILEPATH "Model file of the controller")
+pfgen_add_controller(puck_controller ${PFGEN_CONSUMER_MODEL} NAME puck_circle TESTS plain)
+
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE puck_controller pfgen::runtime)
+target_compile_options(consumer PRIVATE -Wall -Wextra -Wpedantic -Werror)
+add_test(NAME consumer_closed_loop COMMAND consumer)

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The installed package works for a user's project: installs the build tree into a
+# temporary prefix, configures tests/consumer/ against it (find_package(pfgen CONFIG)),
+# builds it and runs its tests (the emitted self-test and a closed loop).
+# Usage: package_test.sh BUILD_DIR
+set -euo pipefail
+build=$(cd "$1" && pwd)
+cd "$(dirname "$0")/.."
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
+test -x "$work/prefix/bin/pfgen" && test -x "$work/prefix/bin/pfsim"
+test -f "$work/prefix/include/pfgen/runtime/closed_loop.hpp"
+test -f "$work/prefix/share/pfgen/templates/controller.hpp.in"
+"$work/prefix/bin/pfgen" --version
+cmake -S tests/consumer -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" \
+  -DPFGEN_CONSUMER_MODEL="$PWD/models/puck_circle.toml" > "$work/configure.log"
+cmake --build "$work/consumer" -j 2 > "$work/build.log" || { cat "$work/build.log"; exit 1; }
+ctest --test-dir "$work/consumer" --output-on-failure
