@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The installed package works for a user's project: installs the build tree into a
 # temporary prefix, configures tests/consumer/ against it (find_package(pfgen CONFIG)),
-# builds it and runs its tests (the emitted self-test and a closed loop).
+# builds it and runs its tests (the emitted self-test and a closed loop); the same for the
+# tutorial's project (docs/tutorial/) with models/five_bar.toml.
 # Usage: package_test.sh BUILD_DIR
 set -euo pipefail
 build=$(cd "$1" && pwd)
@@ -17,3 +18,8 @@ cmake -S tests/consumer -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" \
   -DPFGEN_CONSUMER_MODEL="$PWD/models/puck_circle.toml" > "$work/configure.log"
 cmake --build "$work/consumer" -j 2 > "$work/build.log" || { cat "$work/build.log"; exit 1; }
 ctest --test-dir "$work/consumer" --output-on-failure
+cmake -S docs/tutorial -B "$work/tutorial" -DCMAKE_PREFIX_PATH="$work/prefix" \
+  -DMODEL="$PWD/models/five_bar.toml" > "$work/configure.log"
+cmake --build "$work/tutorial" -j 2 > "$work/build.log" || { cat "$work/build.log"; exit 1; }
+ctest --test-dir "$work/tutorial" --output-on-failure
+"$work/tutorial/closed_loop"
