@@ -30,6 +30,8 @@ add_library(pfgen_core STATIC
   src/beam_modes.cpp
   src/child_process.cpp
   src/derivation_budget.cpp
+  src/singularity_map.cpp
+  src/report.cpp
   src/pipeline.cpp
   src/emit.cpp
   src/cli.cpp

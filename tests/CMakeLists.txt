@@ -26,6 +26,7 @@ pfgen_add_test(conditions_test conditions_test.cpp)
 pfgen_add_test(canonical_print_test canonical_print_test.cpp)
 pfgen_add_test(cli_test cli_test.cpp)
 pfgen_add_test(robustness_test robustness_test.cpp)
+pfgen_add_test(report_test report_test.cpp)
 
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.

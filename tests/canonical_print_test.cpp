@@ -1,5 +1,6 @@
 // The canonical printer and the condition simplifier.
 #include "pfgen/canonical_print.hpp"
+#include "pfgen/derivation_budget.hpp"
 
 #include <gtest/gtest.h>
 
@@ -54,8 +55,8 @@ TEST_F(CanonicalPrintTest, DeterminantOfTheFiveBarSimplifies) {
 }
 
 TEST_F(CanonicalPrintTest, ExpressionSizeCountsNodes) {
-  EXPECT_EQ(expression_size(a), 1u);
-  EXPECT_EQ(expression_size(a + b), 3u);
+  EXPECT_EQ(expression_size(a, 100), 1u);
+  EXPECT_EQ(expression_size(a + b, 100), 3u);
 }
 
 }  // namespace

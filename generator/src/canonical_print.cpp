@@ -210,10 +210,4 @@ std::string canonical_string(const ex& e) {
   return (p.negative ? "-" : "") + p.text;
 }
 
-std::size_t expression_size(const ex& e) {
-  std::size_t n = 1;
-  for (std::size_t i = 0; i < e.nops(); ++i) n += expression_size(e.op(i));
-  return n;
-}
-
 }  // namespace pfgen

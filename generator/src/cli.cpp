@@ -20,6 +20,8 @@
 #include "pfgen/mechanics.hpp"
 #include "pfgen/model_loader.hpp"
 #include "pfgen/pipeline.hpp"
+#include "pfgen/report.hpp"
+#include "pfgen/singularity_map.hpp"
 
 #ifndef PFGEN_VERSION
 #define PFGEN_VERSION "unknown"
@@ -285,6 +287,7 @@ struct DerivedOutput {
   int status = kExitOk;
   std::string out;
   GeneratedFiles files;
+  std::vector<std::pair<std::string, std::string>> report;  // `report`: file name, text
 };
 
 std::string frame(const std::string& text) {
@@ -302,8 +305,11 @@ bool unframe(const std::string& data, std::size_t& at, std::string& text) {
 }
 
 std::string serialize(const DerivedOutput& d) {
-  return frame(std::to_string(d.status)) + frame(d.out) + frame(d.files.header) +
-         frame(d.files.source) + frame(d.files.test);
+  std::string s = frame(std::to_string(d.status)) + frame(d.out) + frame(d.files.header) +
+                  frame(d.files.source) + frame(d.files.test) +
+                  frame(std::to_string(d.report.size()));
+  for (const auto& [name, text] : d.report) s += frame(name) + frame(text);
+  return s;
 }
 
 bool deserialize(const std::string& data, DerivedOutput& d) {
@@ -313,6 +319,12 @@ bool deserialize(const std::string& data, DerivedOutput& d) {
       !unframe(data, at, d.files.header) || !unframe(data, at, d.files.source) ||
       !unframe(data, at, d.files.test)) {
     return false;
+  }
+  std::string count;
+  if (!unframe(data, at, count)) return false;
+  d.report.resize(std::stoul(count));
+  for (auto& [name, text] : d.report) {
+    if (!unframe(data, at, name) || !unframe(data, at, text)) return false;
   }
   d.status = std::stoi(status);
   return true;
@@ -423,9 +435,28 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
                  "--tests=gtest) for GoogleTest, --tests=plain for a main() without it")
       ->check(CLI::IsMember({"gtest", "plain"}));
 
+  int grid = 81;
+  auto* report_command =
+      app.add_subcommand("report",
+                         "Write a Markdown report of the derivation (LaTeX math) and "
+                         "the singularity map (PNG) into a folder");
+  report_command->add_option("MODEL", model_path, "Model file (TOML)")->required();
+  report_command
+      ->add_option("-o,--output", output_dir, "Output folder (replaced only when complete)")
+      ->required();
+  report_command->add_option("--grid", grid, "Points per side of the singularity map (default 81)")
+      ->check(CLI::Range(5, 1001));
+  report_command->add_flag("-q,--quiet", quiet, "No summary on stderr");
+  report_command->add_flag("--force", force,
+                           "Replace the output folder even if it holds other files");
+  report_command
+      ->add_option("--symbolic-timeout", symbolic_timeout,
+                   "Seconds allowed for the symbolic forms of the conditions (default 10)")
+      ->check(CLI::PositiveNumber);
+
   // The derivation budget (derivation_budget.hpp) of every subcommand that derives.
   DerivationBudget budget;
-  for (CLI::App* sub : {eval, check, generate}) {
+  for (CLI::App* sub : {eval, check, generate, report_command}) {
     sub->add_option("--budget-seconds", budget.seconds,
                     "Seconds the derivation may take before pfgen gives up (default 120)")
         ->check(CLI::PositiveNumber);
@@ -484,7 +515,8 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   }
 
   // eval, check and generate: the work that derives. It runs in a child process (below).
-  auto derive_command = [&](std::ostream& cout, std::ostream& cerr, GeneratedFiles& files) {
+  auto derive_command = [&](std::ostream& cout, std::ostream& cerr, DerivedOutput& result) {
+    GeneratedFiles& files = result.files;
     StageTimes times;
     // Progress of a generation once it has taken a second (stage and elapsed time); eval
     // and check print nothing that depends on timing.
@@ -526,6 +558,21 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       CheckOptions options;
       options.symbolic_timeout_seconds = symbolic_timeout;
       options.memory_mib = budget.memory_mib;
+      if (report_command->parsed()) {
+        const CheckReport checked =
+            check_model(d.model, d.mechanics, d.control, evaluator, options);
+        std::optional<SingularityMap> map;
+        if (d.model.has_curve() && !d.model.seed.empty()) {
+          map = compute_singularity_map(d.model, evaluator, grid);
+          result.report.emplace_back("map.dat", map_data(*map));
+          result.report.emplace_back("path.dat", map_path_data(*map));
+          result.report.emplace_back("singularity_map.gp",
+                                     map_script(*map, d.model.name, "singularity_map.png"));
+        }
+        result.report.emplace_back(d.model.name + ".md",
+                                   report_markdown(d, evaluator, checked, map, PFGEN_VERSION));
+        return kExitOk;
+      }
       const CheckReport report = check_model(d.model, d.mechanics, d.control, evaluator, options);
       cout << (json ? check_json(report) : check_text(d.model, report));
       if (require == "transversal" || require == "tangential") {
@@ -572,7 +619,7 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       [&](std::ostream& live) {
         DerivedOutput d;
         std::ostringstream child_out;
-        d.status = derive_command(child_out, live, d.files);
+        d.status = derive_command(child_out, live, d);
         d.out = child_out.str();
         return serialize(d);
       },
@@ -582,6 +629,23 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
     return kExitBadInput;
   }
   out << derived.out;
+  if (report_command->parsed() && derived.status == kExitOk) {
+    try {
+      const bool drawn = write_report(derived.report, output_dir, force);
+      if (!quiet || !drawn)
+        err << "pfgen: wrote " << output_dir << "/" << derived.report.back().first
+            << (derived.report.size() > 1
+                    ? drawn
+                          ? " and singularity_map.png"
+                          : " (gnuplot could not draw singularity_map.png; run singularity_map.gp)"
+                    : "")
+            << "\n";
+    } catch (const std::exception& e) {
+      err << "pfgen: error: cannot write " << output_dir << ": " << e.what() << "\n";
+      return kExitBadInput;
+    }
+    return kExitOk;
+  }
   if (!generate->parsed() || derived.status != kExitOk) return derived.status;
   try {
     write_files(derived.files, output_dir, force);

@@ -9,6 +9,7 @@
 #include "pfgen/canonical_print.hpp"
 #include "pfgen/child_process.hpp"
 #include "pfgen/condition_simplify.hpp"
+#include "pfgen/derivation_budget.hpp"
 #include "pfgen/inverse_kinematics.hpp"
 
 namespace pfgen {
@@ -59,9 +60,11 @@ std::optional<matrix> symbolic_input_field(const Mechanics& mech) {
 
 // Fills `c` from a determinant: simplified, printed, or a note when too large.
 void describe_determinant(const ex& det, SymbolicCondition& c) {
-  if (expression_size(det) > kMaxSymbolicSize) {
-    c.note = fmt::format("symbolic form too large to print ({} nodes); checked numerically only",
-                         expression_size(det));
+  // Memoized on shared nodes, so the exact count is cheap even for a huge determinant.
+  constexpr std::size_t kCountAll = std::numeric_limits<std::size_t>::max() - 1;
+  if (const std::size_t size = expression_size(det, kCountAll); size > kMaxSymbolicSize) {
+    c.note =
+        fmt::format("symbolic form too large to print ({} nodes); checked numerically only", size);
     return;
   }
   const ex simplified = simplify_condition(det);
@@ -71,9 +74,9 @@ void describe_determinant(const ex& det, SymbolicCondition& c) {
     c.note = "the expression is identically zero: the condition fails everywhere";
     return;
   }
-  if (expression_size(simplified) > kMaxSymbolicSize) {
-    c.note = fmt::format("symbolic form too large to print ({} nodes); checked numerically only",
-                         expression_size(simplified));
+  if (const std::size_t size = expression_size(simplified, kCountAll); size > kMaxSymbolicSize) {
+    c.note =
+        fmt::format("symbolic form too large to print ({} nodes); checked numerically only", size);
     return;
   }
   c.expression = canonical_string(simplified);

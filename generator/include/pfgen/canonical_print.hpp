@@ -16,7 +16,5 @@ namespace pfgen {
 
 std::string canonical_string(const GiNaC::ex& e);
 
-// Number of nodes of an expression tree (a size measure for budgets).
-std::size_t expression_size(const GiNaC::ex& e);
 
 }  // namespace pfgen

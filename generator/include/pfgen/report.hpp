@@ -1,0 +1,33 @@
+// `pfgen report`: a Markdown account of a model's derivation, with LaTeX math (the model,
+// M, C, G, B, f and g, lambda and pi with their Lie derivatives, the decoupling matrix, the
+// conditions (3.15)/(3.22)/(3.26) symbolically and along the path) and the singularity map.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "pfgen/conditions.hpp"
+#include "pfgen/evaluation.hpp"
+#include "pfgen/pipeline.hpp"
+#include "pfgen/singularity_map.hpp"
+
+namespace pfgen {
+
+// Expressions larger than this are shown by their size only.
+inline constexpr std::size_t kReportMaxNodes = 400;
+
+std::string report_markdown(const Derivation& d, const Evaluator& evaluator,
+                            const CheckReport& report, const std::optional<SingularityMap>& map,
+                            const std::string& generator_version);
+
+// Writes `files` (name, text) into DIR through a temporary sibling folder, draws the
+// singularity map there with gnuplot when its script is among the files, and renames the
+// folder into place. An existing DIR is replaced only when it holds nothing but files of
+// an earlier report, or with `force`. Returns false when gnuplot could not draw the map
+// (the report is written all the same). Throws std::runtime_error on failure.
+bool write_report(const std::vector<std::pair<std::string, std::string>>& files,
+                  const std::string& dir, bool force);
+
+}  // namespace pfgen

@@ -1,0 +1,42 @@
+// The singularity map (like Figures 5.7/5.8): over a plane of the output space around the
+// path, where conditions (3.26) and (3.15) hold and where they fail, with the reachable
+// workspace and the path. For p = 2 the plane is the output plane; for p > 2 it is the
+// plane of the path (the two principal directions of points of the curve).
+#pragma once
+
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+#include "pfgen/evaluation.hpp"
+#include "pfgen/model.hpp"
+
+namespace pfgen {
+
+struct SingularityMap {
+  int grid = 0;                    // grid x grid points
+  Eigen::VectorXd origin;          // output-space point of plane coordinates (0, 0)
+  Eigen::VectorXd axis_u, axis_v;  // unit directions of the plane
+  double u_min = 0, u_max = 0, v_min = 0, v_max = 0;
+  // Per grid point (row-major, v outer): reachable, and sigma_min / sigma_max of dh*g_v
+  // (3.26) and of [dh*g_v | kappa] (3.15) at dq = 0; NaN where unreachable.
+  std::vector<bool> reachable;
+  std::vector<double> ratio_3_26, ratio_3_15;
+  std::vector<Eigen::Vector2d> path;  // the curve in plane coordinates
+  int reachable_count = 0, failing_3_26 = 0, failing_3_15 = 0;
+  bool applies_3_26 = false;  // m >= p
+};
+
+// A ratio below this counts as failing (the condition's matrix is numerically singular).
+inline constexpr double kMapFailureRatio = 1e-3;
+
+// Needs a curve and a seed (inverse kinematics starts there). `grid` points per side.
+SingularityMap compute_singularity_map(const Model& model, const Evaluator& evaluator, int grid);
+
+// gnuplot data (u v ratio_3_26 ratio_3_15 per line, blank lines between rows), the path
+// (u v), and a script that draws both maps side by side into `png`.
+std::string map_data(const SingularityMap& map);
+std::string map_path_data(const SingularityMap& map);
+std::string map_script(const SingularityMap& map, const std::string& title, const std::string& png);
+
+}  // namespace pfgen

@@ -1,0 +1,117 @@
+// pfgen report: the Markdown derivation report and the singularity map for every model of
+// models/, the failures the maps must show, and safe writing.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "test_support.hpp"
+
+namespace pfgen {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::read_file;
+using testing::run_pfgen;
+
+const char* const kModels[] = {
+    "five_bar",           "flexible_five_bar",     "flexible_five_bar_computed",
+    "puck_circle",        "puck_one_force_circle", "puck_one_force_line",
+    "puck_rotation_line", "three_link_arm"};
+
+// The counts the report states for its map: reached, (3.26) failing, (3.15) failing.
+std::array<int, 3> map_counts(const std::string& md) {
+  const std::size_t at = md.find(" points reached; (3.26) fails at ");
+  EXPECT_NE(at, std::string::npos);
+  std::array<int, 3> c{};
+  const std::size_t start = md.rfind(' ', at - 1) + 1;
+  std::sscanf(md.c_str() + start, "%d points reached; (3.26) fails at %d, (3.15) at %d", &c[0],
+              &c[1], &c[2]);
+  return c;
+}
+
+TEST(ReportTest, EveryModelGetsAReportAndASingularityMap) {
+  for (const char* name : kModels) {
+    SCOPED_TRACE(name);
+    const std::string dir = ::testing::TempDir() + "/pfgen_report_" + name;
+    fs::remove_all(dir);
+    std::string out, err;
+    ASSERT_EQ(run_pfgen({"report", std::string("models/") + name + ".toml", "-o", dir, "-q",
+                         "--grid", "41"},
+                        out, err),
+              0)
+        << err;
+    EXPECT_EQ(err, "");  // -q, and gnuplot drew the map
+    const std::string md = read_file(dir + "/" + name + ".md");
+    for (const char* section :
+         {"## The model", "## Mechanics (3.8)", "## State space (3.10)", "## Virtual outputs",
+          "## Conditions", "## Singularity map", "$$M(q) = \\begin{bmatrix}", "\\lambda_{1}",
+          "(3.15)", "(3.26)", "Along the path, at "}) {
+      EXPECT_NE(md.find(section), std::string::npos) << section;
+    }
+    EXPECT_GT(fs::file_size(dir + "/singularity_map.png"), 5000u);
+    EXPECT_GT(map_counts(md)[0], 100);  // a region around the path is reached
+  }
+}
+
+TEST(ReportTest, MapsShowWhereTheConditionsFail) {
+  std::string out, err;
+  const std::string dir = ::testing::TempDir() + "/pfgen_report_maps";
+  // Example 3.3.2: one force along y1, so (3.15) fails on the line y1 = 0.
+  fs::remove_all(dir);
+  ASSERT_EQ(
+      run_pfgen({"report", "models/puck_one_force_circle.toml", "-o", dir, "-q", "--grid", "41"},
+                out, err),
+      0);
+  const auto one_force = map_counts(read_file(dir + "/puck_one_force_circle.md"));
+  EXPECT_EQ(one_force[0], 41 * 41);  // the puck reaches the whole plane
+  EXPECT_EQ(one_force[1], 0);        // (3.26) does not apply (m < p): nothing counted
+  // The (3.15) ratio grows with |y1| / |y|: small next to the line, large away from it.
+  std::ifstream data(dir + "/map.dat");
+  double near_line = 1, far = 1;
+  for (std::string line; std::getline(data, line);) {
+    double u = 0, v = 0, r15 = 0;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    std::string t26;
+    fields >> u >> v >> t26 >> r15;
+    if (std::hypot(u, v) < 0.5) continue;
+    if (std::fabs(u) < 0.1) near_line = std::min(near_line, r15);
+    if (std::fabs(u) > 1.0) far = std::min(far, r15);
+  }
+  EXPECT_LT(near_line, 0.05);
+  EXPECT_GT(far, 0.1);  // 0.14 at the window's corners
+  // The five-bar: (3.26) fails where sin(q1 - q2) = 0, the workspace's boundary circles.
+  fs::remove_all(dir);
+  ASSERT_EQ(run_pfgen({"report", "models/five_bar.toml", "-o", dir, "-q"}, out, err), 0);
+  EXPECT_GT(map_counts(read_file(dir + "/five_bar.md"))[1], 0);
+  // The puck with two forces: nothing fails on the reached plane.
+  fs::remove_all(dir);
+  ASSERT_EQ(run_pfgen({"report", "models/puck_circle.toml", "-o", dir, "-q"}, out, err), 0);
+  EXPECT_EQ(map_counts(read_file(dir + "/puck_circle.md"))[1], 0);
+}
+
+TEST(ReportTest, BadInputAndForeignFolders) {
+  std::string out, err;
+  const std::string dir = ::testing::TempDir() + "/pfgen_report_bad";
+  fs::remove_all(dir);
+  EXPECT_EQ(run_pfgen({"report", "tests/bad_models/unknown_name.toml", "-o", dir}, out, err), 2);
+  EXPECT_FALSE(fs::exists(dir));
+  fs::create_directories(dir);
+  std::ofstream(dir + "/notes.txt") << "mine\n";
+  EXPECT_EQ(run_pfgen({"report", "models/puck_circle.toml", "-o", dir, "-q"}, out, err), 2);
+  EXPECT_NE(err.find("notes.txt, which is not part of a report"), std::string::npos) << err;
+  EXPECT_TRUE(fs::exists(dir + "/notes.txt"));
+  EXPECT_EQ(run_pfgen({"report", "models/puck_circle.toml", "-o", dir, "-q", "--force"}, out, err),
+            0);
+  EXPECT_FALSE(fs::exists(dir + "/notes.txt"));
+  // A second report replaces the first without --force.
+  EXPECT_EQ(run_pfgen({"report", "models/puck_circle.toml", "-o", dir, "-q"}, out, err), 0);
+}
+
+}  // namespace
+}  // namespace pfgen
