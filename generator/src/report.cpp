@@ -113,7 +113,7 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
     Eigen::VectorXd q(static_cast<long>(m.dof()));
     for (std::size_t i = 0; i < m.dof(); ++i) q[static_cast<long>(i)] = m.seed[i];
     const Evaluation e = ev.evaluate(q, Eigen::VectorXd::Zero(q.size()));
-    s += " At the seed q = " + numbers(q.transpose()).substr(0) + ", q̇ = 0:\n\n";
+    s += " At the seed $q = " + numbers(q.transpose()) + "^T$, $\\dot q = 0$:\n\n";
     s += fmt::format("$$f = {}^T, \\quad g = {}$$\n\n", numbers(e.f.transpose()), numbers(e.g));
     s += fmt::format(
         "$$\\text{{decoupling matrix (3.4)/(3.24)}}: \\; {}$$\n\n",
