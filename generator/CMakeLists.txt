@@ -33,6 +33,7 @@ add_library(pfgen_core STATIC
   src/singularity_map.cpp
   src/report.cpp
   src/pipeline.cpp
+  src/folder_output.cpp
   src/emit.cpp
   src/cli.cpp
 )

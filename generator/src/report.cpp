@@ -1,15 +1,14 @@
 #include "pfgen/report.hpp"
 
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <set>
 #include <sstream>
 
 #include "pfgen/derivation_budget.hpp"
+#include "pfgen/folder_output.hpp"
 
 namespace pfgen {
 namespace {
@@ -205,51 +204,23 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
   return s;
 }
 
-bool write_report(const std::vector<std::pair<std::string, std::string>>& files,
-                  const std::string& dir, bool force) {
-  namespace fs = std::filesystem;
-  const fs::path target = fs::absolute(dir).lexically_normal();
+bool write_report(const NamedTexts& files, const std::string& dir, bool force) {
   std::set<std::string> ours = {"singularity_map.png"};
   for (const auto& f : files) ours.insert(f.first);
-  if (fs::exists(target) && !force) {
-    if (!fs::is_directory(target)) throw std::runtime_error("it is not a folder");
-    for (const auto& entry : fs::directory_iterator(target)) {
-      const std::string name = entry.path().filename().string();
-      if (ours.count(name) == 0)
-        throw std::runtime_error("it holds " + name +
-                                 ", which is not part of a report (use --force to replace it)");
-    }
-  }
-  const fs::path parent = target.parent_path();
-  fs::create_directories(parent);
-  std::string pattern = (parent / ("." + target.filename().string() + ".pfgen-XXXXXX")).string();
-  if (mkdtemp(pattern.data()) == nullptr)
-    throw std::runtime_error("cannot create a folder next to it");
-  const fs::path temp(pattern);
+  refuse_foreign_files(
+      dir, force,
+      [&ours](const std::filesystem::path& file) {
+        return ours.count(file.filename().string()) != 0;
+      },
+      "which is not part of a report");
   bool drawn = true;
-  try {
-    bool has_script = false;
-    for (const auto& [name, text] : files) {
-      std::ofstream out(temp / name, std::ios::binary);
-      out << text;
-      out.close();
-      if (!out) throw std::runtime_error("cannot write " + name);
-      has_script = has_script || name == "singularity_map.gp";
-    }
-    if (has_script) {
-      const std::string command =
-          "cd '" + temp.string() + "' && gnuplot singularity_map.gp > /dev/null 2>&1";
-      drawn = std::system(command.c_str()) == 0 && fs::exists(temp / "singularity_map.png");
-    }
-    fs::permissions(temp, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
-                              fs::perms::others_read | fs::perms::others_exec);
-    if (fs::exists(target)) fs::remove_all(target);
-    fs::rename(temp, target);
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(temp, ignored);
-    throw;
-  }
+  replace_folder(dir, files, [&](const std::filesystem::path& temp) {
+    if (ours.count("singularity_map.gp") == 0) return;
+    const std::string command =
+        "cd '" + temp.string() + "' && gnuplot singularity_map.gp > /dev/null 2>&1";
+    drawn =
+        std::system(command.c_str()) == 0 && std::filesystem::exists(temp / "singularity_map.png");
+  });
   return drawn;
 }
 

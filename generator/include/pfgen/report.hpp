@@ -10,6 +10,7 @@
 
 #include "pfgen/conditions.hpp"
 #include "pfgen/evaluation.hpp"
+#include "pfgen/folder_output.hpp"
 #include "pfgen/pipeline.hpp"
 #include "pfgen/singularity_map.hpp"
 
@@ -27,7 +28,6 @@ std::string report_markdown(const Derivation& d, const Evaluator& evaluator,
 // folder into place. An existing DIR is replaced only when it holds nothing but files of
 // an earlier report, or with `force`. Returns false when gnuplot could not draw the map
 // (the report is written all the same). Throws std::runtime_error on failure.
-bool write_report(const std::vector<std::pair<std::string, std::string>>& files,
-                  const std::string& dir, bool force);
+bool write_report(const NamedTexts& files, const std::string& dir, bool force);
 
 }  // namespace pfgen
