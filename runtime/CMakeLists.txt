@@ -47,6 +47,7 @@ function(pfgen_add_simulator target)
                            ${sources})
   target_include_directories(${target} PRIVATE ${dir})
   target_link_libraries(${target} PRIVATE pfsim_support tomlplusplus::tomlplusplus CLI11::CLI11)
+  target_compile_definitions(${target} PRIVATE PFGEN_VERSION="${PROJECT_VERSION}")
 endfunction()
 
 pfgen_add_simulator(pfsim MODELS

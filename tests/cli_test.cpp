@@ -4,7 +4,10 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <regex>
+#include <string>
+#include <vector>
 
 #include "test_support.hpp"
 
@@ -143,6 +146,46 @@ TEST(CliTest, HelpAndVersion) {
   EXPECT_NE(out.find("--require"), std::string::npos);
   EXPECT_EQ(run_pfgen({"--version"}, out, err), 0);
   EXPECT_EQ(out.rfind("pfgen ", 0), 0u);
+}
+
+// --quiet means the same on every subcommand: stdout keeps the result, stderr loses notes,
+// warnings, progress and the closing summary, and the exit status is unchanged.
+TEST(CliTest, QuietSilencesNotesAndWarningsOnEverySubcommand) {
+  std::string out, err;
+  const std::vector<std::string> singular_mass = {
+      "eval", "models/five_bar.toml", "--q", "1,2", "--param", "M11=0"};
+  EXPECT_EQ(run_pfgen(singular_mass, out, err), 1);
+  EXPECT_NE(err.find("warning: some quantities are not finite"), std::string::npos) << err;
+  std::vector<std::string> quiet = singular_mass;
+  quiet.push_back("-q");
+  EXPECT_EQ(run_pfgen(quiet, out, err), 1);
+  EXPECT_EQ(err, "");
+  EXPECT_NE(out.find("\"M\": [[0, 0], [0, 0.05"), std::string::npos) << out;
+
+  // A path without a curve: --require is decided without the along-path check, with a note.
+  const std::string model = ::testing::TempDir() + "/pfgen_no_curve.toml";
+  {
+    std::ifstream in("models/puck_circle.toml");
+    std::ofstream o(model);
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("[check]", 0) == 0) break;
+      if (line.rfind("curve", 0) == 0 || line.rfind("interval", 0) == 0) continue;
+      o << line << "\n";
+    }
+  }
+  EXPECT_EQ(run_pfgen({"check", model, "--require", "transversal"}, out, err), 0);
+  EXPECT_NE(err.find("note: the path has no [path].curve"), std::string::npos) << err;
+  EXPECT_EQ(run_pfgen({"check", model, "--require", "transversal", "--quiet"}, out, err), 0);
+  EXPECT_EQ(err, "");
+  EXPECT_NE(out.find("(3.15)"), std::string::npos) << out;
+
+  EXPECT_EQ(run_pfgen({"beam", "--length", "0.593", "-q"}, out, err), 0);
+  EXPECT_NE(out.find("phi4l = "), std::string::npos);
+  EXPECT_EQ(err, "");
+  for (const char* sub : {"eval", "check", "generate", "report", "beam"}) {
+    EXPECT_EQ(run_pfgen({sub, "--help"}, out, err), 0);
+    EXPECT_NE(out.find("-q,--quiet"), std::string::npos) << sub;
+  }
 }
 
 TEST(CliTest, RealBinaryExitStatuses) {

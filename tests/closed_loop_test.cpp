@@ -193,6 +193,23 @@ TEST(PfsimTest, JsonSummaryAndPlots) {
             "t,q1,q2,dq1,dq2,u1,u2,xi1,xi2,eta1,eta2,y1,y2,reference,observer_error,status");
 }
 
+TEST(PfsimTest, VersionAndQuiet) {
+  const std::string out = ::testing::TempDir() + "/pfsim_version.txt";
+  EXPECT_EQ(run(std::string(PFSIM_BINARY) + " --version > " + out), 0);
+  EXPECT_EQ(testing::read_file(out).rfind("pfsim ", 0), 0u);
+  // Without gnuplot on PATH the plots fail: a warning, which --quiet drops; the CSV stays.
+  const std::string dir = ::testing::TempDir() + "/pfsim_quiet";
+  const std::string err = ::testing::TempDir() + "/pfsim_quiet.err";
+  const std::string command = "PATH=/nonexistent " + std::string(PFSIM_BINARY) +
+                              " models/five_bar.toml --scenario velocity --out " + dir +
+                              " > /dev/null 2> " + err;
+  EXPECT_EQ(run(command), 0);
+  EXPECT_NE(testing::read_file(err).find("pfsim: warning: gnuplot failed"), std::string::npos);
+  EXPECT_EQ(run(command + " -q"), 0);
+  EXPECT_EQ(testing::read_file(err), "");
+  EXPECT_TRUE(std::filesystem::exists(dir + "/series.csv"));
+}
+
 TEST(PfsimTest, BadScenariosAndModelsExitWith2) {
   EXPECT_EQ(run(std::string(PFSIM_BINARY) + " models/five_bar.toml --scenario nosuch 2>/dev/null"),
             2);

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "test_support.hpp"
 
@@ -93,6 +94,50 @@ TEST(ReportTest, MapsShowWhereTheConditionsFail) {
   fs::remove_all(dir);
   ASSERT_EQ(run_pfgen({"report", "models/puck_circle.toml", "-o", dir, "-q"}, out, err), 0);
   EXPECT_EQ(map_counts(read_file(dir + "/puck_circle.md"))[1], 0);
+}
+
+// Figure 5.8: in the vertical plane through the base's axis ([report] of the model), (3.26)
+// fails on (5.21). There l1 cos q1 - l cos q2 = rho (l1 A cos q1 - B cos q2) with
+// A = sum_j Phi_j phi_j(l) = 3.7740 and B = sum_j Phi_ja phi_j(l) = 1.5310 (Table 5.2), so
+// cos q2 = l1 (1 - rho A) cos q1 / (l - rho B) and, with the modes at rest and y2 = 0, the
+// tip's distance from the axis is |y1| = |l1 cos q1 - l cos q2| = 0.0482 |cos q1| <= 0.0482 m:
+// a thin band along the axis, above the base and below it, which no grid point lands on; the
+// sign change of det(dh*g_v) marks it.
+TEST(ReportTest, FlexibleFiveBarMapShowsWhere5_21Fails) {
+  std::string out, err;
+  const std::string dir = ::testing::TempDir() + "/pfgen_report_flexible";
+  fs::remove_all(dir);
+  ASSERT_EQ(run_pfgen({"report", "models/flexible_five_bar.toml", "-o", dir, "-q"}, out, err), 0)
+      << err;
+  const std::string md = read_file(dir + "/flexible_five_bar.md");
+  EXPECT_NE(md.find("the plane through (0, 0, 0) along y1 and y3 ([report])"), std::string::npos);
+  const auto counts = map_counts(md);
+  EXPECT_GT(counts[1], 40);
+  EXPECT_EQ(counts[2], 0);  // (3.15) holds on the whole reached plane
+  std::ifstream data(dir + "/map.dat");
+  std::vector<double> us;
+  int crossings = 0, far_from_axis = 0;
+  double v_low = 1e9, v_high = -1e9;
+  for (std::string line; std::getline(data, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    double u = 0, v = 0;
+    std::string r26, r15;
+    int crossing = 0;
+    fields >> u >> v >> r26 >> r15 >> crossing;
+    ASSERT_FALSE(fields.fail()) << line;
+    if (us.empty() || u > us.back()) us.push_back(u);
+    if (crossing == 0) continue;
+    ++crossings;
+    if (std::fabs(u) > 0.0482 + 0.0246) ++far_from_axis;  // band plus one grid step (81 points)
+    v_low = std::min(v_low, v), v_high = std::max(v_high, v);
+  }
+  ASSERT_EQ(us.size(), 81u);
+  EXPECT_NEAR(us[1] - us[0], 0.0245, 0.0005);
+  EXPECT_GT(crossings, 40);
+  EXPECT_EQ(far_from_axis, 0);
+  EXPECT_GT(v_high, 0.4);  // above the base (the workspace reaches y3 = 0.59)
+  EXPECT_LT(v_low, -1.0);  // and below it (down to y3 = -1.19)
 }
 
 TEST(ReportTest, BadInputAndForeignFolders) {

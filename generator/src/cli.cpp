@@ -421,8 +421,7 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   generate->add_option("MODEL", model_path, "Model file (TOML)")->required();
   generate->add_option("-o,--output", output_dir, "Output folder (replaced only when complete)")
       ->required();
-  bool quiet = false, force = false;
-  generate->add_flag("-q,--quiet", quiet, "No progress or summary on stderr");
+  bool force = false;
   generate->add_flag("--force", force,
                      "Replace the output folder even if it holds files pfgen did not generate");
   generate
@@ -446,7 +445,6 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       ->required();
   report_command->add_option("--grid", grid, "Points per side of the singularity map (default 81)")
       ->check(CLI::Range(5, 1001));
-  report_command->add_flag("-q,--quiet", quiet, "No summary on stderr");
   report_command->add_flag("--force", force,
                            "Replace the output folder even if it holds other files");
   report_command
@@ -480,6 +478,14 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   beam->add_option("--modes", beam_modes, "Number of modes (default 3)")->check(CLI::Range(1, 20));
   beam->add_option("--first-index", first_index,
                    "Index of the first mode's coordinate (default 4, as in q4)");
+
+  // One meaning everywhere: stdout keeps the command's result; errors are always printed.
+  bool quiet = false;
+  for (CLI::App* sub : {eval, check, generate, report_command, beam}) {
+    sub->add_flag("-q,--quiet", quiet,
+                  "No progress, notes, warnings or closing summary on stderr (errors still "
+                  "are)");
+  }
 
   try {
     app.parse(argc, argv);
@@ -548,9 +554,10 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
         const Evaluation e = evaluator.evaluate(q, dq);
         cout << eval_json(e);
         if (!all_finite(e)) {
-          cerr << model_path << ": warning: some quantities are not finite at this state"
-               << (e.mass_singular ? " (the mass matrix is singular)" : "")
-               << "; printed as null\n";
+          if (!quiet)
+            cerr << model_path << ": warning: some quantities are not finite at this state"
+                 << (e.mass_singular ? " (the mass matrix is singular)" : "")
+                 << "; printed as null\n";
           return kExitPropertyFails;
         }
         return kExitOk;
@@ -586,8 +593,9 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
                                        : report.along_path->transversal_ok);
         } else {
           holds = holds && c.applies && !c.identically_zero;
-          cerr << model_path << ": note: " << report.along_path_note
-               << "; --require decided from the counts and the symbolic condition only\n";
+          if (!quiet)
+            cerr << model_path << ": note: " << report.along_path_note
+                 << "; --require decided from the counts and the symbolic condition only\n";
         }
         if (!holds) {
           cerr << model_path << ": error: required property '" << require << "' does not hold\n";

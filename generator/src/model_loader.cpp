@@ -95,7 +95,7 @@ class Loader {
   void load(const toml::table& root) {
     check_keys(root, "the top level",
                {"name", "description", "parameters", "coordinates", "lagrangian", "equations",
-                "inputs", "output", "path", "check"});
+                "inputs", "output", "path", "check", "report"});
     load_name(root);
     if (auto d = string_at(root, "description", "description", false)) m_.description = *d;
     load_parameters(root);
@@ -108,6 +108,7 @@ class Loader {
     load_output(root);
     load_path(root);
     load_check(root);
+    load_report(root);
   }
 
  private:
@@ -657,25 +658,10 @@ class Loader {
     m_.check_pos = pos_of(*root.get("check"));
     check_keys(*t, "[check]", {"seed", "samples", "hold"});
     if (const toml::node* s = t->get("seed")) {
-      const toml::array* a = s->as_array();
-      if (incomplete_) {
-        // The number of coordinates is not known reliably; [coordinates] was reported.
-      } else if (a == nullptr || a->size() != m_.q.size()) {
-        diag_.error(pos_of(*s), fmt::format("[check].seed must be an array of {} numbers (one per "
-                                            "coordinate)",
-                                            m_.q.size()));
-      } else {
-        for (std::size_t i = 0; i < a->size(); ++i) {
-          const toml::node& e = (*a)[i];
-          std::optional<double> v;
-          if (e.is_integer()) v = static_cast<double>(e.as_integer()->get());
-          if (e.is_floating_point()) v = e.as_floating_point()->get();
-          if (!v || !std::isfinite(*v)) {
-            diag_.error(pos_of(e), fmt::format("[check].seed[{}] must be a finite number", i));
-          } else {
-            m_.seed.push_back(*v);
-          }
-        }
+      // Without a reliable coordinate count ([coordinates] was reported) the seed is skipped.
+      if (!incomplete_) {
+        if (auto v = numbers_at(*s, "[check].seed", m_.q.size(), "one per coordinate"))
+          m_.seed = *v;
       }
     }
     if (const toml::node* s = t->get("samples")) {
@@ -698,6 +684,76 @@ class Loader {
       if (!m_.hold.empty() && m_.seed.empty()) {
         diag_.error(pos_of(*t->get("hold")), "[check].hold needs [check].seed");
       }
+    }
+  }
+
+  // An array of `count` finite numbers (integers allowed), or a diagnostic at the node or
+  // at the offending entry.
+  std::optional<std::vector<double>> numbers_at(const toml::node& n, const std::string& what,
+                                                std::size_t count, const char* meaning) {
+    const toml::array* a = n.as_array();
+    if (a == nullptr || a->size() != count) {
+      diag_.error(pos_of(n),
+                  fmt::format("{} must be an array of {} numbers ({})", what, count, meaning));
+      return std::nullopt;
+    }
+    std::vector<double> values;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::node& e = (*a)[i];
+      std::optional<double> v;
+      if (e.is_integer()) v = static_cast<double>(e.as_integer()->get());
+      if (e.is_floating_point()) v = e.as_floating_point()->get();
+      if (!v || !std::isfinite(*v)) {
+        diag_.error(pos_of(e), fmt::format("{}[{}] must be a finite number", what, i));
+        return std::nullopt;
+      }
+      values.push_back(*v);
+    }
+    return values;
+  }
+
+  void load_report(const toml::table& root) {
+    const toml::table* t = table_at(root, "report", false);
+    if (t == nullptr) return;
+    check_keys(*t, "[report]", {"map_origin", "map_axes"});
+    const toml::node* origin = t->get("map_origin");
+    const toml::node* axes = t->get("map_axes");
+    if ((origin == nullptr) != (axes == nullptr)) {
+      diag_.error(pos_of(origin != nullptr ? *origin : *axes),
+                  "[report].map_origin and [report].map_axes go together");
+      return;
+    }
+    if (origin == nullptr || output_count_ == 0) return;
+    const std::size_t p = output_count_;
+    auto o = numbers_at(*origin, "[report].map_origin", p, "a point of the output space");
+    const toml::array* list = axes->as_array();
+    if (list == nullptr || list->size() != 2) {
+      diag_.error(pos_of(*axes), fmt::format("[report].map_axes must be an array of two arrays of "
+                                             "{} numbers (directions in the output space)",
+                                             p));
+      return;
+    }
+    std::vector<std::vector<double>> directions;
+    for (std::size_t k = 0; k < 2; ++k) {
+      auto d = numbers_at((*list)[k], fmt::format("[report].map_axes[{}]", k), p,
+                          "a direction in the output space");
+      if (!d) return;
+      directions.push_back(*d);
+    }
+    // Independent: the Gram determinant of the normalized directions is sin^2 of their angle.
+    double uu = 0, vv = 0, uv = 0;
+    for (std::size_t i = 0; i < p; ++i) {
+      uu += directions[0][i] * directions[0][i];
+      vv += directions[1][i] * directions[1][i];
+      uv += directions[0][i] * directions[1][i];
+    }
+    if (!(uu > 0 && vv > 0 && 1.0 - uv * uv / (uu * vv) > 1e-12)) {
+      diag_.error(pos_of(*axes), "[report].map_axes must be two independent directions");
+      return;
+    }
+    if (o) {
+      m_.map_origin = *o;
+      m_.map_axes = directions;
     }
   }
 

@@ -190,14 +190,18 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
   if (map) {
     s += fmt::format(
         "![singularity map](singularity_map.png)\n\n"
-        "Over {}×{} points of {} around the path (twice its extent): σ_min/σ_max of dh·g_v "
-        "((3.26), left) and of [dh·g_v | κ] ((3.15), right) at q̇ = 0, on the branch of the "
-        "inverse kinematics through the path. Dark: below {:g}, the condition fails. Blank: "
-        "not reached. {} points reached; (3.26) fails at {}, (3.15) at {}. Data: `map.dat`, "
-        "`path.dat`; script: `singularity_map.gp`.\n",
-        map->grid, map->grid,
-        m.outputs() == 2 ? "the output plane" : "the plane of the path (its principal directions)",
-        kMapFailureRatio, map->reachable_count, map->failing_3_26, map->failing_3_15);
+        "Over {}×{} points of {} ({}): σ_min/σ_max of dh·g_v ((3.26), left) and of "
+        "[dh·g_v | κ] ((3.15), right) at q̇ = 0, on the branch of the inverse kinematics "
+        "through the path{}. Dark: below {:g}, the condition fails.{} Blank: not reached. {} "
+        "points reached; (3.26) fails at {}, (3.15) at {}. Data: `map.dat`, `path.dat`; "
+        "script: `singularity_map.gp`.\n",
+        map->grid, map->grid, map->plane_text, map->window_text,
+        m.hold.empty() ? "" : " (held coordinates at their seed values)", kMapFailureRatio,
+        m.inputs() == m.outputs()
+            ? " Black dots: det(dh·g_v) changes sign between neighbouring points on one branch, "
+              "so (3.26) fails between them."
+            : "",
+        map->reachable_count, map->failing_3_26, map->failing_3_15);
   } else {
     s += "Not drawn: the map needs a `[path].curve` and a `[check].seed`.\n";
   }

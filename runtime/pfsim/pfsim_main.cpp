@@ -1,4 +1,5 @@
-// pfsim MODEL --scenario NAME [--scenarios FILE] [--out DIR] [--json] (docs/pfsim.md).
+// pfsim MODEL --scenario NAME [--scenarios FILE] [--out DIR] [--json] [--list] [-q]
+// (docs/pfsim.md).
 #include <toml++/toml.h>
 
 #include <CLI/CLI.hpp>
@@ -21,10 +22,16 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "Write series.csv, path.csv and PNG plots into this folder");
   app.add_flag("--json", o.json, "Print the summary as one JSON object");
   app.add_flag("--list", list, "List the scenarios of the model and the built-in models");
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "No warnings on stderr (errors still are)");
+  app.set_version_flag("--version", std::string("pfsim ") + PFGEN_VERSION);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
     std::cout << app.help();
+    return 0;
+  } catch (const CLI::CallForVersion&) {
+    std::cout << app.version() << "\n";
     return 0;
   } catch (const CLI::ParseError& e) {
     std::cerr << "pfsim: error: " << e.what() << "\n";
@@ -61,7 +68,8 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    return it->second(o, std::cout, std::cerr);
+    std::ostream discard(nullptr);  // writes to a stream without a buffer are dropped
+    return it->second(o, std::cout, quiet ? discard : std::cerr);
   } catch (const ScenarioError& e) {
     std::cerr << e.message;
     return 2;

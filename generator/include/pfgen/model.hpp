@@ -73,6 +73,11 @@ struct Model {
   std::vector<int> hold;  // coordinate indices kept at their seed values
   SourcePos check_pos;
 
+  // [report] (optional): the plane of the singularity map, an output-space point and two
+  // independent directions (p entries each); empty = the path's plane (see singularity_map).
+  std::vector<double> map_origin;
+  std::vector<std::vector<double>> map_axes;
+
   std::size_t dof() const { return q.size(); }
   std::size_t inputs() const { return u.size(); }
   std::size_t outputs() const { return output.size(); }
