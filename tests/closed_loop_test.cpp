@@ -141,9 +141,10 @@ TEST(AllocationFreeTest, SteppingTheClosedLoopDoesNotAllocate) {
   Simulation<five_bar_model> sim(s, five_bar::Params{});
   runtime::Summary summary;
   int allocations = -1;
+  const auto initial = sim.initial_state();  // inverse kinematics: dynamic sizes
   {
     testing::AllocationGuard guard;
-    summary = sim.run(nullptr);
+    summary = sim.run_from(initial, nullptr);
     allocations = guard.count();
   }
   EXPECT_EQ(allocations, 0);

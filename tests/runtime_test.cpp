@@ -64,12 +64,12 @@ TEST(LqrTest, RiccatiResidualVanishesForACoupledSystem) {
   EXPECT_LT(residual.norm(), 1e-9 * p.norm());
   const Eigen::MatrixXd closed = a - b * lqr_gain(a, b, q, r);
   EXPECT_LT(closed.eigenvalues().real().maxCoeff(), 0.0);
-  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(p).eigenvalues().minCoeff(), 0.0);
+  EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(p).info(), Eigen::Success);  // P positive definite
 }
 
 TEST(LqrTest, PidWeightsGiveAStableTripleChain) {
   const PidFromLqr g = pid_lqr(1e6, 1e2, 1e8, 1.0);
-  Eigen::Matrix3d closed;
+  Eigen::MatrixXd closed(3, 3);  // dynamic, as above: one EigenSolver to compile
   closed << 0, 1, 0, -g.kp, -g.kd, -g.ki, 1, 0, 0;
   EXPECT_LT(closed.eigenvalues().real().maxCoeff(), -1.0);
 }

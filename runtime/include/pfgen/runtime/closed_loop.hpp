@@ -17,11 +17,29 @@
 
 namespace pfgen::runtime {
 
-// A row-major fixed-size matrix matching the emitted code's layout (Eigen wants a
-// column vector to be column-major; the memory layout is the same).
-template <int R, int C>
-using RowMajorMatrix =
-    Eigen::Matrix<double, R, C, (C == 1 && R != 1) ? Eigen::ColMajor : Eigen::RowMajor>;
+// The simulation's dense algebra (finding the start on the path, the lock and the
+// obstruction) runs rarely, so it uses dynamic sizes: one instantiation of Eigen's
+// products and decompositions serves every model, where fixed sizes cost seconds of
+// compilation per model and size.
+inline Eigen::MatrixXd row_major(const double* data, long rows, long cols) {
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  return Eigen::Map<const RowMajor>(data, rows, cols);  // the emitted code's layout
+}
+inline Eigen::VectorXd solve_symmetric(const Eigen::MatrixXd& a, const Eigen::VectorXd& b) {
+  return a.ldlt().solve(b);
+}
+// Least squares by the normal equations: the matrices here (B of the model, full column
+// rank) are small and well conditioned.
+inline Eigen::VectorXd least_squares(const Eigen::MatrixXd& a, const Eigen::VectorXd& b) {
+  return solve_symmetric(a.transpose() * a, a.transpose() * b);
+}
+// The minimum-norm x with j x = r, j (j' + damping); damping > 0 for Gauss-Newton steps.
+inline Eigen::VectorXd minimum_norm(const Eigen::MatrixXd& j, const Eigen::VectorXd& r,
+                                    double damping) {
+  Eigen::MatrixXd jj = j * j.transpose();
+  jj.diagonal().array() += damping;
+  return j.transpose() * solve_symmetric(jj, r);
+}
 
 struct Disturbance {
   enum class Kind { kNone, kObstruction, kLock } kind = Kind::kNone;
@@ -100,7 +118,7 @@ class Simulation {
   // The initial state of the scenario (plant and observer).
   State initial_state() const {
     State s{};
-    Eigen::Matrix<double, kN, 1> q, dq;
+    Eigen::VectorXd q(kN), dq(kN);
     if (sc_.start_theta) {
       place_on_path(*sc_.start_theta, q, dq);
     } else {
@@ -121,9 +139,12 @@ class Simulation {
     return s;
   }
 
-  Summary run(std::vector<Sample>* record = nullptr) {
+  Summary run(std::vector<Sample>* record = nullptr) { return run_from(initial_state(), record); }
+
+  // The loop itself: without a disturbance and a record it does not allocate (the
+  // disturbances' rare algebra and finding the initial state do).
+  Summary run_from(State s, std::vector<Sample>* record = nullptr) {
     const auto wall_start = std::chrono::steady_clock::now();
-    State s = initial_state();
     Summary summary;
     const long steps = static_cast<long>(std::llround(sc_.duration / sc_.step));
     if (record) record->reserve(static_cast<std::size_t>(steps + 1));
@@ -183,9 +204,8 @@ class Simulation {
   const Scenario& scenario() const { return sc_; }
 
  private:
-  void place_on_path(double theta, Eigen::Matrix<double, kN, 1>& q,
-                     Eigen::Matrix<double, kN, 1>& dq) const {
-    Eigen::Matrix<double, M::kOutputs, 1> target, tangent;
+  void place_on_path(double theta, Eigen::VectorXd& q, Eigen::VectorXd& dq) const {
+    Eigen::VectorXd target(M::kOutputs), tangent(M::kOutputs);
     if (!M::path_point(p_, theta, target.data()) || !M::path_tangent(p_, theta, tangent.data())) {
       throw std::invalid_argument("start_theta needs a model with a curve");
     }
@@ -195,31 +215,28 @@ class Simulation {
     q.setZero();
     for (int i = 0; i < kN && i < static_cast<int>(sc_.ik_seed.size()); ++i)
       q[i] = sc_.ik_seed[static_cast<std::size_t>(i)];
-    auto free_jacobian = [&](const Eigen::Matrix<double, kN, 1>& at) {
-      RowMajorMatrix<M::kOutputs, kN> j;
-      M::output_jacobian(p_, at.data(), j.data());
+    auto free_jacobian = [&](const Eigen::VectorXd& at) {
+      std::array<double, M::kOutputs * kN> buffer{};
+      M::output_jacobian(p_, at.data(), buffer.data());
+      Eigen::MatrixXd j = row_major(buffer.data(), M::kOutputs, kN);
       for (int h : sc_.hold) j.col(h).setZero();
-      return Eigen::Matrix<double, M::kOutputs, kN>(j);
+      return j;
+    };
+    auto residual = [&](const Eigen::VectorXd& at) {
+      Eigen::VectorXd y(M::kOutputs);
+      M::output(p_, at.data(), y.data());
+      return Eigen::VectorXd(y - target);
     };
     // Damped Gauss-Newton (minimum-norm steps for redundant arms).
     for (int it = 0; it < 200; ++it) {
-      Eigen::Matrix<double, M::kOutputs, 1> y;
-      M::output(p_, q.data(), y.data());
-      const Eigen::Matrix<double, M::kOutputs, 1> r = y - target;
+      const Eigen::VectorXd r = residual(q);
       if (r.norm() < 1e-14) break;
-      const auto j = free_jacobian(q);
-      const Eigen::Matrix<double, M::kOutputs, M::kOutputs> jj =
-          j * j.transpose() + 1e-12 * Eigen::Matrix<double, M::kOutputs, M::kOutputs>::Identity();
-      q -= j.transpose() * jj.ldlt().solve(r);
+      q -= minimum_norm(free_jacobian(q), r, 1e-12);
     }
-    Eigen::Matrix<double, M::kOutputs, 1> y;
-    M::output(p_, q.data(), y.data());
-    if (!((y - target).norm() < 1e-9))
+    if (!(residual(q).norm() < 1e-9))
       throw std::runtime_error("inverse kinematics did not reach the start point");
     // Velocity along the path at start_speed (arc length per second), minimum norm.
-    const auto j = free_jacobian(q);
-    const Eigen::Matrix<double, M::kOutputs, 1> ydot = tangent.normalized() * sc_.start_speed;
-    dq = j.transpose() * (j * j.transpose()).ldlt().solve(ydot);
+    dq = minimum_norm(free_jacobian(q), tangent.normalized() * sc_.start_speed, 0.0);
   }
 
   void catch_point(const double* x) {
@@ -230,7 +247,7 @@ class Simulation {
     double best = INFINITY, best_theta = interval[0];
     for (int k = 0; k <= 4000; ++k) {
       const double th = interval[0] + (interval[1] - interval[0]) * k / 4000.0;
-      Eigen::Matrix<double, M::kOutputs, 1> y;
+      Eigen::VectorXd y(M::kOutputs);
       M::path_point(p_, th, y.data());
       const double d = (y - caught_y_).norm();
       if (d < best) {
@@ -244,19 +261,19 @@ class Simulation {
 
   // Inputs equivalent to the external generalized force J' F (B u_e = J' F).
   void external_input(const double* x, std::array<double, kU>& ue) const {
-    RowMajorMatrix<M::kOutputs, kN> j;
-    M::output_jacobian(p_, x, j.data());
-    Eigen::Matrix<double, M::kOutputs, 1> y;
+    std::array<double, M::kOutputs * kN> jacobian{};
+    M::output_jacobian(p_, x, jacobian.data());
+    const Eigen::MatrixXd j = row_major(jacobian.data(), M::kOutputs, kN);
+    Eigen::VectorXd y(M::kOutputs);
     M::output(p_, x, y.data());
-    const Eigen::Map<const Eigen::Matrix<double, kN, 1>> dq(x + kN);
+    const Eigen::Map<const Eigen::VectorXd> dq(x + kN, kN);
     const double s = (y - caught_y_).dot(caught_tangent_);
     const double ds = (j * dq).dot(caught_tangent_);
-    const Eigen::Matrix<double, M::kOutputs, 1> force =
+    const Eigen::VectorXd force =
         -(sc_.disturbance.stiffness * s + sc_.disturbance.damping * ds) * caught_tangent_;
-    RowMajorMatrix<kN, kU> b;
-    M::input_matrix(p_, x, b.data());
-    const Eigen::Matrix<double, kN, 1> tau = j.transpose() * force;
-    const Eigen::Matrix<double, kU, 1> e = b.colPivHouseholderQr().solve(tau);
+    std::array<double, kN * kU> input{};
+    M::input_matrix(p_, x, input.data());
+    const Eigen::VectorXd e = least_squares(row_major(input.data(), kN, kU), j.transpose() * force);
     for (int i = 0; i < kU; ++i) ue[static_cast<std::size_t>(i)] = e[i];
   }
 
@@ -275,21 +292,22 @@ class Simulation {
     if (active && sc_.disturbance.kind == Disturbance::Kind::kLock) {
       // Held coordinates: the free accelerations solve M_ff a_f = (M a)_f with a_l = 0,
       // the constraint forces taking up the held rows.
-      RowMajorMatrix<kN, kN> mass;
-      M::mass_matrix(p_, x, mass.data());
-      const Eigen::Map<Eigen::Matrix<double, kN, 1>> a(xdot + kN);
-      const Eigen::Matrix<double, kN, 1> rhs = mass * a;
+      std::array<double, kN * kN> mass_buffer{};
+      M::mass_matrix(p_, x, mass_buffer.data());
+      const Eigen::MatrixXd mass = row_major(mass_buffer.data(), kN, kN);
+      const Eigen::Map<Eigen::VectorXd> a(xdot + kN, kN);
+      const Eigen::VectorXd rhs = mass * a;
       std::array<bool, kN> held{};
       for (int j : sc_.disturbance.joints) held[static_cast<std::size_t>(j)] = true;
-      Eigen::Matrix<double, kN, kN> mff = Eigen::Matrix<double, kN, kN>::Identity();
-      Eigen::Matrix<double, kN, 1> r = Eigen::Matrix<double, kN, 1>::Zero();
+      Eigen::MatrixXd mff = Eigen::MatrixXd::Identity(kN, kN);
+      Eigen::VectorXd r = Eigen::VectorXd::Zero(kN);
       for (int i = 0; i < kN; ++i) {
         if (held[static_cast<std::size_t>(i)]) continue;
         r[i] = rhs[i];
         for (int k = 0; k < kN; ++k)
           mff(i, k) = held[static_cast<std::size_t>(k)] ? (i == k ? 1.0 : 0.0) : mass(i, k);
       }
-      const Eigen::Matrix<double, kN, 1> af = mff.ldlt().solve(r);
+      const Eigen::VectorXd af = solve_symmetric(mff, r);
       for (int i = 0; i < kN; ++i) {
         xdot[kN + i] = held[static_cast<std::size_t>(i)] ? 0.0 : af[i];
         if (held[static_cast<std::size_t>(i)]) xdot[i] = 0.0;
@@ -370,9 +388,8 @@ class Simulation {
 
   Scenario sc_;
   typename M::Params p_;
-  Eigen::Matrix<double, M::kOutputs, 1> caught_y_ = Eigen::Matrix<double, M::kOutputs, 1>::Zero();
-  Eigen::Matrix<double, M::kOutputs, 1> caught_tangent_ =
-      Eigen::Matrix<double, M::kOutputs, 1>::Zero();
+  Eigen::VectorXd caught_y_ = Eigen::VectorXd::Zero(M::kOutputs);
+  Eigen::VectorXd caught_tangent_ = Eigen::VectorXd::Zero(M::kOutputs);
 };
 
 }  // namespace pfgen::runtime
