@@ -18,11 +18,26 @@ option(PFGEN_WERROR "Treat warnings as errors in pfgen's own targets" ${pfgen_is
 
 option(PFGEN_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(PFGEN_SANITIZE)
-  # GCC 12 reports false maybe-uninitialized warnings inside libstdc++ (std::regex) under ASan.
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
-                      -Wno-maybe-uninitialized)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC 12 reports false maybe-uninitialized warnings inside libstdc++ (std::regex) under ASan.
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
   add_link_options(-fsanitize=address,undefined)
   add_compile_definitions(PFGEN_SANITIZE=1)
+endif()
+
+# The libFuzzer target model_fuzzer (tests/fuzz, scripts/fuzz.sh) needs clang. Everything is
+# then built with coverage instrumentation, so that the fuzzer and the sanitized test suite
+# share one build (the `sanitize` preset).
+option(PFGEN_FUZZ "Build the libFuzzer target (clang; see scripts/fuzz.sh)" OFF)
+if(PFGEN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PFGEN_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(PkgConfig REQUIRED)
@@ -54,7 +69,6 @@ add_custom_target(regenerate
   DEPENDS pfgen
   COMMENT "Regenerating generated/ from models/")
 
-option(PFGEN_FUZZ "Build the libFuzzer target (clang; see scripts/fuzz.sh)" OFF)
 if(PFGEN_FUZZ)
   add_executable(model_fuzzer tests/fuzz/model_fuzzer.cpp)
   set_target_properties(model_fuzzer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/fuzz)

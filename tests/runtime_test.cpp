@@ -43,6 +43,40 @@ TEST(IntegratorTest, DormandPrinceConvergesWithOrder5) {
   EXPECT_LT(e2, 1e-8);
 }
 
+// A is Hurwitz (every eigenvalue in the open left half-plane) iff the Lyapunov equation
+// A'P + PA = -I has a positive definite solution. Solved as (I (x) A' + A' (x) I) vec(P) =
+// -vec(I) with the LU and Cholesky that lqr.hpp already compiles: Eigen's EigenSolver would be
+// this test's largest compile cost.
+bool hurwitz(const Eigen::MatrixXd& a) {
+  const long n = a.rows();
+  Eigen::MatrixXd k = Eigen::MatrixXd::Zero(n * n, n * n);
+  for (long i = 0; i < n; ++i) {
+    for (long j = 0; j < n; ++j) {
+      if (i == j) k.block(i * n, j * n, n, n) += a.transpose();
+      k.block(i * n, j * n, n, n).diagonal().array() += a(j, i);
+    }
+  }
+  const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(n, n);
+  const Eigen::VectorXd vec_p =
+      k.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(identity.data(), n * n));
+  const Eigen::MatrixXd p = Eigen::Map<const Eigen::MatrixXd>(vec_p.data(), n, n);
+  const Eigen::MatrixXd residual = a.transpose() * p + p * a + identity;
+  return residual.norm() < 1e-9 * (1.0 + p.norm()) &&
+         Eigen::LLT<Eigen::MatrixXd>(0.5 * (p + p.transpose())).info() == Eigen::Success;
+}
+
+TEST(LqrTest, LyapunovStabilityTestAgreesWithKnownSpectra) {
+  Eigen::MatrixXd a(2, 2);
+  a << 0, 1, -2, -3;  // eigenvalues -1, -2
+  EXPECT_TRUE(hurwitz(a));
+  a << 0, 1, 2, -1;  // eigenvalues 1, -2
+  EXPECT_FALSE(hurwitz(a));
+  a << 0.1, 5, -5, 0.1;  // 0.1 +- 5i
+  EXPECT_FALSE(hurwitz(a));
+  a << -0.1, 5, -5, -0.1;  // -0.1 +- 5i
+  EXPECT_TRUE(hurwitz(a));
+}
+
 TEST(LqrTest, DoubleIntegratorMatchesTheClosedForm) {
   // e'' = v, cost q1 e^2 + q2 e'^2 + r v^2: K = [sqrt(q1/r), sqrt(q2/r + 2 sqrt(q1/r))].
   for (auto [q1, q2, r] :
@@ -63,15 +97,17 @@ TEST(LqrTest, RiccatiResidualVanishesForACoupledSystem) {
       a.transpose() * p + p * a - p * b * r.inverse() * b.transpose() * p + q;
   EXPECT_LT(residual.norm(), 1e-9 * p.norm());
   const Eigen::MatrixXd closed = a - b * lqr_gain(a, b, q, r);
-  EXPECT_LT(closed.eigenvalues().real().maxCoeff(), 0.0);
+  EXPECT_TRUE(hurwitz(closed));
   EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(p).info(), Eigen::Success);  // P positive definite
 }
 
 TEST(LqrTest, PidWeightsGiveAStableTripleChain) {
   const PidFromLqr g = pid_lqr(1e6, 1e2, 1e8, 1.0);
-  Eigen::MatrixXd closed(3, 3);  // dynamic, as above: one EigenSolver to compile
+  Eigen::MatrixXd closed(3, 3);
   closed << 0, 1, 0, -g.kp, -g.kd, -g.ki, 1, 0, 0;
-  EXPECT_LT(closed.eigenvalues().real().maxCoeff(), -1.0);
+  // Every eigenvalue's real part below -1: closed + I is Hurwitz.
+  EXPECT_TRUE(hurwitz(closed + Eigen::MatrixXd::Identity(3, 3)));
+  EXPECT_FALSE(hurwitz(closed + 1e3 * Eigen::MatrixXd::Identity(3, 3)));
 }
 
 TEST(ControlLawTest, PiecewiseReferenceAndWrappedPositionError) {
@@ -96,7 +132,8 @@ TEST(ControlLawTest, PiecewiseReferenceAndWrappedPositionError) {
 
 TEST(ControlLawTest, PidWithAntiWindup) {
   PidGains g{10.0, 2.0, 1.0, 0.5};
-  EXPECT_EQ(pid_output(g, 0.1, -0.2, 0.3), -10.0 * 0.1 + 2.0 * 0.2 - 0.3);
+  // Within rounding: the clang sanitize build rounds this differently from g++ -O3.
+  EXPECT_NEAR(pid_output(g, 0.1, -0.2, 0.3), -10.0 * 0.1 + 2.0 * 0.2 - 0.3, 1e-15);
   EXPECT_EQ(integral_rate(g, 0.1, 0.2), 0.1);
   EXPECT_EQ(integral_rate(g, 0.1, 0.5), 0.0);    // at the clamp, growing: stop
   EXPECT_EQ(integral_rate(g, -0.1, 0.5), -0.1);  // at the clamp, shrinking: fine

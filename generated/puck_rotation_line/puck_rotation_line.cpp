@@ -32,10 +32,11 @@ namespace {
 using Scalar = double;
 
 // Pivots below this fraction of the diagonal count as zero.
-constexpr Scalar kPivotTolerance = 1.0e-12;
+// (Unused when M is diagonal: no factorization is emitted.)
+[[maybe_unused]] constexpr Scalar kPivotTolerance = 1.0e-12;
 // Decoupling rows are rank-deficient when a Cholesky pivot of D D' falls below this
 // fraction of its largest diagonal entry (a condition number of about 1/sqrt of it).
-constexpr Scalar kRankTolerance = 1.0e-13;
+[[maybe_unused]] constexpr Scalar kRankTolerance = 1.0e-13;
 
 bool all_finite(const Scalar* v, int n) {
   for (int i = 0; i < n; ++i) {

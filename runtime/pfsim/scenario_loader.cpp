@@ -40,8 +40,8 @@ toml::table parse(const std::string& path, Context& ctx) {
 
 void check_keys(Context& ctx, const toml::table& t, const std::string& where,
                 std::initializer_list<const char*> allowed) {
-  for (auto&& [k, v] : t) {
-    (void)v;
+  for (auto&& entry : t) {
+    const toml::key& k = entry.first;  // a lambda may not capture a structured binding (C++17)
     if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k.str() == a; })) {
       ctx.error(k.source(), fmt::format("unknown key \"{}\" in {}", std::string(k.str()), where));
     }

@@ -6,10 +6,14 @@
   struct NS##_model {                                                                         \
     using Params = NS::Params;                                                                \
     static constexpr const char* kName = #NS;                                                 \
-    static constexpr int kDof = NS::kDof, kInputs = NS::kInputs, kOutputs = NS::kOutputs,     \
-                         kStates = NS::kStates, kTransversal = NS::kTransversal,              \
-                         kTangential = NS::kTangential, kFeedbackRows = NS::kFeedbackRows;    \
-    static constexpr bool kHasCurve = NS::kHasCurve, kPathClosed = NS::kPathClosed;           \
+    /* [[maybe_unused]]: a test using a few of them must not warn about the others */         \
+    [[maybe_unused]] static constexpr int kDof = NS::kDof, kInputs = NS::kInputs,             \
+                                          kOutputs = NS::kOutputs, kStates = NS::kStates,     \
+                                          kTransversal = NS::kTransversal,                    \
+                                          kTangential = NS::kTangential,                      \
+                                          kFeedbackRows = NS::kFeedbackRows;                  \
+    [[maybe_unused]] static constexpr bool kHasCurve = NS::kHasCurve,                         \
+                                           kPathClosed = NS::kPathClosed;                     \
     static int dynamics(const Params& p, const double* x, const double* u, double* xdot) {    \
       return static_cast<int>(NS::dynamics(p, x, u, xdot));                                   \
     }                                                                                         \
