@@ -18,6 +18,7 @@ add_library(pfgen_core STATIC
   src/expression_parser.cpp
   src/model_loader.cpp
   src/model_validation.cpp
+  src/derivative.cpp
   src/mechanics.cpp
   src/control.cpp
   src/numeric_function.cpp

@@ -5,7 +5,9 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <vector>
 
+#include "pfgen/derivative.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {
@@ -26,6 +28,44 @@ const char* const kLagrangianModels[] = {
 const char* const kChristoffelModels[] = {"models/five_bar.toml", "models/three_link_arm.toml",
                                           "tests/models/spatial_arm.toml",
                                           "bench/models/chain6.toml", "tests/models/acrobot.toml"};
+
+// pfgen's own differentiation (derivative.hpp) against GiNaC's ex::diff, numerically at
+// several points, for every function of the model format, powers with symbolic exponents,
+// shared subexpressions, and the fallback.
+TEST(DerivativeTest, AgreesWithGiNaCForEveryFunction) {
+  const GiNaC::realsymbol x("x"), y("y");
+  const GiNaC::ex shared = GiNaC::sin(x + y) * GiNaC::cos(x);
+  const std::vector<GiNaC::ex> cases = {
+      GiNaC::sin(2 * x) * GiNaC::cos(x * y),
+      GiNaC::tan(x / 3),
+      GiNaC::asin(x / 4) + GiNaC::acos(y * x / 5),
+      GiNaC::atan(x * x),
+      GiNaC::atan2(y + x, 2 - x),
+      GiNaC::atan2(y, 3.0),  // free of x
+      GiNaC::sinh(x) * GiNaC::cosh(y * x) + GiNaC::tanh(x / 2),
+      GiNaC::exp(-x * x) * GiNaC::log(1 + x * x),
+      GiNaC::sqrt(2 + GiNaC::sin(x)),
+      GiNaC::pow(1 + x * x, y),              // symbolic exponent
+      GiNaC::pow(2 + GiNaC::cos(x), x / 2),  // exponent depends on x
+      GiNaC::pow(x, -3) * y,
+      GiNaC::abs(x - 0.5),  // GiNaC's rule (fallback)
+      shared * shared + GiNaC::pow(shared, 3) * x,
+      GiNaC::ex(7) * y,
+  };
+  for (const auto& e : cases) {
+    const GiNaC::ex ours = derivative(e, x), theirs = e.diff(x);
+    if (!e.has(x)) {
+      EXPECT_TRUE(ours.is_zero()) << e;
+      continue;
+    }
+    for (double xv : {0.3, -0.7, 1.1}) {
+      const GiNaC::exmap at = {{x, xv}, {y, 0.8}};
+      const double a = GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(ours.subs(at))).to_double();
+      const double b = GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(theirs.subs(at))).to_double();
+      EXPECT_NEAR(a, b, 1e-12 * (1.0 + std::fabs(b))) << e << " at x = " << xv;
+    }
+  }
+}
 
 class MechanicsTest : public ::testing::TestWithParam<const char*> {
  protected:

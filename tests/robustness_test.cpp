@@ -125,19 +125,20 @@ TEST(DerivationBudgetTest, SizeBudgetIsAnErrorWithExitStatus2AndNoOutput) {
   EXPECT_TRUE(fs::exists(dir + "/chain3.hpp"));
 }
 
-TEST(DerivationBudgetTest, TimeBudgetStopsAnExplodingDerivation) {
+TEST(DerivationBudgetTest, TimeBudgetStopsALongDerivation) {
   const std::string dir = ::testing::TempDir() + "/pfgen_time_budget";
   fs::remove_all(dir);
   std::string out, err;
   const auto start = std::chrono::steady_clock::now();
-  EXPECT_EQ(run_pfgen({"generate", "tests/bad_models/derivation_explodes.toml", "-o", dir,
-                       "--budget-seconds", "0.25"},
-                      out, err),
-            2);
+  // The 12-link chain takes about a second to generate here: a fifth of a second stops it.
+  EXPECT_EQ(
+      run_pfgen({"generate", "bench/models/chain12.toml", "-o", dir, "--budget-seconds", "0.2"},
+                out, err),
+      2);
   EXPECT_LT(seconds_since(start), 2.0);
   EXPECT_EQ(err,
-            "tests/bad_models/derivation_explodes.toml: error: the derivation did not finish "
-            "within its budget of 0.25 s (raise it with --budget-seconds)\n");
+            "bench/models/chain12.toml: error: the derivation did not finish within its budget "
+            "of 0.2 s (raise it with --budget-seconds)\n");
   EXPECT_FALSE(fs::exists(dir));
   EXPECT_EQ(run_pfgen({"check", "models/puck_circle.toml", "--budget-seconds", "0"}, out, err), 2);
   EXPECT_NE(err.find("--budget-seconds"), std::string::npos) << err;

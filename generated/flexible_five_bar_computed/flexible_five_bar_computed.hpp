@@ -16,10 +16,10 @@
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 58 ops (11 add, 43 mul, 0 div, 4 call)
 //   transversal_coordinates  112 ops (31 add, 75 mul, 0 div, 6 call)
-//   tangential_coordinates   80 ops (17 add, 48 mul, 8 div, 7 call)
-//   decoupling_matrix        140 ops (24 add, 102 mul, 8 div, 6 call)
-//   drift_terms              1046 ops (188 add, 763 mul, 89 div, 6 call)
-//   feedback                 1046 ops (188 add, 763 mul, 89 div, 6 call)
+//   tangential_coordinates   78 ops (17 add, 48 mul, 6 div, 7 call)
+//   decoupling_matrix        138 ops (24 add, 102 mul, 6 div, 6 call)
+//   drift_terms              947 ops (175 add, 695 mul, 71 div, 6 call)
+//   feedback                 947 ops (175 add, 695 mul, 71 div, 6 call)
 //   transversal_feedback     464 ops (101 add, 357 mul, 0 div, 6 call)
 
 #pragma once
@@ -132,19 +132,19 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
 Status transversal_coordinates(const Params& p, const double* x, double* xi);
 
 // eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)).
-// Expressions after CSE: 80 ops (17 add, 48 mul, 8 div, 7 call).
+// Expressions after CSE: 78 ops (17 add, 48 mul, 6 div, 7 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta);
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi.
-// Expressions after CSE: 140 ops (24 add, 102 mul, 8 div, 6 call).
+// Expressions after CSE: 138 ops (24 add, 102 mul, 6 div, 6 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D);
 
 // Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi.
-// Expressions after CSE: 1046 ops (188 add, 763 mul, 89 div, 6 call).
+// Expressions after CSE: 947 ops (175 add, 695 mul, 71 div, 6 call).
 Status drift_terms(const Params& p, const double* x, double* b);
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D.
-// Expressions after CSE: 1046 ops (188 add, 763 mul, 89 div, 6 call).
+// Expressions after CSE: 947 ops (175 add, 695 mul, 71 div, 6 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u);
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 0).

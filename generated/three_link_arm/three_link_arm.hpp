@@ -16,10 +16,10 @@
 //   path_interval            1 ops (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 184 ops (64 add, 114 mul, 0 div, 6 call)
 //   transversal_coordinates  51 ops (22 add, 23 mul, 0 div, 6 call)
-//   tangential_coordinates   57 ops (21 add, 23 mul, 6 div, 7 call)
-//   decoupling_matrix        123 ops (37 add, 74 mul, 6 div, 6 call)
-//   drift_terms              459 ops (150 add, 267 mul, 36 div, 6 call)
-//   feedback                 459 ops (150 add, 267 mul, 36 div, 6 call)
+//   tangential_coordinates   54 ops (21 add, 23 mul, 3 div, 7 call)
+//   decoupling_matrix        120 ops (37 add, 74 mul, 3 div, 6 call)
+//   drift_terms              381 ops (138 add, 216 mul, 21 div, 6 call)
+//   feedback                 381 ops (138 add, 216 mul, 21 div, 6 call)
 //   transversal_feedback     253 ops (96 add, 151 mul, 0 div, 6 call)
 
 #pragma once
@@ -124,19 +124,19 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
 Status transversal_coordinates(const Params& p, const double* x, double* xi);
 
 // eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)).
-// Expressions after CSE: 57 ops (21 add, 23 mul, 6 div, 7 call).
+// Expressions after CSE: 54 ops (21 add, 23 mul, 3 div, 7 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta);
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi.
-// Expressions after CSE: 123 ops (37 add, 74 mul, 6 div, 6 call).
+// Expressions after CSE: 120 ops (37 add, 74 mul, 3 div, 6 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D);
 
 // Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi.
-// Expressions after CSE: 459 ops (150 add, 267 mul, 36 div, 6 call).
+// Expressions after CSE: 381 ops (138 add, 216 mul, 21 div, 6 call).
 Status drift_terms(const Params& p, const double* x, double* b);
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector columns 1).
-// Expressions after CSE: 459 ops (150 add, 267 mul, 36 div, 6 call).
+// Expressions after CSE: 381 ops (138 add, 216 mul, 21 div, 6 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u);
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 0, 1).

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "pfgen/derivative.hpp"
+
 namespace pfgen {
 
 using GiNaC::ex;
@@ -16,7 +18,7 @@ VirtualOutput make_virtual_output(const ex& value, const SymbolList& q, const Sy
   v.lie_f = lie;
   // dq' Hess(phi) dq as d(Lf phi)/dq . dq: N derivatives instead of N^2.
   ex quad = 0;
-  for (unsigned i = 0; i < q.size(); ++i) quad += lie.diff(q[i]) * dq[i];
+  for (unsigned i = 0; i < q.size(); ++i) quad += derivative(lie, q[i]) * dq[i];
   v.velocity_term = quad;
   return v;
 }
@@ -29,7 +31,7 @@ bool lg_vanishes(const ex& phi, const Model& model, const std::vector<GiNaC::sym
   for (std::size_t j = 0; j < m; ++j) {
     ex lg = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      lg += phi.diff(model.q[i]) * 0 + phi.diff(model.dq[i]) * gv[i * m + j];
+      lg += derivative(phi, model.q[i]) * 0 + derivative(phi, model.dq[i]) * gv[i * m + j];
     }
     if (!lg.is_zero()) return false;
   }
@@ -48,7 +50,7 @@ ControlQuantities derive_control(const Model& model) {
   for (unsigned i = 0; i < p; ++i) {
     c.output(i, 0) = model.output[i].value;
     for (unsigned j = 0; j < n; ++j)
-      c.output_jacobian(i, j) = model.output[i].value.diff(model.q[j]);
+      c.output_jacobian(i, j) = derivative(model.output[i].value, model.q[j]);
     y_to_h[model.y[i]] = model.output[i].value;
   }
   c.constraint = matrix(p - 1, 1);
@@ -56,7 +58,7 @@ ControlQuantities derive_control(const Model& model) {
   for (unsigned i = 0; i + 1 < p; ++i) {
     c.constraint(i, 0) = model.constraint[i].value;
     for (unsigned j = 0; j < p; ++j)
-      c.constraint_jacobian(i, j) = model.constraint[i].value.diff(model.y[j]);
+      c.constraint_jacobian(i, j) = derivative(model.constraint[i].value, model.y[j]);
   }
   std::vector<GiNaC::symbol> gv;
   for (unsigned i = 0; i < n * model.inputs(); ++i) gv.emplace_back(fmt::format("gv{}", i));

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "pfgen/derivative.hpp"
 #include "pfgen/evaluation.hpp"
 #include "pfgen/folder_output.hpp"
 #include "pfgen/ir.hpp"
@@ -387,7 +388,7 @@ class Emitter {
     std::vector<ex> point, tangent, interval;
     for (const auto& c : m_.curve) {
       point.push_back(c.value);
-      tangent.push_back(c.value.diff(m_.theta));
+      tangent.push_back(derivative(c.value, m_.theta));
     }
     if (m_.has_curve()) interval = {m_.interval_begin->value, m_.interval_end->value};
     const std::string theta_args = "const Params& p, Scalar theta, Scalar* ";

@@ -1,5 +1,7 @@
 #include "pfgen/mechanics.hpp"
 
+#include "pfgen/derivative.hpp"
+
 namespace pfgen {
 
 using GiNaC::ex;
@@ -9,9 +11,9 @@ matrix mass_from_kinetic(const ex& kinetic, const SymbolList& dq) {
   const unsigned n = static_cast<unsigned>(dq.size());
   matrix m(n, n);
   for (unsigned i = 0; i < n; ++i) {
-    const ex dk = kinetic.diff(dq[i]);
+    const ex dk = derivative(kinetic, dq[i]);
     for (unsigned j = i; j < n; ++j) {
-      m(i, j) = dk.diff(dq[j]);
+      m(i, j) = derivative(dk, dq[j]);
       m(j, i) = m(i, j);
     }
   }
@@ -27,7 +29,7 @@ matrix christoffel_coriolis(const matrix& mass, const SymbolList& q, const Symbo
     matrix d(n, n);
     for (unsigned a = 0; a < n; ++a) {
       for (unsigned b = a; b < n; ++b) {
-        d(a, b) = mass(a, b).diff(q[i]);
+        d(a, b) = derivative(mass(a, b), q[i]);
         d(b, a) = d(a, b);
       }
     }
@@ -49,14 +51,14 @@ matrix christoffel_coriolis(const matrix& mass, const SymbolList& q, const Symbo
 
 matrix gradient(const ex& f, const SymbolList& vars) {
   matrix g(static_cast<unsigned>(vars.size()), 1);
-  for (unsigned i = 0; i < vars.size(); ++i) g(i, 0) = f.diff(vars[i]);
+  for (unsigned i = 0; i < vars.size(); ++i) g(i, 0) = derivative(f, vars[i]);
   return g;
 }
 
 matrix input_matrix(const std::vector<LocatedExpr>& forces, const SymbolList& u) {
   matrix b(static_cast<unsigned>(forces.size()), static_cast<unsigned>(u.size()));
   for (unsigned i = 0; i < forces.size(); ++i) {
-    for (unsigned j = 0; j < u.size(); ++j) b(i, j) = forces[i].value.diff(u[j]);
+    for (unsigned j = 0; j < u.size(); ++j) b(i, j) = derivative(forces[i].value, u[j]);
   }
   return b;
 }

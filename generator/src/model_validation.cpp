@@ -11,6 +11,7 @@
 #include <memory>
 #include <random>
 
+#include "pfgen/derivative.hpp"
 #include "pfgen/mechanics.hpp"
 #include "pfgen/numeric_function.hpp"
 
@@ -136,9 +137,14 @@ void check_kinetic(const Model& model, Diagnostics& diag) {
   Probe probe(model);
   GiNaC::exmap at_rest;
   for (const auto& s : model.dq) at_rest[s] = 0;
-  ex k0;
+  // K, K at rest and dK/ddq_i at rest, evaluated through one compiled tape at every point.
+  GiNaC::matrix scalars(static_cast<unsigned>(model.dq.size() + 2), 1);
   try {
-    k0 = k.subs(at_rest);
+    scalars(0, 0) = k;
+    scalars(1, 0) = k.subs(at_rest);
+    for (std::size_t i = 0; i < model.dq.size(); ++i) {
+      scalars(static_cast<unsigned>(i + 2), 0) = derivative(k, model.dq[i]).subs(at_rest);
+    }
   } catch (const std::exception& e) {
     // GiNaC evaluates 1/dq at dq = 0 eagerly (found by fuzzing).
     diag.error(pos, fmt::format("[lagrangian].kinetic is not defined at zero velocity ({}): it "
@@ -150,9 +156,10 @@ void check_kinetic(const Model& model, Diagnostics& diag) {
   bool constant_reported = false, linear_reported = false, quadratic_reported = false;
   for (int point = 0; point < kProbePoints; ++point) {
     probe.next();
-    auto kv = probe.value(k);
+    const auto values = probe.matrix_values(scalars);
+    const auto& kv = values[0];
     if (!kv) continue;
-    auto k0v = probe.value(k0);
+    const auto& k0v = values[1];
     if (k0v && !constant_reported && !close(*k0v, 0.0, *kv)) {
       diag.error(pos,
                  "[lagrangian].kinetic must vanish at zero velocity: it has terms free of "
@@ -160,7 +167,7 @@ void check_kinetic(const Model& model, Diagnostics& diag) {
       constant_reported = true;
     }
     for (std::size_t i = 0; i < model.dq.size() && !linear_reported; ++i) {
-      auto lin = probe.value(k.diff(model.dq[i]).subs(at_rest));
+      const auto& lin = values[i + 2];
       if (lin && !close(*lin, 0.0, *kv)) {
         diag.error(pos, fmt::format("[lagrangian].kinetic has terms linear in the velocities "
                                     "(dK/d{} is not zero at rest)",
@@ -240,37 +247,44 @@ void check_mass_positive(const Model& model, const GiNaC::matrix& mass, SourcePo
 
 void check_forces(const Model& model, Diagnostics& diag) {
   const GiNaC::matrix b = input_matrix(model.forces, model.u);
+  const std::size_t n = model.forces.size(), m = model.u.size();
+  // Forces, B = d forces / du and u, each through one tape at every point.
+  GiNaC::matrix forces(static_cast<unsigned>(n), 1), inputs(static_cast<unsigned>(m), 1);
+  for (std::size_t i = 0; i < n; ++i) forces(static_cast<unsigned>(i), 0) = model.forces[i].value;
+  for (std::size_t j = 0; j < m; ++j) inputs(static_cast<unsigned>(j), 0) = model.u[j];
+  std::vector<bool> linear(n, true), homogeneous(n, true);
   Probe probe(model);
-  for (std::size_t i = 0; i < model.forces.size(); ++i) {
-    const ex& f = model.forces[i].value;
-    bool linear = true, homogeneous = true;
-    for (int point = 0; point < kProbePoints && linear && homogeneous; ++point) {
-      probe.next();
-      auto fv = probe.value(f);
-      if (!fv) continue;
-      double bu = 0.0, scale = std::abs(*fv);
-      bool ok = true;
-      for (std::size_t j = 0; j < model.u.size(); ++j) {
-        auto bij = probe.value(b(static_cast<unsigned>(i), static_cast<unsigned>(j)));
-        auto uj = probe.value(model.u[j]);
-        if (!bij || !uj) {
-          ok = false;
-          break;
-        }
-        bu += *bij * *uj;
-        scale += std::abs(*bij * *uj);
-        // Linearity: the derivative must not change when the inputs do.
-        Probe other = probe;
-        for (const auto& s : model.u) other.set(s, 2.0 * *probe.value(s) - 0.25);
-        auto bij2 = other.value(b(static_cast<unsigned>(i), static_cast<unsigned>(j)));
-        if (bij2 && !close(*bij, *bij2, std::abs(*bij))) linear = false;
-      }
-      if (ok && linear && !close(*fv, bu, scale)) homogeneous = false;
+  for (int point = 0; point < kProbePoints; ++point) {
+    probe.next();
+    const auto fv = probe.matrix_values(forces);
+    const auto bv = probe.matrix_values(b);
+    const auto uv = probe.matrix_values(inputs);
+    // Linearity: the derivative must not change when the inputs do.
+    Probe other = probe;
+    for (std::size_t j = 0; j < m; ++j) {
+      if (uv[j]) other.set(model.u[j], 2.0 * *uv[j] - 0.25);
     }
-    if (!linear) {
+    const auto bv2 = other.matrix_values(b);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!linear[i] || !homogeneous[i] || !fv[i]) continue;
+      double bu = 0.0, scale = std::abs(*fv[i]);
+      bool ok = true;
+      for (std::size_t j = 0; j < m && ok; ++j) {
+        const auto& bij = bv[i * m + j];
+        ok = bij && uv[j];
+        if (!ok) break;
+        bu += *bij * *uv[j];
+        scale += std::abs(*bij * *uv[j]);
+        if (bv2[i * m + j] && !close(*bij, *bv2[i * m + j], std::abs(*bij))) linear[i] = false;
+      }
+      if (ok && linear[i] && !close(*fv[i], bu, scale)) homogeneous[i] = false;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!linear[i]) {
       diag.error(model.forces[i].pos,
                  fmt::format("{} is not linear in the inputs", model.forces[i].where));
-    } else if (!homogeneous) {
+    } else if (!homogeneous[i]) {
       diag.error(model.forces[i].pos,
                  fmt::format("{} has a term without inputs: forces must be linear and "
                              "homogeneous in u (move it to the potential or the damping)",
@@ -305,7 +319,8 @@ void check_path(const Model& model, Diagnostics& diag) {
   for (const auto& c : model.curve) exprs.push_back(c.value);
   for (const auto& c : model.constraint) {
     exprs.push_back(c.value.subs(on_curve));
-    for (std::size_t k = 0; k < p; ++k) exprs.push_back(c.value.diff(model.y[k]).subs(on_curve));
+    for (std::size_t k = 0; k < p; ++k)
+      exprs.push_back(derivative(c.value, model.y[k]).subs(on_curve));
   }
   for (const auto& par : model.parameters) symbols.push_back(par.symbol);
   symbols.push_back(model.theta);
