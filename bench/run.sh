@@ -15,6 +15,14 @@ work=$(pwd)/build/bench_work
 mkdir -p "$work"
 flags="-std=c++17 -O2 -march=x86-64"
 results="$work/results.jsonl"
+# Medians of 7 runs of two timers taken in turns (A B A B ...), so that both see the same
+# moments of a machine whose speed drifts; prints "A B".
+median_in_turns() {
+  local a=() b=()
+  for _ in 1 2 3 4 5 6 7; do a+=("$("$1")"); b+=("$("$2")"); done
+  printf '%s\n' "${a[@]}" | sort -g | sed -n 4p | tr '\n' ' '
+  printf '%s\n' "${b[@]}" | sort -g | sed -n 4p
+}
 : > "$results"
 for n in $sizes; do
   model=bench/models/chain$n.toml
@@ -32,12 +40,11 @@ for n in $sizes; do
         -DKIND=${spec#*:} bench/call_timer.cpp "$work/chain$n.o" -o "$work/$f$n"
     functions="$functions${functions:+, }\"$f\": $("$work/$f$n")"
   done
-  ours_ns=$("$work/feedback$n")
   /usr/bin/time -f "%M" -o "$work/mem$n" build/generator/pfgen generate "$model" -o "$work/chain${n}_mem" --quiet
   sym=$(/usr/bin/python3 bench/sympy_chain.py "$model" "$work/sympy$n.cpp")
   params=$(echo "$sym" | /usr/bin/python3 -c "import json,sys; print(json.load(sys.stdin)['parameters'])")
   g++ $flags -DSYMPY -DDOF=$n -DPARAMETERS=$params bench/call_timer.cpp "$work/sympy$n.cpp" -o "$work/sympy$n"
-  sympy_ns=$("$work/sympy$n")
+  read -r ours_ns sympy_ns < <(median_in_turns "$work/feedback$n" "$work/sympy$n")
   echo "{\"n\": $n, \"pfgen\": $gen, \"feedback_ops\": $ours_ops, \"feedback_ns\": $ours_ns, \"peak_kib\": $(cat "$work/mem$n"), \"sympy\": $sym, \"sympy_ns\": $sympy_ns, \"functions\": {$functions}}" >> "$results"
 done
 /usr/bin/python3 bench/table.py "$results"

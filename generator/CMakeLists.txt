@@ -28,6 +28,9 @@ add_library(pfgen_core STATIC
   src/inverse_kinematics.cpp
   src/conditions.cpp
   src/ir.cpp
+  src/ir_derivative.cpp
+  src/ir_sharing.cpp
+  src/emitted_derivatives.cpp
   src/beam_modes.cpp
   src/child_process.cpp
   src/derivation_budget.cpp
@@ -35,6 +38,7 @@ add_library(pfgen_core STATIC
   src/report.cpp
   src/pipeline.cpp
   src/folder_output.cpp
+  src/mass_solve.cpp
   src/emit.cpp
   src/cli.cpp
 )

@@ -15,12 +15,12 @@
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 ops (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 4 ops (2 add, 2 mul, 0 div, 0 call)
-//   transversal_coordinates  32 ops (9 add, 19 mul, 0 div, 4 call)
-//   tangential_coordinates   34 ops (8 add, 19 mul, 2 div, 5 call)
+//   transversal_coordinates  28 ops (9 add, 15 mul, 0 div, 4 call)
+//   tangential_coordinates   30 ops (8 add, 15 mul, 2 div, 5 call)
 //   decoupling_matrix        43 ops (9 add, 28 mul, 2 div, 4 call)
-//   drift_terms              131 ops (29 add, 88 mul, 10 div, 4 call)
-//   feedback                 131 ops (29 add, 88 mul, 10 div, 4 call)
-//   transversal_feedback     70 ops (16 add, 50 mul, 0 div, 4 call)
+//   drift_terms              102 ops (22 add, 68 mul, 8 div, 4 call)
+//   feedback                 102 ops (22 add, 68 mul, 8 div, 4 call)
+//   transversal_feedback     59 ops (13 add, 42 mul, 0 div, 4 call)
 
 #include "five_bar.hpp"
 
@@ -31,8 +31,7 @@ namespace {
 
 using Scalar = double;
 
-// Pivots below this fraction of the diagonal count as zero.
-// (Unused when M is diagonal: no factorization is emitted.)
+// Pivots of M below this fraction of the diagonal count as zero.
 [[maybe_unused]] constexpr Scalar kPivotTolerance = 1.0e-12;
 // Decoupling rows are rank-deficient when a Cholesky pivot of D D' falls below this
 // fraction of its largest diagonal entry (a condition number of about 1/sqrt of it).
@@ -49,22 +48,21 @@ void set_zero(Scalar* v, int n) {
   for (int i = 0; i < n; ++i) v[i] = Scalar(0);
 }
 
-// Solves M X = X in place (X: kDof x cols, row-major) with an unrolled LDL' of M; false when M is not numerically positive definite.
-bool mass_solve(const double* M, double* X, int cols) {
-  const double d0 = M[0];
-  if (!(d0 > 0.0) || !std::isfinite(d0)) return false;
-  const double d1 = M[3];
-  if (!(d1 > 0.0) || !std::isfinite(d1)) return false;
-  for (int c = 0; c < cols; ++c) {
-    X[0 * cols + c] /= d0;
-    X[1 * cols + c] /= d1;
-  }
-  return true;
+// A pivot of M's LDL' factorization: positive relative to its diagonal entry, and finite.
+[[maybe_unused]] bool pivot_ok(Scalar d, Scalar diagonal) {
+  return d > kPivotTolerance * std::abs(diagonal) && std::isfinite(d);
 }
 
+// Zeros a function's output when M is not numerically positive definite.
+[[maybe_unused]] Status singular_mass_matrix(Scalar* out, int n) {
+  set_zero(out, n);
+  return Status::singular_mass_matrix;
+}
 
-// Solves D u = v_rows - b in the least-norm sense (u = D'(D D')^-1 (v - b), a right inverse),
-// then adds the kernel part: columns of N(x) spanning ker D, weighted by v[rows..m).
+// u = nu + D' (D D')^-1 (v_rows - b - D nu): the least-norm solution of D u = v_rows - b
+// (a right inverse) plus the kernel part, with nu = sum_c v[rows + c] e_{s_c}. The kernel
+// part is sum_c v[rows + c] (e_s - D' (D D')^-1 D e_s), columns s = kernel_columns[c] of the
+// projector onto ker D (chosen by pfgen to be independent); folded into the one solve.
 template <int kRows>
 Status linearizing_input(const Scalar* D, const Scalar* b, const Scalar* v, Scalar* u,
                          const int* kernel_columns) {
@@ -72,7 +70,7 @@ Status linearizing_input(const Scalar* D, const Scalar* b, const Scalar* v, Scal
   Scalar g[kRows * kRows];
   Scalar largest = Scalar(0);
   for (int i = 0; i < kRows; ++i) {
-    for (int j = 0; j < kRows; ++j) {
+    for (int j = 0; j <= i; ++j) {
       Scalar s = Scalar(0);
       for (int k = 0; k < kInputs; ++k) s += D[i * kInputs + k] * D[j * kInputs + k];
       g[i * kRows + j] = s;
@@ -92,36 +90,26 @@ Status linearizing_input(const Scalar* D, const Scalar* b, const Scalar* v, Scal
       g[i * kRows + j] = s / r;
     }
   }
-  auto solve_g = [&](Scalar* w) {
-    for (int i = 0; i < kRows; ++i) {
-      for (int k = 0; k < i; ++k) w[i] -= g[i * kRows + k] * w[k];
-      w[i] /= g[i * kRows + i];
-    }
-    for (int i = kRows - 1; i >= 0; --i) {
-      for (int k = i + 1; k < kRows; ++k) w[i] -= g[k * kRows + i] * w[k];
-      w[i] /= g[i * kRows + i];
-    }
-  };
+  for (int k = 0; k < kInputs; ++k) u[k] = Scalar(0);
+  for (int c = 0; c < kFree; ++c) u[kernel_columns[c]] = v[kRows + c];
   Scalar w[kRows];
-  for (int i = 0; i < kRows; ++i) w[i] = v[i] - b[i];
-  solve_g(w);
+  for (int i = 0; i < kRows; ++i) {
+    Scalar s = v[i] - b[i];
+    for (int c = 0; c < kFree; ++c) s -= D[i * kInputs + kernel_columns[c]] * v[kRows + c];
+    w[i] = s;
+  }
+  for (int i = 0; i < kRows; ++i) {
+    for (int k = 0; k < i; ++k) w[i] -= g[i * kRows + k] * w[k];
+    w[i] /= g[i * kRows + i];
+  }
+  for (int i = kRows - 1; i >= 0; --i) {
+    for (int k = i + 1; k < kRows; ++k) w[i] -= g[k * kRows + i] * w[k];
+    w[i] /= g[i * kRows + i];
+  }
   for (int k = 0; k < kInputs; ++k) {
-    Scalar s = Scalar(0);
+    Scalar s = u[k];
     for (int i = 0; i < kRows; ++i) s += D[i * kInputs + k] * w[i];
     u[k] = s;
-  }
-  // Kernel directions: column c of N is e_s - D'(D D')^-1 D e_s, s = kernel_columns[c]
-  // (columns of the projector onto ker D, chosen by pfgen to be independent).
-  for (int c = 0; c < kFree; ++c) {
-    const int s = kernel_columns[c];
-    Scalar z[kRows];
-    for (int i = 0; i < kRows; ++i) z[i] = D[i * kInputs + s];
-    solve_g(z);
-    for (int k = 0; k < kInputs; ++k) {
-      Scalar n = k == s ? Scalar(1) : Scalar(0);
-      for (int i = 0; i < kRows; ++i) n -= D[i * kInputs + k] * z[i];
-      u[k] += n * v[kRows + c];
-    }
   }
   return Status::ok;
 }
@@ -340,9 +328,17 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   M[3] = p.M22;
   r[0] = t1;
   r[1] = t3;
-  if (!mass_solve(M, r, 1)) {
-    set_zero(xdot, 4);
-    return Status::singular_mass_matrix;
+  {  // r = M^-1 r, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, 4);
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(xdot, 4);
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 1; ++c) {
+      r[0 * 1 + c] *= inv0;
+      r[1 * 1 + c] *= inv1;
+    }
   }
   for (int i = 0; i < kDof; ++i) {
     xdot[i] = dq[i];
@@ -379,15 +375,15 @@ Status transversal_coordinates(const Params& p, const double* x, double* xi) {
   const double t11 = t8 - p.l1 - t10;
   const double t12 = t11 * t11;
   const double t13 = -t0 + t6 + t12;
-  const double t14 = t3 * p.l4 * t11;
-  const double t15 = t5 * p.l4 * t9;
-  const double t16 = t14 - t15;
-  const double t17 = t16 * dq[1];
-  const double t18 = t1 * p.l1 * t11;
-  const double t19 = t5 * p.l1 * t7;
+  const double t14 = t8 * t5;
+  const double t15 = t2 * t11;
+  const double t16 = -t14 + t15;
+  const double t17 = dq[0] * t16;
+  const double t18 = t11 * t4;
+  const double t19 = t5 * t10;
   const double t20 = t18 - t19;
-  const double t21 = dq[0] * t20;
-  const double t22 = -2.0 * t17 + 2.0 * t21;
+  const double t21 = t20 * dq[1];
+  const double t22 = 2.0 * t17 - 2.0 * t21;
   xi[0] = t13;
   xi[1] = t22;
   if (!all_finite(xi, 2)) {
@@ -419,17 +415,17 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta) {
   const double t9 = t6 - p.l4 - t8;
   const double t10 = std::atan2(t4, t9);
   const double t11 = t10 * p.r;
-  const double t12 = t7 * t9 * p.l4;
-  const double t13 = p.l4 * t2 * t4;
+  const double t12 = t9 * t8;
+  const double t13 = t4 * t3;
   const double t14 = t12 + t13;
   const double t15 = t9 * t9;
   const double t16 = t4 * t4;
   const double t17 = t15 + t16;
   const double t18 = dq[1] * t14 * p.r / t17;
-  const double t19 = p.l1 * t4 * t0;
-  const double t20 = t9 * t5 * p.l1;
+  const double t19 = t1 * t4;
+  const double t20 = t9 * t6;
   const double t21 = t19 + t20;
-  const double t22 = dq[0] * p.r * t21 / t17;
+  const double t22 = dq[0] * t21 * p.r / t17;
   const double t23 = -t18 + t22;
   eta[0] = t11;
   eta[1] = t23;
@@ -451,56 +447,70 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
   (void)q;
   (void)dq;
   double M[kDof * kDof];
-  double B[kDof * kInputs];
   double grad[4];
-  const double t0 = std::cos(q[0]);
-  const double t1 = std::sin(q[0]);
-  const double t2 = p.l1 * t1;
-  const double t3 = std::sin(q[1]);
-  const double t4 = p.l4 * t3;
-  const double t5 = t2 - p.l1 - t4;
-  const double t6 = t0 * p.l1 * t5;
-  const double t7 = t0 * p.l1;
-  const double t8 = std::cos(q[1]);
-  const double t9 = t8 * p.l4;
-  const double t10 = t7 - p.l4 - t9;
-  const double t11 = t10 * p.l1 * t1;
-  const double t12 = 2.0 * t6 - 2.0 * t11;
-  const double t13 = t8 * p.l4 * t5;
-  const double t14 = t10 * p.l4 * t3;
-  const double t15 = -2.0 * t13 + 2.0 * t14;
-  const double t16 = p.l1 * t5 * t1;
-  const double t17 = t10 * t0 * p.l1;
-  const double t18 = t16 + t17;
-  const double t19 = t10 * t10;
-  const double t20 = t5 * t5;
-  const double t21 = t19 + t20;
-  const double t22 = p.r * t18 / t21;
-  const double t23 = t8 * t10 * p.l4;
-  const double t24 = p.l4 * t3 * t5;
-  const double t25 = t23 + t24;
-  const double t26 = -t25 * p.r / t21;
+  const double t0 = std::sin(q[0]);
+  const double t1 = p.l1 * t0;
+  const double t2 = std::sin(q[1]);
+  const double t3 = p.l4 * t2;
+  const double t4 = t1 - p.l1 - t3;
+  const double t5 = 2.0 * p.l1 * t4;
+  const double t6 = std::cos(q[0]);
+  const double t7 = t5 * t6;
+  const double t8 = t6 * p.l1;
+  const double t9 = std::cos(q[1]);
+  const double t10 = t9 * p.l4;
+  const double t11 = t8 - p.l4 - t10;
+  const double t12 = 2.0 * t11 * p.l1;
+  const double t13 = -t0 * t12;
+  const double t14 = t7 + t13;
+  const double t15 = 2.0 * t4;
+  const double t16 = -t15;
+  const double t17 = p.l4 * t16;
+  const double t18 = t9 * t17;
+  const double t19 = 2.0 * t11;
+  const double t20 = -t19;
+  const double t21 = p.l4 * t20;
+  const double t22 = -t21 * t2;
+  const double t23 = t18 + t22;
+  const double t24 = t11 * t11;
+  const double t25 = t4 * t4;
+  const double t26 = t24 + t25;
+  const double t27 = t11 * p.r / t26;
+  const double t28 = t27 * p.l1;
+  const double t29 = t6 * t28;
+  const double t30 = -t4 * p.r / t26;
+  const double t31 = t30 * p.l1;
+  const double t32 = -t31 * t0;
+  const double t33 = t29 + t32;
+  const double t34 = -t30;
+  const double t35 = p.l4 * t34;
+  const double t36 = -t35 * t2;
+  const double t37 = -t27;
+  const double t38 = t37 * p.l4;
+  const double t39 = t9 * t38;
+  const double t40 = t36 + t39;
   M[0] = p.M11;
   M[3] = p.M22;
-  B[0] = 1.0;
-  B[1] = 0.0;
-  B[2] = 0.0;
-  B[3] = 1.0;
-  grad[0] = t12;
-  grad[1] = t15;
-  grad[2] = t22;
-  grad[3] = t26;
-  if (!mass_solve(M, B, kInputs)) {
-    set_zero(D, 4);
-    return Status::singular_mass_matrix;
-  }
-  for (int k = 0; k < 2; ++k) {
-    for (int j = 0; j < kInputs; ++j) {
-      double sum = double(0);
-      for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * B[i * kInputs + j];
-      D[k * kInputs + j] = sum;
+  grad[0] = t14;
+  grad[2] = t23;
+  grad[1] = t33;
+  grad[3] = t40;
+  {  // grad = M^-1 grad, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, 4);
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(D, 4);
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 2; ++c) {
+      grad[0 * 2 + c] *= inv0;
+      grad[1 * 2 + c] *= inv1;
     }
   }
+  D[0] = grad[0];
+  D[1] = grad[2];
+  D[2] = grad[1];
+  D[3] = grad[3];
   if (!all_finite(D, 4)) {
     set_zero(D, 4);
     return Status::non_finite_result;
@@ -522,95 +532,119 @@ Status drift_terms(const Params& p, const double* x, double* b) {
   double r[kDof];
   double grad[4];
   double vel[2];
-  const double t0 = -dq[0] * p.b1;
-  const double t1 = -dq[1] * p.b2;
-  const double t2 = std::cos(q[0]);
-  const double t3 = std::sin(q[0]);
-  const double t4 = p.l1 * t3;
-  const double t5 = std::sin(q[1]);
-  const double t6 = p.l4 * t5;
-  const double t7 = t4 - p.l1 - t6;
-  const double t8 = t2 * p.l1 * t7;
-  const double t9 = t2 * p.l1;
-  const double t10 = std::cos(q[1]);
-  const double t11 = t10 * p.l4;
-  const double t12 = t9 - p.l4 - t11;
-  const double t13 = t12 * p.l1 * t3;
-  const double t14 = 2.0 * t8 - 2.0 * t13;
-  const double t15 = t10 * p.l4 * t7;
-  const double t16 = t12 * p.l4 * t5;
-  const double t17 = -2.0 * t15 + 2.0 * t16;
-  const double t18 = p.l1 * t7 * t3;
-  const double t19 = t12 * t2 * p.l1;
-  const double t20 = t18 + t19;
-  const double t21 = t12 * t12;
-  const double t22 = t7 * t7;
-  const double t23 = t21 + t22;
-  const double t24 = p.r * t20 / t23;
-  const double t25 = t10 * t12 * p.l4;
-  const double t26 = p.l4 * t5 * t7;
-  const double t27 = t25 + t26;
-  const double t28 = -t27 * p.r / t23;
-  const double t29 = t2 * t2;
-  const double t30 = p.l1 * p.l1;
-  const double t31 = t29 * t30;
-  const double t32 = t3 * t3;
-  const double t33 = t32 * t30;
-  const double t34 = t31 + t33 - t18 - t19;
-  const double t35 = dq[0] * t34;
-  const double t36 = p.l1 * p.l4 * t5 * t3;
-  const double t37 = t10 * t2 * p.l1 * p.l4;
-  const double t38 = t36 + t37;
-  const double t39 = dq[1] * t38;
-  const double t40 = t35 - t39;
-  const double t41 = t40 * dq[0];
-  const double t42 = dq[0] * t38;
-  const double t43 = t10 * t10;
-  const double t44 = p.l4 * p.l4;
-  const double t45 = t43 * t44;
-  const double t46 = t5 * t5;
-  const double t47 = t44 * t46;
-  const double t48 = t25 + t26 + t45 + t47;
-  const double t49 = dq[1] * t48;
-  const double t50 = t42 - t49;
-  const double t51 = dq[1] * t50;
-  const double t52 = 2.0 * t41 - 2.0 * t51;
-  const double t53 = t15 - t16;
-  const double t54 = t23 * t23;
-  const double t55 = t53 * dq[1] * t27 * p.r / t54;
-  const double t56 = t53 * dq[1] * p.r / t23;
-  const double t57 = dq[0] * t53 * p.r * t20 / t54;
-  const double t58 = t2 * p.l1 * p.l4 * t5;
-  const double t59 = t10 * p.l1 * p.l4 * t3;
-  const double t60 = t58 - t59;
-  const double t61 = dq[0] * t60 * p.r / t23;
-  const double t62 = t55 + 0.5 * t56 - t57 - 0.5 * t61;
-  const double t63 = dq[1] * t62;
-  const double t64 = t8 - t13;
-  const double t65 = dq[0] * t64 * p.r / t23;
-  const double t66 = dq[0] * t64 * p.r * t20 / t54;
-  const double t67 = dq[1] * t60 * p.r / t23;
-  const double t68 = dq[1] * t27 * t64 * p.r / t54;
-  const double t69 = t65 - 2.0 * t66 - t67 + 2.0 * t68;
-  const double t70 = dq[0] * t69;
-  const double t71 = -2.0 * t63 + t70;
+  const double t0 = dq[0] * p.b1;
+  const double t1 = -t0;
+  const double t2 = dq[1] * p.b2;
+  const double t3 = -t2;
+  const double t4 = std::sin(q[0]);
+  const double t5 = p.l1 * t4;
+  const double t6 = std::sin(q[1]);
+  const double t7 = p.l4 * t6;
+  const double t8 = t5 - p.l1 - t7;
+  const double t9 = 2.0 * p.l1 * t8;
+  const double t10 = std::cos(q[0]);
+  const double t11 = t9 * t10;
+  const double t12 = t10 * p.l1;
+  const double t13 = std::cos(q[1]);
+  const double t14 = t13 * p.l4;
+  const double t15 = t12 - p.l4 - t14;
+  const double t16 = 2.0 * t15 * p.l1;
+  const double t17 = -t4 * t16;
+  const double t18 = t11 + t17;
+  const double t19 = 2.0 * t8;
+  const double t20 = -t19;
+  const double t21 = p.l4 * t20;
+  const double t22 = t13 * t21;
+  const double t23 = 2.0 * t15;
+  const double t24 = -t23;
+  const double t25 = p.l4 * t24;
+  const double t26 = -t25 * t6;
+  const double t27 = t22 + t26;
+  const double t28 = -dq[1] * t6;
+  const double t29 = t28 * p.l4;
+  const double t30 = -dq[0] * t4;
+  const double t31 = p.l1 * t30;
+  const double t32 = -t29 + t31;
+  const double t33 = t32 * t32;
+  const double t34 = 2.0 * t33;
+  const double t35 = t13 * dq[1];
+  const double t36 = -dq[1] * t35;
+  const double t37 = p.l4 * t36;
+  const double t38 = dq[0] * t10;
+  const double t39 = -dq[0] * t38;
+  const double t40 = p.l1 * t39;
+  const double t41 = -t37 + t40;
+  const double t42 = 2.0 * t41 * t15;
+  const double t43 = t34 + t42;
+  const double t44 = dq[1] * t28;
+  const double t45 = t44 * p.l4;
+  const double t46 = dq[0] * t30;
+  const double t47 = p.l1 * t46;
+  const double t48 = -t45 + t47;
+  const double t49 = 2.0 * t48 * t8;
+  const double t50 = t35 * p.l4;
+  const double t51 = p.l1 * t38;
+  const double t52 = -t50 + t51;
+  const double t53 = t52 * t52;
+  const double t54 = 2.0 * t53;
+  const double t55 = t49 + t54;
+  const double t56 = t43 + t55;
+  const double t57 = t15 * t15;
+  const double t58 = t8 * t8;
+  const double t59 = t57 + t58;
+  const double t60 = t15 * p.r / t59;
+  const double t61 = t60 * p.l1;
+  const double t62 = t10 * t61;
+  const double t63 = -t8 * p.r / t59;
+  const double t64 = t63 * p.l1;
+  const double t65 = -t64 * t4;
+  const double t66 = t62 + t65;
+  const double t67 = -t63;
+  const double t68 = p.l4 * t67;
+  const double t69 = -t68 * t6;
+  const double t70 = -t60;
+  const double t71 = t70 * p.l4;
+  const double t72 = t13 * t71;
+  const double t73 = t69 + t72;
+  const double t74 = t32 * t52 / t59;
+  const double t75 = 2.0 * t15 * t32;
+  const double t76 = 2.0 * t52 * t8;
+  const double t77 = t75 + t76;
+  const double t78 = t59 * t59;
+  const double t79 = -t15 * t77 * t52 / t78;
+  const double t80 = t15 * t48 / t59;
+  const double t81 = t74 + t79 + t80;
+  const double t82 = t77 * t32 * t8 / t78;
+  const double t83 = -t41 * t8 / t59;
+  const double t84 = -t32 * t52 / t59;
+  const double t85 = t82 + t83 + t84;
+  const double t86 = t81 + t85;
+  const double t87 = p.r * t86;
   M[0] = p.M11;
   M[3] = p.M22;
-  r[0] = t0;
-  r[1] = t1;
-  grad[0] = t14;
-  grad[1] = t17;
-  grad[2] = t24;
-  grad[3] = t28;
-  vel[0] = t52;
-  vel[1] = t71;
-  if (!mass_solve(M, r, 1)) {
-    set_zero(b, 2);
-    return Status::singular_mass_matrix;
+  r[0] = t1;
+  r[1] = t3;
+  grad[0] = t18;
+  grad[2] = t27;
+  vel[0] = t56;
+  grad[1] = t66;
+  grad[3] = t73;
+  vel[1] = t87;
+  {  // r = M^-1 r, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, 2);
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(b, 2);
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 1; ++c) {
+      r[0 * 1 + c] *= inv0;
+      r[1 * 1 + c] *= inv1;
+    }
   }
   for (int k = 0; k < 2; ++k) {
     double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * r[i];
+    for (int i = 0; i < kDof; ++i) sum += grad[i * 2 + k] * r[i];
     b[k] = sum;
   }
   if (!all_finite(b, 2)) {
@@ -631,121 +665,128 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
   (void)q;
   (void)dq;
   double M[kDof * kDof];
-  double B[kDof * kInputs];
   double r[kDof];
   double grad[4];
   double vel[2];
-  const double t0 = -dq[0] * p.b1;
-  const double t1 = -dq[1] * p.b2;
-  const double t2 = std::cos(q[0]);
-  const double t3 = std::sin(q[0]);
-  const double t4 = p.l1 * t3;
-  const double t5 = std::sin(q[1]);
-  const double t6 = p.l4 * t5;
-  const double t7 = t4 - p.l1 - t6;
-  const double t8 = t2 * p.l1 * t7;
-  const double t9 = t2 * p.l1;
-  const double t10 = std::cos(q[1]);
-  const double t11 = t10 * p.l4;
-  const double t12 = t9 - p.l4 - t11;
-  const double t13 = t12 * p.l1 * t3;
-  const double t14 = 2.0 * t8 - 2.0 * t13;
-  const double t15 = t10 * p.l4 * t7;
-  const double t16 = t12 * p.l4 * t5;
-  const double t17 = -2.0 * t15 + 2.0 * t16;
-  const double t18 = p.l1 * t7 * t3;
-  const double t19 = t12 * t2 * p.l1;
-  const double t20 = t18 + t19;
-  const double t21 = t12 * t12;
-  const double t22 = t7 * t7;
-  const double t23 = t21 + t22;
-  const double t24 = p.r * t20 / t23;
-  const double t25 = t10 * t12 * p.l4;
-  const double t26 = p.l4 * t5 * t7;
-  const double t27 = t25 + t26;
-  const double t28 = -t27 * p.r / t23;
-  const double t29 = t2 * t2;
-  const double t30 = p.l1 * p.l1;
-  const double t31 = t29 * t30;
-  const double t32 = t3 * t3;
-  const double t33 = t32 * t30;
-  const double t34 = t31 + t33 - t18 - t19;
-  const double t35 = dq[0] * t34;
-  const double t36 = p.l1 * p.l4 * t5 * t3;
-  const double t37 = t10 * t2 * p.l1 * p.l4;
-  const double t38 = t36 + t37;
-  const double t39 = dq[1] * t38;
-  const double t40 = t35 - t39;
-  const double t41 = t40 * dq[0];
-  const double t42 = dq[0] * t38;
-  const double t43 = t10 * t10;
-  const double t44 = p.l4 * p.l4;
-  const double t45 = t43 * t44;
-  const double t46 = t5 * t5;
-  const double t47 = t44 * t46;
-  const double t48 = t25 + t26 + t45 + t47;
-  const double t49 = dq[1] * t48;
-  const double t50 = t42 - t49;
-  const double t51 = dq[1] * t50;
-  const double t52 = 2.0 * t41 - 2.0 * t51;
-  const double t53 = t15 - t16;
-  const double t54 = t23 * t23;
-  const double t55 = t53 * dq[1] * t27 * p.r / t54;
-  const double t56 = t53 * dq[1] * p.r / t23;
-  const double t57 = dq[0] * t53 * p.r * t20 / t54;
-  const double t58 = t2 * p.l1 * p.l4 * t5;
-  const double t59 = t10 * p.l1 * p.l4 * t3;
-  const double t60 = t58 - t59;
-  const double t61 = dq[0] * t60 * p.r / t23;
-  const double t62 = t55 + 0.5 * t56 - t57 - 0.5 * t61;
-  const double t63 = dq[1] * t62;
-  const double t64 = t8 - t13;
-  const double t65 = dq[0] * t64 * p.r / t23;
-  const double t66 = dq[0] * t64 * p.r * t20 / t54;
-  const double t67 = dq[1] * t60 * p.r / t23;
-  const double t68 = dq[1] * t27 * t64 * p.r / t54;
-  const double t69 = t65 - 2.0 * t66 - t67 + 2.0 * t68;
-  const double t70 = dq[0] * t69;
-  const double t71 = -2.0 * t63 + t70;
+  const double t0 = dq[0] * p.b1;
+  const double t1 = -t0;
+  const double t2 = dq[1] * p.b2;
+  const double t3 = -t2;
+  const double t4 = std::sin(q[0]);
+  const double t5 = p.l1 * t4;
+  const double t6 = std::sin(q[1]);
+  const double t7 = p.l4 * t6;
+  const double t8 = t5 - p.l1 - t7;
+  const double t9 = 2.0 * p.l1 * t8;
+  const double t10 = std::cos(q[0]);
+  const double t11 = t9 * t10;
+  const double t12 = t10 * p.l1;
+  const double t13 = std::cos(q[1]);
+  const double t14 = t13 * p.l4;
+  const double t15 = t12 - p.l4 - t14;
+  const double t16 = 2.0 * t15 * p.l1;
+  const double t17 = -t4 * t16;
+  const double t18 = t11 + t17;
+  const double t19 = 2.0 * t8;
+  const double t20 = -t19;
+  const double t21 = p.l4 * t20;
+  const double t22 = t13 * t21;
+  const double t23 = 2.0 * t15;
+  const double t24 = -t23;
+  const double t25 = p.l4 * t24;
+  const double t26 = -t25 * t6;
+  const double t27 = t22 + t26;
+  const double t28 = -dq[1] * t6;
+  const double t29 = t28 * p.l4;
+  const double t30 = -dq[0] * t4;
+  const double t31 = p.l1 * t30;
+  const double t32 = -t29 + t31;
+  const double t33 = t32 * t32;
+  const double t34 = 2.0 * t33;
+  const double t35 = t13 * dq[1];
+  const double t36 = -dq[1] * t35;
+  const double t37 = p.l4 * t36;
+  const double t38 = dq[0] * t10;
+  const double t39 = -dq[0] * t38;
+  const double t40 = p.l1 * t39;
+  const double t41 = -t37 + t40;
+  const double t42 = 2.0 * t41 * t15;
+  const double t43 = t34 + t42;
+  const double t44 = dq[1] * t28;
+  const double t45 = t44 * p.l4;
+  const double t46 = dq[0] * t30;
+  const double t47 = p.l1 * t46;
+  const double t48 = -t45 + t47;
+  const double t49 = 2.0 * t48 * t8;
+  const double t50 = t35 * p.l4;
+  const double t51 = p.l1 * t38;
+  const double t52 = -t50 + t51;
+  const double t53 = t52 * t52;
+  const double t54 = 2.0 * t53;
+  const double t55 = t49 + t54;
+  const double t56 = t43 + t55;
+  const double t57 = t15 * t15;
+  const double t58 = t8 * t8;
+  const double t59 = t57 + t58;
+  const double t60 = t15 * p.r / t59;
+  const double t61 = t60 * p.l1;
+  const double t62 = t10 * t61;
+  const double t63 = -t8 * p.r / t59;
+  const double t64 = t63 * p.l1;
+  const double t65 = -t64 * t4;
+  const double t66 = t62 + t65;
+  const double t67 = -t63;
+  const double t68 = p.l4 * t67;
+  const double t69 = -t68 * t6;
+  const double t70 = -t60;
+  const double t71 = t70 * p.l4;
+  const double t72 = t13 * t71;
+  const double t73 = t69 + t72;
+  const double t74 = t32 * t52 / t59;
+  const double t75 = 2.0 * t15 * t32;
+  const double t76 = 2.0 * t52 * t8;
+  const double t77 = t75 + t76;
+  const double t78 = t59 * t59;
+  const double t79 = -t15 * t77 * t52 / t78;
+  const double t80 = t15 * t48 / t59;
+  const double t81 = t74 + t79 + t80;
+  const double t82 = t77 * t32 * t8 / t78;
+  const double t83 = -t41 * t8 / t59;
+  const double t84 = -t32 * t52 / t59;
+  const double t85 = t82 + t83 + t84;
+  const double t86 = t81 + t85;
+  const double t87 = p.r * t86;
   M[0] = p.M11;
   M[3] = p.M22;
-  B[0] = 1.0;
-  B[1] = 0.0;
-  B[2] = 0.0;
-  B[3] = 1.0;
-  r[0] = t0;
-  r[1] = t1;
-  grad[0] = t14;
-  grad[1] = t17;
-  grad[2] = t24;
-  grad[3] = t28;
-  vel[0] = t52;
-  vel[1] = t71;
-  double br[kDof * (kInputs + 1)];
-  for (int i = 0; i < kDof; ++i) {
-    for (int j = 0; j < kInputs; ++j) br[i * (kInputs + 1) + j] = B[i * kInputs + j];
-    br[i * (kInputs + 1) + kInputs] = r[i];
-  }
-  if (!mass_solve(M, br, kInputs + 1)) {
-    set_zero(u, 2);
-    return Status::singular_mass_matrix;
-  }
-  for (int i = 0; i < kDof; ++i) {
-    for (int j = 0; j < kInputs; ++j) B[i * kInputs + j] = br[i * (kInputs + 1) + j];
-    r[i] = br[i * (kInputs + 1) + kInputs];
+  r[0] = t1;
+  r[1] = t3;
+  grad[0] = t18;
+  grad[2] = t27;
+  vel[0] = t56;
+  grad[1] = t66;
+  grad[3] = t73;
+  vel[1] = t87;
+  {  // grad = M^-1 grad, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 2);
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, 2);
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 2; ++c) {
+      grad[0 * 2 + c] *= inv0;
+      grad[1 * 2 + c] *= inv1;
+    }
   }
   double D[2 * kInputs];
   double b[2];
-  for (int k = 0; k < 2; ++k) {
-    for (int j = 0; j < kInputs; ++j) {
-      double sum = double(0);
-      for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * B[i * kInputs + j];
-      D[k * kInputs + j] = sum;
-    }
-  }
+  D[0] = grad[0];
+  D[1] = grad[2];
+  D[2] = grad[1];
+  D[3] = grad[3];
   for (int k = 0; k < 2; ++k) {
     double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * r[i];
+    for (int i = 0; i < kDof; ++i) sum += grad[i * 2 + k] * r[i];
     b[k] = sum;
   }
   const Status status = linearizing_input<2>(D, b, v, u, nullptr);
@@ -771,92 +812,92 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
   (void)q;
   (void)dq;
   double M[kDof * kDof];
-  double B[kDof * kInputs];
   double r[kDof];
   double grad[2];
   double vel[1];
-  const double t0 = -dq[0] * p.b1;
-  const double t1 = -dq[1] * p.b2;
-  const double t2 = std::cos(q[0]);
-  const double t3 = std::sin(q[0]);
-  const double t4 = p.l1 * t3;
-  const double t5 = std::sin(q[1]);
-  const double t6 = p.l4 * t5;
-  const double t7 = t4 - p.l1 - t6;
-  const double t8 = t2 * p.l1 * t7;
-  const double t9 = t2 * p.l1;
-  const double t10 = std::cos(q[1]);
-  const double t11 = t10 * p.l4;
-  const double t12 = t9 - p.l4 - t11;
-  const double t13 = t12 * p.l1 * t3;
-  const double t14 = 2.0 * t8 - 2.0 * t13;
-  const double t15 = t10 * p.l4 * t7;
-  const double t16 = t12 * p.l4 * t5;
-  const double t17 = -2.0 * t15 + 2.0 * t16;
-  const double t18 = t2 * t2;
-  const double t19 = p.l1 * p.l1;
-  const double t20 = t18 * t19;
-  const double t21 = t3 * t3;
-  const double t22 = t21 * t19;
-  const double t23 = p.l1 * t7 * t3;
-  const double t24 = t12 * t2 * p.l1;
-  const double t25 = t20 + t22 - t23 - t24;
-  const double t26 = dq[0] * t25;
-  const double t27 = p.l1 * p.l4 * t5 * t3;
-  const double t28 = t10 * t2 * p.l1 * p.l4;
-  const double t29 = t27 + t28;
-  const double t30 = dq[1] * t29;
-  const double t31 = t26 - t30;
-  const double t32 = t31 * dq[0];
-  const double t33 = dq[0] * t29;
-  const double t34 = t10 * t12 * p.l4;
-  const double t35 = p.l4 * t5 * t7;
-  const double t36 = t10 * t10;
-  const double t37 = p.l4 * p.l4;
-  const double t38 = t36 * t37;
-  const double t39 = t5 * t5;
-  const double t40 = t37 * t39;
-  const double t41 = t34 + t35 + t38 + t40;
-  const double t42 = dq[1] * t41;
-  const double t43 = t33 - t42;
-  const double t44 = dq[1] * t43;
-  const double t45 = 2.0 * t32 - 2.0 * t44;
+  const double t0 = dq[0] * p.b1;
+  const double t1 = -t0;
+  const double t2 = dq[1] * p.b2;
+  const double t3 = -t2;
+  const double t4 = std::sin(q[0]);
+  const double t5 = p.l1 * t4;
+  const double t6 = std::sin(q[1]);
+  const double t7 = p.l4 * t6;
+  const double t8 = t5 - p.l1 - t7;
+  const double t9 = 2.0 * p.l1 * t8;
+  const double t10 = std::cos(q[0]);
+  const double t11 = t9 * t10;
+  const double t12 = t10 * p.l1;
+  const double t13 = std::cos(q[1]);
+  const double t14 = t13 * p.l4;
+  const double t15 = t12 - p.l4 - t14;
+  const double t16 = 2.0 * t15 * p.l1;
+  const double t17 = -t4 * t16;
+  const double t18 = t11 + t17;
+  const double t19 = 2.0 * t8;
+  const double t20 = -t19;
+  const double t21 = p.l4 * t20;
+  const double t22 = t13 * t21;
+  const double t23 = 2.0 * t15;
+  const double t24 = -t23;
+  const double t25 = p.l4 * t24;
+  const double t26 = -t25 * t6;
+  const double t27 = t22 + t26;
+  const double t28 = -dq[1] * t6;
+  const double t29 = t28 * p.l4;
+  const double t30 = -dq[0] * t4;
+  const double t31 = p.l1 * t30;
+  const double t32 = -t29 + t31;
+  const double t33 = t32 * t32;
+  const double t34 = 2.0 * t33;
+  const double t35 = t13 * dq[1];
+  const double t36 = -dq[1] * t35;
+  const double t37 = p.l4 * t36;
+  const double t38 = dq[0] * t10;
+  const double t39 = -dq[0] * t38;
+  const double t40 = p.l1 * t39;
+  const double t41 = -t37 + t40;
+  const double t42 = 2.0 * t41 * t15;
+  const double t43 = t34 + t42;
+  const double t44 = dq[1] * t28;
+  const double t45 = t44 * p.l4;
+  const double t46 = dq[0] * t30;
+  const double t47 = p.l1 * t46;
+  const double t48 = -t45 + t47;
+  const double t49 = 2.0 * t48 * t8;
+  const double t50 = t35 * p.l4;
+  const double t51 = p.l1 * t38;
+  const double t52 = -t50 + t51;
+  const double t53 = t52 * t52;
+  const double t54 = 2.0 * t53;
+  const double t55 = t49 + t54;
+  const double t56 = t43 + t55;
   M[0] = p.M11;
   M[3] = p.M22;
-  B[0] = 1.0;
-  B[1] = 0.0;
-  B[2] = 0.0;
-  B[3] = 1.0;
-  r[0] = t0;
-  r[1] = t1;
-  grad[0] = t14;
-  grad[1] = t17;
-  vel[0] = t45;
-  double br[kDof * (kInputs + 1)];
-  for (int i = 0; i < kDof; ++i) {
-    for (int j = 0; j < kInputs; ++j) br[i * (kInputs + 1) + j] = B[i * kInputs + j];
-    br[i * (kInputs + 1) + kInputs] = r[i];
-  }
-  if (!mass_solve(M, br, kInputs + 1)) {
-    set_zero(u, 2);
-    return Status::singular_mass_matrix;
-  }
-  for (int i = 0; i < kDof; ++i) {
-    for (int j = 0; j < kInputs; ++j) B[i * kInputs + j] = br[i * (kInputs + 1) + j];
-    r[i] = br[i * (kInputs + 1) + kInputs];
+  r[0] = t1;
+  r[1] = t3;
+  grad[0] = t18;
+  grad[1] = t27;
+  vel[0] = t56;
+  {  // grad = M^-1 grad, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 2);
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, 2);
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 1; ++c) {
+      grad[0 * 1 + c] *= inv0;
+      grad[1 * 1 + c] *= inv1;
+    }
   }
   double D[1 * kInputs];
   double b[1];
-  for (int k = 0; k < 1; ++k) {
-    for (int j = 0; j < kInputs; ++j) {
-      double sum = double(0);
-      for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * B[i * kInputs + j];
-      D[k * kInputs + j] = sum;
-    }
-  }
+  D[0] = grad[0];
+  D[1] = grad[1];
   for (int k = 0; k < 1; ++k) {
     double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * r[i];
+    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
     b[k] = sum;
   }
   static constexpr int kKernelColumns[] = {0};

@@ -15,12 +15,12 @@
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 ops (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 4 ops (2 add, 2 mul, 0 div, 0 call)
-//   transversal_coordinates  32 ops (9 add, 19 mul, 0 div, 4 call)
-//   tangential_coordinates   34 ops (8 add, 19 mul, 2 div, 5 call)
+//   transversal_coordinates  28 ops (9 add, 15 mul, 0 div, 4 call)
+//   tangential_coordinates   30 ops (8 add, 15 mul, 2 div, 5 call)
 //   decoupling_matrix        43 ops (9 add, 28 mul, 2 div, 4 call)
-//   drift_terms              131 ops (29 add, 88 mul, 10 div, 4 call)
-//   feedback                 131 ops (29 add, 88 mul, 10 div, 4 call)
-//   transversal_feedback     70 ops (16 add, 50 mul, 0 div, 4 call)
+//   drift_terms              102 ops (22 add, 68 mul, 8 div, 4 call)
+//   feedback                 102 ops (22 add, 68 mul, 8 div, 4 call)
+//   transversal_feedback     59 ops (13 add, 42 mul, 0 div, 4 call)
 
 #pragma once
 
@@ -114,11 +114,11 @@ bool path_interval(const Params& p, double* interval);
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot);
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda = s(h(q)).
-// Expressions after CSE: 32 ops (9 add, 19 mul, 0 div, 4 call).
+// Expressions after CSE: 28 ops (9 add, 15 mul, 0 div, 4 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi);
 
 // eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)).
-// Expressions after CSE: 34 ops (8 add, 19 mul, 2 div, 5 call).
+// Expressions after CSE: 30 ops (8 add, 15 mul, 2 div, 5 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta);
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi.
@@ -126,15 +126,15 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta);
 Status decoupling_matrix(const Params& p, const double* x, double* D);
 
 // Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi.
-// Expressions after CSE: 131 ops (29 add, 88 mul, 10 div, 4 call).
+// Expressions after CSE: 102 ops (22 add, 68 mul, 8 div, 4 call).
 Status drift_terms(const Params& p, const double* x, double* b);
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D.
-// Expressions after CSE: 131 ops (29 add, 88 mul, 10 div, 4 call).
+// Expressions after CSE: 102 ops (22 add, 68 mul, 8 div, 4 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u);
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 0).
-// Expressions after CSE: 70 ops (16 add, 50 mul, 0 div, 4 call).
+// Expressions after CSE: 59 ops (13 add, 42 mul, 0 div, 4 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u);
 
 

@@ -11,16 +11,16 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   24 ops (7 add, 11 mul, 0 div, 6 call)
 //   output_jacobian          35 ops (5 add, 24 mul, 0 div, 6 call)
-//   path_point               8 ops (2 add, 4 mul, 0 div, 2 call)
-//   path_tangent             6 ops (0 add, 4 mul, 0 div, 2 call)
+//   path_point               7 ops (2 add, 3 mul, 0 div, 2 call)
+//   path_tangent             5 ops (0 add, 3 mul, 0 div, 2 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 58 ops (11 add, 43 mul, 0 div, 4 call)
-//   transversal_coordinates  112 ops (31 add, 75 mul, 0 div, 6 call)
-//   tangential_coordinates   78 ops (17 add, 48 mul, 6 div, 7 call)
-//   decoupling_matrix        138 ops (24 add, 102 mul, 6 div, 6 call)
-//   drift_terms              947 ops (175 add, 695 mul, 71 div, 6 call)
-//   feedback                 947 ops (175 add, 695 mul, 71 div, 6 call)
-//   transversal_feedback     464 ops (101 add, 357 mul, 0 div, 6 call)
+//   transversal_coordinates  102 ops (29 add, 67 mul, 0 div, 6 call)
+//   tangential_coordinates   74 ops (17 add, 44 mul, 6 div, 7 call)
+//   decoupling_matrix        114 ops (25 add, 81 mul, 2 div, 6 call)
+//   drift_terms              242 ops (64 add, 166 mul, 6 div, 6 call)
+//   feedback                 242 ops (64 add, 166 mul, 6 div, 6 call)
+//   transversal_feedback     189 ops (50 add, 133 mul, 0 div, 6 call)
 
 #pragma once
 
@@ -112,11 +112,11 @@ Status output(const Params& p, const double* q, double* y);
 Status output_jacobian(const Params& p, const double* q, double* J);
 
 // y = sigma(theta) on the path (kOutputs); false without a curve.
-// Expressions after CSE: 8 ops (2 add, 4 mul, 0 div, 2 call).
+// Expressions after CSE: 7 ops (2 add, 3 mul, 0 div, 2 call).
 bool path_point(const Params& p, double theta, double* y);
 
 // d sigma / d theta (kOutputs); false without a curve.
-// Expressions after CSE: 6 ops (0 add, 4 mul, 0 div, 2 call).
+// Expressions after CSE: 5 ops (0 add, 3 mul, 0 div, 2 call).
 bool path_tangent(const Params& p, double theta, double* dy);
 
 // [begin, end] of the curve parameter (2); false without a curve.
@@ -128,27 +128,27 @@ bool path_interval(const Params& p, double* interval);
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot);
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda = s(h(q)).
-// Expressions after CSE: 112 ops (31 add, 75 mul, 0 div, 6 call).
+// Expressions after CSE: 102 ops (29 add, 67 mul, 0 div, 6 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi);
 
 // eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)).
-// Expressions after CSE: 78 ops (17 add, 48 mul, 6 div, 7 call).
+// Expressions after CSE: 74 ops (17 add, 44 mul, 6 div, 7 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta);
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi.
-// Expressions after CSE: 138 ops (24 add, 102 mul, 6 div, 6 call).
+// Expressions after CSE: 114 ops (25 add, 81 mul, 2 div, 6 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D);
 
 // Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi.
-// Expressions after CSE: 947 ops (175 add, 695 mul, 71 div, 6 call).
+// Expressions after CSE: 242 ops (64 add, 166 mul, 6 div, 6 call).
 Status drift_terms(const Params& p, const double* x, double* b);
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D.
-// Expressions after CSE: 947 ops (175 add, 695 mul, 71 div, 6 call).
+// Expressions after CSE: 242 ops (64 add, 166 mul, 6 div, 6 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u);
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 0).
-// Expressions after CSE: 464 ops (101 add, 357 mul, 0 div, 6 call).
+// Expressions after CSE: 189 ops (50 add, 133 mul, 0 div, 6 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u);
 
 

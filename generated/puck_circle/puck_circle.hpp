@@ -18,8 +18,8 @@
 //   transversal_coordinates  9 ops (3 add, 6 mul, 0 div, 0 call)
 //   tangential_coordinates   9 ops (2 add, 4 mul, 2 div, 1 call)
 //   decoupling_matrix        7 ops (1 add, 4 mul, 2 div, 0 call)
-//   drift_terms              36 ops (7 add, 21 mul, 8 div, 0 call)
-//   feedback                 36 ops (7 add, 21 mul, 8 div, 0 call)
+//   drift_terms              31 ops (6 add, 19 mul, 6 div, 0 call)
+//   feedback                 31 ops (6 add, 19 mul, 6 div, 0 call)
 //   transversal_feedback     7 ops (1 add, 6 mul, 0 div, 0 call)
 
 #pragma once
@@ -120,11 +120,11 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta);
 Status decoupling_matrix(const Params& p, const double* x, double* D);
 
 // Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi.
-// Expressions after CSE: 36 ops (7 add, 21 mul, 8 div, 0 call).
+// Expressions after CSE: 31 ops (6 add, 19 mul, 6 div, 0 call).
 Status drift_terms(const Params& p, const double* x, double* b);
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D.
-// Expressions after CSE: 36 ops (7 add, 21 mul, 8 div, 0 call).
+// Expressions after CSE: 31 ops (6 add, 19 mul, 6 div, 0 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u);
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 1).

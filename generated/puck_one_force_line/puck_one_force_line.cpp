@@ -31,8 +31,7 @@ namespace {
 
 using Scalar = double;
 
-// Pivots below this fraction of the diagonal count as zero.
-// (Unused when M is diagonal: no factorization is emitted.)
+// Pivots of M below this fraction of the diagonal count as zero.
 [[maybe_unused]] constexpr Scalar kPivotTolerance = 1.0e-12;
 // Decoupling rows are rank-deficient when a Cholesky pivot of D D' falls below this
 // fraction of its largest diagonal entry (a condition number of about 1/sqrt of it).
@@ -49,22 +48,21 @@ void set_zero(Scalar* v, int n) {
   for (int i = 0; i < n; ++i) v[i] = Scalar(0);
 }
 
-// Solves M X = X in place (X: kDof x cols, row-major) with an unrolled LDL' of M; false when M is not numerically positive definite.
-bool mass_solve(const double* M, double* X, int cols) {
-  const double d0 = M[0];
-  if (!(d0 > 0.0) || !std::isfinite(d0)) return false;
-  const double d1 = M[3];
-  if (!(d1 > 0.0) || !std::isfinite(d1)) return false;
-  for (int c = 0; c < cols; ++c) {
-    X[0 * cols + c] /= d0;
-    X[1 * cols + c] /= d1;
-  }
-  return true;
+// A pivot of M's LDL' factorization: positive relative to its diagonal entry, and finite.
+[[maybe_unused]] bool pivot_ok(Scalar d, Scalar diagonal) {
+  return d > kPivotTolerance * std::abs(diagonal) && std::isfinite(d);
 }
 
+// Zeros a function's output when M is not numerically positive definite.
+[[maybe_unused]] Status singular_mass_matrix(Scalar* out, int n) {
+  set_zero(out, n);
+  return Status::singular_mass_matrix;
+}
 
-// Solves D u = v_rows - b in the least-norm sense (u = D'(D D')^-1 (v - b), a right inverse),
-// then adds the kernel part: columns of N(x) spanning ker D, weighted by v[rows..m).
+// u = nu + D' (D D')^-1 (v_rows - b - D nu): the least-norm solution of D u = v_rows - b
+// (a right inverse) plus the kernel part, with nu = sum_c v[rows + c] e_{s_c}. The kernel
+// part is sum_c v[rows + c] (e_s - D' (D D')^-1 D e_s), columns s = kernel_columns[c] of the
+// projector onto ker D (chosen by pfgen to be independent); folded into the one solve.
 template <int kRows>
 Status linearizing_input(const Scalar* D, const Scalar* b, const Scalar* v, Scalar* u,
                          const int* kernel_columns) {
@@ -72,7 +70,7 @@ Status linearizing_input(const Scalar* D, const Scalar* b, const Scalar* v, Scal
   Scalar g[kRows * kRows];
   Scalar largest = Scalar(0);
   for (int i = 0; i < kRows; ++i) {
-    for (int j = 0; j < kRows; ++j) {
+    for (int j = 0; j <= i; ++j) {
       Scalar s = Scalar(0);
       for (int k = 0; k < kInputs; ++k) s += D[i * kInputs + k] * D[j * kInputs + k];
       g[i * kRows + j] = s;
@@ -92,36 +90,26 @@ Status linearizing_input(const Scalar* D, const Scalar* b, const Scalar* v, Scal
       g[i * kRows + j] = s / r;
     }
   }
-  auto solve_g = [&](Scalar* w) {
-    for (int i = 0; i < kRows; ++i) {
-      for (int k = 0; k < i; ++k) w[i] -= g[i * kRows + k] * w[k];
-      w[i] /= g[i * kRows + i];
-    }
-    for (int i = kRows - 1; i >= 0; --i) {
-      for (int k = i + 1; k < kRows; ++k) w[i] -= g[k * kRows + i] * w[k];
-      w[i] /= g[i * kRows + i];
-    }
-  };
+  for (int k = 0; k < kInputs; ++k) u[k] = Scalar(0);
+  for (int c = 0; c < kFree; ++c) u[kernel_columns[c]] = v[kRows + c];
   Scalar w[kRows];
-  for (int i = 0; i < kRows; ++i) w[i] = v[i] - b[i];
-  solve_g(w);
+  for (int i = 0; i < kRows; ++i) {
+    Scalar s = v[i] - b[i];
+    for (int c = 0; c < kFree; ++c) s -= D[i * kInputs + kernel_columns[c]] * v[kRows + c];
+    w[i] = s;
+  }
+  for (int i = 0; i < kRows; ++i) {
+    for (int k = 0; k < i; ++k) w[i] -= g[i * kRows + k] * w[k];
+    w[i] /= g[i * kRows + i];
+  }
+  for (int i = kRows - 1; i >= 0; --i) {
+    for (int k = i + 1; k < kRows; ++k) w[i] -= g[k * kRows + i] * w[k];
+    w[i] /= g[i * kRows + i];
+  }
   for (int k = 0; k < kInputs; ++k) {
-    Scalar s = Scalar(0);
+    Scalar s = u[k];
     for (int i = 0; i < kRows; ++i) s += D[i * kInputs + k] * w[i];
     u[k] = s;
-  }
-  // Kernel directions: column c of N is e_s - D'(D D')^-1 D e_s, s = kernel_columns[c]
-  // (columns of the projector onto ker D, chosen by pfgen to be independent).
-  for (int c = 0; c < kFree; ++c) {
-    const int s = kernel_columns[c];
-    Scalar z[kRows];
-    for (int i = 0; i < kRows; ++i) z[i] = D[i * kInputs + s];
-    solve_g(z);
-    for (int k = 0; k < kInputs; ++k) {
-      Scalar n = k == s ? Scalar(1) : Scalar(0);
-      for (int i = 0; i < kRows; ++i) n -= D[i * kInputs + k] * z[i];
-      u[k] += n * v[kRows + c];
-    }
   }
   return Status::ok;
 }
@@ -292,9 +280,17 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   M[3] = p.M;
   r[0] = u[0];
   r[1] = 0.0;
-  if (!mass_solve(M, r, 1)) {
-    set_zero(xdot, 4);
-    return Status::singular_mass_matrix;
+  {  // r = M^-1 r, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, 4);
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(xdot, 4);
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 1; ++c) {
+      r[0 * 1 + c] *= inv0;
+      r[1 * 1 + c] *= inv1;
+    }
   }
   for (int i = 0; i < kDof; ++i) {
     xdot[i] = dq[i];
@@ -356,25 +352,24 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
   (void)q;
   (void)dq;
   double M[kDof * kDof];
-  double B[kDof * kInputs];
   double grad[2];
   M[0] = p.M;
   M[3] = p.M;
-  B[0] = 1.0;
-  B[1] = 0.0;
   grad[0] = 1.0;
   grad[1] = (-1.0);
-  if (!mass_solve(M, B, kInputs)) {
-    set_zero(D, 1);
-    return Status::singular_mass_matrix;
-  }
-  for (int k = 0; k < 1; ++k) {
-    for (int j = 0; j < kInputs; ++j) {
-      double sum = double(0);
-      for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * B[i * kInputs + j];
-      D[k * kInputs + j] = sum;
+  {  // grad = M^-1 grad, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, 1);
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(D, 1);
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 1; ++c) {
+      grad[0 * 1 + c] *= inv0;
+      grad[1 * 1 + c] *= inv1;
     }
   }
+  D[0] = grad[0];
   if (!all_finite(D, 1)) {
     set_zero(D, 1);
     return Status::non_finite_result;
@@ -403,13 +398,21 @@ Status drift_terms(const Params& p, const double* x, double* b) {
   grad[0] = 1.0;
   grad[1] = (-1.0);
   vel[0] = 0.0;
-  if (!mass_solve(M, r, 1)) {
-    set_zero(b, 1);
-    return Status::singular_mass_matrix;
+  {  // r = M^-1 r, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, 1);
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(b, 1);
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 1; ++c) {
+      r[0 * 1 + c] *= inv0;
+      r[1 * 1 + c] *= inv1;
+    }
   }
   for (int k = 0; k < 1; ++k) {
     double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * r[i];
+    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
     b[k] = sum;
   }
   if (!all_finite(b, 1)) {
@@ -430,44 +433,34 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
   (void)q;
   (void)dq;
   double M[kDof * kDof];
-  double B[kDof * kInputs];
   double r[kDof];
   double grad[2];
   double vel[1];
   M[0] = p.M;
   M[3] = p.M;
-  B[0] = 1.0;
-  B[1] = 0.0;
   r[0] = 0.0;
   r[1] = 0.0;
   grad[0] = 1.0;
   grad[1] = (-1.0);
   vel[0] = 0.0;
-  double br[kDof * (kInputs + 1)];
-  for (int i = 0; i < kDof; ++i) {
-    for (int j = 0; j < kInputs; ++j) br[i * (kInputs + 1) + j] = B[i * kInputs + j];
-    br[i * (kInputs + 1) + kInputs] = r[i];
-  }
-  if (!mass_solve(M, br, kInputs + 1)) {
-    set_zero(u, 1);
-    return Status::singular_mass_matrix;
-  }
-  for (int i = 0; i < kDof; ++i) {
-    for (int j = 0; j < kInputs; ++j) B[i * kInputs + j] = br[i * (kInputs + 1) + j];
-    r[i] = br[i * (kInputs + 1) + kInputs];
+  {  // grad = M^-1 grad, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 1);
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, 1);
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 1; ++c) {
+      grad[0 * 1 + c] *= inv0;
+      grad[1 * 1 + c] *= inv1;
+    }
   }
   double D[1 * kInputs];
   double b[1];
-  for (int k = 0; k < 1; ++k) {
-    for (int j = 0; j < kInputs; ++j) {
-      double sum = double(0);
-      for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * B[i * kInputs + j];
-      D[k * kInputs + j] = sum;
-    }
-  }
+  D[0] = grad[0];
   for (int k = 0; k < 1; ++k) {
     double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * r[i];
+    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
     b[k] = sum;
   }
   const Status status = linearizing_input<1>(D, b, v, u, nullptr);
@@ -493,44 +486,34 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
   (void)q;
   (void)dq;
   double M[kDof * kDof];
-  double B[kDof * kInputs];
   double r[kDof];
   double grad[2];
   double vel[1];
   M[0] = p.M;
   M[3] = p.M;
-  B[0] = 1.0;
-  B[1] = 0.0;
   r[0] = 0.0;
   r[1] = 0.0;
   grad[0] = 1.0;
   grad[1] = (-1.0);
   vel[0] = 0.0;
-  double br[kDof * (kInputs + 1)];
-  for (int i = 0; i < kDof; ++i) {
-    for (int j = 0; j < kInputs; ++j) br[i * (kInputs + 1) + j] = B[i * kInputs + j];
-    br[i * (kInputs + 1) + kInputs] = r[i];
-  }
-  if (!mass_solve(M, br, kInputs + 1)) {
-    set_zero(u, 1);
-    return Status::singular_mass_matrix;
-  }
-  for (int i = 0; i < kDof; ++i) {
-    for (int j = 0; j < kInputs; ++j) B[i * kInputs + j] = br[i * (kInputs + 1) + j];
-    r[i] = br[i * (kInputs + 1) + kInputs];
+  {  // grad = M^-1 grad, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 1);
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, 1);
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 1; ++c) {
+      grad[0 * 1 + c] *= inv0;
+      grad[1 * 1 + c] *= inv1;
+    }
   }
   double D[1 * kInputs];
   double b[1];
-  for (int k = 0; k < 1; ++k) {
-    for (int j = 0; j < kInputs; ++j) {
-      double sum = double(0);
-      for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * B[i * kInputs + j];
-      D[k * kInputs + j] = sum;
-    }
-  }
+  D[0] = grad[0];
   for (int k = 0; k < 1; ++k) {
     double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[k * kDof + i] * r[i];
+    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
     b[k] = sum;
   }
   const Status status = linearizing_input<1>(D, b, v, u, nullptr);

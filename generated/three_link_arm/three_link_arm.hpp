@@ -4,23 +4,23 @@
 // SPDX-License-Identifier: MIT (code emitted by pfgen may be used without restriction)
 // Operation counts of each function's expressions after common-subexpression
 // elimination (the numeric solves with M and D D' come on top):
-//   mass_matrix              77 ops (24 add, 47 mul, 0 div, 6 call)
-//   coriolis_matrix          87 ops (34 add, 47 mul, 0 div, 6 call)
-//   gravity_vector           28 ops (10 add, 15 mul, 0 div, 3 call)
+//   mass_matrix              68 ops (21 add, 41 mul, 0 div, 6 call)
+//   coriolis_matrix          74 ops (28 add, 40 mul, 0 div, 6 call)
+//   gravity_vector           23 ops (8 add, 12 mul, 0 div, 3 call)
 //   dissipation_vector       3 ops (0 add, 3 mul, 0 div, 0 call)
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
-//   output                   19 ops (7 add, 6 mul, 0 div, 6 call)
-//   output_jacobian          22 ops (9 add, 7 mul, 0 div, 6 call)
+//   output                   18 ops (6 add, 6 mul, 0 div, 6 call)
+//   output_jacobian          19 ops (6 add, 7 mul, 0 div, 6 call)
 //   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 ops (0 add, 1 mul, 0 div, 0 call)
-//   dynamics                 184 ops (64 add, 114 mul, 0 div, 6 call)
-//   transversal_coordinates  51 ops (22 add, 23 mul, 0 div, 6 call)
-//   tangential_coordinates   54 ops (21 add, 23 mul, 3 div, 7 call)
-//   decoupling_matrix        120 ops (37 add, 74 mul, 3 div, 6 call)
-//   drift_terms              381 ops (138 add, 216 mul, 21 div, 6 call)
-//   feedback                 381 ops (138 add, 216 mul, 21 div, 6 call)
-//   transversal_feedback     253 ops (96 add, 151 mul, 0 div, 6 call)
+//   dynamics                 202 ops (71 add, 125 mul, 0 div, 6 call)
+//   transversal_coordinates  42 ops (15 add, 21 mul, 0 div, 6 call)
+//   tangential_coordinates   45 ops (14 add, 21 mul, 3 div, 7 call)
+//   decoupling_matrix        117 ops (34 add, 75 mul, 2 div, 6 call)
+//   drift_terms              297 ops (98 add, 185 mul, 8 div, 6 call)
+//   feedback                 297 ops (98 add, 185 mul, 8 div, 6 call)
+//   transversal_feedback     247 ops (86 add, 155 mul, 0 div, 6 call)
 
 #pragma once
 
@@ -76,15 +76,15 @@ void params_to_array(const Params& p, double* values);
 
 // No function allocates, throws, locks or keeps mutable static state.
 // M(q), the mass matrix (kDof x kDof).
-// Expressions after CSE: 77 ops (24 add, 47 mul, 0 div, 6 call).
+// Expressions after CSE: 68 ops (21 add, 41 mul, 0 div, 6 call).
 Status mass_matrix(const Params& p, const double* q, double* M);
 
 // C(q, dq), Coriolis matrix (kDof x kDof).
-// Expressions after CSE: 87 ops (34 add, 47 mul, 0 div, 6 call).
+// Expressions after CSE: 74 ops (28 add, 40 mul, 0 div, 6 call).
 Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C);
 
 // G(q) = dV/dq (kDof).
-// Expressions after CSE: 28 ops (10 add, 15 mul, 0 div, 3 call).
+// Expressions after CSE: 23 ops (8 add, 12 mul, 0 div, 3 call).
 Status gravity_vector(const Params& p, const double* q, double* G);
 
 // dR/d dq (kDof).
@@ -96,11 +96,11 @@ Status dissipation_vector(const Params& p, const double* q, const double* dq, do
 Status input_matrix(const Params& p, const double* q, double* B);
 
 // y = h(q) (kOutputs).
-// Expressions after CSE: 19 ops (7 add, 6 mul, 0 div, 6 call).
+// Expressions after CSE: 18 ops (6 add, 6 mul, 0 div, 6 call).
 Status output(const Params& p, const double* q, double* y);
 
 // dh/dq (kOutputs x kDof).
-// Expressions after CSE: 22 ops (9 add, 7 mul, 0 div, 6 call).
+// Expressions after CSE: 19 ops (6 add, 7 mul, 0 div, 6 call).
 Status output_jacobian(const Params& p, const double* q, double* J);
 
 // y = sigma(theta) on the path (kOutputs); false without a curve.
@@ -116,31 +116,31 @@ bool path_tangent(const Params& p, double theta, double* dy);
 bool path_interval(const Params& p, double* interval);
 
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
-// Expressions after CSE: 184 ops (64 add, 114 mul, 0 div, 6 call).
+// Expressions after CSE: 202 ops (71 add, 125 mul, 0 div, 6 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot);
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda = s(h(q)).
-// Expressions after CSE: 51 ops (22 add, 23 mul, 0 div, 6 call).
+// Expressions after CSE: 42 ops (15 add, 21 mul, 0 div, 6 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi);
 
 // eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)).
-// Expressions after CSE: 54 ops (21 add, 23 mul, 3 div, 7 call).
+// Expressions after CSE: 45 ops (14 add, 21 mul, 3 div, 7 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta);
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi.
-// Expressions after CSE: 120 ops (37 add, 74 mul, 3 div, 6 call).
+// Expressions after CSE: 117 ops (34 add, 75 mul, 2 div, 6 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D);
 
 // Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi.
-// Expressions after CSE: 381 ops (138 add, 216 mul, 21 div, 6 call).
+// Expressions after CSE: 297 ops (98 add, 185 mul, 8 div, 6 call).
 Status drift_terms(const Params& p, const double* x, double* b);
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector columns 1).
-// Expressions after CSE: 381 ops (138 add, 216 mul, 21 div, 6 call).
+// Expressions after CSE: 297 ops (98 add, 185 mul, 8 div, 6 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u);
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 0, 1).
-// Expressions after CSE: 253 ops (96 add, 151 mul, 0 div, 6 call).
+// Expressions after CSE: 247 ops (86 add, 155 mul, 0 div, 6 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u);
 
 

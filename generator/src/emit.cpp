@@ -11,9 +11,12 @@
 #include <sstream>
 
 #include "pfgen/derivative.hpp"
+#include "pfgen/emitted_derivatives.hpp"
 #include "pfgen/evaluation.hpp"
 #include "pfgen/folder_output.hpp"
 #include "pfgen/ir.hpp"
+#include "pfgen/ir_sharing.hpp"
+#include "pfgen/mass_solve.hpp"
 #include "pfgen_templates.hpp"
 
 namespace pfgen {
@@ -59,19 +62,39 @@ class Block {
   Block(const Inputs& inputs, bool use_float, EmitStats* stats = nullptr)
       : inputs_(inputs), use_float_(use_float), stats_(stats), lowering_(graph_, inputs.symbols) {}
 
-  int add(const ex& e) {
+  // A root computing e; returns its index among the roots.
+  int add(const ex& e) { return add_node(node(e)); }
+
+  // A root computing graph node `id` (built with graph()).
+  int add_node(int id) {
+    roots_.push_back(id);
+    return static_cast<int>(roots_.size() - 1);
+  }
+
+  // Runs `build` (which adds nodes to graph()) and counts its time as lowering.
+  template <typename F>
+  auto timed(F&& build) {
     const auto start = std::chrono::steady_clock::now();
-    roots_.push_back(lowering_.lower(e));
+    auto result = build();
     if (stats_) {
       stats_->lowering_seconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
-    return static_cast<int>(roots_.size() - 1);
+    return result;
   }
 
+  // The graph node of e, without making it a root.
+  int node(const ex& e) {
+    return timed([&] { return lowering_.lower(e); });
+  }
+
+  ir::Graph& graph() { return graph_; }
+  ir::Lowering& lowering() { return lowering_; }
+
   // Statements computing every root; fills the text of each root's value.
-  std::string code(std::vector<std::string>& root_text, ir::OpCounts& counts) const {
-    const std::vector<int> order = ir::schedule(graph_, roots_);
+  std::string code(std::vector<std::string>& root_text, ir::OpCounts& counts) {
+    const std::vector<int> roots = timed([&] { return ir::share_partial_terms(graph_, roots_); });
+    const std::vector<int> order = ir::schedule(graph_, roots);
     counts = ir::count_ops(graph_, order);
     std::map<int, std::string> names;
     std::string out;
@@ -85,7 +108,7 @@ class Block {
       names[id] = name;
     }
     root_text.clear();
-    for (int r : roots_) root_text.push_back(operand(r, names));
+    for (int r : roots) root_text.push_back(operand(r, names));
     return out;
   }
 
@@ -168,6 +191,9 @@ struct Function {
   ir::OpCounts counts;
 };
 
+// Beyond this many terms the product D = Z' B is emitted as a loop.
+constexpr std::size_t kMaxUnrolledTerms = 4096;
+
 std::string counts_text(const ir::OpCounts& c) {
   return fmt::format("{} ops ({} add, {} mul, {} div, {} call)", c.total(), c.adds, c.muls, c.divs,
                      c.calls);
@@ -185,6 +211,9 @@ class Emitter {
         nu_(static_cast<unsigned>(m.inputs())),
         p_(static_cast<unsigned>(m.outputs())),
         diagonal_(is_diagonal(mech.mass)) {
+    const int parameters = static_cast<int>(m.parameters.size());
+    state_ = StateInputs{parameters, parameters + static_cast<int>(n_),
+                         parameters + 2 * static_cast<int>(n_), static_cast<int>(n_)};
     decoupling_rows_ = p_ - 1 + (m.has_projection() ? 1 : 0);
     feedback_rows_ = m.has_projection() && nu_ >= p_ ? p_ : p_ - 1;
   }
@@ -279,12 +308,17 @@ class Emitter {
     return v;
   }
 
-  // Declares arrays M, B, r (B u - C dq - d - G) or f0 (-C dq - d - G), grad, vel.
+  // Declares arrays M (lower triangle), B (its non-constant entries), r (B u - C dq - d - G,
+  // or without B u), grad (kDof x rows: column k is grad phi_k, so that one solve with M
+  // gives M^-1 grad') and vel (dq' Hess(phi_k) dq).
   std::string pieces_code(const Pieces& pc, ir::OpCounts& counts) {
     Block block(inputs_, o_.use_float, o_.stats);
     std::vector<std::pair<std::string, int>> assignments;
     auto put = [&](const std::string& target, const ex& e) {
       assignments.emplace_back(target, block.add(e));
+    };
+    auto put_node = [&](const std::string& target, int id) {
+      assignments.emplace_back(target, block.add_node(id));
     };
     std::string decl;
     if (pc.mass) {
@@ -296,7 +330,7 @@ class Emitter {
         }
       }
     }
-    if (pc.input) {
+    if (pc.input && !input_is_constant()) {
       decl += fmt::format("  {} B[kDof * kInputs];\n", scalar());
       for (unsigned i = 0; i < n_; ++i) {
         for (unsigned j = 0; j < nu_; ++j)
@@ -305,26 +339,31 @@ class Emitter {
     }
     if (pc.rhs_with_u || pc.rhs_free) {
       decl += fmt::format("  {} r[kDof];\n", scalar());
+      const std::vector<int> free = free_rhs(block);
       for (unsigned i = 0; i < n_; ++i) {
-        ex r = -mech_.dissipation(i, 0) - mech_.gravity(i, 0);
-        for (unsigned j = 0; j < n_; ++j) r -= mech_.coriolis(i, j) * m_.dq[j];
+        int r = free[i];
         if (pc.rhs_with_u) {
-          for (unsigned j = 0; j < nu_; ++j) r += mech_.input(i, j) * m_.u[j];
+          ex forces = 0;
+          for (unsigned j = 0; j < nu_; ++j) forces += mech_.input(i, j) * m_.u[j];
+          const int f = block.node(forces);
+          r = block.graph().linear(0.0, {{1.0, r}, {1.0, f}});
         }
-        put(fmt::format("r[{}]", i), r);
+        put_node(fmt::format("r[{}]", i), r);
       }
     }
     const auto outs = outputs(pc.rows);
-    if (pc.grads) {
-      decl += fmt::format("  {} grad[{}];\n", scalar(), pc.rows * n_);
+    if (pc.grads) decl += fmt::format("  {} grad[{}];\n", scalar(), pc.rows * n_);
+    if (pc.velocity) decl += fmt::format("  {} vel[{}];\n", scalar(), pc.rows);
+    if (pc.grads || pc.velocity) {
       for (unsigned k = 0; k < pc.rows; ++k) {
-        for (unsigned i = 0; i < n_; ++i)
-          put(fmt::format("grad[{}]", k * n_ + i), outs[k]->gradient(i, 0));
+        const OutputDerivatives d = block.timed(
+            [&] { return output_derivatives(block.graph(), block.node(outs[k]->value), state_); });
+        if (pc.grads) {
+          for (unsigned i = 0; i < n_; ++i)
+            put_node(fmt::format("grad[{}]", i * pc.rows + k), d.gradient[i]);
+        }
+        if (pc.velocity) put_node(fmt::format("vel[{}]", k), d.velocity);
       }
-    }
-    if (pc.velocity) {
-      decl += fmt::format("  {} vel[{}];\n", scalar(), pc.rows);
-      for (unsigned k = 0; k < pc.rows; ++k) put(fmt::format("vel[{}]", k), outs[k]->velocity_term);
     }
     std::vector<std::string> roots;
     std::string code = block.code(roots, counts);
@@ -332,6 +371,31 @@ class Emitter {
       code += fmt::format("  {} = {};\n", target, roots[static_cast<std::size_t>(index)]);
     }
     return decl + code;
+  }
+
+  // -(C dq + dR/d dq + G): by algorithmic differentiation of the Lagrangian when the model
+  // has one, else from the given (or Christoffel) C, G and damping.
+  std::vector<int> free_rhs(Block& block) {
+    if (m_.form == ModelForm::kLagrangian) {
+      return block.timed(
+          [&] { return lagrangian_rhs(block.graph(), block.lowering(), m_, state_); });
+    }
+    std::vector<int> r;
+    for (unsigned i = 0; i < n_; ++i) {
+      ex e = -mech_.dissipation(i, 0) - mech_.gravity(i, 0);
+      for (unsigned j = 0; j < n_; ++j) e -= mech_.coriolis(i, j) * m_.dq[j];
+      r.push_back(block.node(e));
+    }
+    return r;
+  }
+
+  bool input_is_constant() const {
+    for (unsigned i = 0; i < n_; ++i) {
+      for (unsigned j = 0; j < nu_; ++j) {
+        if (!GiNaC::is_a<GiNaC::numeric>(mech_.input(i, j))) return false;
+      }
+    }
+    return true;
   }
 
   std::string state_prelude(bool with_u, int out_count, const std::string& out) const {
@@ -351,12 +415,15 @@ class Emitter {
         out, count);
   }
 
-  std::string solve_call(const std::string& rhs, const std::string& cols, const std::string& out,
+  std::string solve_call(const std::string& rhs, unsigned cols, const std::string& out,
                          int out_count) const {
-    return fmt::format(
-        "  if (!mass_solve(M, {}, {})) {{\n    set_zero({}, {});\n    return "
-        "Status::singular_mass_matrix;\n  }}\n",
-        rhs, cols, out, out_count);
+    MassSolve solve;
+    solve.mass = &mech_.mass;
+    solve.rhs = rhs;
+    solve.cols = cols;
+    solve.on_failure = fmt::format("return singular_mass_matrix({}, {});", out, out_count);
+    solve.use_float = o_.use_float;
+    return mass_solve_code(solve);
   }
 
   // sigma(theta), its derivative and the interval, so that firmware and the runtime can
@@ -407,7 +474,7 @@ class Emitter {
     ir::OpCounts counts;
     std::string body = state_prelude(true, static_cast<int>(2 * n_), "xdot");
     body += pieces_code(pc, counts);
-    body += solve_call("r", "1", "xdot", static_cast<int>(2 * n_));
+    body += solve_call("r", 1, "xdot", static_cast<int>(2 * n_));
     body +=
         "  for (int i = 0; i < kDof; ++i) {\n    xdot[i] = dq[i];\n    xdot[kDof + i] = r[i];\n  "
         "}\n";
@@ -454,25 +521,62 @@ class Emitter {
                 pis, "eta");
   }
 
-  // D[k][j] = grad_k . (M^-1 B)[:, j] (3.4)/(3.24); b[k] = vel_k + grad_k . M^-1 r.
-  std::string decoupling_rows_code(unsigned rows, bool want_d, bool want_b, const std::string& d,
-                                   const std::string& b) const {
+  // D = Z' B (3.4)/(3.24), where grad holds Z = M^-1 grad' (kDof x rows) after the solve:
+  // D[k][j] = sum_i Z[i][k] B[i][j]. Unrolled over B's structural non-zeros (with constant
+  // entries folded in) unless that is large.
+  std::string decoupling_code(unsigned rows, const std::string& d) const {
+    const bool constant = input_is_constant();
+    std::size_t nonzero = 0;
+    for (unsigned i = 0; i < n_; ++i) {
+      for (unsigned j = 0; j < nu_; ++j) nonzero += mech_.input(i, j).is_zero() ? 0 : 1;
+    }
+    if (!constant && nonzero * rows > kMaxUnrolledTerms) {
+      return replace_all(
+          fmt::format("  for (int k = 0; k < {0}; ++k) {{\n    for (int j = 0; j < kInputs; "
+                      "++j) {{\n      Scalar sum = Scalar(0);\n      for (int i = 0; i < kDof; "
+                      "++i) sum += grad[i * {0} + k] * B[i * kInputs + j];\n      {1}[k * kInputs "
+                      "+ j] = sum;\n    }}\n  }}\n",
+                      rows, d),
+          "Scalar", scalar());
+    }
     std::string s;
-    if (want_d) {
-      s += fmt::format(
-          "  for (int k = 0; k < {}; ++k) {{\n    for (int j = 0; j < kInputs; ++j) {{\n"
-          "      Scalar sum = Scalar(0);\n      for (int i = 0; i < kDof; ++i) sum += "
-          "grad[k * kDof + i] * B[i * kInputs + j];\n      {}[k * kInputs + j] = sum;\n"
-          "    }}\n  }}\n",
-          rows, d);
+    for (unsigned k = 0; k < rows; ++k) {
+      for (unsigned j = 0; j < nu_; ++j) {
+        std::string sum;
+        for (unsigned i = 0; i < n_; ++i) {
+          const ex& bij = mech_.input(i, j);
+          if (bij.is_zero()) continue;
+          const std::string z = fmt::format("grad[{}]", i * rows + k);
+          std::string term;
+          bool negative = false;
+          if (GiNaC::is_a<GiNaC::numeric>(bij)) {
+            const double c = GiNaC::ex_to<GiNaC::numeric>(bij).to_double();
+            negative = c < 0;
+            term = std::abs(c) == 1.0 ? z : lit(std::abs(c)) + " * " + z;
+          } else {
+            term = fmt::format("{} * B[{}]", z, i * nu_ + j);
+          }
+          if (sum.empty()) {
+            sum = (negative ? "-" : "") + term;
+          } else {
+            sum += (negative ? " - " : " + ") + term;
+          }
+        }
+        s += fmt::format("  {}[{}] = {};\n", d, k * nu_ + j, sum.empty() ? lit(0.0) : sum);
+      }
     }
-    if (want_b) {
-      s += fmt::format(
-          "  for (int k = 0; k < {}; ++k) {{\n    Scalar sum = vel[k];\n    for (int i = 0; "
-          "i < kDof; ++i) sum += grad[k * kDof + i] * r[i];\n    {}[k] = sum;\n  }}\n",
-          rows, b);
-    }
-    return replace_all(s, "Scalar", scalar());
+    return s;
+  }
+
+  // b[k] = vel[k] + sum_i grad[i][k] f[i] with f = M^-1 r (or grad = M^-1 grad' and f = r):
+  // the drift terms Lf^2 phi_k.
+  std::string drift_code(unsigned rows, const std::string& b) const {
+    return replace_all(
+        fmt::format("  for (int k = 0; k < {0}; ++k) {{\n    Scalar sum = vel[k];\n    for (int "
+                    "i = 0; i < kDof; ++i) sum += grad[i * {0} + k] * r[i];\n    {1}[k] = "
+                    "sum;\n  }}\n",
+                    rows, b),
+        "Scalar", scalar());
   }
 
   void add_decoupling() {
@@ -483,8 +587,8 @@ class Emitter {
     const int count = static_cast<int>(decoupling_rows_ * nu_);
     std::string body = state_prelude(false, count, "D");
     body += pieces_code(pc, counts);
-    body += solve_call("B", "kInputs", "D", count);
-    body += decoupling_rows_code(decoupling_rows_, true, false, "D", "");
+    body += solve_call("grad", decoupling_rows_, "D", count);
+    body += decoupling_code(decoupling_rows_, "D");
     body += finish("D", count);
     add_function(
         "decoupling_matrix", "Status", "const Params& p, const Scalar* x, Scalar* D",
@@ -500,8 +604,8 @@ class Emitter {
     const int count = static_cast<int>(decoupling_rows_);
     std::string body = state_prelude(false, count, "b");
     body += pieces_code(pc, counts);
-    body += solve_call("r", "1", "b", count);
-    body += decoupling_rows_code(decoupling_rows_, false, true, "", "b");
+    body += solve_call("r", 1, "b", count);
+    body += drift_code(decoupling_rows_, "b");
     body += finish("b", count);
     add_function("drift_terms", "Status", "const Params& p, const Scalar* x, Scalar* b",
                  "Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi", body, counts);
@@ -540,17 +644,12 @@ class Emitter {
         "(void)dq;\n",
         "Scalar", scalar());
     body += pieces_code(pc, counts);
-    // One factorization of M for g_v = M^-1 B and f_v = M^-1 r: solve [B | r] together.
-    body += fmt::format("  {} br[kDof * (kInputs + 1)];\n", scalar());
-    body +=
-        "  for (int i = 0; i < kDof; ++i) {\n    for (int j = 0; j < kInputs; ++j) br[i * (kInputs "
-        "+ 1) + j] = B[i * kInputs + j];\n    br[i * (kInputs + 1) + kInputs] = r[i];\n  }\n";
-    body += solve_call("br", "kInputs + 1", "u", static_cast<int>(nu_));
-    body +=
-        "  for (int i = 0; i < kDof; ++i) {\n    for (int j = 0; j < kInputs; ++j) B[i * kInputs + "
-        "j] = br[i * (kInputs + 1) + j];\n    r[i] = br[i * (kInputs + 1) + kInputs];\n  }\n";
+    // LgLf phi_k = grad_k' M^-1 B and the M^-1 r part of Lf^2 phi_k both come from
+    // Z = M^-1 grad' (M is symmetric): one solve with `rows` right-hand sides.
+    body += solve_call("grad", rows, "u", static_cast<int>(nu_));
     body += fmt::format("  {0} D[{1} * kInputs];\n  {0} b[{1}];\n", scalar(), rows);
-    body += decoupling_rows_code(rows, true, true, "D", "b");
+    body += decoupling_code(rows, "D");
+    body += drift_code(rows, "b");
     const std::vector<int> cols = kernel_columns(rows);
     std::string list;
     for (std::size_t i = 0; i < cols.size(); ++i) list += (i ? ", " : "") + std::to_string(cols[i]);
@@ -567,76 +666,6 @@ class Emitter {
     add_function(name, "Status", "const Params& p, const Scalar* x, const Scalar* v, Scalar* u",
                  doc + (cols.empty() ? "" : fmt::format(" (kernel: projector columns {})", list)),
                  body, counts);
-  }
-
-  // Unrolled LDL' of M with its sparsity: entries that are structurally zero (and stay
-  // zero in the factor) are never touched. X (kDof x cols, row-major) is overwritten
-  // with M^-1 X.
-  std::string mass_solve() const {
-    const std::string s = scalar();
-    std::string out = fmt::format(
-        "// Solves M X = X in place (X: kDof x cols, row-major) with an unrolled LDL' "
-        "of M; false when M is not numerically positive definite.\n"
-        "bool mass_solve(const {0}* M, {0}* X, int cols) {{\n",
-        s);
-    if (diagonal_) {
-      for (unsigned i = 0; i < n_; ++i) {
-        out += fmt::format("  const {} d{} = M[{}];\n", s, i, i * n_ + i);
-        out += fmt::format("  if (!(d{} > {}) || !std::isfinite(d{})) return false;\n", i, lit(0.0),
-                           i);
-      }
-      out += "  for (int c = 0; c < cols; ++c) {\n";
-      for (unsigned i = 0; i < n_; ++i) out += fmt::format("    X[{} * cols + c] /= d{};\n", i, i);
-      out += "  }\n  return true;\n}\n";
-      return out;
-    }
-    // Structure of L: nonzero where M is, plus fill-in.
-    std::vector<std::vector<bool>> nz(n_, std::vector<bool>(n_, false));
-    for (unsigned i = 0; i < n_; ++i) {
-      for (unsigned j = 0; j < i; ++j) nz[i][j] = !mech_.mass(i, j).is_zero();
-    }
-    for (unsigned j = 0; j < n_; ++j) {
-      for (unsigned i = j + 1; i < n_; ++i) {
-        for (unsigned k = 0; k < j; ++k) nz[i][j] = nz[i][j] || (nz[i][k] && nz[j][k]);
-      }
-    }
-    for (unsigned j = 0; j < n_; ++j) {
-      std::string d = fmt::format("M[{}]", j * n_ + j);
-      for (unsigned k = 0; k < j; ++k) {
-        if (nz[j][k]) d += fmt::format(" - l{0}_{1} * l{0}_{1} * d{1}", j, k);
-      }
-      out += fmt::format("  const {} d{} = {};\n", s, j, d);
-      out += fmt::format(
-          "  if (!(d{0} > kPivotTolerance * std::abs(M[{1}])) || !std::isfinite(d{0})) return "
-          "false;\n",
-          j, j * n_ + j);
-      for (unsigned i = j + 1; i < n_; ++i) {
-        if (!nz[i][j]) continue;
-        std::string e = mech_.mass(i, j).is_zero() ? lit(0.0) : fmt::format("M[{}]", i * n_ + j);
-        for (unsigned k = 0; k < j; ++k) {
-          if (nz[i][k] && nz[j][k]) e += fmt::format(" - l{0}_{2} * l{1}_{2} * d{2}", i, j, k);
-        }
-        out += fmt::format("  const {} l{}_{} = ({}) / d{};\n", s, i, j, e, j);
-      }
-    }
-    out += "  for (int c = 0; c < cols; ++c) {\n";
-    for (unsigned i = 0; i < n_; ++i) {
-      std::string z = fmt::format("X[{} * cols + c]", i);
-      for (unsigned k = 0; k < i; ++k) {
-        if (nz[i][k]) z += fmt::format(" - l{}_{} * z{}", i, k, k);
-      }
-      out += fmt::format("    const {} z{} = {};\n", s, i, z);
-    }
-    for (unsigned ii = n_; ii-- > 0;) {
-      std::string x = fmt::format("z{} / d{}", ii, ii);
-      for (unsigned k = ii + 1; k < n_; ++k) {
-        if (nz[k][ii]) x += fmt::format(" - l{}_{} * w{}", k, ii, k);
-      }
-      out += fmt::format("    const {} w{} = {};\n", s, ii, x);
-    }
-    for (unsigned i = 0; i < n_; ++i) out += fmt::format("    X[{} * cols + c] = w{};\n", i, i);
-    out += "  }\n  return true;\n}\n";
-    return out;
   }
 
   std::string banner() const {
@@ -697,7 +726,6 @@ class Emitter {
       t = replace_all(t, "@PARAMETER_NAMES@", names);
       t = replace_all(t, "@DECLARATIONS@", declarations);
       t = replace_all(t, "@DEFINITIONS@", definitions);
-      t = replace_all(t, "@MASS_SOLVE@", mass_solve());
       t = replace_all(t, "@PIVOT_TOLERANCE@", lit(o_.use_float ? 1e-6 : 1e-12));
       t = replace_all(t, "@RANK_TOLERANCE@", lit(o_.use_float ? 1e-6 : 1e-13));
       return t;
@@ -748,6 +776,7 @@ class Emitter {
   Inputs inputs_;
   unsigned n_, nu_, p_;
   bool diagonal_;
+  StateInputs state_;
   unsigned decoupling_rows_ = 0, feedback_rows_ = 0;
   std::vector<Function> functions_;
 };

@@ -153,13 +153,22 @@ int Graph::input(int index) {
 }
 
 int Graph::add(double c0, std::vector<std::pair<double, int>> terms) {
-  // Flatten nested sums and collect equal nodes.
+  return make_sum(c0, std::move(terms), true);
+}
+
+int Graph::linear(double c0, std::vector<std::pair<double, int>> terms) {
+  return make_sum(c0, std::move(terms), false);
+}
+
+int Graph::make_sum(double c0, std::vector<std::pair<double, int>> terms, bool flatten) {
+  // Collect equal nodes (and, when flattening, the terms of nested sums).
   std::map<int, double> collected;
   std::function<void(double, int)> take = [&](double c, int id) {
     const Node& n = node(id);
     if (n.op == Op::kConst) {
       c0 += c * n.value;
-    } else if (n.op == Op::kAdd) {
+    } else if (n.op == Op::kAdd && (flatten || (n.args.size() == 1 && n.value == 0.0))) {
+      // c x is always folded: that costs no repeated work.
       c0 += c * n.value;
       for (std::size_t i = 0; i < n.args.size(); ++i) take(c * n.coeffs[i], n.args[i]);
     } else {
@@ -196,12 +205,21 @@ int Graph::pow_int(int base, int exponent) {
 }
 
 int Graph::mul(double coefficient, const std::vector<std::pair<int, int>>& factors) {
+  return make_product(coefficient, factors, true);
+}
+
+int Graph::product(double coefficient, const std::vector<std::pair<int, int>>& factors) {
+  return make_product(coefficient, factors, false);
+}
+
+int Graph::make_product(double coefficient, const std::vector<std::pair<int, int>>& factors,
+                        bool flatten) {
   std::map<int, int> exponents;
   std::function<void(int, int)> take = [&](int id, int e) {
     const Node& n = node(id);
     if (n.op == Op::kConst) {
       coefficient *= power(n.value, e);
-    } else if (n.op == Op::kMul) {
+    } else if (n.op == Op::kMul && (flatten || n.args.size() == 1)) {
       coefficient *= power(n.value, e);
       for (std::size_t i = 0; i < n.args.size(); ++i) {
         take(n.args[i], e * static_cast<int>(n.coeffs[i]));

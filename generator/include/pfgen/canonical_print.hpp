@@ -16,5 +16,4 @@ namespace pfgen {
 
 std::string canonical_string(const GiNaC::ex& e);
 
-
 }  // namespace pfgen

@@ -63,6 +63,10 @@ class Graph {
   // coefficient * prod node_i^e_i (e_i integers), flattened; powers become kPowInt.
   int mul(double coefficient, const std::vector<std::pair<int, int>>& factors);
   int pow_int(int base, int exponent);  // exponent >= 2
+  // The same two without flattening operands that are sums (products) into the result:
+  // for derivative code, where one operand feeds many parents (ir_derivative.hpp).
+  int linear(double c0, std::vector<std::pair<double, int>> terms);
+  int product(double coefficient, const std::vector<std::pair<int, int>>& factors);
   int call(Op op, std::vector<int> args);
 
   const Node& node(int id) const { return nodes_[static_cast<std::size_t>(id)]; }
@@ -70,6 +74,9 @@ class Graph {
 
  private:
   int intern(Node n);
+  int make_sum(double c0, std::vector<std::pair<double, int>> terms, bool flatten);
+  int make_product(double coefficient, const std::vector<std::pair<int, int>>& factors,
+                   bool flatten);
   using Key = std::tuple<int, std::uint64_t, int, std::vector<int>, std::vector<std::uint64_t>>;
   std::vector<Node> nodes_;
   std::map<Key, int> table_;
