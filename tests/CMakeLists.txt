@@ -44,9 +44,27 @@ add_library(pfgen_generated_double STATIC ${pfgen_generated_sources})
 target_include_directories(pfgen_generated_double PUBLIC ${pfgen_generated_dirs})
 target_compile_options(pfgen_generated_double PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
+# The benchmark's chains at N = 3 and 6, generated at build time and checked the same way.
+set(pfgen_chain_sources)
+set(pfgen_chain_dirs)
+foreach(n 3 6)
+  set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_chains/chain${n})
+  add_custom_command(
+    OUTPUT ${dir}/chain${n}.cpp ${dir}/chain${n}.hpp
+    COMMAND $<TARGET_FILE:pfgen> generate bench/models/chain${n}.toml -o ${dir} --quiet
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    DEPENDS pfgen ${PROJECT_SOURCE_DIR}/bench/models/chain${n}.toml
+    COMMENT "pfgen generate chain${n}")
+  list(APPEND pfgen_chain_sources ${dir}/chain${n}.cpp)
+  list(APPEND pfgen_chain_dirs ${dir})
+endforeach()
+add_library(pfgen_generated_chains STATIC ${pfgen_chain_sources})
+target_include_directories(pfgen_generated_chains PUBLIC ${pfgen_chain_dirs})
+target_compile_options(pfgen_generated_chains PRIVATE -Wall -Wextra -Wpedantic -Werror)
+
 pfgen_add_test(generated_code_test generated_code_test.cpp)
 target_include_directories(generated_code_test PRIVATE emitted)
-target_link_libraries(generated_code_test PRIVATE pfgen_generated_double)
+target_link_libraries(generated_code_test PRIVATE pfgen_generated_double pfgen_generated_chains)
 
 # The allocation guard interposes malloc, which AddressSanitizer owns: only without it.
 if(NOT PFGEN_SANITIZE)
@@ -77,6 +95,7 @@ target_include_directories(generated_float_test PRIVATE emitted)
 target_link_libraries(generated_float_test PRIVATE pfgen_generated_float)
 
 pfgen_add_test(ir_test ir_test.cpp)
+pfgen_add_test(ir_derivative_test ir_derivative_test.cpp)
 pfgen_add_test(emission_test emission_test.cpp)
 
 # Every emitted model compiles for the host with -fno-exceptions -fno-rtti and for a

@@ -101,6 +101,34 @@ TEST(EmissionTest, HeaderHasTheApiAndTheBanner) {
   }
 }
 
+// Operation count of `name` in a generated header's banner.
+long banner_ops(const std::string& header, const std::string& name) {
+  const std::string key = "//   " + name + " ";
+  const std::size_t at = header.find(key);
+  if (at == std::string::npos) return -1;
+  return std::stol(header.substr(header.find_first_not_of(' ', at + key.size())));
+}
+
+// The performance target of docs/performance.md as a regression guard: the whole emitted
+// feedback of the 6-link chain within half of the 2558 operations of SymPy's CSE'd
+// ingredients (measured by bench/run.sh); and the reasons it holds: no Christoffel symbols
+// in the right-hand side, one solve with M for the two virtual outputs.
+TEST(EmissionTest, ChainFeedbackStaysWithinHalfOfSympysOperations) {
+  const std::string dir = generate("bench/models/chain6.toml", ::testing::TempDir() + "/pfgen_c6");
+  const std::string h = read_file(dir + "/chain6.hpp");
+  const long feedback = banner_ops(h, "feedback");
+  EXPECT_GT(feedback, 0);
+  EXPECT_LE(feedback, 2558 / 2);
+  // The right-hand side costs less than the Coriolis matrix alone.
+  EXPECT_LT(banner_ops(h, "dynamics") - banner_ops(h, "mass_matrix"),
+            banner_ops(h, "coriolis_matrix"));
+  const std::string c = read_file(dir + "/chain6.cpp");
+  const std::size_t body = c.find("Status feedback(");
+  const std::string feedback_code = c.substr(body, c.find("\n}\n", body) - body);
+  EXPECT_NE(feedback_code.find("grad = M^-1 grad, by LDL' of M"), std::string::npos);
+  EXPECT_NE(feedback_code.find("for (int c = 0; c < 2; ++c)"), std::string::npos);
+}
+
 TEST(EmissionTest, FloatVariantUsesFloatEverywhere) {
   const std::string dir =
       generate("models/five_bar.toml", ::testing::TempDir() + "/pfgen_float", "--scalar float");

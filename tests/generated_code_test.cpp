@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 
+#include "emitted_chains.hpp"
 #include "emitted_models.hpp"
 #include "test_support.hpp"
 
@@ -24,10 +25,17 @@ Eigen::MatrixXd as_matrix(const std::vector<double>& v, long rows, long cols) {
   return Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(v.data(), rows, cols);
 }
 
+// The models of models/, then the benchmark's chains.
+std::vector<Emitted<double>> models_and_chains() {
+  std::vector<Emitted<double>> all = testing::emitted_models<double>();
+  for (auto& e : testing::emitted_chains<double>()) all.push_back(std::move(e));
+  return all;
+}
+
 class GeneratedCodeTest : public ::testing::TestWithParam<int> {
  protected:
   void SetUp() override {
-    e_ = testing::emitted_models<double>()[static_cast<std::size_t>(GetParam())];
+    e_ = models_and_chains()[static_cast<std::size_t>(GetParam())];
     d_ = testing::derive(e_.file);
     params_ = d_.model.parameter_values();
   }
@@ -182,13 +190,14 @@ TEST_P(GeneratedCodeTest, NonFiniteInputsGiveAStatusAndZeros) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Models, GeneratedCodeTest, ::testing::Range(0, 8),
-    [](const ::testing::TestParamInfo<int>& param_info) {
-      std::string f =
-          testing::emitted_models<double>()[static_cast<std::size_t>(param_info.param)].file;
-      return f.substr(7, f.size() - 12);
-    });
+std::string model_name(const ::testing::TestParamInfo<int>& param_info) {
+  const std::string f = models_and_chains()[static_cast<std::size_t>(param_info.param)].file;
+  const std::size_t slash = f.rfind('/') + 1;
+  return f.substr(slash, f.size() - slash - 5);
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, GeneratedCodeTest, ::testing::Range(0, 8), model_name);
+INSTANTIATE_TEST_SUITE_P(Chains, GeneratedCodeTest, ::testing::Range(8, 10), model_name);
 
 // Every function of the emitted code at state x: all outputs finite, and zero wherever the
 // status is not ok. Returns the statuses by function name.

@@ -14,13 +14,13 @@
 //   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 ops (0 add, 1 mul, 0 div, 0 call)
-//   dynamics                 202 ops (71 add, 125 mul, 0 div, 6 call)
+//   dynamics                 160 ops (58 add, 96 mul, 0 div, 6 call)
 //   transversal_coordinates  42 ops (15 add, 21 mul, 0 div, 6 call)
 //   tangential_coordinates   45 ops (14 add, 21 mul, 3 div, 7 call)
 //   decoupling_matrix        117 ops (34 add, 75 mul, 2 div, 6 call)
-//   drift_terms              297 ops (98 add, 185 mul, 8 div, 6 call)
-//   feedback                 297 ops (98 add, 185 mul, 8 div, 6 call)
-//   transversal_feedback     247 ops (86 add, 155 mul, 0 div, 6 call)
+//   drift_terms              277 ops (87 add, 176 mul, 8 div, 6 call)
+//   feedback                 277 ops (87 add, 176 mul, 8 div, 6 call)
+//   transversal_feedback     227 ops (75 add, 146 mul, 0 div, 6 call)
 
 #pragma once
 
@@ -116,7 +116,7 @@ bool path_tangent(const Params& p, double theta, double* dy);
 bool path_interval(const Params& p, double* interval);
 
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
-// Expressions after CSE: 202 ops (71 add, 125 mul, 0 div, 6 call).
+// Expressions after CSE: 160 ops (58 add, 96 mul, 0 div, 6 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot);
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda = s(h(q)).
@@ -132,15 +132,15 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta);
 Status decoupling_matrix(const Params& p, const double* x, double* D);
 
 // Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi.
-// Expressions after CSE: 297 ops (98 add, 185 mul, 8 div, 6 call).
+// Expressions after CSE: 277 ops (87 add, 176 mul, 8 div, 6 call).
 Status drift_terms(const Params& p, const double* x, double* b);
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector columns 1).
-// Expressions after CSE: 297 ops (98 add, 185 mul, 8 div, 6 call).
+// Expressions after CSE: 277 ops (87 add, 176 mul, 8 div, 6 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u);
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 0, 1).
-// Expressions after CSE: 247 ops (86 add, 155 mul, 0 div, 6 call).
+// Expressions after CSE: 227 ops (75 add, 146 mul, 0 div, 6 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u);
 
 

@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <optional>
 #include <sstream>
 
 #include "pfgen/derivative.hpp"
@@ -90,6 +92,12 @@ class Block {
 
   ir::Graph& graph() { return graph_; }
   ir::Lowering& lowering() { return lowering_; }
+
+  // The operations the roots cost (after sharing), without writing the code.
+  ir::OpCounts op_counts() {
+    const std::vector<int> roots = ir::share_partial_terms(graph_, roots_);
+    return ir::count_ops(graph_, ir::schedule(graph_, roots));
+  }
 
   // Statements computing every root; fills the text of each root's value.
   std::string code(std::vector<std::string>& root_text, ir::OpCounts& counts) {
@@ -190,6 +198,10 @@ struct Function {
   std::string name;
   ir::OpCounts counts;
 };
+
+// The symbolic route is abandoned when its graph outgrows the differentiated route's
+// operation count this many times (Emitter::differentiate_rhs).
+constexpr std::size_t kSymbolicGiveUp = 4;
 
 // Beyond this many terms the product D = Z' B is emitted as a loop.
 constexpr std::size_t kMaxUnrolledTerms = 4096;
@@ -339,7 +351,7 @@ class Emitter {
     }
     if (pc.rhs_with_u || pc.rhs_free) {
       decl += fmt::format("  {} r[kDof];\n", scalar());
-      const std::vector<int> free = free_rhs(block);
+      const std::vector<int> free = free_rhs(block, differentiate_rhs());
       for (unsigned i = 0; i < n_; ++i) {
         int r = free[i];
         if (pc.rhs_with_u) {
@@ -355,9 +367,9 @@ class Emitter {
     if (pc.grads) decl += fmt::format("  {} grad[{}];\n", scalar(), pc.rows * n_);
     if (pc.velocity) decl += fmt::format("  {} vel[{}];\n", scalar(), pc.rows);
     if (pc.grads || pc.velocity) {
+      const bool differentiate = differentiate_outputs();
       for (unsigned k = 0; k < pc.rows; ++k) {
-        const OutputDerivatives d = block.timed(
-            [&] { return output_derivatives(block.graph(), block.node(outs[k]->value), state_); });
+        const OutputDerivatives d = output_pieces(block, *outs[k], differentiate);
         if (pc.grads) {
           for (unsigned i = 0; i < n_; ++i)
             put_node(fmt::format("grad[{}]", i * pc.rows + k), d.gradient[i]);
@@ -373,20 +385,83 @@ class Emitter {
     return decl + code;
   }
 
-  // -(C dq + dR/d dq + G): by algorithmic differentiation of the Lagrangian when the model
-  // has one, else from the given (or Christoffel) C, G and damping.
-  std::vector<int> free_rhs(Block& block) {
-    if (m_.form == ModelForm::kLagrangian) {
+  // -(C dq + dR/d dq + G): by algorithmic differentiation of the Lagrangian, or from the
+  // Christoffel (or given) C, G and damping. `stop` (checked between entries of the
+  // symbolic route) ends it early, with fewer entries.
+  std::vector<int> free_rhs(Block& block, bool differentiate,
+                            const std::function<bool()>& stop = nullptr) {
+    if (differentiate) {
       return block.timed(
           [&] { return lagrangian_rhs(block.graph(), block.lowering(), m_, state_); });
     }
     std::vector<int> r;
-    for (unsigned i = 0; i < n_; ++i) {
+    for (unsigned i = 0; i < n_ && !(stop && stop()); ++i) {
       ex e = -mech_.dissipation(i, 0) - mech_.gravity(i, 0);
       for (unsigned j = 0; j < n_; ++j) e -= mech_.coriolis(i, j) * m_.dq[j];
       r.push_back(block.node(e));
     }
     return r;
+  }
+
+  // grad phi, Lf phi and dq' Hess(phi) dq of a virtual output: by algorithmic
+  // differentiation of phi, or from the symbolic derivatives.
+  OutputDerivatives output_pieces(Block& block, const VirtualOutput& v, bool differentiate) {
+    if (differentiate) {
+      return block.timed(
+          [&] { return output_derivatives(block.graph(), block.node(v.value), state_); });
+    }
+    OutputDerivatives d;
+    for (unsigned i = 0; i < n_; ++i) d.gradient.push_back(block.node(v.gradient(i, 0)));
+    d.lie_f = block.node(v.lie_f);
+    d.velocity = block.node(v.velocity_term);
+    return d;
+  }
+
+  // Which route is cheaper is decided once per model by building both (with M, which the
+  // right-hand side shares much with) and counting operations: differentiation wins by far
+  // for chains and arms of four links and more, the symbolic route for smaller ones. The
+  // symbolic route is abandoned once its graph holds kSymbolicGiveUp times as many nodes as
+  // the differentiated route costs operations: its N^3 Christoffel terms are what make
+  // large models slow to generate.
+  bool differentiate_rhs() {
+    if (!differentiate_rhs_) {
+      differentiate_rhs_ = m_.form == ModelForm::kLagrangian &&
+                           cheaper_by_differentiation([&](Block& b, bool differentiate,
+                                                          const std::function<bool()>& stop) {
+                             for (unsigned i = 0; i < n_; ++i) {
+                               for (unsigned j = 0; j <= i; ++j) b.add(mech_.mass(i, j));
+                             }
+                             for (int r : free_rhs(b, differentiate, stop)) b.add_node(r);
+                           });
+    }
+    return *differentiate_rhs_;
+  }
+
+  bool differentiate_outputs() {
+    if (!differentiate_outputs_) {
+      differentiate_outputs_ = cheaper_by_differentiation(
+          [&](Block& b, bool differentiate, const std::function<bool()>&) {
+            for (const VirtualOutput* v : outputs(decoupling_rows_)) {
+              const OutputDerivatives d = output_pieces(b, *v, differentiate);
+              for (int g : d.gradient) b.add_node(g);
+              b.add_node(d.velocity);
+            }
+          });
+    }
+    return *differentiate_outputs_;
+  }
+
+  template <typename Build>
+  bool cheaper_by_differentiation(Build&& build) {
+    Block differentiated(inputs_, o_.use_float, o_.stats);
+    build(differentiated, true, nullptr);
+    const long ops = differentiated.timed([&] { return differentiated.op_counts().total(); });
+    Block symbolic(inputs_, o_.use_float, o_.stats);
+    const std::size_t limit =
+        kSymbolicGiveUp * static_cast<std::size_t>(ops) + inputs_.names.size();
+    bool gave_up = false;
+    build(symbolic, false, [&] { return gave_up = symbolic.graph().size() > limit; });
+    return gave_up || ops <= symbolic.timed([&] { return symbolic.op_counts().total(); });
   }
 
   bool input_is_constant() const {
@@ -777,6 +852,7 @@ class Emitter {
   unsigned n_, nu_, p_;
   bool diagonal_;
   StateInputs state_;
+  std::optional<bool> differentiate_rhs_, differentiate_outputs_;
   unsigned decoupling_rows_ = 0, feedback_rows_ = 0;
   std::vector<Function> functions_;
 };

@@ -37,10 +37,11 @@ struct Emitted {
   XStatusFn decoupling_matrix, drift_terms;
 };
 
-#define PFGEN_EMITTED(NS, S)                                                                       \
+#define PFGEN_EMITTED(NS, S) PFGEN_EMITTED_FROM(NS, S, "models/" #NS ".toml")
+#define PFGEN_EMITTED_FROM(NS, S, FILE)                                                            \
   [] {                                                                                             \
     Emitted<S> e;                                                                                  \
-    e.file = "models/" #NS ".toml";                                                                \
+    e.file = FILE;                                                                                 \
     e.dof = NS::kDof;                                                                              \
     e.inputs = NS::kInputs;                                                                        \
     e.outputs = NS::kOutputs;                                                                      \
