@@ -26,7 +26,8 @@ def exponent(key):
 
 print()
 print(f"growth (least-squares fit of log time against log N, N >= 4): pfgen N^{exponent(lambda r: r['pfgen']['total']):.2f}, "
-      f"SymPy N^{exponent(lambda r: r['sympy']['seconds']):.2f}, feedback ops N^{exponent(lambda r: r['feedback_ops']):.2f}")
+      f"SymPy N^{exponent(lambda r: r['sympy']['seconds']):.2f}, feedback ops N^{exponent(lambda r: r['feedback_ops']):.2f} "
+      f"(SymPy's N^{exponent(lambda r: r['sympy']['ops']):.2f}), feedback ns N^{exponent(lambda r: r['feedback_ns']):.2f}")
 
 names = list(rows[0].get("functions", {}))
 if names:
