@@ -44,27 +44,29 @@ add_library(pfgen_generated_double STATIC ${pfgen_generated_sources})
 target_include_directories(pfgen_generated_double PUBLIC ${pfgen_generated_dirs})
 target_compile_options(pfgen_generated_double PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
-# The benchmark's chains at N = 3 and 6, generated at build time and checked the same way.
-set(pfgen_chain_sources)
-set(pfgen_chain_dirs)
-foreach(n 3 6)
-  set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_chains/chain${n})
+# Models outside models/, generated at build time and checked the same way: the benchmark's
+# chains at N = 3 and 6, and an arm whose input matrix depends on q.
+set(pfgen_build_time_sources)
+set(pfgen_build_time_dirs)
+foreach(file bench/models/chain3.toml bench/models/chain6.toml tests/models/tip_force_arm.toml)
+  get_filename_component(model ${file} NAME_WE)
+  set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_build_time/${model})
   add_custom_command(
-    OUTPUT ${dir}/chain${n}.cpp ${dir}/chain${n}.hpp
-    COMMAND $<TARGET_FILE:pfgen> generate bench/models/chain${n}.toml -o ${dir} --quiet
+    OUTPUT ${dir}/${model}.cpp ${dir}/${model}.hpp
+    COMMAND $<TARGET_FILE:pfgen> generate ${file} -o ${dir} --quiet
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    DEPENDS pfgen ${PROJECT_SOURCE_DIR}/bench/models/chain${n}.toml
-    COMMENT "pfgen generate chain${n}")
-  list(APPEND pfgen_chain_sources ${dir}/chain${n}.cpp)
-  list(APPEND pfgen_chain_dirs ${dir})
+    DEPENDS pfgen ${PROJECT_SOURCE_DIR}/${file}
+    COMMENT "pfgen generate ${model}")
+  list(APPEND pfgen_build_time_sources ${dir}/${model}.cpp)
+  list(APPEND pfgen_build_time_dirs ${dir})
 endforeach()
-add_library(pfgen_generated_chains STATIC ${pfgen_chain_sources})
-target_include_directories(pfgen_generated_chains PUBLIC ${pfgen_chain_dirs})
-target_compile_options(pfgen_generated_chains PRIVATE -Wall -Wextra -Wpedantic -Werror)
+add_library(pfgen_generated_build_time STATIC ${pfgen_build_time_sources})
+target_include_directories(pfgen_generated_build_time PUBLIC ${pfgen_build_time_dirs})
+target_compile_options(pfgen_generated_build_time PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
 pfgen_add_test(generated_code_test generated_code_test.cpp)
 target_include_directories(generated_code_test PRIVATE emitted)
-target_link_libraries(generated_code_test PRIVATE pfgen_generated_double pfgen_generated_chains)
+target_link_libraries(generated_code_test PRIVATE pfgen_generated_double pfgen_generated_build_time)
 
 # The allocation guard interposes malloc, which AddressSanitizer owns: only without it.
 if(NOT PFGEN_SANITIZE)

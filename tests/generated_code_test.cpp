@@ -7,7 +7,7 @@
 #include <map>
 #include <optional>
 
-#include "emitted_chains.hpp"
+#include "emitted_build_time.hpp"
 #include "emitted_models.hpp"
 #include "test_support.hpp"
 
@@ -25,10 +25,10 @@ Eigen::MatrixXd as_matrix(const std::vector<double>& v, long rows, long cols) {
   return Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(v.data(), rows, cols);
 }
 
-// The models of models/, then the benchmark's chains.
+// The models of models/, then those generated at build time.
 std::vector<Emitted<double>> models_and_chains() {
   std::vector<Emitted<double>> all = testing::emitted_models<double>();
-  for (auto& e : testing::emitted_chains<double>()) all.push_back(std::move(e));
+  for (auto& e : testing::emitted_build_time_models<double>()) all.push_back(std::move(e));
   return all;
 }
 
@@ -197,7 +197,7 @@ std::string model_name(const ::testing::TestParamInfo<int>& param_info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, GeneratedCodeTest, ::testing::Range(0, 8), model_name);
-INSTANTIATE_TEST_SUITE_P(Chains, GeneratedCodeTest, ::testing::Range(8, 10), model_name);
+INSTANTIATE_TEST_SUITE_P(BuildTime, GeneratedCodeTest, ::testing::Range(8, 11), model_name);
 
 // Every function of the emitted code at state x: all outputs finite, and zero wherever the
 // status is not ok. Returns the statuses by function name.

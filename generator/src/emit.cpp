@@ -203,9 +203,6 @@ struct Function {
 // operation count this many times (Emitter::differentiate_rhs).
 constexpr std::size_t kSymbolicGiveUp = 4;
 
-// Beyond this many terms the product D = Z' B is emitted as a loop.
-constexpr std::size_t kMaxUnrolledTerms = 4096;
-
 std::string counts_text(const ir::OpCounts& c) {
   return fmt::format("{} ops ({} add, {} mul, {} div, {} call)", c.total(), c.adds, c.muls, c.divs,
                      c.calls);
@@ -597,23 +594,9 @@ class Emitter {
   }
 
   // D = Z' B (3.4)/(3.24), where grad holds Z = M^-1 grad' (kDof x rows) after the solve:
-  // D[k][j] = sum_i Z[i][k] B[i][j]. Unrolled over B's structural non-zeros (with constant
-  // entries folded in) unless that is large.
+  // D[k][j] = sum_i Z[i][k] B[i][j], unrolled over B's structural non-zeros with constant
+  // entries folded in.
   std::string decoupling_code(unsigned rows, const std::string& d) const {
-    const bool constant = input_is_constant();
-    std::size_t nonzero = 0;
-    for (unsigned i = 0; i < n_; ++i) {
-      for (unsigned j = 0; j < nu_; ++j) nonzero += mech_.input(i, j).is_zero() ? 0 : 1;
-    }
-    if (!constant && nonzero * rows > kMaxUnrolledTerms) {
-      return replace_all(
-          fmt::format("  for (int k = 0; k < {0}; ++k) {{\n    for (int j = 0; j < kInputs; "
-                      "++j) {{\n      Scalar sum = Scalar(0);\n      for (int i = 0; i < kDof; "
-                      "++i) sum += grad[i * {0} + k] * B[i * kInputs + j];\n      {1}[k * kInputs "
-                      "+ j] = sum;\n    }}\n  }}\n",
-                      rows, d),
-          "Scalar", scalar());
-    }
     std::string s;
     for (unsigned k = 0; k < rows; ++k) {
       for (unsigned j = 0; j < nu_; ++j) {
