@@ -39,6 +39,7 @@ add_library(pfgen_core STATIC
   src/pipeline.cpp
   src/folder_output.cpp
   src/mass_solve.cpp
+  src/code_block.cpp
   src/emit.cpp
   src/cli.cpp
 )

@@ -4,7 +4,7 @@
 
 #include <Eigen/Dense>
 #include <charconv>
-#include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -12,12 +12,12 @@
 #include <optional>
 #include <sstream>
 
+#include "pfgen/code_block.hpp"
 #include "pfgen/derivative.hpp"
 #include "pfgen/emitted_derivatives.hpp"
 #include "pfgen/evaluation.hpp"
 #include "pfgen/folder_output.hpp"
 #include "pfgen/ir.hpp"
-#include "pfgen/ir_sharing.hpp"
 #include "pfgen/mass_solve.hpp"
 #include "pfgen_templates.hpp"
 
@@ -37,158 +37,6 @@ std::string replace_all(std::string text, const std::string& key, const std::str
   }
   return text;
 }
-
-// ---- one block of straight-line code ---------------------------------------------------
-
-// Names of a function's inputs: parameters, then q, dq and u.
-struct Inputs {
-  std::vector<std::pair<ex, int>> symbols;
-  std::vector<std::string> names;
-};
-
-Inputs function_inputs(const Model& m) {
-  Inputs in;
-  auto add = [&](const ex& s, const std::string& name) {
-    in.symbols.emplace_back(s, static_cast<int>(in.names.size()));
-    in.names.push_back(name);
-  };
-  for (const auto& p : m.parameters) add(p.symbol, "p." + p.name);
-  for (std::size_t i = 0; i < m.dof(); ++i) add(m.q[i], fmt::format("q[{}]", i));
-  for (std::size_t i = 0; i < m.dof(); ++i) add(m.dq[i], fmt::format("dq[{}]", i));
-  for (std::size_t i = 0; i < m.inputs(); ++i) add(m.u[i], fmt::format("u[{}]", i));
-  return in;
-}
-
-class Block {
- public:
-  Block(const Inputs& inputs, bool use_float, EmitStats* stats = nullptr)
-      : inputs_(inputs), use_float_(use_float), stats_(stats), lowering_(graph_, inputs.symbols) {}
-
-  // A root computing e; returns its index among the roots.
-  int add(const ex& e) { return add_node(node(e)); }
-
-  // A root computing graph node `id` (built with graph()).
-  int add_node(int id) {
-    roots_.push_back(id);
-    return static_cast<int>(roots_.size() - 1);
-  }
-
-  // Runs `build` (which adds nodes to graph()) and counts its time as lowering.
-  template <typename F>
-  auto timed(F&& build) {
-    const auto start = std::chrono::steady_clock::now();
-    auto result = build();
-    if (stats_) {
-      stats_->lowering_seconds +=
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    }
-    return result;
-  }
-
-  // The graph node of e, without making it a root.
-  int node(const ex& e) {
-    return timed([&] { return lowering_.lower(e); });
-  }
-
-  ir::Graph& graph() { return graph_; }
-  ir::Lowering& lowering() { return lowering_; }
-
-  // The operations the roots cost (after sharing), without writing the code.
-  ir::OpCounts op_counts() {
-    const std::vector<int> roots = ir::share_partial_terms(graph_, roots_);
-    return ir::count_ops(graph_, ir::schedule(graph_, roots));
-  }
-
-  // Statements computing every root; fills the text of each root's value.
-  std::string code(std::vector<std::string>& root_text, ir::OpCounts& counts) {
-    const std::vector<int> roots = timed([&] { return ir::share_partial_terms(graph_, roots_); });
-    const std::vector<int> order = ir::schedule(graph_, roots);
-    counts = ir::count_ops(graph_, order);
-    std::map<int, std::string> names;
-    std::string out;
-    const char* scalar = use_float_ ? "float" : "double";
-    int next = 0;
-    for (int id : order) {
-      const ir::Node& n = graph_.node(id);
-      if (n.op == ir::Op::kConst || n.op == ir::Op::kInput) continue;
-      const std::string name = fmt::format("t{}", next++);
-      out += fmt::format("  const {} {} = {};\n", scalar, name, expression(n, names));
-      names[id] = name;
-    }
-    root_text.clear();
-    for (int r : roots) root_text.push_back(operand(r, names));
-    return out;
-  }
-
- private:
-  std::string operand(int id, const std::map<int, std::string>& names) const {
-    const ir::Node& n = graph_.node(id);
-    if (n.op == ir::Op::kConst) {
-      const std::string lit = format_literal(n.value, use_float_);
-      return n.value < 0 ? "(" + lit + ")" : lit;
-    }
-    if (n.op == ir::Op::kInput) return inputs_.names[static_cast<std::size_t>(n.input)];
-    return names.at(id);
-  }
-
-  std::string expression(const ir::Node& n, const std::map<int, std::string>& names) const {
-    auto arg = [&](std::size_t i) { return operand(n.args[i], names); };
-    switch (n.op) {
-      case ir::Op::kAdd: {
-        std::string s;
-        for (std::size_t i = 0; i < n.args.size(); ++i) {
-          const double c = n.coeffs[i];
-          const bool negative = c < 0;
-          std::string term = std::abs(c) == 1.0
-                                 ? arg(i)
-                                 : format_literal(std::abs(c), use_float_) + " * " + arg(i);
-          if (i == 0) {
-            s = (negative ? "-" : "") + term;
-          } else {
-            s += (negative ? " - " : " + ") + term;
-          }
-        }
-        if (n.value != 0.0) {
-          s += (n.value < 0 ? " - " : " + ") + format_literal(std::abs(n.value), use_float_);
-        }
-        return s;
-      }
-      case ir::Op::kMul: {
-        std::vector<std::string> num, den;
-        for (std::size_t i = 0; i < n.args.size(); ++i)
-          (n.coeffs[i] > 0 ? num : den).push_back(arg(i));
-        std::string s = n.value < 0 ? "-" : "";
-        const double c = std::abs(n.value);
-        if (c != 1.0 || num.empty()) num.insert(num.begin(), format_literal(c, use_float_));
-        for (std::size_t i = 0; i < num.size(); ++i) s += (i ? " * " : "") + num[i];
-        if (!den.empty()) {
-          std::string d;
-          for (std::size_t i = 0; i < den.size(); ++i) d += (i ? " * " : "") + den[i];
-          s += den.size() > 1 ? " / (" + d + ")" : " / " + d;
-        }
-        return s;
-      }
-      case ir::Op::kPowInt: {
-        const int e = static_cast<int>(n.value);
-        if (e == 2) return arg(0) + " * " + arg(0);
-        if (e == 3) return arg(0) + " * " + arg(0) + " * " + arg(0);
-        return e % 2 ? arg(1) + " * " + arg(1) + " * " + arg(0) : arg(1) + " * " + arg(1);
-      }
-      case ir::Op::kAtan2:
-      case ir::Op::kPow:
-        return fmt::format("std::{}({}, {})", ir::function_name(n.op), arg(0), arg(1));
-      default:
-        return fmt::format("std::{}({})", ir::function_name(n.op), arg(0));
-    }
-  }
-
-  const Inputs& inputs_;
-  bool use_float_;
-  EmitStats* stats_;
-  ir::Graph graph_;
-  ir::Lowering lowering_;
-  std::vector<int> roots_;
-};
 
 // ---- the emitter ---------------------------------------------------------------------
 
@@ -282,7 +130,7 @@ class Emitter {
 
   void add_matrix_function(const std::string& name, const std::string& doc, const std::string& args,
                            const Matrix& m) {
-    Block block(inputs_, o_.use_float, o_.stats);
+    CodeBlock block(inputs_, o_.use_float, o_.stats);
     for (unsigned i = 0; i < m.rows(); ++i) {
       for (unsigned j = 0; j < m.cols(); ++j) block.add(m(i, j));
     }
@@ -321,7 +169,7 @@ class Emitter {
   // or without B u), grad (kDof x rows: column k is grad phi_k, so that one solve with M
   // gives M^-1 grad') and vel (dq' Hess(phi_k) dq).
   std::string pieces_code(const Pieces& pc, ir::OpCounts& counts) {
-    Block block(inputs_, o_.use_float, o_.stats);
+    CodeBlock block(inputs_, o_.use_float, o_.stats);
     std::vector<std::pair<std::string, int>> assignments;
     auto put = [&](const std::string& target, const ex& e) {
       assignments.emplace_back(target, block.add(e));
@@ -385,7 +233,7 @@ class Emitter {
   // -(C dq + dR/d dq + G): by algorithmic differentiation of the Lagrangian, or from the
   // Christoffel (or given) C, G and damping. `stop` (checked between entries of the
   // symbolic route) ends it early, with fewer entries.
-  std::vector<int> free_rhs(Block& block, bool differentiate,
+  std::vector<int> free_rhs(CodeBlock& block, bool differentiate,
                             const std::function<bool()>& stop = nullptr) {
     if (differentiate) {
       return block.timed(
@@ -402,7 +250,7 @@ class Emitter {
 
   // grad phi, Lf phi and dq' Hess(phi) dq of a virtual output: by algorithmic
   // differentiation of phi, or from the symbolic derivatives.
-  OutputDerivatives output_pieces(Block& block, const VirtualOutput& v, bool differentiate) {
+  OutputDerivatives output_pieces(CodeBlock& block, const VirtualOutput& v, bool differentiate) {
     if (differentiate) {
       return block.timed(
           [&] { return output_derivatives(block.graph(), block.node(v.value), state_); });
@@ -423,7 +271,7 @@ class Emitter {
   bool differentiate_rhs() {
     if (!differentiate_rhs_) {
       differentiate_rhs_ = m_.form == ModelForm::kLagrangian &&
-                           cheaper_by_differentiation([&](Block& b, bool differentiate,
+                           cheaper_by_differentiation([&](CodeBlock& b, bool differentiate,
                                                           const std::function<bool()>& stop) {
                              for (unsigned i = 0; i < n_; ++i) {
                                for (unsigned j = 0; j <= i; ++j) b.add(mech_.mass(i, j));
@@ -437,7 +285,7 @@ class Emitter {
   bool differentiate_outputs() {
     if (!differentiate_outputs_) {
       differentiate_outputs_ = cheaper_by_differentiation(
-          [&](Block& b, bool differentiate, const std::function<bool()>&) {
+          [&](CodeBlock& b, bool differentiate, const std::function<bool()>&) {
             for (const VirtualOutput* v : outputs(decoupling_rows_)) {
               const OutputDerivatives d = output_pieces(b, *v, differentiate);
               for (int g : d.gradient) b.add_node(g);
@@ -450,10 +298,10 @@ class Emitter {
 
   template <typename Build>
   bool cheaper_by_differentiation(Build&& build) {
-    Block differentiated(inputs_, o_.use_float, o_.stats);
+    CodeBlock differentiated(inputs_, o_.use_float, o_.stats);
     build(differentiated, true, nullptr);
     const long ops = differentiated.timed([&] { return differentiated.op_counts().total(); });
-    Block symbolic(inputs_, o_.use_float, o_.stats);
+    CodeBlock symbolic(inputs_, o_.use_float, o_.stats);
     const std::size_t limit =
         kSymbolicGiveUp * static_cast<std::size_t>(ops) + inputs_.names.size();
     bool gave_up = false;
@@ -501,7 +349,7 @@ class Emitter {
   // sigma(theta), its derivative and the interval, so that firmware and the runtime can
   // place states on the path without the generator.
   void add_path() {
-    Inputs in;
+    FunctionInputs in;
     for (const auto& prm : m_.parameters) {
       in.symbols.emplace_back(prm.symbol, static_cast<int>(in.names.size()));
       in.names.push_back("p." + prm.name);
@@ -511,7 +359,7 @@ class Emitter {
     auto path_function = [&](const std::string& name, const std::string& doc,
                              const std::vector<ex>& exprs, const std::string& args,
                              const std::string& out) {
-      Block block(in, o_.use_float, o_.stats);
+      CodeBlock block(in, o_.use_float, o_.stats);
       for (const ex& e : exprs) block.add(e);
       std::vector<std::string> roots;
       ir::OpCounts counts;
@@ -561,7 +409,7 @@ class Emitter {
   void add_coordinates() {
     auto coordinates = [&](const std::string& name, const std::string& doc,
                            const std::vector<const VirtualOutput*>& outs, const std::string& out) {
-      Block block(inputs_, o_.use_float, o_.stats);
+      CodeBlock block(inputs_, o_.use_float, o_.stats);
       for (const auto* v : outs) {
         block.add(v->value);
         block.add(v->lie_f);
@@ -831,7 +679,7 @@ class Emitter {
   const Mechanics& mech_;
   const ControlQuantities& c_;
   const EmitOptions& o_;
-  Inputs inputs_;
+  FunctionInputs inputs_;
   unsigned n_, nu_, p_;
   bool diagonal_;
   StateInputs state_;
