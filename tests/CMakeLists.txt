@@ -45,10 +45,12 @@ target_include_directories(pfgen_generated_double PUBLIC ${pfgen_generated_dirs}
 target_compile_options(pfgen_generated_double PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
 # Models outside models/, generated at build time and checked the same way: the benchmark's
-# chains at N = 3 and 6, and an arm whose input matrix depends on q.
+# chains at N = 3 and 6, the 4-link chain given by its equations of motion (no C), and an
+# arm whose input matrix depends on q.
 set(pfgen_build_time_sources)
 set(pfgen_build_time_dirs)
-foreach(file bench/models/chain3.toml bench/models/chain6.toml tests/models/tip_force_arm.toml)
+foreach(file bench/models/chain3.toml bench/models/chain6.toml tests/models/chain4_equations.toml
+             tests/models/tip_force_arm.toml)
   get_filename_component(model ${file} NAME_WE)
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_build_time/${model})
   add_custom_command(

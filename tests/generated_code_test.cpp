@@ -197,7 +197,7 @@ std::string model_name(const ::testing::TestParamInfo<int>& param_info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, GeneratedCodeTest, ::testing::Range(0, 8), model_name);
-INSTANTIATE_TEST_SUITE_P(BuildTime, GeneratedCodeTest, ::testing::Range(8, 11), model_name);
+INSTANTIATE_TEST_SUITE_P(BuildTime, GeneratedCodeTest, ::testing::Range(8, 12), model_name);
 
 // Every function of the emitted code at state x: all outputs finite, and zero wherever the
 // status is not ok. Returns the statuses by function name.

@@ -141,9 +141,10 @@ TEST_F(IrDerivativeTest, SharingKeepsEveryValue) {
   }
 }
 
-// The right-hand side -(C dq + dR/d dq + G) by differentiation of the Lagrangian against
-// the symbolic Christoffel form, and grad, Lf, dq' Hess dq of lambda and pi against the
-// symbolic ones, at seeded random states of real models.
+// The right-hand side -(C dq + dR/d dq + G) by differentiation of the Lagrangian (of
+// 1/2 dq' M dq for the acrobot's equations of motion) against the symbolic Christoffel form, and
+// grad, Lf, dq' Hess dq of lambda and pi against the symbolic ones, at seeded random states of real
+// models.
 class EmittedDerivativesTest : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(EmittedDerivativesTest, AgreeWithTheSymbolicRoute) {
@@ -159,7 +160,18 @@ TEST_P(EmittedDerivativesTest, AgreeWithTheSymbolicRoute) {
   ir::Graph g;
   ir::Lowering low(g, inputs);
   std::vector<int> ours, theirs;
-  const std::vector<int> rhs = lagrangian_rhs(g, low, m, state);
+  std::vector<int> rhs;
+  if (m.form == ModelForm::kLagrangian) {
+    rhs = lagrangian_rhs(g, low, m, state);
+  } else {
+    // Equations of motion without C: -C dq from K = 1/2 dq' M dq.
+    rhs = coriolis_forces(g, low.lower(kinetic_energy(d.mechanics.mass, m.dq)), state);
+    for (int i = 0; i < n; ++i) {
+      rhs[static_cast<std::size_t>(i)] = g.linear(
+          0.0, {{1.0, rhs[static_cast<std::size_t>(i)]},
+                {1.0, low.lower(-d.mechanics.dissipation(i, 0) - d.mechanics.gravity(i, 0))}});
+    }
+  }
   for (int i = 0; i < n; ++i) {
     ex e = -d.mechanics.dissipation(i, 0) - d.mechanics.gravity(i, 0);
     for (int j = 0; j < n; ++j) e -= d.mechanics.coriolis(i, j) * m.dq[static_cast<std::size_t>(j)];
@@ -197,7 +209,7 @@ INSTANTIATE_TEST_SUITE_P(Models, EmittedDerivativesTest,
                          ::testing::Values("models/five_bar.toml", "models/three_link_arm.toml",
                                            "models/puck_rotation_line.toml",
                                            "tests/models/spatial_arm.toml",
-                                           "bench/models/chain6.toml"),
+                                           "tests/models/acrobot.toml", "bench/models/chain6.toml"),
                          [](const ::testing::TestParamInfo<const char*>& param_info) {
                            std::string f = param_info.param;
                            f = f.substr(f.rfind('/') + 1);

@@ -28,6 +28,12 @@ ir::OpCounts CodeBlock::op_counts() {
   return ir::count_ops(graph_, ir::schedule(graph_, roots));
 }
 
+long CodeBlock::unshared_ops(const std::vector<int>& extra) const {
+  std::vector<int> roots = roots_;
+  roots.insert(roots.end(), extra.begin(), extra.end());
+  return ir::count_ops(graph_, ir::schedule(graph_, roots)).total();
+}
+
 std::string CodeBlock::code(std::vector<std::string>& root_text, ir::OpCounts& counts) {
   const std::vector<int> roots = timed([&] { return ir::share_partial_terms(graph_, roots_); });
   const std::vector<int> order = ir::schedule(graph_, roots);

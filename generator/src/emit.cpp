@@ -47,9 +47,12 @@ struct Function {
   ir::OpCounts counts;
 };
 
-// The symbolic route is abandoned when its graph outgrows the differentiated route's
-// operation count this many times (Emitter::differentiate_rhs).
-constexpr std::size_t kSymbolicGiveUp = 4;
+// The symbolic route is abandoned when its partial cost outgrows the differentiated route's
+// this many times (Emitter::differentiate_rhs).
+constexpr long kSymbolicGiveUp = 2;
+
+// Asked with the nodes built so far; true ends the build early.
+using Stop = std::function<bool(const std::vector<int>&)>;
 
 std::string counts_text(const ir::OpCounts& c) {
   return fmt::format("{} ops ({} add, {} mul, {} div, {} call)", c.total(), c.adds, c.muls, c.divs,
@@ -230,17 +233,29 @@ class Emitter {
     return decl + code;
   }
 
-  // -(C dq + dR/d dq + G): by algorithmic differentiation of the Lagrangian, or from the
-  // Christoffel (or given) C, G and damping. `stop` (checked between entries of the
-  // symbolic route) ends it early, with fewer entries.
-  std::vector<int> free_rhs(CodeBlock& block, bool differentiate,
-                            const std::function<bool()>& stop = nullptr) {
-    if (differentiate) {
+  // -(C dq + dR/d dq + G): by algorithmic differentiation of the Lagrangian (or of
+  // 1/2 dq' M dq for equations of motion without C), or from the Christoffel (or given) C,
+  // G and damping. `stop` (asked with the entries so far, between entries of the symbolic
+  // route) ends it early, with fewer entries.
+  std::vector<int> free_rhs(CodeBlock& block, bool differentiate, const Stop& stop = nullptr) {
+    if (differentiate && m_.form == ModelForm::kLagrangian) {
       return block.timed(
           [&] { return lagrangian_rhs(block.graph(), block.lowering(), m_, state_); });
     }
+    if (differentiate) {
+      // Equations of motion without C: K = 1/2 dq' M dq, with the given G and damping.
+      const int kinetic = block.node(kinetic_energy(mech_.mass, m_.dq));
+      const std::vector<int> coriolis =
+          block.timed([&] { return coriolis_forces(block.graph(), kinetic, state_); });
+      std::vector<int> r;
+      for (unsigned i = 0; i < n_; ++i) {
+        const int rest = block.node(-mech_.dissipation(i, 0) - mech_.gravity(i, 0));
+        r.push_back(block.graph().linear(0.0, {{1.0, coriolis[i]}, {1.0, rest}}));
+      }
+      return r;
+    }
     std::vector<int> r;
-    for (unsigned i = 0; i < n_ && !(stop && stop()); ++i) {
+    for (unsigned i = 0; i < n_ && !(stop && stop(r)); ++i) {
       ex e = -mech_.dissipation(i, 0) - mech_.gravity(i, 0);
       for (unsigned j = 0; j < n_; ++j) e -= mech_.coriolis(i, j) * m_.dq[j];
       r.push_back(block.node(e));
@@ -265,27 +280,28 @@ class Emitter {
   // Which route is cheaper is decided once per model by building both (with M, which the
   // right-hand side shares much with) and counting operations: differentiation wins by far
   // for chains and arms of four links and more, the symbolic route for smaller ones. The
-  // symbolic route is abandoned once its graph holds kSymbolicGiveUp times as many nodes as
-  // the differentiated route costs operations: its N^3 Christoffel terms are what make
-  // large models slow to generate.
+  // symbolic route is abandoned once its part built so far costs kSymbolicGiveUp times the
+  // differentiated route (before sharing, which saves less than that): its N^3 Christoffel
+  // terms are what make large models slow to generate.
   bool differentiate_rhs() {
     if (!differentiate_rhs_) {
-      differentiate_rhs_ = m_.form == ModelForm::kLagrangian &&
-                           cheaper_by_differentiation([&](CodeBlock& b, bool differentiate,
-                                                          const std::function<bool()>& stop) {
-                             for (unsigned i = 0; i < n_; ++i) {
-                               for (unsigned j = 0; j <= i; ++j) b.add(mech_.mass(i, j));
-                             }
-                             for (int r : free_rhs(b, differentiate, stop)) b.add_node(r);
-                           });
+      // Given C is kept: the model's equations are the user's.
+      differentiate_rhs_ =
+          (m_.form == ModelForm::kLagrangian || m_.coriolis.empty()) &&
+          cheaper_by_differentiation([&](CodeBlock& b, bool differentiate, const Stop& stop) {
+            for (unsigned i = 0; i < n_; ++i) {
+              for (unsigned j = 0; j <= i; ++j) b.add(mech_.mass(i, j));
+            }
+            for (int r : free_rhs(b, differentiate, stop)) b.add_node(r);
+          });
     }
     return *differentiate_rhs_;
   }
 
   bool differentiate_outputs() {
     if (!differentiate_outputs_) {
-      differentiate_outputs_ = cheaper_by_differentiation(
-          [&](CodeBlock& b, bool differentiate, const std::function<bool()>&) {
+      differentiate_outputs_ =
+          cheaper_by_differentiation([&](CodeBlock& b, bool differentiate, const Stop&) {
             for (const VirtualOutput* v : outputs(decoupling_rows_)) {
               const OutputDerivatives d = output_pieces(b, *v, differentiate);
               for (int g : d.gradient) b.add_node(g);
@@ -302,10 +318,11 @@ class Emitter {
     build(differentiated, true, nullptr);
     const long ops = differentiated.timed([&] { return differentiated.op_counts().total(); });
     CodeBlock symbolic(inputs_, o_.use_float, o_.stats);
-    const std::size_t limit =
-        kSymbolicGiveUp * static_cast<std::size_t>(ops) + inputs_.names.size();
     bool gave_up = false;
-    build(symbolic, false, [&] { return gave_up = symbolic.graph().size() > limit; });
+    build(symbolic, false, [&](const std::vector<int>& partial) {
+      return gave_up = symbolic.timed([&] { return symbolic.unshared_ops(partial); }) >
+                       kSymbolicGiveUp * ops;
+    });
     return gave_up || ops <= symbolic.timed([&] { return symbolic.op_counts().total(); });
   }
 

@@ -21,22 +21,27 @@ std::vector<int> along_velocity(ir::Graph& graph, const StateInputs& in) {
 
 }  // namespace
 
-std::vector<int> lagrangian_rhs(ir::Graph& graph, ir::Lowering& lowering, const Model& model,
-                                const StateInputs& in) {
-  const int kinetic = lowering.lower(model.kinetic.value);
-  const int potential = lowering.lower(model.potential.value);
-  const int dissipation = lowering.lower(model.dissipation.value);
+std::vector<int> coriolis_forces(ir::Graph& graph, int kinetic, const StateInputs& in) {
   const std::vector<int> q = indices(in.q, in.dof), dq = indices(in.dq, in.dof);
   const int w = ir::tangent(graph, {kinetic}, along_velocity(graph, in))[0];
   const std::vector<int> dw_ddq = ir::gradient(graph, w, dq);
   const std::vector<int> dk_dq = ir::gradient(graph, kinetic, q);
-  const std::vector<int> dv_dq = ir::gradient(graph, potential, q);
-  const std::vector<int> dr_ddq = ir::gradient(graph, dissipation, dq);
+  std::vector<int> out;
+  for (std::size_t i = 0; i < q.size(); ++i)
+    out.push_back(graph.linear(0.0, {{-1.0, dw_ddq[i]}, {2.0, dk_dq[i]}}));
+  return out;
+}
+
+std::vector<int> lagrangian_rhs(ir::Graph& graph, ir::Lowering& lowering, const Model& model,
+                                const StateInputs& in) {
+  const std::vector<int> coriolis = coriolis_forces(graph, lowering.lower(model.kinetic.value), in);
+  const std::vector<int> dv_dq =
+      ir::gradient(graph, lowering.lower(model.potential.value), indices(in.q, in.dof));
+  const std::vector<int> dr_ddq =
+      ir::gradient(graph, lowering.lower(model.dissipation.value), indices(in.dq, in.dof));
   std::vector<int> rhs;
-  for (std::size_t i = 0; i < q.size(); ++i) {
-    rhs.push_back(graph.linear(
-        0.0, {{-1.0, dw_ddq[i]}, {2.0, dk_dq[i]}, {-1.0, dv_dq[i]}, {-1.0, dr_ddq[i]}}));
-  }
+  for (std::size_t i = 0; i < coriolis.size(); ++i)
+    rhs.push_back(graph.linear(0.0, {{1.0, coriolis[i]}, {-1.0, dv_dq[i]}, {-1.0, dr_ddq[i]}}));
   return rhs;
 }
 

@@ -20,6 +20,14 @@ matrix mass_from_kinetic(const ex& kinetic, const SymbolList& dq) {
   return m;
 }
 
+ex kinetic_energy(const matrix& mass, const SymbolList& dq) {
+  ex k = 0;
+  for (unsigned i = 0; i < dq.size(); ++i) {
+    for (unsigned j = 0; j < dq.size(); ++j) k += mass(i, j) * dq[i] * dq[j];
+  }
+  return k / 2;
+}
+
 matrix christoffel_coriolis(const matrix& mass, const SymbolList& q, const SymbolList& dq) {
   const unsigned n = static_cast<unsigned>(q.size());
   // dm[i](a, b) = dM_ab / dq_i, computed once.

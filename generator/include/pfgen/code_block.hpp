@@ -61,6 +61,8 @@ class CodeBlock {
 
   // The operations the roots cost (after sharing), without writing the code.
   ir::OpCounts op_counts();
+  // What the roots and `extra` nodes cost before sharing (quick; an upper bound).
+  long unshared_ops(const std::vector<int>& extra) const;
 
   // Statements computing every root; fills the text of each root's value.
   std::string code(std::vector<std::string>& root_text, ir::OpCounts& counts);

@@ -24,6 +24,10 @@ struct StateInputs {
   int dof = 0;
 };
 
+// -C dq for the kinetic energy node K (of any form, e.g. 1/2 dq' M dq for a model given by
+// its equations of motion without C): 2 grad_q K - grad_dq W.
+std::vector<int> coriolis_forces(ir::Graph& graph, int kinetic, const StateInputs& in);
+
 // -(C dq + dR/d dq + G) as nodes, for a model in Lagrangian form.
 std::vector<int> lagrangian_rhs(ir::Graph& graph, ir::Lowering& lowering, const Model& model,
                                 const StateInputs& in);

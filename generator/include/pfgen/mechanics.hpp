@@ -20,6 +20,9 @@ struct Mechanics {
 // M = d^2 K / d dq^2 (K = 1/2 dq' M dq, (3.7)).
 GiNaC::matrix mass_from_kinetic(const GiNaC::ex& kinetic, const SymbolList& dq);
 
+// K = 1/2 dq' M dq, the kinetic energy of a model given by its mass matrix.
+GiNaC::ex kinetic_energy(const GiNaC::matrix& mass, const SymbolList& dq);
+
 // C from the Christoffel symbols of the first kind:
 //   C_kj = sum_i 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) dq_i,
 // the convention for which dM/dt - 2C is skew-symmetric.
