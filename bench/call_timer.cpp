@@ -50,7 +50,9 @@ int main() {
 #endif
       sink = sink + out[0];
     }
-    ns.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count() / calls);
+    ns.push_back(
+        std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count() /
+        calls);
   }
   std::sort(ns.begin(), ns.end());
   std::printf("%.1f\n", ns[ns.size() / 2]);

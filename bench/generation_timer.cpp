@@ -33,11 +33,13 @@ int main(int argc, char** argv) {
     std::vector<double> totals;
     for (const auto& t : times) totals.push_back(t.total());
     std::sort(totals.begin(), totals.end());
-    std::printf("{\"model\": \"%s\", \"load\": %.6f, \"mechanics\": %.6f, \"control\": %.6f, \"lowering\": %.6f, "
-                "\"printing\": %.6f, \"total\": %.6f}\n",
-                argv[m], median(&pfgen::StageTimes::load), median(&pfgen::StageTimes::mechanics),
-                median(&pfgen::StageTimes::control), median(&pfgen::StageTimes::lowering),
-                median(&pfgen::StageTimes::printing), totals[totals.size() / 2]);
+    std::printf(
+        "{\"model\": \"%s\", \"load\": %.6f, \"mechanics\": %.6f, \"control\": %.6f, \"lowering\": "
+        "%.6f, "
+        "\"printing\": %.6f, \"total\": %.6f}\n",
+        argv[m], median(&pfgen::StageTimes::load), median(&pfgen::StageTimes::mechanics),
+        median(&pfgen::StageTimes::control), median(&pfgen::StageTimes::lowering),
+        median(&pfgen::StageTimes::printing), totals[totals.size() / 2]);
   }
   return 0;
 }

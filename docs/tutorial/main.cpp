@@ -60,7 +60,7 @@ int main() {
   fb::transversal_coordinates(p, x.data(), xi);
   fb::tangential_coordinates(p, x.data(), eta);
   const bool on_path = std::fabs(xi[0]) < 1e-8 && std::fabs(eta[1] - speed) < 1e-6;
-  std::printf("%s (feedback not ok in %d evaluations)\n", on_path ? "on the path" : "NOT on the path",
-              not_ok);
+  std::printf("%s (feedback not ok in %d evaluations)\n",
+              on_path ? "on the path" : "NOT on the path", not_ok);
   return on_path && not_ok == 0 ? 0 : 1;
 }

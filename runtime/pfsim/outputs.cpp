@@ -90,7 +90,9 @@ void write_outputs(const std::string& dir, const SeriesInfo& info,
         c_y, c_y + 1);
     gp += "set size noratio\n";
   } else {
-    gp += "set xlabel 'y1'\nset ylabel 'y2'\nset zlabel 'y3'\nset view 65, 35\nset ticslevel 0\nset xtics 0.005\n";
+    gp +=
+        "set xlabel 'y1'\nset ylabel 'y2'\nset zlabel 'y3'\nset view 65, 35\nset ticslevel 0\nset "
+        "xtics 0.005\n";
     gp += fmt::format(
         "splot 'path.csv' using 1:2:3 with lines lw 2 lc rgb '#999999' title 'path', "
         "'series.csv' using {}:{}:{} every ::1 with lines lc rgb '#1f77b4' title 'y(t)'\n",

@@ -22,7 +22,8 @@ int main() {
     if (m::feedback(params, state, v, u) != m::Status::ok) u[0] = u[1] = 0.0;
     m::dynamics(params, state, u, xdot);
   };
-  for (int k = 0; k < 10000; ++k) pfgen::runtime::rk4_step<m::kStates>(closed_loop, k * 1e-3, 1e-3, x);
+  for (int k = 0; k < 10000; ++k)
+    pfgen::runtime::rk4_step<m::kStates>(closed_loop, k * 1e-3, 1e-3, x);
   double xi[m::kTransversal], eta[m::kTangential];
   m::transversal_coordinates(params, x.data(), xi);
   m::tangential_coordinates(params, x.data(), eta);
