@@ -168,7 +168,7 @@ class Emitter {
     return v;
   }
 
-  // Declares arrays M (lower triangle), B (its non-constant entries), r (B u - C dq - d - G,
+  // Declares arrays M (lower triangle), B (unless it is constant), r (B u - C dq - d - G,
   // or without B u), grad (kDof x rows: column k is grad phi_k, so that one solve with M
   // gives M^-1 grad') and vel (dq' Hess(phi_k) dq).
   std::string pieces_code(const Pieces& pc, ir::OpCounts& counts) {
