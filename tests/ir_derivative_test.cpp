@@ -160,18 +160,10 @@ TEST_P(EmittedDerivativesTest, AgreeWithTheSymbolicRoute) {
   ir::Graph g;
   ir::Lowering low(g, inputs);
   std::vector<int> ours, theirs;
-  std::vector<int> rhs;
-  if (m.form == ModelForm::kLagrangian) {
-    rhs = lagrangian_rhs(g, low, m, state);
-  } else {
-    // Equations of motion without C: -C dq from K = 1/2 dq' M dq.
-    rhs = coriolis_forces(g, low.lower(kinetic_energy(d.mechanics.mass, m.dq)), state);
-    for (int i = 0; i < n; ++i) {
-      rhs[static_cast<std::size_t>(i)] = g.linear(
-          0.0, {{1.0, rhs[static_cast<std::size_t>(i)]},
-                {1.0, low.lower(-d.mechanics.dissipation(i, 0) - d.mechanics.gravity(i, 0))}});
-    }
-  }
+  // Equations of motion without C (the acrobot): C dq from 1/2 dq' M dq.
+  const std::vector<int> rhs = m.form == ModelForm::kLagrangian
+                                   ? lagrangian_rhs(g, low, m, state)
+                                   : equations_rhs(g, low, m, d.mechanics, state);
   for (int i = 0; i < n; ++i) {
     ex e = -d.mechanics.dissipation(i, 0) - d.mechanics.gravity(i, 0);
     for (int j = 0; j < n; ++j) e -= d.mechanics.coriolis(i, j) * m.dq[static_cast<std::size_t>(j)];

@@ -243,16 +243,8 @@ class Emitter {
           [&] { return lagrangian_rhs(block.graph(), block.lowering(), m_, state_); });
     }
     if (differentiate) {
-      // Equations of motion without C: K = 1/2 dq' M dq, with the given G and damping.
-      const int kinetic = block.node(kinetic_energy(mech_.mass, m_.dq));
-      const std::vector<int> coriolis =
-          block.timed([&] { return coriolis_forces(block.graph(), kinetic, state_); });
-      std::vector<int> r;
-      for (unsigned i = 0; i < n_; ++i) {
-        const int rest = block.node(-mech_.dissipation(i, 0) - mech_.gravity(i, 0));
-        r.push_back(block.graph().linear(0.0, {{1.0, coriolis[i]}, {1.0, rest}}));
-      }
-      return r;
+      return block.timed(
+          [&] { return equations_rhs(block.graph(), block.lowering(), m_, mech_, state_); });
     }
     std::vector<int> r;
     for (unsigned i = 0; i < n_ && !(stop && stop(r)); ++i) {

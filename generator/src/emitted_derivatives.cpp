@@ -45,6 +45,17 @@ std::vector<int> lagrangian_rhs(ir::Graph& graph, ir::Lowering& lowering, const 
   return rhs;
 }
 
+std::vector<int> equations_rhs(ir::Graph& graph, ir::Lowering& lowering, const Model& model,
+                               const Mechanics& mechanics, const StateInputs& in) {
+  std::vector<int> rhs =
+      coriolis_forces(graph, lowering.lower(kinetic_energy(mechanics.mass, model.dq)), in);
+  for (unsigned i = 0; i < rhs.size(); ++i) {
+    const int rest = lowering.lower(-mechanics.dissipation(i, 0) - mechanics.gravity(i, 0));
+    rhs[i] = graph.linear(0.0, {{1.0, rhs[i]}, {1.0, rest}});
+  }
+  return rhs;
+}
+
 OutputDerivatives output_derivatives(ir::Graph& graph, int phi, const StateInputs& in) {
   OutputDerivatives d;
   d.gradient = ir::gradient(graph, phi, indices(in.q, in.dof));

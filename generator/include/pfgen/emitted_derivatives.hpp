@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "pfgen/ir.hpp"
+#include "pfgen/mechanics.hpp"
 #include "pfgen/model.hpp"
 
 namespace pfgen {
@@ -27,6 +28,11 @@ struct StateInputs {
 // -C dq for the kinetic energy node K (of any form, e.g. 1/2 dq' M dq for a model given by
 // its equations of motion without C): 2 grad_q K - grad_dq W.
 std::vector<int> coriolis_forces(ir::Graph& graph, int kinetic, const StateInputs& in);
+
+// -(C dq + damping + G) for a model given by its equations of motion without C: C dq from
+// K = 1/2 dq' M dq, damping and G as given.
+std::vector<int> equations_rhs(ir::Graph& graph, ir::Lowering& lowering, const Model& model,
+                               const Mechanics& mechanics, const StateInputs& in);
 
 // -(C dq + dR/d dq + G) as nodes, for a model in Lagrangian form.
 std::vector<int> lagrangian_rhs(ir::Graph& graph, ir::Lowering& lowering, const Model& model,
