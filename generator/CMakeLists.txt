@@ -16,6 +16,9 @@ add_library(pfgen_core STATIC
   ${pfgen_templates_header}
   src/diagnostics.cpp
   src/expression_parser.cpp
+  src/text_safety.cpp
+  src/exact_double.cpp
+  src/cpp_names.cpp
   src/model_loader.cpp
   src/model_validation.cpp
   src/derivative.cpp

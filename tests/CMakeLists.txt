@@ -27,6 +27,8 @@ pfgen_add_test(canonical_print_test canonical_print_test.cpp)
 pfgen_add_test(cli_test cli_test.cpp)
 pfgen_add_test(robustness_test robustness_test.cpp)
 pfgen_add_test(report_test report_test.cpp)
+pfgen_add_test(exact_double_test exact_double_test.cpp)
+pfgen_add_test(text_safety_test text_safety_test.cpp)
 
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.
@@ -97,6 +99,10 @@ target_compile_options(pfgen_generated_float PRIVATE -Wall -Wextra -Wpedantic -W
 pfgen_add_test(generated_float_test generated_float_test.cpp)
 target_include_directories(generated_float_test PRIVATE emitted)
 target_link_libraries(generated_float_test PRIVATE pfgen_generated_float)
+
+# Issue 14's reproductions; it calls the committed five_bar code's path functions.
+pfgen_add_test(hardening_test hardening_test.cpp)
+target_link_libraries(hardening_test PRIVATE pfgen_generated_double)
 
 pfgen_add_test(ir_test ir_test.cpp)
 pfgen_add_test(ir_derivative_test ir_derivative_test.cpp)

@@ -116,10 +116,34 @@ TEST_F(ExpressionParserTest, LimitsGiveErrorsNotCrashes) {
       error("10^10^8"),
       "m.toml:3:9: error: exponent in [t].k is too large: its magnitude may be at most 100\n");
   EXPECT_EQ(error("(10^99)^99"), "m.toml:3:14: error: number in [t].k is too large\n");
-  EXPECT_EQ(error("1e400"), "m.toml:3:6: error: number 1e400 in [t].k is out of range\n");
+  EXPECT_EQ(error("1e400"),
+            "m.toml:3:6: error: number 1e400 in [t].k is outside the range of double (magnitude "
+            "2.2e-308 to 1.8e308)\n");
   EXPECT_EQ(error(std::string(200000, '-') + "x"),
             "m.toml:3:262: error: expression in [t].k is nested deeper than 256 levels\n");
   EXPECT_TRUE(same(ok("x^100"), GiNaC::pow(x_, 100)));
+}
+
+// Issue 14.6: a number is never rounded into a wrong double. Literals below double's normal
+// range used to become 0 silently; constant products are folded exactly and checked.
+TEST_F(ExpressionParserTest, NumbersOutsideDoublesNormalRangeAreRangeErrors) {
+  const std::string range = " is outside the range of double (magnitude 2.2e-308 to 1.8e308)\n";
+  EXPECT_EQ(error("x + 1e-331"), "m.toml:3:10: error: number 1e-331 in [t].k" + range);
+  EXPECT_EQ(error("1e-310*x"), "m.toml:3:6: error: number 1e-310 in [t].k" + range);
+  EXPECT_EQ(error("1e-999999*x"), "m.toml:3:6: error: number 1e-999999 in [t].k" + range);
+  EXPECT_EQ(error("1e200*1e200"),
+            "m.toml:3:11: error: '*' in [t].k gives 1e400, outside the range of double "
+            "(magnitude 2.2e-308 to 1.8e308)\n");
+  EXPECT_EQ(error("1e-200/1e200"),
+            "m.toml:3:12: error: '/' in [t].k gives 1e-400, outside the range of double "
+            "(magnitude 2.2e-308 to 1.8e308)\n");
+  // The ends of the range are fine, and exact: 2.2250738585072014e-308 is the smallest
+  // normal double, 1e308 is below the largest.
+  EXPECT_TRUE(same(ok("1e308"), GiNaC::numeric(10).power(308)));
+  EXPECT_TRUE(
+      ok("2.2250738585072014e-308*x")
+          .is_equal(GiNaC::numeric("22250738585072014") / GiNaC::numeric(10).power(324) * x_));
+  EXPECT_TRUE(same(ok("0e-999"), GiNaC::numeric(0)));
 }
 
 TEST_F(ExpressionParserTest, ColumnsFallBackToTheStringStartWithoutExactColumns) {

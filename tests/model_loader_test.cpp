@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "pfgen/cpp_names.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {
@@ -88,11 +89,21 @@ constraint = ["y1 - y2"]
   EXPECT_TRUE(m.forces[1].value.is_equal(m.u[1]));  // default forces = u when m == N
 }
 
+// tests/bad_models: broken models; tests/hostile_models: the reproductions of issue 14
+// (injection, names, numbers), each with a comment saying which item it is.
 TEST(ModelLoaderTest, BadModelsGetTheirExactDiagnosticsAndExitStatus2) {
   int count = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(source_path("tests/bad_models"))) {
+  std::vector<std::filesystem::directory_entry> entries;
+  for (const char* folder : {"tests/bad_models", "tests/hostile_models"}) {
+    for (const auto& e : std::filesystem::directory_iterator(source_path(folder))) {
+      entries.push_back(e);
+    }
+  }
+  for (const auto& entry : entries) {
     if (entry.path().extension() != ".toml") continue;
-    const std::string relative = "tests/bad_models/" + entry.path().filename().string();
+    const std::string relative = entry.path().parent_path().parent_path().filename().string() +
+                                 "/" + entry.path().parent_path().filename().string() + "/" +
+                                 entry.path().filename().string();
     SCOPED_TRACE(relative);
     std::string expected_path = entry.path().string();
     expected_path.replace(expected_path.size() - 5, 5, ".err");
@@ -110,7 +121,7 @@ TEST(ModelLoaderTest, BadModelsGetTheirExactDiagnosticsAndExitStatus2) {
     }
     ++count;
   }
-  EXPECT_GE(count, 30);
+  EXPECT_GE(count, 70);
 }
 
 TEST(ModelLoaderTest, AllErrorsOfAFileAreReportedTogether) {

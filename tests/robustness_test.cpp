@@ -11,6 +11,7 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <regex>
 #include <thread>
 
 #include "pfgen/child_process.hpp"
@@ -136,9 +137,14 @@ TEST(DerivationBudgetTest, TimeBudgetStopsALongDerivation) {
                 out, err),
       2);
   EXPECT_LT(seconds_since(start), 2.0);
-  EXPECT_EQ(err,
-            "bench/models/chain12.toml: error: the derivation did not finish within its budget "
-            "of 0.2 s (raise it with --budget-seconds)\n");
+  // Issue 14.15: the message says what ran out and in which stage.
+  EXPECT_TRUE(std::regex_match(
+      err, std::regex("bench/models/chain12\\.toml: error: pfgen ran out of its time budget of "
+                      "0\\.2 s while (reading the model file|checking the model's expressions|"
+                      "deriving the mechanics \\(M, C, G, B\\)|deriving the control quantities "
+                      "\\(lambda, pi, Lie derivatives\\)|emitting the controller code) \\(raise "
+                      "it with --budget-seconds\\)\n")))
+      << err;
   EXPECT_FALSE(fs::exists(dir));
   EXPECT_EQ(run_pfgen({"check", "models/puck_circle.toml", "--budget-seconds", "0"}, out, err), 2);
   EXPECT_NE(err.find("--budget-seconds"), std::string::npos) << err;

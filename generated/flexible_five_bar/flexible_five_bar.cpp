@@ -26,6 +26,13 @@
 
 #include <cmath>
 
+// Every function guards against NaN and infinity with std::isfinite; -ffinite-math-only
+// (part of -ffast-math and -Ofast) lets the compiler assume they never occur and delete
+// those guards, so a NaN would come back with Status::ok.
+#if defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__
+#error "flexible_five_bar.cpp must not be compiled with -ffast-math/-ffinite-math-only (add -fno-finite-math-only): it removes the NaN guards"
+#endif
+
 namespace flexible_five_bar {
 namespace {
 
@@ -472,6 +479,10 @@ Status output_jacobian(const Params& p, const double* q, double* J) {
 bool path_point(const Params& p, double theta, double* y) {
   (void)p;
   (void)theta;
+  if (!std::isfinite(theta)) {
+    set_zero(y, 3);
+    return false;
+  }
   const double t0 = std::cos(theta);
   const double t1 = p.r * t0;
   const double t2 = p.b * t1;
@@ -482,12 +493,20 @@ bool path_point(const Params& p, double theta, double* y) {
   y[0] = t3;
   y[1] = t1;
   y[2] = t6;
+  if (!all_finite(y, 3)) {
+    set_zero(y, 3);
+    return false;
+  }
   return true;
 }
 
 bool path_tangent(const Params& p, double theta, double* dy) {
   (void)p;
   (void)theta;
+  if (!std::isfinite(theta)) {
+    set_zero(dy, 3);
+    return false;
+  }
   const double t0 = std::sin(theta);
   const double t1 = -p.r * t0;
   const double t2 = t1 * p.b;
@@ -496,6 +515,10 @@ bool path_tangent(const Params& p, double theta, double* dy) {
   dy[0] = t2;
   dy[1] = t1;
   dy[2] = t4;
+  if (!all_finite(dy, 3)) {
+    set_zero(dy, 3);
+    return false;
+  }
   return true;
 }
 
@@ -503,6 +526,10 @@ bool path_interval(const Params& p, double* interval) {
   (void)p;
   interval[0] = 0.0;
   interval[1] = 6.283185307179586;
+  if (!all_finite(interval, 2)) {
+    set_zero(interval, 2);
+    return false;
+  }
   return true;
 }
 

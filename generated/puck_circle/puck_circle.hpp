@@ -91,15 +91,15 @@ Status output(const Params& p, const double* q, double* y);
 // Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status output_jacobian(const Params& p, const double* q, double* J);
 
-// y = sigma(theta) on the path (kOutputs); false without a curve.
+// y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
 // Expressions after CSE: 2 ops (0 add, 0 mul, 0 div, 2 call).
 bool path_point(const Params& p, double theta, double* y);
 
-// d sigma / d theta (kOutputs); false without a curve.
+// d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite result.
 // Expressions after CSE: 2 ops (0 add, 0 mul, 0 div, 2 call).
 bool path_tangent(const Params& p, double theta, double* dy);
 
-// [begin, end] of the curve parameter (2); false without a curve.
+// [begin, end] of the curve parameter (2); false (and zeros) without a curve or a finite result.
 // Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 bool path_interval(const Params& p, double* interval);
 

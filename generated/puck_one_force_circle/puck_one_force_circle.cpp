@@ -26,6 +26,13 @@
 
 #include <cmath>
 
+// Every function guards against NaN and infinity with std::isfinite; -ffinite-math-only
+// (part of -ffast-math and -Ofast) lets the compiler assume they never occur and delete
+// those guards, so a NaN would come back with Status::ok.
+#if defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__
+#error "puck_one_force_circle.cpp must not be compiled with -ffast-math/-ffinite-math-only (add -fno-finite-math-only): it removes the NaN guards"
+#endif
+
 namespace puck_one_force_circle {
 namespace {
 
@@ -244,21 +251,37 @@ Status output_jacobian(const Params& p, const double* q, double* J) {
 bool path_point(const Params& p, double theta, double* y) {
   (void)p;
   (void)theta;
+  if (!std::isfinite(theta)) {
+    set_zero(y, 2);
+    return false;
+  }
   const double t0 = std::cos(theta);
   const double t1 = std::sin(theta);
   y[0] = t0;
   y[1] = t1;
+  if (!all_finite(y, 2)) {
+    set_zero(y, 2);
+    return false;
+  }
   return true;
 }
 
 bool path_tangent(const Params& p, double theta, double* dy) {
   (void)p;
   (void)theta;
+  if (!std::isfinite(theta)) {
+    set_zero(dy, 2);
+    return false;
+  }
   const double t0 = std::sin(theta);
   const double t1 = -t0;
   const double t2 = std::cos(theta);
   dy[0] = t1;
   dy[1] = t2;
+  if (!all_finite(dy, 2)) {
+    set_zero(dy, 2);
+    return false;
+  }
   return true;
 }
 
@@ -266,6 +289,10 @@ bool path_interval(const Params& p, double* interval) {
   (void)p;
   interval[0] = 0.0;
   interval[1] = 6.283185307179586;
+  if (!all_finite(interval, 2)) {
+    set_zero(interval, 2);
+    return false;
+  }
   return true;
 }
 

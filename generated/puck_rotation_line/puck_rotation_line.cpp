@@ -26,6 +26,13 @@
 
 #include <cmath>
 
+// Every function guards against NaN and infinity with std::isfinite; -ffinite-math-only
+// (part of -ffast-math and -Ofast) lets the compiler assume they never occur and delete
+// those guards, so a NaN would come back with Status::ok.
+#if defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__
+#error "puck_rotation_line.cpp must not be compiled with -ffast-math/-ffinite-math-only (add -fno-finite-math-only): it removes the NaN guards"
+#endif
+
 namespace puck_rotation_line {
 namespace {
 
@@ -264,16 +271,32 @@ Status output_jacobian(const Params& p, const double* q, double* J) {
 bool path_point(const Params& p, double theta, double* y) {
   (void)p;
   (void)theta;
+  if (!std::isfinite(theta)) {
+    set_zero(y, 2);
+    return false;
+  }
   y[0] = theta;
   y[1] = theta;
+  if (!all_finite(y, 2)) {
+    set_zero(y, 2);
+    return false;
+  }
   return true;
 }
 
 bool path_tangent(const Params& p, double theta, double* dy) {
   (void)p;
   (void)theta;
+  if (!std::isfinite(theta)) {
+    set_zero(dy, 2);
+    return false;
+  }
   dy[0] = 1.0;
   dy[1] = 1.0;
+  if (!all_finite(dy, 2)) {
+    set_zero(dy, 2);
+    return false;
+  }
   return true;
 }
 
@@ -281,6 +304,10 @@ bool path_interval(const Params& p, double* interval) {
   (void)p;
   interval[0] = (-1.0);
   interval[1] = 1.0;
+  if (!all_finite(interval, 2)) {
+    set_zero(interval, 2);
+    return false;
+  }
   return true;
 }
 

@@ -26,6 +26,13 @@
 
 #include <cmath>
 
+// Every function guards against NaN and infinity with std::isfinite; -ffinite-math-only
+// (part of -ffast-math and -Ofast) lets the compiler assume they never occur and delete
+// those guards, so a NaN would come back with Status::ok.
+#if defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__
+#error "three_link_arm.cpp must not be compiled with -ffast-math/-ffinite-math-only (add -fno-finite-math-only): it removes the NaN guards"
+#endif
+
 namespace three_link_arm {
 namespace {
 
@@ -475,6 +482,10 @@ Status output_jacobian(const Params& p, const double* q, double* J) {
 bool path_point(const Params& p, double theta, double* y) {
   (void)p;
   (void)theta;
+  if (!std::isfinite(theta)) {
+    set_zero(y, 2);
+    return false;
+  }
   const double t0 = theta / p.r;
   const double t1 = std::cos(t0);
   const double t2 = p.r * t1;
@@ -484,18 +495,30 @@ bool path_point(const Params& p, double theta, double* y) {
   const double t6 = p.cy + t5;
   y[0] = t3;
   y[1] = t6;
+  if (!all_finite(y, 2)) {
+    set_zero(y, 2);
+    return false;
+  }
   return true;
 }
 
 bool path_tangent(const Params& p, double theta, double* dy) {
   (void)p;
   (void)theta;
+  if (!std::isfinite(theta)) {
+    set_zero(dy, 2);
+    return false;
+  }
   const double t0 = theta / p.r;
   const double t1 = std::sin(t0);
   const double t2 = -t1;
   const double t3 = std::cos(t0);
   dy[0] = t2;
   dy[1] = t3;
+  if (!all_finite(dy, 2)) {
+    set_zero(dy, 2);
+    return false;
+  }
   return true;
 }
 
@@ -504,6 +527,10 @@ bool path_interval(const Params& p, double* interval) {
   const double t0 = 6.283185307179586 * p.r;
   interval[0] = 0.0;
   interval[1] = t0;
+  if (!all_finite(interval, 2)) {
+    set_zero(interval, 2);
+    return false;
+  }
   return true;
 }
 

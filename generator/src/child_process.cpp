@@ -1,5 +1,6 @@
 #include "pfgen/child_process.hpp"
 
+#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -28,6 +29,9 @@ namespace {
 constexpr char kFinished = 'R';
 constexpr char kFailed = 'E';
 constexpr char kOutOfMemory = 'M';
+constexpr char kStage = 'S';  // precedes the result, any number of times: 'S' stage '\0'
+
+int stage_fd = -1;  // the result pipe, in a run_in_child child
 
 void write_all(int fd, const char* data, std::size_t size) {
   while (size > 0) {
@@ -75,6 +79,7 @@ class FdStreambuf : public std::streambuf {
 #else
   (void)limits;
 #endif
+  stage_fd = result_fd;
   std::string result;
   {
     FdStreambuf buffer(live_fd);
@@ -95,6 +100,34 @@ class FdStreambuf : public std::streambuf {
 }
 
 }  // namespace
+
+bool run_program(const std::vector<std::string>& argv, const std::string& folder) {
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) return false;
+  if (pid == 0) {
+    const int null = open("/dev/null", O_RDWR);
+    if (null >= 0) {
+      dup2(null, STDIN_FILENO);
+      dup2(null, STDOUT_FILENO);
+      dup2(null, STDERR_FILENO);
+    }
+    if (chdir(folder.c_str()) == 0) execvp(args[0], args.data());
+    _exit(127);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
+
+void announce_stage(const std::string& stage) {
+  if (stage_fd < 0) return;
+  const std::string record = kStage + stage + '\0';
+  write_all(stage_fd, record.data(), record.size());
+}
 
 bool memory_limit_unsupported() {
 #ifdef PFGEN_NO_ADDRESS_LIMIT
@@ -167,6 +200,14 @@ ChildResult run_in_child(const ChildLimits& limits,
   int status = 0;
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
+  std::size_t at = 0;
+  while (at < result.size() && result[at] == kStage) {
+    const std::size_t end = result.find('\0', at);
+    if (end == std::string::npos) break;
+    r.stage = result.substr(at + 1, end - at - 1);
+    at = end + 1;
+  }
+  result.erase(0, at);
   if (timed_out) {
     r.outcome = ChildOutcome::timed_out;
   } else if (WIFSIGNALED(status)) {

@@ -22,6 +22,7 @@
 #include "pfgen/pipeline.hpp"
 #include "pfgen/report.hpp"
 #include "pfgen/singularity_map.hpp"
+#include "pfgen/text_safety.hpp"
 
 #ifndef PFGEN_VERSION
 #define PFGEN_VERSION "unknown"
@@ -29,6 +30,9 @@
 
 namespace pfgen {
 namespace {
+
+// Largest --first-index of `pfgen beam`: the indices of 20 modes stay far from INT_MAX.
+constexpr int kMaxBeamIndex = 1000000;
 
 // An option error: reported as "pfgen: error: ..." with exit status 2.
 struct OptionError {
@@ -332,43 +336,45 @@ bool deserialize(const std::string& data, DerivedOutput& d) {
 
 // Writes the emitted files with SIGINT and SIGTERM held back: an interrupt arrives either
 // before anything is written (the derivation runs in a child) or after the rename.
-void write_files(const GeneratedFiles& files, const std::string& dir, bool force) {
+std::string write_files(const GeneratedFiles& files, const std::string& dir, bool force) {
   sigset_t interrupts, previous;
   sigemptyset(&interrupts);
   sigaddset(&interrupts, SIGINT);
   sigaddset(&interrupts, SIGTERM);
   sigaddset(&interrupts, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &interrupts, &previous);
-  std::string failure;
+  std::string failure, warning;
   try {
-    write_generated(files, dir, model_name_of(files), force);
+    warning = write_generated(files, dir, model_name_of(files), force);
   } catch (const std::exception& e) {
     failure = e.what();
   }
   pthread_sigmask(SIG_SETMASK, &previous, nullptr);
   if (!failure.empty()) throw OptionError{fmt::format("cannot write {}: {}", dir, failure)};
+  return warning;
 }
 
 // What a child that ran out of its budget (or died) tells the user.
 std::string budget_failure(const std::string& model_path, const ChildResult& r,
                            const DerivationBudget& budget) {
+  const std::string stage = r.stage.empty() ? "starting" : r.stage;
   switch (r.outcome) {
     case ChildOutcome::timed_out:
       return fmt::format(
-          "{}: error: the derivation did not finish within its budget of {:g} s (raise it "
-          "with --budget-seconds)\n",
-          model_path, budget.seconds);
+          "{}: error: pfgen ran out of its time budget of {:g} s while {} (raise it with "
+          "--budget-seconds)\n",
+          model_path, budget.seconds, stage);
     case ChildOutcome::out_of_memory:
       return fmt::format(
-          "{}: error: the derivation needs more memory than its budget of {} MiB (raise it "
-          "with --budget-memory)\n",
-          model_path, budget.memory_mib);
+          "{}: error: pfgen ran out of its memory budget of {} MiB while {} (raise it with "
+          "--budget-memory)\n",
+          model_path, budget.memory_mib, stage);
     case ChildOutcome::failed:
       return fmt::format("{}: error: the model's expressions cannot be derived: {}\n", model_path,
                          r.output);
     default:
       return fmt::format(
-          "{}: error: internal error, please report: the derivation stopped{}\n", model_path,
+          "{}: error: internal error, please report: pfgen stopped while {}{}\n", model_path, stage,
           r.signal != 0 ? fmt::format(" with signal {} ({})", r.signal, strsignal(r.signal))
                         : std::string());
   }
@@ -466,18 +472,19 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
         ->check(CLI::PositiveNumber);
   }
 
-  double beam_length = 0.0;
+  std::string beam_length_text;
   int beam_modes = 3;
   int first_index = 4;
   auto* beam = app.add_subcommand("beam",
                                   "Print the assumed-modes constants of a clamped-free beam "
                                   "((5.3), (5.8)) as model parameters");
-  beam->add_option("--length", beam_length, "Beam length l in metres")
-      ->required()
-      ->check(CLI::PositiveNumber);
+  beam->add_option("--length", beam_length_text,
+                   "Beam length l in metres (a number or an expression such as 0.5 or 1/3)")
+      ->required();
   beam->add_option("--modes", beam_modes, "Number of modes (default 3)")->check(CLI::Range(1, 20));
   beam->add_option("--first-index", first_index,
-                   "Index of the first mode's coordinate (default 4, as in q4)");
+                   "Index of the first mode's coordinate (default 4, as in q4)")
+      ->check(CLI::Range(0, kMaxBeamIndex));
 
   // One meaning everywhere: stdout keeps the command's result; errors are always printed.
   bool quiet = false;
@@ -499,18 +506,39 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
     out << app.version() << "\n";
     return kExitOk;
   } catch (const CLI::ParseError& e) {
-    err << "pfgen: error: " << e.what() << "\n";
+    err << "pfgen: error: " << display_text(e.what()) << "\n";
     err << "Run 'pfgen --help' for usage.\n";
     return kExitBadInput;
   }
 
+  // The user's paths as messages show them (text_safety.hpp).
+  const std::string shown_model = display_text(model_path);
+  const std::string shown_output = display_text(output_dir);
+
   if (beam->parsed()) {
+    double beam_length = 0.0;
+    std::vector<BeamMode> modes;
+    try {
+      beam_length = parse_number(beam_length_text, "--length");
+      if (!(beam_length > 0.0)) throw OptionError{"--length must be positive"};
+      modes = clamped_free_modes(beam_length, beam_modes);
+      for (const BeamMode& m : modes) {
+        if (!std::isfinite(m.tip) || !std::isfinite(m.integral) || !std::isfinite(m.moment) ||
+            !std::isfinite(m.k * beam_length)) {
+          throw OptionError{fmt::format(
+              "--length {} gives mode constants beyond the range of double", beam_length_text)};
+        }
+      }
+    } catch (const OptionError& e) {
+      err << "pfgen: error: " << display_text(e.message) << "\n";
+      return kExitBadInput;
+    }
     out << fmt::format(
         "# Clamped-free beam, l = {} m, normalized so that int_0^l phi_j^2 da = 1 "
         "(pfgen beam)\n",
         beam_length);
     int j = first_index;
-    for (const BeamMode& m : clamped_free_modes(beam_length, beam_modes)) {
+    for (const BeamMode& m : modes) {
       out << fmt::format("phi{0}l = {1:.15g}   # phi_{0}(l), k l = {2:.12g}\n", j, m.tip,
                          m.k * beam_length);
       out << fmt::format("Phi{0} = {1:.15g}\n", j, m.integral);
@@ -544,76 +572,83 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
         return kExitOk;
       }
       const Derivation d = derive_from_file(model_path, budget, times, progress);
-      Evaluator evaluator(d.model, d.mechanics, d.control);
-      if (eval->parsed()) {
-        evaluator.set_parameters(d.model.parameter_values(parse_overrides(params, d.model)));
-        const Eigen::VectorXd q = parse_vector(q_text, d.model.dof(), "--q");
-        const Eigen::VectorXd dq = dq_text.empty()
-                                       ? Eigen::VectorXd::Zero(static_cast<long>(d.model.dof()))
-                                       : parse_vector(dq_text, d.model.dof(), "--dq");
-        const Evaluation e = evaluator.evaluate(q, dq);
-        cout << eval_json(e);
-        if (!all_finite(e)) {
-          if (!quiet)
-            cerr << model_path << ": warning: some quantities are not finite at this state"
-                 << (e.mass_singular ? " (the mass matrix is singular)" : "")
-                 << "; printed as null\n";
-          return kExitPropertyFails;
+      // Lowering for evaluation may meet a number double cannot hold: the model's error.
+      try {
+        announce_stage("preparing the numeric evaluation");
+        Evaluator evaluator(d.model, d.mechanics, d.control);
+        if (eval->parsed()) {
+          evaluator.set_parameters(d.model.parameter_values(parse_overrides(params, d.model)));
+          const Eigen::VectorXd q = parse_vector(q_text, d.model.dof(), "--q");
+          const Eigen::VectorXd dq = dq_text.empty()
+                                         ? Eigen::VectorXd::Zero(static_cast<long>(d.model.dof()))
+                                         : parse_vector(dq_text, d.model.dof(), "--dq");
+          const Evaluation e = evaluator.evaluate(q, dq);
+          cout << eval_json(e);
+          if (!all_finite(e)) {
+            if (!quiet)
+              cerr << shown_model << ": warning: some quantities are not finite at this state"
+                   << (e.mass_singular ? " (the mass matrix is singular)" : "")
+                   << "; printed as null\n";
+            return kExitPropertyFails;
+          }
+          return kExitOk;
+        }
+        CheckOptions options;
+        options.symbolic_timeout_seconds = symbolic_timeout;
+        options.memory_mib = budget.memory_mib;
+        if (report_command->parsed()) {
+          const CheckReport checked =
+              check_model(d.model, d.mechanics, d.control, evaluator, options);
+          std::optional<SingularityMap> map;
+          if (d.model.has_curve() && !d.model.seed.empty()) {
+            announce_stage("computing the singularity map");
+            map = compute_singularity_map(d.model, evaluator, grid);
+            result.report.emplace_back("map.dat", map_data(*map));
+            result.report.emplace_back("path.dat", map_path_data(*map));
+            result.report.emplace_back("singularity_map.gp",
+                                       map_script(*map, d.model.name, "singularity_map.png"));
+          }
+          result.report.emplace_back(d.model.name + ".md",
+                                     report_markdown(d, evaluator, checked, map, PFGEN_VERSION));
+          return kExitOk;
+        }
+        const CheckReport report = check_model(d.model, d.mechanics, d.control, evaluator, options);
+        cout << (json ? check_json(report) : check_text(d.model, report));
+        if (require == "transversal" || require == "tangential") {
+          const bool tangential = require == "tangential";
+          bool holds = report.relative_degree &&
+                       (tangential ? report.tangential_feasible && report.inputs >= report.outputs
+                                   : report.transversal_feasible);
+          const SymbolicCondition& c = tangential ? report.condition_3_26 : report.condition_3_15;
+          if (report.along_path) {
+            holds = holds && (tangential ? report.along_path->tangential_ok
+                                         : report.along_path->transversal_ok);
+          } else {
+            holds = holds && c.applies && !c.identically_zero;
+            if (!quiet)
+              cerr << shown_model << ": note: " << report.along_path_note
+                   << "; --require decided from the counts and the symbolic condition only\n";
+          }
+          if (!holds) {
+            cerr << shown_model << ": error: required property '" << require << "' does not hold\n";
+            return kExitPropertyFails;
+          }
         }
         return kExitOk;
+      } catch (const RangeError& e) {
+        throw range_input_error(d.model, e);
       }
-      CheckOptions options;
-      options.symbolic_timeout_seconds = symbolic_timeout;
-      options.memory_mib = budget.memory_mib;
-      if (report_command->parsed()) {
-        const CheckReport checked =
-            check_model(d.model, d.mechanics, d.control, evaluator, options);
-        std::optional<SingularityMap> map;
-        if (d.model.has_curve() && !d.model.seed.empty()) {
-          map = compute_singularity_map(d.model, evaluator, grid);
-          result.report.emplace_back("map.dat", map_data(*map));
-          result.report.emplace_back("path.dat", map_path_data(*map));
-          result.report.emplace_back("singularity_map.gp",
-                                     map_script(*map, d.model.name, "singularity_map.png"));
-        }
-        result.report.emplace_back(d.model.name + ".md",
-                                   report_markdown(d, evaluator, checked, map, PFGEN_VERSION));
-        return kExitOk;
-      }
-      const CheckReport report = check_model(d.model, d.mechanics, d.control, evaluator, options);
-      cout << (json ? check_json(report) : check_text(d.model, report));
-      if (require == "transversal" || require == "tangential") {
-        const bool tangential = require == "tangential";
-        bool holds = report.relative_degree &&
-                     (tangential ? report.tangential_feasible && report.inputs >= report.outputs
-                                 : report.transversal_feasible);
-        const SymbolicCondition& c = tangential ? report.condition_3_26 : report.condition_3_15;
-        if (report.along_path) {
-          holds = holds && (tangential ? report.along_path->tangential_ok
-                                       : report.along_path->transversal_ok);
-        } else {
-          holds = holds && c.applies && !c.identically_zero;
-          if (!quiet)
-            cerr << model_path << ": note: " << report.along_path_note
-                 << "; --require decided from the counts and the symbolic condition only\n";
-        }
-        if (!holds) {
-          cerr << model_path << ": error: required property '" << require << "' does not hold\n";
-          return kExitPropertyFails;
-        }
-      }
-      return kExitOk;
     } catch (const std::bad_alloc&) {
       throw;  // the memory budget: reported by the parent
     } catch (const InputError& e) {
       cerr << e.what();
     } catch (const OptionError& e) {
-      cerr << "pfgen: error: " << e.message << "\n";
+      cerr << "pfgen: error: " << display_text(e.message) << "\n";
     } catch (const InternalError& e) {
-      cerr << model_path << ": " << e.what() << "\n";
+      cerr << shown_model << ": " << e.what() << "\n";
     } catch (const std::exception& e) {
       // GiNaC or CLN refusing an operation on this model's expressions.
-      cerr << model_path << ": error: the model's expressions cannot be derived: " << e.what()
+      cerr << shown_model << ": error: the model's expressions cannot be derived: " << e.what()
            << "\n";
     }
     return kExitBadInput;
@@ -633,15 +668,18 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       },
       err);
   if (child.outcome != ChildOutcome::finished || !deserialize(child.output, derived)) {
-    err << budget_failure(model_path, child, budget);
+    err << budget_failure(shown_model, child, budget);
     return kExitBadInput;
   }
   out << derived.out;
   if (report_command->parsed() && derived.status == kExitOk) {
     try {
-      const bool drawn = write_report(derived.report, output_dir, force);
+      const ReportWritten written = write_report(derived.report, output_dir, force);
+      const bool drawn = written.drawn;
+      if (!written.warning.empty())
+        err << "pfgen: warning: " << display_text(written.warning) << "\n";
       if (!quiet || !drawn)
-        err << "pfgen: wrote " << output_dir << "/" << derived.report.back().first
+        err << "pfgen: wrote " << shown_output << "/" << derived.report.back().first
             << (derived.report.size() > 1
                     ? drawn
                           ? " and singularity_map.png"
@@ -649,21 +687,23 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
                     : "")
             << "\n";
     } catch (const std::exception& e) {
-      err << "pfgen: error: cannot write " << output_dir << ": " << e.what() << "\n";
+      err << "pfgen: error: cannot write " << shown_output << ": " << display_text(e.what())
+          << "\n";
       return kExitBadInput;
     }
     return kExitOk;
   }
   if (!generate->parsed() || derived.status != kExitOk) return derived.status;
   try {
-    write_files(derived.files, output_dir, force);
+    const std::string warning = write_files(derived.files, output_dir, force);
+    if (!warning.empty()) err << "pfgen: warning: " << display_text(warning) << "\n";
   } catch (const OptionError& e) {
-    err << "pfgen: error: " << e.message << "\n";
+    err << "pfgen: error: " << display_text(e.message) << "\n";
     return kExitBadInput;
   }
   if (!quiet) {
     const std::string name = model_name_of(derived.files);
-    err << "pfgen: wrote " << output_dir << "/" << name << ".hpp"
+    err << "pfgen: wrote " << shown_output << "/" << name << ".hpp"
         << (derived.files.test.empty() ? " and " + name + ".cpp"
                                        : ", " + name + ".cpp and " + name + "_test.cpp")
         << "\n";

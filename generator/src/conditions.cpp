@@ -381,6 +381,23 @@ AlongPathResult check_along_path(const Model& model, const Evaluator& ev) {
   return result;
 }
 
+std::string symbolic_stop_note(ChildOutcome outcome, double timeout_seconds,
+                               std::size_t memory_mib) {
+  switch (outcome) {
+    case ChildOutcome::timed_out:
+      return fmt::format(
+          "symbolic form not found within {:g} s (--symbolic-timeout); checked numerically only",
+          timeout_seconds);
+    case ChildOutcome::out_of_memory:
+      return fmt::format(
+          "symbolic form not found within the memory budget of {} MiB (--budget-memory); "
+          "checked numerically only",
+          memory_mib);
+    default:
+      return "symbolic form could not be computed; checked numerically only";
+  }
+}
+
 CheckReport check_model(const Model& model, const Mechanics& mech, const ControlQuantities& control,
                         const Evaluator& ev, const CheckOptions& options) {
   CheckReport r;
@@ -395,6 +412,7 @@ CheckReport check_model(const Model& model, const Mechanics& mech, const Control
 
   // The symbolic forms are a nicety: a model whose determinant explodes is still checked
   // numerically along the path, so this child gets its own, shorter time limit.
+  announce_stage("finding the symbolic form of the conditions");
   std::ostringstream no_messages;
   const ChildResult symbolic = run_in_child(
       {options.symbolic_timeout_seconds, options.memory_mib},
@@ -410,8 +428,7 @@ CheckReport check_model(const Model& model, const Mechanics& mech, const Control
   }
   if (!parsed) {
     const std::string note =
-        fmt::format("symbolic form not found within {:g} s; checked numerically only",
-                    options.symbolic_timeout_seconds);
+        symbolic_stop_note(symbolic.outcome, options.symbolic_timeout_seconds, options.memory_mib);
     r.condition_3_15 = SymbolicCondition{};
     r.condition_3_26 = SymbolicCondition{};
     r.condition_3_15.applies = r.inputs + 1 >= r.outputs;
@@ -424,6 +441,7 @@ CheckReport check_model(const Model& model, const Mechanics& mech, const Control
   } else if (model.seed.empty()) {
     r.along_path_note = "the model has no [check].seed: no along-path check";
   } else {
+    announce_stage("checking the conditions along the path");
     r.along_path = check_along_path(model, ev);
   }
   return r;

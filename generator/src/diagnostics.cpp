@@ -3,14 +3,15 @@
 #include <algorithm>
 #include <sstream>
 
+#include "pfgen/text_safety.hpp"
+
 namespace pfgen {
 
 void Diagnostics::error(SourcePos pos, std::string message) {
   // The same message at the same place says nothing new (e.g. one bad name used twice
   // in one expression is reported once per expression anyway).
-  for (const auto& d : errors_) {
-    if (d.pos.line == pos.line && d.pos.column == pos.column && d.message == message) return;
-  }
+  message = display_text(message);
+  if (!seen_.emplace(pos.line, pos.column, message).second) return;
   errors_.push_back(Diagnostic{pos, std::move(message)});
 }
 
@@ -24,7 +25,7 @@ std::string Diagnostics::format() const {
   });
   std::ostringstream out;
   for (const auto& d : sorted) {
-    out << file_;
+    out << display_text(file_);
     if (d.pos.line > 0) out << ':' << d.pos.line << ':' << d.pos.column;
     out << ": error: " << d.message << '\n';
   }

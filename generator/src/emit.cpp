@@ -3,12 +3,14 @@
 #include <fmt/format.h>
 
 #include <Eigen/Dense>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <optional>
 #include <sstream>
 
@@ -16,9 +18,11 @@
 #include "pfgen/derivative.hpp"
 #include "pfgen/emitted_derivatives.hpp"
 #include "pfgen/evaluation.hpp"
+#include "pfgen/exact_double.hpp"
 #include "pfgen/folder_output.hpp"
 #include "pfgen/ir.hpp"
 #include "pfgen/mass_solve.hpp"
+#include "pfgen/text_safety.hpp"
 #include "pfgen_templates.hpp"
 
 namespace pfgen {
@@ -36,6 +40,38 @@ std::string replace_all(std::string text, const std::string& key, const std::str
     at += value.size();
   }
   return text;
+}
+
+using TemplateValues = std::map<std::string, std::string>;
+
+// Replaces every @KEY@ of a template by its value in one pass: a value is never scanned
+// again, so text that came from the model (a description holding "@NAME@") stays text.
+// A placeholder without a value is a bug in the templates.
+std::string fill_template(const std::string& text, const TemplateValues& values) {
+  std::string out;
+  std::size_t at = 0;
+  while (true) {
+    const std::size_t open = text.find('@', at);
+    if (open == std::string::npos) break;
+    std::size_t close = open + 1;
+    while (close < text.size() &&
+           (std::isupper(static_cast<unsigned char>(text[close])) || text[close] == '_')) {
+      ++close;
+    }
+    if (close == open + 1 || close >= text.size() || text[close] != '@') {
+      out.append(text, at, open + 1 - at);
+      at = open + 1;
+      continue;
+    }
+    const std::string key = text.substr(open + 1, close - open - 1);
+    const auto it = values.find(key);
+    if (it == values.end()) throw InternalError("template placeholder @" + key + "@ has no value");
+    out.append(text, at, open - at);
+    out += it->second;
+    at = close + 1;
+  }
+  out.append(text, at, std::string::npos);
+  return out;
 }
 
 // ---- the emitter ---------------------------------------------------------------------
@@ -365,20 +401,35 @@ class Emitter {
     }
     in.symbols.emplace_back(m_.theta, static_cast<int>(in.names.size()));
     in.names.push_back("theta");
+    // true = ok. Like every emitted function, never NaN: a non-finite theta, no curve, or
+    // a result that is not finite (a parameter 0 or NaN, theta = 1e308) gives zeros and
+    // false.
     auto path_function = [&](const std::string& name, const std::string& doc,
                              const std::vector<ex>& exprs, const std::string& args,
-                             const std::string& out) {
+                             const std::string& out, std::size_t size) {
       CodeBlock block(in, o_.use_float, o_.stats);
       for (const ex& e : exprs) block.add(e);
       std::vector<std::string> roots;
       ir::OpCounts counts;
-      std::string body =
-          args.find("theta") != std::string::npos ? "  (void)p;\n  (void)theta;\n" : "  (void)p;\n";
-      if (exprs.empty()) body += fmt::format("  (void){};\n  return false;\n", out);
-      body += block.code(roots, counts);
-      for (std::size_t k = 0; k < roots.size(); ++k)
-        body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
-      if (!exprs.empty()) body += "  return true;\n";
+      const bool has_theta = args.find("theta") != std::string::npos;
+      std::string body = has_theta ? "  (void)p;\n  (void)theta;\n" : "  (void)p;\n";
+      if (exprs.empty()) {
+        body += fmt::format("  set_zero({}, {});\n  return false;\n", out, size);
+      } else {
+        if (has_theta) {
+          body += fmt::format(
+              "  if (!std::isfinite(theta)) {{\n    set_zero({}, {});\n"
+              "    return false;\n  }}\n",
+              out, size);
+        }
+        body += block.code(roots, counts);
+        for (std::size_t k = 0; k < roots.size(); ++k)
+          body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
+        body += fmt::format(
+            "  if (!all_finite({0}, {1})) {{\n    set_zero({0}, {1});\n"
+            "    return false;\n  }}\n  return true;\n",
+            out, size);
+      }
       add_function(name, "bool", args, doc, body, counts);
     };
     std::vector<ex> point, tangent, interval;
@@ -388,12 +439,18 @@ class Emitter {
     }
     if (m_.has_curve()) interval = {m_.interval_begin->value, m_.interval_end->value};
     const std::string theta_args = "const Params& p, Scalar theta, Scalar* ";
-    path_function("path_point", "y = sigma(theta) on the path (kOutputs); false without a curve",
-                  point, theta_args + "y", "y");
-    path_function("path_tangent", "d sigma / d theta (kOutputs); false without a curve", tangent,
-                  theta_args + "dy", "dy");
-    path_function("path_interval", "[begin, end] of the curve parameter (2); false without a curve",
-                  interval, "const Params& p, Scalar* interval", "interval");
+    path_function("path_point",
+                  "y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or "
+                  "a finite result",
+                  point, theta_args + "y", "y", p_);
+    path_function("path_tangent",
+                  "d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite "
+                  "result",
+                  tangent, theta_args + "dy", "dy", p_);
+    path_function("path_interval",
+                  "[begin, end] of the curve parameter (2); false (and zeros) without a curve or "
+                  "a finite result",
+                  interval, "const Params& p, Scalar* interval", "interval", 2);
   }
 
   void add_dynamics() {
@@ -592,7 +649,7 @@ class Emitter {
         "// Operation counts of each function's expressions after common-subexpression\n"
         "// elimination (the numeric solves with M and D D' come on top):\n",
         o_.generator_version, m_.file, m_.content_hash, m_.name,
-        m_.description.empty() ? "" : " -- " + m_.description, scalar(), m_.file,
+        m_.description.empty() ? "" : " -- " + one_line(m_.description), scalar(), m_.file,
         o_.use_float ? " --scalar float" : "");
     for (const auto& f : functions_)
       b += fmt::format("//   {:<24} {}\n", f.name, counts_text(f.counts));
@@ -617,34 +674,33 @@ class Emitter {
       declarations += f.declaration + "\n";
       definitions += f.definition + "\n";
     }
-    auto fill = [&](std::string t) {
-      t = replace_all(t, "@BANNER@", banner());
-      t = replace_all(t, "@NAMESPACE@", m_.name);
-      t = replace_all(t, "@NAME@", m_.name);
-      t = replace_all(t, "@SCALAR@", scalar());
-      t = replace_all(t, "@DOF@", std::to_string(n_));
-      t = replace_all(t, "@INPUTS@", std::to_string(nu_));
-      t = replace_all(t, "@OUTPUTS@", std::to_string(p_));
-      t = replace_all(t, "@STATES@", std::to_string(2 * n_));
-      t = replace_all(t, "@TRANSVERSAL@", std::to_string(2 * (p_ - 1)));
-      t = replace_all(t, "@TANGENTIAL@", m_.has_projection() ? "2" : "0");
-      t = replace_all(t, "@DECOUPLING_ROWS@", std::to_string(decoupling_rows_));
-      t = replace_all(t, "@FEEDBACK_ROWS@", std::to_string(feedback_rows_));
-      t = replace_all(t, "@PARAMETER_COUNT@", std::to_string(m_.parameters.size()));
-      t = replace_all(t, "@HAS_CURVE@", m_.has_curve() ? "true" : "false");
-      t = replace_all(t, "@PATH_CLOSED@", m_.closed ? "true" : "false");
-      t = replace_all(t, "@PARAMETER_ARRAY@",
-                      std::to_string(std::max<std::size_t>(1, m_.parameters.size())));
-      t = replace_all(t, "@PARAMS_FIELDS@", fields);
-      t = replace_all(t, "@PARAMS_FROM_ARRAY@", from_array);
-      t = replace_all(t, "@PARAMS_TO_ARRAY@", to_array);
-      t = replace_all(t, "@PARAMETER_NAMES@", names);
-      t = replace_all(t, "@DECLARATIONS@", declarations);
-      t = replace_all(t, "@DEFINITIONS@", definitions);
-      t = replace_all(t, "@PIVOT_TOLERANCE@", lit(o_.use_float ? 1e-6 : 1e-12));
-      t = replace_all(t, "@RANK_TOLERANCE@", lit(o_.use_float ? 1e-6 : 1e-13));
-      return t;
+    const TemplateValues values = {
+        {"BANNER", banner()},
+        {"NAMESPACE", m_.name},
+        {"NAME", m_.name},
+        {"SCALAR", scalar()},
+        {"DOF", std::to_string(n_)},
+        {"INPUTS", std::to_string(nu_)},
+        {"OUTPUTS", std::to_string(p_)},
+        {"STATES", std::to_string(2 * n_)},
+        {"TRANSVERSAL", std::to_string(2 * (p_ - 1))},
+        {"TANGENTIAL", m_.has_projection() ? "2" : "0"},
+        {"DECOUPLING_ROWS", std::to_string(decoupling_rows_)},
+        {"FEEDBACK_ROWS", std::to_string(feedback_rows_)},
+        {"PARAMETER_COUNT", std::to_string(m_.parameters.size())},
+        {"HAS_CURVE", m_.has_curve() ? "true" : "false"},
+        {"PATH_CLOSED", m_.closed ? "true" : "false"},
+        {"PARAMETER_ARRAY", std::to_string(std::max<std::size_t>(1, m_.parameters.size()))},
+        {"PARAMS_FIELDS", fields},
+        {"PARAMS_FROM_ARRAY", from_array},
+        {"PARAMS_TO_ARRAY", to_array},
+        {"PARAMETER_NAMES", names},
+        {"DECLARATIONS", declarations},
+        {"DEFINITIONS", definitions},
+        {"PIVOT_TOLERANCE", lit(o_.use_float ? 1e-6 : 1e-12)},
+        {"RANK_TOLERANCE", lit(o_.use_float ? 1e-6 : 1e-13)},
     };
+    auto fill = [&](const std::string& t) { return fill_template(t, values); };
     return GeneratedFiles{fill(templates::kHeader), fill(templates::kSource), self_test()};
   }
 
@@ -662,25 +718,28 @@ class Emitter {
       seed += (i ? ", " : "") + format_literal(m_.seed.empty() ? 0.0 : m_.seed[i], false);
     }
     const std::string flags = "-std=c++17 -O2 -Wall -Wextra -Wpedantic -Werror";
-    std::string t = templates::kSelfTest;
-    t = replace_all(t, "@RUNNER_PRELUDE@", prelude);
-    t = replace_all(t, "@RUNNER@", runner.substr(at + split.size()));
-    t = replace_all(t, "@INCLUDES@", gtest ? "#include <gtest/gtest.h>\n\n" : "");
-    t = replace_all(t, "@GTEST_NOTE@", gtest ? " and GoogleTest (link gtest_main)" : "");
-    t = replace_all(t, "@VARIANT@", gtest ? "GoogleTest" : "plain");
-    t = replace_all(t, "@BUILD_HINT@",
-                    fmt::format(gtest ? "c++ {0} {1}.cpp {1}_test.cpp -lgtest -lgtest_main -pthread"
-                                      : "c++ {0} {1}.cpp {1}_test.cpp && ./a.out",
-                                flags, m_.name));
-    t = replace_all(t, "@VERSION@", o_.generator_version);
-    t = replace_all(t, "@MODEL_FILE@", m_.file);
-    t = replace_all(t, "@HASH@", m_.content_hash);
-    t = replace_all(t, "@NAME@", m_.name);
-    t = replace_all(t, "@SCALAR@", scalar());
-    t = replace_all(t, "@SEED@", seed);
-    t = replace_all(t, "@HAS_SEED@", m_.seed.empty() ? "false" : "true");
-    t = replace_all(t, "@CHRISTOFFEL@",
-                    m_.form == ModelForm::kLagrangian || m_.coriolis.empty() ? "true" : "false");
+    TemplateValues values = {
+        {"INCLUDES", gtest ? "#include <gtest/gtest.h>\n\n" : ""},
+        {"GTEST_NOTE", gtest ? " and GoogleTest (link gtest_main)" : ""},
+        {"VARIANT", gtest ? "GoogleTest" : "plain"},
+        {"BUILD_HINT",
+         fmt::format(gtest ? "c++ {0} {1}.cpp {1}_test.cpp -lgtest -lgtest_main -pthread"
+                           : "c++ {0} {1}.cpp {1}_test.cpp && ./a.out",
+                     flags, m_.name)},
+        {"VERSION", o_.generator_version},
+        {"MODEL_FILE", m_.file},
+        {"HASH", m_.content_hash},
+        {"NAME", m_.name},
+        {"SCALAR", scalar()},
+        {"SEED", seed},
+        {"HAS_SEED", m_.seed.empty() ? "false" : "true"},
+        {"CHRISTOFFEL",
+         m_.form == ModelForm::kLagrangian || m_.coriolis.empty() ? "true" : "false"},
+    };
+    // The runner's own placeholders first; then it is a value like any other.
+    values["RUNNER_PRELUDE"] = fill_template(prelude, values);
+    values["RUNNER"] = fill_template(runner.substr(at + split.size()), values);
+    const std::string t = fill_template(templates::kSelfTest, values);
     return t;
   }
 
@@ -700,6 +759,9 @@ class Emitter {
 }  // namespace
 
 std::string format_literal(double value, bool use_float) {
+  // A literal the scalar type cannot hold (a float beyond 3.4e38, or one that would flush
+  // to zero or be subnormal) is a range error of the model, never an inf or a lost term.
+  checked_value(value, use_float ? "float" : "double");
   char buffer[64];
   std::to_chars_result r =
       use_float ? std::to_chars(buffer, buffer + sizeof buffer, static_cast<float>(value))
@@ -719,10 +781,11 @@ GeneratedFiles emit_controller(const Model& model, const Mechanics& mechanics,
   return Emitter(model, mechanics, control, options).run();
 }
 
-void write_generated(const GeneratedFiles& files, const std::string& dir, const std::string& name,
-                     bool force) {
+std::string write_generated(const GeneratedFiles& files, const std::string& dir,
+                            const std::string& name, bool force) {
+  const std::filesystem::path target = output_folder(dir);
   refuse_foreign_files(
-      dir, force,
+      target, force,
       [](const std::filesystem::path& file) {
         std::ifstream in(file, std::ios::binary);
         std::string first(22, '\0');
@@ -736,7 +799,7 @@ void write_generated(const GeneratedFiles& files, const std::string& dir, const 
                                    {name + "_test.cpp", &files.test}}) {
     if (!text->empty()) texts.emplace_back(file, *text);
   }
-  replace_folder(dir, texts);
+  return replace_folder(target, texts);
 }
 
 }  // namespace pfgen

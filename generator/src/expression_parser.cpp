@@ -5,7 +5,10 @@
 #include <cctype>
 #include <cmath>
 #include <functional>
+#include <utility>
 #include <vector>
+
+#include "pfgen/exact_double.hpp"
 
 namespace pfgen {
 namespace {
@@ -67,8 +70,9 @@ std::string describe(const Token& t) {
 
 class Parser {
  public:
-  Parser(const std::string& text, const Scope& scope, const ExpressionContext& context)
-      : text_(text), scope_(scope), context_(context) {
+  Parser(const std::string& text, const Scope& scope, const ExpressionContext& context,
+         std::function<SourcePos(std::size_t)> position)
+      : text_(text), scope_(scope), context_(context), position_(std::move(position)) {
     advance();
   }
 
@@ -151,11 +155,22 @@ class Parser {
     Parser& parser;
   };
 
-  // Applies a GiNaC operation, turning its exceptions (poles, overflow) into errors.
+  // Applies a GiNaC operation, turning its exceptions (poles, overflow) into errors; a
+  // number it folds must fit in a double.
   template <typename F>
   ex guarded(std::size_t offset, const char* what, F&& f) {
     try {
-      return f();
+      ex result = f();
+      if (GiNaC::is_a<GiNaC::numeric>(result) &&
+          !in_double_range(GiNaC::ex_to<GiNaC::numeric>(result))) {
+        fail(offset, fmt::format("{} in {} gives {}, outside the range of double "
+                                 "(magnitude 2.2e-308 to 1.8e308)",
+                                 what, context_.where,
+                                 approximate_text(GiNaC::ex_to<GiNaC::numeric>(result))));
+      }
+      return result;
+    } catch (const ParseFailure&) {
+      throw;
     } catch (const GiNaC::pole_error&) {
       fail(offset,
            fmt::format("{} in {} is undefined (division by zero or a pole)", what, context_.where));
@@ -264,22 +279,33 @@ class Parser {
     }
     if (i < text.size()) {
       const std::string e = text.substr(i + 1);
-      if (e.size() > 6)
-        fail(at, fmt::format("number {} in {} is out of range", text, context_.where));
+      if (e.size() > 6) {
+        fail(at, fmt::format("number {} in {} is outside the range of double (magnitude "
+                             "2.2e-308 to 1.8e308)",
+                             text, context_.where));
+      }
       exponent10 = std::stol(e);
     }
     // Strip leading zeros so the digit count measures magnitude.
     std::size_t first = mantissa.find_first_not_of('0');
     mantissa = first == std::string::npos ? "0" : mantissa.substr(first);
+    if (mantissa == "0") return GiNaC::numeric(0);
     const long magnitude = static_cast<long>(mantissa.size()) - decimals + exponent10;
-    if (mantissa != "0" && (magnitude > 308 || mantissa.size() > 400)) {
-      fail(at, fmt::format("number {} in {} is out of range", text, context_.where));
-    }
-    if (mantissa != "0" && magnitude < -330) return GiNaC::numeric(0);
+    const auto out_of_range = [&] {
+      fail(at, fmt::format("number {} in {} is outside the range of double (magnitude "
+                           "2.2e-308 to 1.8e308)",
+                           text, context_.where));
+    };
+    // A cheap bound first, so that 1e-999999 is not computed exactly.
+    if (magnitude > 310 || magnitude < -309 || mantissa.size() > 400) out_of_range();
     GiNaC::numeric value(mantissa.c_str());
     const long shift = exponent10 - decimals;
     if (shift > 0) value = value.mul(GiNaC::numeric(10).power(GiNaC::numeric(shift)));
     if (shift < 0) value = value.div(GiNaC::numeric(10).power(GiNaC::numeric(-shift)));
+    if (!in_double_range(value)) out_of_range();
+    if (context_.numbers != nullptr) {
+      context_.numbers->note(NumberSite{value, text, position_(at), context_.where});
+    }
     return value;
   }
 
@@ -367,6 +393,7 @@ class Parser {
   const std::string& text_;
   const Scope& scope_;
   const ExpressionContext& context_;
+  std::function<SourcePos(std::size_t)> position_;  // file position of a text offset
   std::size_t pos_ = 0;
   Token token_;
   int depth_ = 0;
@@ -392,6 +419,12 @@ const char* name_kind_word(NameKind kind) {
   return "name";
 }
 
+void NumberExtremes::note(const NumberSite& site) {
+  if (site.magnitude.is_zero()) return;
+  if (!smallest || site.magnitude < smallest->magnitude) smallest = site;
+  if (!largest || site.magnitude > largest->magnitude) largest = site;
+}
+
 bool is_reserved_expression_name(const std::string& name) {
   return name == "Pi" || function_table().count(name) > 0;
 }
@@ -410,7 +443,7 @@ std::optional<GiNaC::ex> parse_expression(const ExpressionText& source, const Sc
     return std::nullopt;
   }
   try {
-    Parser parser(source.text, scope, context);
+    Parser parser(source.text, scope, context, position_of);
     return parser.parse();
   } catch (const ParseFailure& failure) {
     diagnostics.error(position_of(failure.offset), failure.message);

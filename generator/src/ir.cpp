@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "pfgen/diagnostics.hpp"
+#include "pfgen/exact_double.hpp"
 
 namespace pfgen::ir {
 
@@ -74,6 +75,16 @@ double power(double x, int n) {
   double r = 1.0;
   for (int i = 0; i < std::abs(n); ++i) r *= x;
   return n < 0 ? 1.0 / r : r;
+}
+
+// Coefficients are folded in double while building the graph; a product that leaves
+// double's normal range throws RangeError (exact_double.hpp) instead of dropping a term as
+// 0 or emitting inf. (Evaluation at a state uses plain `power`: there underflow is the
+// usual arithmetic of doubles.)
+double folded_power(double x, int n) {
+  double r = 1.0;
+  for (int i = 0; i < std::abs(n); ++i) r = checked_product(r, x);
+  return n < 0 ? checked_quotient(1.0, r) : r;
 }
 
 }  // namespace
@@ -166,11 +177,13 @@ int Graph::make_sum(double c0, std::vector<std::pair<double, int>> terms, bool f
   std::function<void(double, int)> take = [&](double c, int id) {
     const Node& n = node(id);
     if (n.op == Op::kConst) {
-      c0 += c * n.value;
+      c0 += checked_product(c, n.value);
     } else if (n.op == Op::kAdd && (flatten || (n.args.size() == 1 && n.value == 0.0))) {
       // c x is always folded: that costs no repeated work.
-      c0 += c * n.value;
-      for (std::size_t i = 0; i < n.args.size(); ++i) take(c * n.coeffs[i], n.args[i]);
+      c0 += checked_product(c, n.value);
+      for (std::size_t i = 0; i < n.args.size(); ++i) {
+        take(checked_product(c, n.coeffs[i]), n.args[i]);
+      }
     } else {
       collected[id] += c;
     }
@@ -218,9 +231,9 @@ int Graph::make_product(double coefficient, const std::vector<std::pair<int, int
   std::function<void(int, int)> take = [&](int id, int e) {
     const Node& n = node(id);
     if (n.op == Op::kConst) {
-      coefficient *= power(n.value, e);
+      coefficient = checked_product(coefficient, folded_power(n.value, e));
     } else if (n.op == Op::kMul && (flatten || n.args.size() == 1)) {
-      coefficient *= power(n.value, e);
+      coefficient = checked_product(coefficient, folded_power(n.value, e));
       for (std::size_t i = 0; i < n.args.size(); ++i) {
         take(n.args[i], e * static_cast<int>(n.coeffs[i]));
       }
@@ -257,7 +270,8 @@ int Graph::call(Op op, std::vector<int> args) {
   bool constant_args = true;
   for (int a : args) constant_args = constant_args && node(a).op == Op::kConst;
   if (constant_args) {
-    return constant(apply(op, node(args[0]).value, args.size() > 1 ? node(args[1]).value : 0.0));
+    const double v = apply(op, node(args[0]).value, args.size() > 1 ? node(args[1]).value : 0.0);
+    return constant(checked_value(v));
   }
   Node n;
   n.op = op;
@@ -278,7 +292,7 @@ int Lowering::lower(const ex& e) {
 int Lowering::materialize(const Scaled& s) {
   if (s.scale == 1.0) return s.node;
   const Node& n = g_.node(s.node);
-  if (n.op == Op::kConst) return g_.constant(s.scale * n.value);
+  if (n.op == Op::kConst) return g_.constant(checked_product(s.scale, n.value));
   if (n.op == Op::kAdd) return g_.add(0.0, {{s.scale, s.node}});
   return g_.mul(s.scale, {{s.node, 1}});
 }
@@ -293,8 +307,8 @@ Scaled Lowering::normalize_sum(double c0, std::vector<std::pair<double, int>> te
   if (lead == 1.0) return Scaled{1.0, id};
   std::vector<std::pair<double, int>> scaled;
   for (std::size_t i = 0; i < n.args.size(); ++i)
-    scaled.emplace_back(n.coeffs[i] / lead, n.args[i]);
-  const double c = n.value / lead;
+    scaled.emplace_back(checked_quotient(n.coeffs[i], lead), n.args[i]);
+  const double c = checked_quotient(n.value, lead);
   return Scaled{lead, g_.add(c, scaled)};
 }
 
@@ -320,23 +334,23 @@ Scaled Lowering::lower_mul(const std::vector<ex>& operands) {
         GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_integer()) {
       const int n = GiNaC::ex_to<GiNaC::numeric>(f.op(1)).to_int();
       const Scaled b = lower_scaled(f.op(0));
-      k *= power(b.scale, n);
+      k = checked_product(k, folded_power(b.scale, n));
       if (b.node != g_.one()) factors.emplace_back(b.node, n);
       continue;
     }
     const Scaled s = lower_scaled(f);
-    k *= s.scale;
+    k = checked_product(k, s.scale);
     if (s.node != g_.one()) factors.emplace_back(s.node, 1);
   }
   const int id = g_.mul(1.0, factors);
   const Node& n = g_.node(id);
-  if (n.op == Op::kConst) return Scaled{k * n.value, g_.one()};
+  if (n.op == Op::kConst) return Scaled{checked_product(k, n.value), g_.one()};
   if (n.op == Op::kMul && n.value != 1.0) {
     // Keep the coefficient outside so that equal products share a node.
     std::vector<std::pair<int, int>> same;
     for (std::size_t i = 0; i < n.args.size(); ++i)
       same.emplace_back(n.args[i], static_cast<int>(n.coeffs[i]));
-    return Scaled{k * n.value, g_.mul(1.0, same)};
+    return Scaled{checked_product(k, n.value), g_.mul(1.0, same)};
   }
   return Scaled{k, id};
 }
@@ -351,7 +365,7 @@ Scaled Lowering::lower_power(const ex& base, const ex& exponent) {
       const int p = n.numer().to_int();
       return Scaled{1.0, p == 1 ? root : g_.mul(1.0, {{root, p}})};
     }
-    return Scaled{1.0, g_.call(Op::kPow, {lower(base), g_.constant(n.to_double())})};
+    return Scaled{1.0, g_.call(Op::kPow, {lower(base), g_.constant(exact_to_double(n))})};
   }
   return Scaled{1.0, g_.call(Op::kPow, {lower(base), lower(exponent)})};
 }
@@ -389,9 +403,9 @@ Scaled Lowering::lower_scaled(const ex& e) {
   if (GiNaC::is_a<GiNaC::numeric>(e)) {
     const GiNaC::numeric n = GiNaC::ex_to<GiNaC::numeric>(e);
     if (!n.is_real()) throw InternalError("complex constant in emitted code");
-    s = Scaled{n.to_double(), g_.one()};
+    s = Scaled{exact_to_double(n), g_.one()};
   } else if (GiNaC::is_a<GiNaC::constant>(e)) {
-    s = Scaled{GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(e)).to_double(), g_.one()};
+    s = Scaled{exact_to_double(GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(e))), g_.one()};
   } else if (GiNaC::is_a<GiNaC::symbol>(e)) {
     auto it = inputs_.find(e);
     if (it == inputs_.end()) {

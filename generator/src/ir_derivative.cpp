@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "pfgen/diagnostics.hpp"
+#include "pfgen/exact_double.hpp"
 
 namespace pfgen::ir {
 namespace {
@@ -28,7 +29,7 @@ Partial partial(Graph& g, int id, std::size_t i) {
     case Op::kMul: {
       // c prod a_j^e_j with e_j = +-1: d/da_i = e_i c prod_{j != i} a_j^e_j * a_i^(e_i - 1).
       const int e = static_cast<int>(n.coeffs[i]);
-      Partial p{n.value * e, {}};
+      Partial p{checked_product(n.value, e), {}};
       for (std::size_t j = 0; j < n.args.size(); ++j) {
         if (j != i) p.factors.emplace_back(n.args[j], static_cast<int>(n.coeffs[j]));
       }
@@ -89,7 +90,7 @@ Partial partial(Graph& g, int id, std::size_t i) {
 // coefficient * partial * other, as one product node.
 int times(Graph& g, double coefficient, Partial p, int other) {
   p.factors.emplace_back(other, 1);
-  return g.product(coefficient * p.coefficient, p.factors);
+  return g.product(checked_product(coefficient, p.coefficient), p.factors);
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include <unordered_map>
 #include <utility>
 
+#include "pfgen/exact_double.hpp"
+
 namespace pfgen::ir {
 namespace {
 
@@ -69,7 +71,7 @@ class Sharing {
       double c0 = n.value;
       if (part >= 0) {
         terms.emplace_back(ratio, build(part));
-        c0 -= ratio * g_.node(part).value;
+        c0 -= checked_product(ratio, g_.node(part).value);
       }
       for (std::size_t i = 0; i < n.args.size(); ++i) {
         if (!covered.count(n.args[i])) terms.emplace_back(n.coeffs[i], mapped(n.args[i]));
@@ -80,7 +82,7 @@ class Sharing {
     double coefficient = n.value;
     if (part >= 0) {
       factors.emplace_back(build(part), 1);
-      coefficient /= g_.node(part).value;
+      coefficient = checked_quotient(coefficient, g_.node(part).value);
     }
     for (std::size_t i = 0; i < n.args.size(); ++i) {
       if (!covered.count(n.args[i]))

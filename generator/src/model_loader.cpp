@@ -4,55 +4,26 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <new>
 #include <set>
 #include <sstream>
 
+#include "pfgen/child_process.hpp"
+#include "pfgen/cpp_names.hpp"
+#include "pfgen/exact_double.hpp"
 #include "pfgen/expression_parser.hpp"
 #include "pfgen/mechanics.hpp"
 #include "pfgen/model_validation.hpp"
+#include "pfgen/text_safety.hpp"
 
 namespace pfgen {
 namespace {
 
 using GiNaC::ex;
-
-const std::set<std::string>& cpp_keywords() {
-  static const std::set<std::string> words = {"alignas",       "alignof",     "and",
-                                              "and_eq",        "asm",         "auto",
-                                              "bitand",        "bitor",       "bool",
-                                              "break",         "case",        "catch",
-                                              "char",          "char8_t",     "char16_t",
-                                              "char32_t",      "class",       "compl",
-                                              "concept",       "const",       "consteval",
-                                              "constexpr",     "constinit",   "const_cast",
-                                              "continue",      "co_await",    "co_return",
-                                              "co_yield",      "decltype",    "default",
-                                              "delete",        "do",          "double",
-                                              "dynamic_cast",  "else",        "enum",
-                                              "explicit",      "export",      "extern",
-                                              "false",         "float",       "for",
-                                              "friend",        "goto",        "if",
-                                              "inline",        "int",         "long",
-                                              "mutable",       "namespace",   "new",
-                                              "noexcept",      "not",         "not_eq",
-                                              "nullptr",       "operator",    "or",
-                                              "or_eq",         "private",     "protected",
-                                              "public",        "register",    "reinterpret_cast",
-                                              "requires",      "return",      "short",
-                                              "signed",        "sizeof",      "static",
-                                              "static_assert", "static_cast", "struct",
-                                              "switch",        "template",    "this",
-                                              "thread_local",  "throw",       "true",
-                                              "try",           "typedef",     "typeid",
-                                              "typename",      "union",       "unsigned",
-                                              "using",         "virtual",     "void",
-                                              "volatile",      "wchar_t",     "while",
-                                              "xor",           "xor_eq",      "std"};
-  return words;
-}
 
 std::uint64_t fnv1a(const std::string& bytes) {
   std::uint64_t h = 1469598103934665603ull;
@@ -82,10 +53,18 @@ std::vector<std::pair<const toml::key*, const toml::node*>> in_file_order(const 
   return entries;
 }
 
+// A name as a message quotes it: names over the length limit are cut, so that one bad
+// name does not fill the terminal.
+std::string quote_name(const std::string& name) {
+  if (name.size() <= kMaxNameLength) return "\"" + name + "\"";
+  return fmt::format("\"{}...\"", name.substr(0, 16));
+}
+
 struct DeclaredName {
   std::string name;
   SourcePos pos;
   std::string where;
+  NameUse use = NameUse::kUnemitted;
 };
 
 class Loader {
@@ -97,7 +76,7 @@ class Loader {
                {"name", "description", "parameters", "coordinates", "lagrangian", "equations",
                 "inputs", "output", "path", "check", "report"});
     load_name(root);
-    if (auto d = string_at(root, "description", "description", false)) m_.description = *d;
+    load_description(root);
     load_parameters(root);
     load_coordinates(root);
     load_inputs_names(root);
@@ -120,8 +99,8 @@ class Loader {
       bool ok = false;
       for (const char* a : allowed) ok = ok || k.str() == a;
       if (!ok) {
-        diag_.error(pos_of(k.source()),
-                    fmt::format("unknown key \"{}\" in {}", std::string(k.str()), table_name));
+        diag_.error(pos_of(k.source()), fmt::format("unknown key {} in {}",
+                                                    quote_name(std::string(k.str())), table_name));
       }
     }
   }
@@ -204,10 +183,10 @@ class Loader {
         return std::nullopt;
       }
       // Shortest text that reads back to the same double, so 0.32 stays exactly 32/100.
-      for (int digits = 1; digits <= 17; ++digits) {
-        text.text = fmt::format("{:.{}e}", v, digits - 1);
-        if (std::stod(text.text) == v) break;
-      }
+      // The parser checks its range (a subnormal 1e-310 is refused there).
+      char buffer[64];
+      const auto end = std::to_chars(buffer, buffer + sizeof buffer, v).ptr;
+      text.text.assign(buffer, end);
       return text;
     }
     diag_.error(text.pos, fmt::format("{} must be an expression (a string or a number)", where));
@@ -218,7 +197,7 @@ class Loader {
                                         unsigned allowed, const std::string& allowed_text) {
     auto text = expression_text(n, where);
     if (!text) return std::nullopt;
-    ExpressionContext context{where, allowed, allowed_text};
+    ExpressionContext context{where, allowed, allowed_text, &m_.numbers};
     auto value = parse_expression(*text, scope_, context, diag_);
     if (!value) return std::nullopt;
     return LocatedExpr{*value, text->pos, where};
@@ -324,13 +303,33 @@ class Loader {
                         std::isdigit(static_cast<unsigned char>(c)) || c == '_');
     }
     if (!lower) {
-      diag_.error(p, fmt::format("name \"{}\" must be a lower-case C++ identifier "
+      diag_.error(p, fmt::format("name {} must be a lower-case C++ identifier "
                                  "([a-z_][a-z0-9_]*)",
-                                 *name));
-    } else if (is_reserved_cpp_name(*name)) {
-      diag_.error(p, fmt::format("name \"{}\" is a reserved C++ name", *name));
+                                 quote_name(*name)));
+    } else if (auto reason = unusable_name_reason(*name, NameUse::kNamespace)) {
+      diag_.error(p, fmt::format("name {} is {}", quote_name(*name), *reason));
     }
     m_.name = *name;
+  }
+
+  // Free text, shown in emitted comments and reports: printable, on any number of lines.
+  void load_description(const toml::table& root) {
+    auto d = string_at(root, "description", "description", false);
+    if (!d) return;
+    if (auto bad = find_unsafe_character(*d, true)) {
+      const toml::node& n = *root.get("description");
+      SourcePos p = pos_of(n);
+      const auto& r = n.source();
+      // Columns are exact for a one-line string without escapes (see expression_text).
+      if (r.begin.line == r.end.line && r.end.column - r.begin.column == d->size() + 2) {
+        p.column += 1 + static_cast<int>(bad->offset);
+      }
+      diag_.error(p, fmt::format("description contains {}, which may not appear in emitted "
+                                 "code or reports",
+                                 bad->what));
+      return;
+    }
+    m_.description = *d;
   }
 
   void load_parameters(const toml::table& root) {
@@ -341,37 +340,51 @@ class Loader {
     for (auto [key, node] : in_file_order(*t)) {
       const std::string name(key->str());
       const std::string where = "[parameters]." + name;
-      declared_.push_back({name, pos_of(key->source()), where});
+      declared_.push_back({name, pos_of(key->source()), where, NameUse::kField});
       Parameter param{name, GiNaC::realsymbol(name), ex(0), 0.0};
       auto text = expression_text(*node, where);
       std::optional<ex> definition;
       if (text) {
-        definition = parse_expression(
-            *text, earlier,
-            {where, static_cast<unsigned>(NameKind::kParameter), "numbers and earlier parameters"},
-            diag_);
+        definition = parse_expression(*text, earlier,
+                                      {where, static_cast<unsigned>(NameKind::kParameter),
+                                       "numbers and earlier parameters", &m_.numbers},
+                                      diag_);
       }
       if (definition) {
         param.definition = *definition;
-        // Earlier parameters are replaced by their values, in file order.
-        GiNaC::exmap values_map;
-        for (const auto& p : m_.parameters) values_map[p.symbol] = p.value;
-        try {
-          ex v = GiNaC::evalf(definition->subs(values_map));
-          if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real() ||
-              !std::isfinite(GiNaC::ex_to<GiNaC::numeric>(v).to_double())) {
-            diag_.error(text->pos, fmt::format("parameter {} does not evaluate to a finite real "
-                                               "number",
-                                               name));
-          } else {
-            param.value = GiNaC::ex_to<GiNaC::numeric>(v).to_double();
-          }
-        } catch (const std::exception&) {
-          diag_.error(text->pos, fmt::format("parameter {} cannot be evaluated", name));
-        }
+        evaluate_parameter(param, text->pos);
       }
       earlier.add(name, param.symbol, NameKind::kParameter);
       m_.parameters.push_back(param);
+    }
+  }
+
+  // The exact value of a parameter from the exact values of the earlier ones (a long chain
+  // of definitions accumulates no rounding), then the nearest double.
+  void evaluate_parameter(Parameter& param, SourcePos pos) {
+    try {
+      ex v = param.definition.subs(exact_values_);
+      if (!GiNaC::is_a<GiNaC::numeric>(v)) {
+        // Transcendental (sin(1), Pi): evaluated with digits to spare before rounding.
+        const long digits = GiNaC::Digits;
+        GiNaC::Digits = 40;
+        v = GiNaC::evalf(v);
+        GiNaC::Digits = digits;
+      }
+      if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real()) {
+        diag_.error(
+            pos, fmt::format("parameter {} does not evaluate to a finite real number", param.name));
+        return;
+      }
+      param.exact = GiNaC::ex_to<GiNaC::numeric>(v);
+      exact_values_[param.symbol] = param.exact;
+      param.value = exact_to_double(param.exact);
+    } catch (const RangeError& e) {
+      diag_.error(pos, fmt::format("parameter {} is {}, outside the range of double (magnitude "
+                                   "2.2e-308 to 1.8e308)",
+                                   param.name, e.value()));
+    } catch (const std::exception&) {
+      diag_.error(pos, fmt::format("parameter {} cannot be evaluated", param.name));
     }
   }
 
@@ -442,18 +455,18 @@ class Loader {
   void check_declared_names() {
     std::map<std::string, const DeclaredName*> seen;
     for (const auto& d : declared_) {
+      if (d.name.size() > kMaxNameLength) {
+        diag_.error(d.pos, fmt::format("{} is {} characters long; names may have at most {}",
+                                       quote_name(d.name), d.name.size(), kMaxNameLength));
+        continue;
+      }
       if (!is_identifier(d.name)) {
         diag_.error(d.pos, fmt::format("\"{}\" in {} is not an identifier ([A-Za-z_][A-Za-z0-9_]*)",
                                        d.name, d.where));
         continue;
       }
-      if (is_reserved_cpp_name(d.name)) {
-        diag_.error(d.pos, fmt::format("\"{}\" in {} is a reserved C++ name", d.name, d.where));
-        continue;
-      }
-      if (d.name == "Params" || d.name == "Status") {
-        diag_.error(d.pos,
-                    fmt::format("\"{}\" in {} is reserved by the emitted code", d.name, d.where));
+      if (auto reason = unusable_name_reason(d.name, d.use)) {
+        diag_.error(d.pos, fmt::format("\"{}\" in {} is {}", d.name, d.where, *reason));
         continue;
       }
       if (is_reserved_expression_name(d.name)) {
@@ -603,7 +616,7 @@ class Loader {
     }
     if (auto name = string_at(*t, "parameter", "[path].parameter", false)) {
       const SourcePos ppos = pos_of(*t->get("parameter"));
-      if (!is_identifier(*name) || is_reserved_cpp_name(*name) ||
+      if (!is_identifier(*name) || unusable_name_reason(*name, NameUse::kUnemitted) ||
           is_reserved_expression_name(*name)) {
         diag_.error(ppos, fmt::format("[path].parameter \"{}\" is not a usable identifier", *name));
       } else if (path_scope.find(*name) != nullptr) {
@@ -760,6 +773,7 @@ class Loader {
   Model& m_;
   Diagnostics& diag_;
   Scope scope_;
+  GiNaC::exmap exact_values_;  // parameter symbol -> exact value, in file order
   std::vector<DeclaredName> declared_;
   const toml::table* inputs_ = nullptr;
   bool incomplete_ = false;       // a name list had non-string entries
@@ -768,26 +782,10 @@ class Loader {
 
 }  // namespace
 
-bool is_identifier(const std::string& name) {
-  if (name.empty()) return false;
-  if (!(std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_')) return false;
-  return std::all_of(name.begin(), name.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
-  });
-}
-
-bool is_reserved_cpp_name(const std::string& name) {
-  if (cpp_keywords().count(name)) return true;
-  if (name.size() >= 2 && name[0] == '_' && std::isupper(static_cast<unsigned char>(name[1]))) {
-    return true;
-  }
-  return name.find("__") != std::string::npos;
-}
-
 Model load_model_from_string(const std::string& text, const std::string& path) {
   Diagnostics diagnostics(path);
   Model model;
-  model.file = path;
+  model.file = display_text(path);  // as emitted code, reports and messages show it
   model.content_hash = fmt::format("{:016x}", fnv1a(text));
   if (text.size() > kMaxModelFileSize) {
     diagnostics.error(fmt::format("file is larger than {} bytes", kMaxModelFileSize));
@@ -801,6 +799,7 @@ Model load_model_from_string(const std::string& text, const std::string& path) {
     throw InputError(diagnostics);
   }
   Loader(model, diagnostics).load(root);
+  if (!diagnostics.has_errors()) announce_stage("checking the model's expressions");
   try {
     if (!diagnostics.has_errors() && model.form == ModelForm::kLagrangian) {
       model.kinetic_mass = mass_from_kinetic(model.kinetic.value, model.dq);
@@ -808,6 +807,8 @@ Model load_model_from_string(const std::string& text, const std::string& path) {
     if (!diagnostics.has_errors()) validate_model(model, diagnostics);
   } catch (const std::bad_alloc&) {
     throw;  // the memory budget
+  } catch (const RangeError& e) {
+    throw range_input_error(model, e);
   } catch (const std::exception& e) {
     // GiNaC refusing an operation (a pole, a division by zero) on the model's expressions.
     diagnostics.error(fmt::format("the model's expressions cannot be derived: {}", e.what()));
@@ -817,15 +818,52 @@ Model load_model_from_string(const std::string& text, const std::string& path) {
 }
 
 Model load_model(const std::string& path) {
+  Diagnostics diagnostics(path);
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    diagnostics.error("is a directory, not a model file");
+    throw InputError(diagnostics);
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    Diagnostics diagnostics(path);
     diagnostics.error("cannot open file");
     throw InputError(diagnostics);
   }
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return load_model_from_string(buffer.str(), path);
+  // Read at most one byte past the limit: /dev/zero or a huge file stops here, not after
+  // filling memory.
+  std::string text(kMaxModelFileSize + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (in.bad()) {
+    diagnostics.error("cannot read file");
+    throw InputError(diagnostics);
+  }
+  return load_model_from_string(text, path);
+}
+
+InputError range_input_error(const Model& model, const RangeError& e) {
+  Diagnostics diagnostics(model.file);
+  // Large coefficients come from small numbers too (a sum is normalized by dividing by one
+  // of its coefficients), so the error sits at the number farthest from 1.
+  const auto& small = model.numbers.smallest;
+  const auto& large = model.numbers.largest;
+  const bool smallest_is_farther =
+      small && (!large || GiNaC::numeric(1) / small->magnitude > large->magnitude);
+  const auto& site = smallest_is_farther ? small : large;
+  const std::string hint =
+      std::string(e.type() == "float" ? "generate with --scalar double or " : "") +
+      "rescale the model's units";
+  const std::string range =
+      fmt::format("{} the range of {}", e.overflow() ? "beyond" : "below", e.type());
+  if (site) {
+    diagnostics.error(site->pos, fmt::format("{}: the code derived from this model needs {}, {}; "
+                                             "its number farthest from 1 is {}, here: {}",
+                                             site->where, e.value(), range, site->text, hint));
+  } else {
+    diagnostics.error(
+        fmt::format("the code derived from this model needs {}, {}: {}", e.value(), range, hint));
+  }
+  return InputError(diagnostics);
 }
 
 SymbolList Model::parameter_symbols() const {
@@ -838,13 +876,15 @@ std::vector<double> Model::parameter_values(
     const std::vector<std::pair<std::string, double>>& overrides) const {
   std::vector<double> values;
   GiNaC::exmap known;
+  bool overridden = false;  // before that, the exactly evaluated defaults hold
   for (const auto& p : parameters) {
     auto it = std::find_if(overrides.begin(), overrides.end(),
                            [&](const auto& o) { return o.first == p.name; });
     double v = p.value;
     if (it != overrides.end()) {
       v = it->second;
-    } else if (!GiNaC::is_a<GiNaC::numeric>(p.definition)) {
+      overridden = true;
+    } else if (overridden && !GiNaC::is_a<GiNaC::numeric>(p.definition)) {
       const ex e = GiNaC::evalf(p.definition.subs(known));
       if (GiNaC::is_a<GiNaC::numeric>(e)) v = GiNaC::ex_to<GiNaC::numeric>(e).to_double();
     }

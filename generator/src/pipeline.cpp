@@ -2,6 +2,7 @@
 
 #include <chrono>
 
+#include "pfgen/child_process.hpp"
 #include "pfgen/control.hpp"
 #include "pfgen/mechanics.hpp"
 #include "pfgen/model_loader.hpp"
@@ -32,11 +33,18 @@ class StageClock {
 Derivation derive_from_file(const std::string& path, const DerivationBudget& budget,
                             StageTimes& times, const ProgressFn& progress) {
   StageClock clock(progress);
+  announce_stage("reading the model file");
   Derivation d{load_model(path), {}, {}};
   clock.stage("load", times.load);
+  announce_stage("deriving the mechanics (M, C, G, B)");
   d.mechanics = derive_mechanics(d.model);
   clock.stage("mechanics", times.mechanics);
-  d.control = derive_control(d.model);
+  announce_stage("deriving the control quantities (lambda, pi, Lie derivatives)");
+  try {
+    d.control = derive_control(d.model);
+  } catch (const RangeError& e) {
+    throw range_input_error(d.model, e);
+  }
   clock.stage("control", times.control);
   enforce_size_budget(path, d.mechanics, d.control, budget);
   return d;
@@ -51,7 +59,13 @@ GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& op
   EmitStats stats;
   EmitOptions with_stats = options;
   with_stats.stats = &stats;
-  GeneratedFiles files = emit_controller(d.model, d.mechanics, d.control, with_stats);
+  GeneratedFiles files;
+  announce_stage("emitting the controller code");
+  try {
+    files = emit_controller(d.model, d.mechanics, d.control, with_stats);
+  } catch (const RangeError& e) {
+    throw range_input_error(d.model, e);  // a coefficient double (or float) cannot hold
+  }
   const auto end = Clock::now();
   times.lowering = stats.lowering_seconds;
   times.printing = std::chrono::duration<double>(end - emit_start).count() - stats.lowering_seconds;

@@ -7,8 +7,10 @@
 #include <set>
 #include <sstream>
 
+#include "pfgen/child_process.hpp"
 #include "pfgen/derivation_budget.hpp"
 #include "pfgen/folder_output.hpp"
+#include "pfgen/text_safety.hpp"
 
 namespace pfgen {
 namespace {
@@ -69,9 +71,11 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
   const ControlQuantities& c = d.control;
   std::string s;
   s += fmt::format("# Derivation report: {}\n\n", m.name);
-  s += fmt::format("{}Model file `{}` (content hash fnv1a64:{}), written by pfgen {}. ",
-                   m.description.empty() ? "" : m.description + ". ", m.file, m.content_hash,
-                   generator_version);
+  // The description and the path are the user's text: escaped, so that they cannot add
+  // headings, HTML, code fences or math to the report.
+  s += fmt::format("Model file {} (content hash fnv1a64:{}), written by pfgen {}. ",
+                   markdown_text(m.file), m.content_hash, generator_version);
+  if (!m.description.empty()) s += fmt::format("Description: {}. ", markdown_text(m.description));
   s += fmt::format(
       "Expressions of more than {} nodes are shown by their size; equation numbers are "
       "those of Hladio's thesis.\n\n",
@@ -208,24 +212,23 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
   return s;
 }
 
-bool write_report(const NamedTexts& files, const std::string& dir, bool force) {
+ReportWritten write_report(const NamedTexts& files, const std::string& dir, bool force) {
   std::set<std::string> ours = {"singularity_map.png"};
   for (const auto& f : files) ours.insert(f.first);
+  const std::filesystem::path target = output_folder(dir);
   refuse_foreign_files(
-      dir, force,
+      target, force,
       [&ours](const std::filesystem::path& file) {
         return ours.count(file.filename().string()) != 0;
       },
       "which is not part of a report");
-  bool drawn = true;
-  replace_folder(dir, files, [&](const std::filesystem::path& temp) {
+  ReportWritten written;
+  written.warning = replace_folder(target, files, [&](const std::filesystem::path& temp) {
     if (ours.count("singularity_map.gp") == 0) return;
-    const std::string command =
-        "cd '" + temp.string() + "' && gnuplot singularity_map.gp > /dev/null 2>&1";
-    drawn =
-        std::system(command.c_str()) == 0 && std::filesystem::exists(temp / "singularity_map.png");
+    written.drawn = run_program({"gnuplot", "singularity_map.gp"}, temp.string()) &&
+                    std::filesystem::exists(temp / "singularity_map.png");
   });
-  return drawn;
+  return written;
 }
 
 }  // namespace pfgen

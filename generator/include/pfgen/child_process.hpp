@@ -8,6 +8,7 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 namespace pfgen {
 
@@ -30,6 +31,7 @@ struct ChildResult {
   ChildOutcome outcome = ChildOutcome::died;
   std::string output;
   int signal = 0;
+  std::string stage;  // the last announce_stage of the work, "" if none
 };
 
 // `work` runs in the child. What it writes to the stream it is given reaches `live` as it
@@ -38,6 +40,16 @@ struct ChildResult {
 ChildResult run_in_child(const ChildLimits& limits,
                          const std::function<std::string(std::ostream& live)>& work,
                          std::ostream& live);
+
+// Runs `argv` (argv[0] looked up in PATH) in `folder` with no shell, so that no path or
+// name can inject a command; its standard output and error are discarded. True when it
+// exited with status 0.
+bool run_program(const std::vector<std::string>& argv, const std::string& folder);
+
+// Tells the parent of the run_in_child child this process is (if it is one) which stage its
+// work has reached ("deriving the mechanics"), so that a stop on the budget can say where
+// the time or the memory went. Does nothing in other processes.
+void announce_stage(const std::string& stage);
 
 // True when this build cannot enforce ChildLimits::memory_mib.
 bool memory_limit_unsupported();

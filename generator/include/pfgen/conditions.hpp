@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "pfgen/child_process.hpp"
 #include "pfgen/control.hpp"
 #include "pfgen/evaluation.hpp"
 #include "pfgen/mechanics.hpp"
@@ -62,6 +63,11 @@ struct CheckOptions {
 CheckReport check_model(const Model& model, const Mechanics& mechanics,
                         const ControlQuantities& control, const Evaluator& evaluator,
                         const CheckOptions& options = {});
+
+// The note of a check whose symbolic child stopped with `outcome`: what ran out (the time
+// of --symbolic-timeout, the memory budget) or that it failed.
+std::string symbolic_stop_note(ChildOutcome outcome, double timeout_seconds,
+                               std::size_t memory_mib);
 
 // The symbolic forms alone (run in the current process, no time limit).
 std::pair<SymbolicCondition, SymbolicCondition> symbolic_conditions(

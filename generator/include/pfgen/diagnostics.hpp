@@ -1,8 +1,10 @@
 // Compiler-style diagnostics for user input: FILE:LINE:COL: error: MESSAGE.
 #pragma once
 
+#include <set>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace pfgen {
@@ -18,7 +20,9 @@ struct Diagnostic {
   std::string message;
 };
 
-// Collects every error of one input file so that they can be reported together.
+// Collects every error of one input file so that they can be reported together. The file
+// name and the messages pass through display_text (text_safety.hpp): the user's text they
+// quote (keys, names, paths) cannot add lines or control the terminal.
 class Diagnostics {
  public:
   explicit Diagnostics(std::string file) : file_(std::move(file)) {}
@@ -36,6 +40,7 @@ class Diagnostics {
  private:
   std::string file_;
   std::vector<Diagnostic> errors_;
+  std::set<std::tuple<int, int, std::string>> seen_;  // so that a repeat costs O(log n)
 };
 
 // Thrown when an input cannot be used; carries the formatted diagnostics.

@@ -1,5 +1,8 @@
 // Parser for the model format's expressions, building GiNaC expressions.
 //
+// Every number, as written and as folded by an operator (1e200*1e200), must be 0 or lie in
+// double's normal range (exact_double.hpp); anything else is a positioned range error.
+//
 // GiNaC's own parser is not used: it mis-reads a sign after a binary operator
 // (`a*-b+c` becomes a*(c-b)), turns decimals into inexact floats, treats `I` as the
 // imaginary unit, creates unknown names silently and reports no usable column. This
@@ -60,11 +63,27 @@ class Scope {
   std::map<std::string, Entry> entries_;
 };
 
+// A number written in a model file, and where.
+struct NumberSite {
+  GiNaC::numeric magnitude;  // |value|, exact
+  std::string text;          // as written
+  SourcePos pos;
+  std::string where;
+};
+
+// The non-zero numbers of smallest and of largest magnitude a model writes: where a range
+// error of the derivation (a coefficient double cannot hold, exact_double.hpp) is reported.
+struct NumberExtremes {
+  std::optional<NumberSite> smallest, largest;
+  void note(const NumberSite& site);
+};
+
 // Where an expression sits and which kinds of names it may use.
 struct ExpressionContext {
-  std::string where;         // e.g. "[output].y[0]"
-  unsigned allowed = 0;      // bitmask of NameKind
-  std::string allowed_text;  // e.g. "coordinates and parameters"
+  std::string where;                  // e.g. "[output].y[0]"
+  unsigned allowed = 0;               // bitmask of NameKind
+  std::string allowed_text;           // e.g. "coordinates and parameters"
+  NumberExtremes* numbers = nullptr;  // noted when given
 };
 
 // The text of an expression and where it starts in the file. With exact_columns the

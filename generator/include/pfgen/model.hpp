@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "pfgen/diagnostics.hpp"
+#include "pfgen/expression_parser.hpp"
 
 namespace pfgen {
 
@@ -25,7 +26,8 @@ struct Parameter {
   std::string name;
   GiNaC::realsymbol symbol;
   GiNaC::ex definition;  // a number, or an expression in earlier parameters
-  double value = 0.0;    // default, evaluated in file order
+  GiNaC::numeric exact;  // its value, exact where the definition is rational
+  double value = 0.0;    // the double nearest to `exact` (the default in emitted Params)
 };
 
 enum class ModelForm { kLagrangian, kEquations };
@@ -72,6 +74,9 @@ struct Model {
   int samples = 256;
   std::vector<int> hold;  // coordinate indices kept at their seed values
   SourcePos check_pos;
+
+  // The smallest and largest numbers the file writes, where range errors are reported.
+  NumberExtremes numbers;
 
   // [report] (optional): the plane of the singularity map, an output-space point and two
   // independent directions (p entries each); empty = the path's plane (see singularity_map).

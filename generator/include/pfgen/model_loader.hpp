@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "pfgen/exact_double.hpp"
 #include "pfgen/model.hpp"
 
 namespace pfgen {
@@ -18,10 +19,8 @@ Model load_model(const std::string& path);
 // The same for text already in memory; `path` names it in diagnostics.
 Model load_model_from_string(const std::string& text, const std::string& path);
 
-// True when `name` matches [A-Za-z_][A-Za-z0-9_]*.
-bool is_identifier(const std::string& name);
-// True for C++ keywords and alternative tokens, and for reserved identifiers
-// (a leading underscore followed by an upper-case letter, or a double underscore).
-bool is_reserved_cpp_name(const std::string& name);
+// A range error of the derivation (exact_double.hpp) as the model's diagnostic, at its
+// largest (overflow) or smallest (underflow) number.
+InputError range_input_error(const Model& model, const RangeError& e);
 
 }  // namespace pfgen

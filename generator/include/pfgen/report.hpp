@@ -26,8 +26,13 @@ std::string report_markdown(const Derivation& d, const Evaluator& evaluator,
 // Writes `files` (name, text) into DIR through a temporary sibling folder, draws the
 // singularity map there with gnuplot when its script is among the files, and renames the
 // folder into place. An existing DIR is replaced only when it holds nothing but files of
-// an earlier report, or with `force`. Returns false when gnuplot could not draw the map
-// (the report is written all the same). Throws std::runtime_error on failure.
-bool write_report(const NamedTexts& files, const std::string& dir, bool force);
+// an earlier report, or with `force` (folder_output.hpp says which DIR can be one). Says
+// whether gnuplot drew the map (the report is written all the same) and what
+// replace_folder warned about. Throws std::runtime_error on failure.
+struct ReportWritten {
+  bool drawn = true;
+  std::string warning;
+};
+ReportWritten write_report(const NamedTexts& files, const std::string& dir, bool force);
 
 }  // namespace pfgen

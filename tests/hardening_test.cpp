@@ -1,0 +1,553 @@
+// Issue 14, "no input may inject code, produce wrong code, or destroy a file": each test
+// replays one reproduction of the issue with the real pfgen binary (or in-process) and
+// checks the outcome exactly. The hostile models that are refused, with their exact
+// messages, are the corpus tests/hostile_models (model_loader_test).
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "five_bar.hpp"
+#include "pfgen/conditions.hpp"
+#include "pfgen/cpp_names.hpp"
+#include "test_support.hpp"
+
+namespace pfgen {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::read_file;
+using testing::run_pfgen;
+using testing::source_path;
+
+const std::string kPfgen = PFGEN_BINARY;
+const std::string kStrict = "-std=gnu++17 -Wall -Wextra -Wpedantic -Werror";
+
+// A fresh folder for one test.
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "pfgen_hardening" / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Single-quoted for /bin/sh, whatever the path holds.
+std::string sh_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// Runs a shell command; its exit status, and what it printed (stdout and stderr).
+int run(const std::string& command, std::string* output = nullptr) {
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) return -1;
+  std::string text;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) text += buffer;
+  const int status = pclose(pipe);
+  if (output != nullptr) *output = text;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string puck_with(const std::string& from, const std::string& to) {
+  std::string text = read_file(source_path("models/puck_circle.toml"));
+  const std::size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return text.replace(at, from.size(), to);
+}
+
+void write(const fs::path& file, const std::string& text) {
+  std::ofstream(file, std::ios::binary) << text;
+}
+
+const std::string kDescription =
+    "description = \"Puck with two forces on the unit circle (Examples 3.3.1, 3.3.4)\"";
+
+// Every line of `text` that mentions `marker` is a // comment.
+::testing::AssertionResult only_in_comments(const std::string& text, const std::string& marker) {
+  std::istringstream lines(text);
+  int line_number = 0;
+  for (std::string line; std::getline(lines, line);) {
+    ++line_number;
+    if (line.find(marker) != std::string::npos && line.rfind("//", 0) != 0) {
+      return ::testing::AssertionFailure() << "line " << line_number << " is live: " << line;
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
+// ---- 1-3: code injection, broken builds, reports ----------------------------------------
+
+TEST(HardeningTest, DescriptionAndPathCannotInjectCodeOrBreakAStrictBuild) {
+  const fs::path dir = scratch("injection");
+  // 14.1 and 14.2 in one description: newlines with code, an include, a trigraph that would
+  // continue the comment, a trailing backslash, and a placeholder of the templates.
+  const std::string model = puck_with(kDescription,
+                                      "description = \"ok\\nint injected = 42;\\n#include "
+                                      "</etc/passwd>\\n// @NAME@ ?\?/ end \\\\\"");
+  // 14.1: the model file's own name carries code.
+  const fs::path file = dir / "x\nint injected_by_path = 1;\n#error x.toml";
+  write(file, model);
+  const fs::path out = dir / "out";
+  std::string output;
+  ASSERT_EQ(run(kPfgen + " generate " + sh_quote(file.string()) + " -o " + sh_quote(out.string()) +
+                    " --tests=plain -q",
+                &output),
+            0)
+      << output;
+  for (const char* name : {"puck_circle.hpp", "puck_circle.cpp", "puck_circle_test.cpp"}) {
+    SCOPED_TRACE(name);
+    const std::string text = read_file((out / name).string());
+    EXPECT_TRUE(only_in_comments(text, "injected"));
+    EXPECT_TRUE(only_in_comments(text, "passwd"));
+    EXPECT_EQ(text.find('\0'), std::string::npos);
+    EXPECT_EQ(text.find('\r'), std::string::npos);
+  }
+  const std::string banner = read_file((out / "puck_circle.hpp").string());
+  EXPECT_NE(banner.find("// Model: puck_circle -- ok int injected = 42; #include </etc/passwd> // "
+                        "@NAME@ ?<0x3F>/ end <0x5C>\n"),
+            std::string::npos)
+      << banner.substr(0, 400);
+  EXPECT_NE(banner.find("/x<0x0A>int injected_by_path = 1;<0x0A>#error x.toml (content hash"),
+            std::string::npos);
+  // The strictest build of all three files, and the self-test passes.
+  EXPECT_EQ(run("cd " + sh_quote(out.string()) + " && c++ " + kStrict +
+                    " puck_circle.cpp puck_circle_test.cpp -o self_test && ./self_test",
+                &output),
+            0)
+      << output;
+}
+
+TEST(HardeningTest, BidiControlsAndNulBytesNeverReachEmittedCode) {
+  // 14.2: refused with a position (the corpus has the exact messages); here: nothing is
+  // written.
+  const fs::path dir = scratch("bidi");
+  write(dir / "m.toml", puck_with(kDescription, "description = \"ok \u202e evil\""));
+  std::string output;
+  EXPECT_EQ(run(kPfgen + " generate " + sh_quote((dir / "m.toml").string()) + " -o " +
+                    sh_quote((dir / "out").string()),
+                &output),
+            2);
+  EXPECT_NE(output.find("m.toml:5:15: error: description contains U+202E"), std::string::npos)
+      << output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST(HardeningTest, ReportEscapesTheDescriptionAndThePath) {
+  // 14.3: script tags, a fake heading, an open code fence, math that includes a file.
+  const fs::path dir = scratch("report");
+  const std::string payload =
+      "<script>alert(1)</script>\\n# Fake heading\\n```\\n$$\\\\input{/etc/passwd}$$";
+  write(dir / "m`x.toml", puck_with(kDescription, "description = \"" + payload + "\""));
+  std::string out, err;
+  ASSERT_EQ(run_pfgen({"report", (dir / "m`x.toml").string(), "-o", (dir / "r").string(), "-q"},
+                      out, err),
+            0)
+      << err;
+  const std::string md = read_file((dir / "r" / "puck_circle.md").string());
+  EXPECT_EQ(md.find("<script>"), std::string::npos);
+  EXPECT_EQ(md.find("\\input{"), std::string::npos);
+  EXPECT_EQ(md.find("\n# Fake heading"), std::string::npos);  // \# is an escaped #
+  EXPECT_NE(md.find("Description: &lt;script&gt;alert\\(1\\)&lt;/script&gt; \\# Fake heading "
+                    "\\`\\`\\` \\$\\$\\\\input\\{/etc/passwd\\}\\$\\$."),
+            std::string::npos);
+  EXPECT_NE(md.find("/m\\`x\\.toml"), std::string::npos);
+  // The report's structure is its own: fences come in pairs, headings are pfgen's.
+  std::size_t fences = 0;
+  for (std::size_t at = md.find("```"); at != std::string::npos; at = md.find("```", at + 3)) {
+    ++fences;
+  }
+  EXPECT_EQ(fences % 2, 0u);
+}
+
+// ---- 4: messages show bytes, not raw control characters ----------------------------------
+
+TEST(HardeningTest, OptionErrorsShowControlBytes) {
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"eval", "models/puck_circle.toml", "--q", "1,0", "--param",
+                       "x\nmodels/puck_circle.toml:1:1: error: forged=1"},
+                      out, err),
+            2);
+  EXPECT_EQ(err,
+            "pfgen: error: --param: the model has no parameter "
+            "\"x<0x0A>models/puck_circle.toml:1:1: error: forged\"\n");
+  EXPECT_EQ(run_pfgen({"check", "no\x1b[31mfile.toml"}, out, err), 2);
+  EXPECT_EQ(err, "no<0x1B>[31mfile.toml: error: cannot open file\n");
+}
+
+// ---- 5: names ---------------------------------------------------------------------------
+
+// Every object-like macro the compilers here define for the headers of the emitted code and
+// its self-test is refused as a parameter (Params field) name: the committed list is
+// complete for this machine's g++, clang++ and arm-none-eabi-g++.
+TEST(HardeningTest, EveryMacroOfTheEmittedCodesHeadersIsRefusedAsAName) {
+  const fs::path dir = scratch("macros");
+  write(dir / "headers.cpp",
+        "#include <cmath>\n#include <cstddef>\n#include <cstdint>\n#include <cstdio>\n"
+        "#include <cstdlib>\n#include <cstring>\n#include <limits>\n#include <random>\n"
+        "#include <string>\n#include <utility>\n#include <vector>\n#include <gtest/gtest.h>\n");
+  int compilers = 0;
+  for (const std::string compiler : {"g++", "clang++"}) {
+    std::string macros;
+    ASSERT_EQ(run(compiler + " -std=gnu++17 -dM -E " + (dir / "headers.cpp").string() +
+                      " | awk '$2 !~ /\\(/ {print $2}'",
+                  &macros),
+              0)
+        << compiler << ": " << macros;
+    ++compilers;
+    std::istringstream lines(macros);
+    int checked = 0;
+    for (std::string name; std::getline(lines, name);) {
+      if (is_reserved_cpp_name(name)) continue;  // _X... and __ are refused by pattern
+      EXPECT_TRUE(unusable_name_reason(name, NameUse::kField)) << compiler << " defines " << name;
+      ++checked;
+    }
+    EXPECT_GT(checked, 300) << compiler;
+  }
+  EXPECT_EQ(compilers, 2);
+}
+
+TEST(HardeningTest, TheIssuesNamesAreRefusedWithAReason) {
+  for (const char* name : {"NAN", "INFINITY", "HUGE_VAL", "M_PI", "FP_NAN", "math_errhandling",
+                           "NULL", "linux", "unix"}) {
+    EXPECT_TRUE(unusable_name_reason(name, NameUse::kField)) << name;
+  }
+  for (const char* name : {"sin", "nan", "isnan", "tm", "main", "model", "printf", "signal"}) {
+    EXPECT_TRUE(unusable_name_reason(name, NameUse::kNamespace)) << name;
+  }
+  // Names that appear only inside expressions are free to be anything an identifier can.
+  EXPECT_FALSE(unusable_name_reason("linux", NameUse::kUnemitted));
+  EXPECT_FALSE(unusable_name_reason("tm", NameUse::kField));
+  EXPECT_FALSE(unusable_name_reason("five_bar", NameUse::kNamespace));
+  EXPECT_EQ(*unusable_name_reason(std::string(65, 'a'), NameUse::kUnemitted),
+            "65 characters long; names may have at most 64");
+}
+
+// A model whose names are all legal but close to the edge compiles with the strictest flags
+// (gnu++17 predefines `linux` and `unix`), for the host and a Cortex-M4, and its self-test
+// passes.
+TEST(HardeningTest, AModelWithEdgeNamesCompilesStrictlyAndPassesItsSelfTest) {
+  const fs::path dir = scratch("edge_names");
+  std::string model = read_file(source_path("models/puck_circle.toml"));
+  auto replace = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = model.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    model.replace(at, from.size(), to);
+  };
+  replace("name = \"puck_circle\"", "name = \"edge_names\"");
+  replace("M = 1.0", "M = 1.0\ntm = 2\nprintf = 3\nsin_x = 4\ninf = 5\nmodel = 6");
+  replace("q = [\"x1\", \"x2\"]", "q = [\"linux\", \"unix\"]");
+  replace("dq = [\"v1\", \"v2\"]", "dq = [\"errno\", \"stdout\"]");
+  replace("kinetic = \"1/2*M*(v1^2 + v2^2)\"",
+          "kinetic = \"1/2*M*(errno^2 + stdout^2)*tm*printf*sin_x*inf*model/120\"");
+  replace("u = [\"tau1\", \"tau2\"]", "u = [\"NULL\", \"EOF\"]");
+  replace("y = [\"x1\", \"x2\"]", "y = [\"linux\", \"unix\"]");
+  write(dir / "edge_names.toml", model);
+  std::string output;
+  ASSERT_EQ(run(kPfgen + " generate " + (dir / "edge_names.toml").string() + " -o " +
+                    (dir / "out").string() + " --tests=plain -q",
+                &output),
+            0)
+      << output;
+  EXPECT_EQ(run("cd " + (dir / "out").string() + " && c++ " + kStrict +
+                    " edge_names.cpp edge_names_test.cpp -o self_test && ./self_test",
+                &output),
+            0)
+      << output;
+  EXPECT_EQ(
+      run("arm-none-eabi-g++ -std=gnu++17 -Wall -Wextra -Wpedantic -Werror -mcpu=cortex-m4 "
+          "-mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -fno-exceptions -fno-rtti -O2 -c " +
+              (dir / "out" / "edge_names.cpp").string() + " -o " + (dir / "edge_names.o").string(),
+          &output),
+      0)
+      << output;
+}
+
+// ---- 7-8: never NaN with ok -------------------------------------------------------------
+
+TEST(HardeningTest, PathFunctionsReturnFalseAndZerosInsteadOfNaN) {
+  const double kNaN = std::nan("");
+  const double kInf = HUGE_VAL;
+  five_bar::Params p;
+  double y[2], dy[2], interval[2];
+  for (double theta : {kNaN, kInf, -kInf, 1e308}) {
+    y[0] = y[1] = dy[0] = dy[1] = 7.0;
+    EXPECT_FALSE(five_bar::path_point(p, theta, y)) << theta;
+    EXPECT_FALSE(five_bar::path_tangent(p, theta, dy)) << theta;
+    EXPECT_EQ(y[0], 0.0);
+    EXPECT_EQ(y[1], 0.0);
+    EXPECT_EQ(dy[0], 0.0);
+    EXPECT_EQ(dy[1], 0.0);
+  }
+  for (double r : {0.0, kNaN}) {  // theta / r is infinite or NaN
+    five_bar::Params bad;
+    bad.r = r;
+    EXPECT_FALSE(five_bar::path_point(bad, 0.1, y)) << r;
+    EXPECT_FALSE(five_bar::path_tangent(bad, 0.1, dy)) << r;
+    EXPECT_TRUE(y[0] == 0.0 && y[1] == 0.0 && dy[0] == 0.0 && dy[1] == 0.0);
+  }
+  five_bar::Params huge;  // sigma = (r cos, r sin) overflows; its tangent stays finite
+  huge.r = kInf;
+  EXPECT_FALSE(five_bar::path_point(huge, 0.1, y));
+  EXPECT_TRUE(five_bar::path_tangent(huge, 0.1, dy));
+  EXPECT_EQ(dy[1], 1.0);
+  for (double r : {kNaN, kInf, 1e308}) {
+    five_bar::Params bad;
+    bad.r = r;
+    EXPECT_FALSE(five_bar::path_interval(bad, interval)) << r;
+    EXPECT_EQ(interval[0], 0.0);
+    EXPECT_EQ(interval[1], 0.0);
+  }
+  EXPECT_TRUE(five_bar::path_point(p, 0.1, y));
+  EXPECT_NEAR(y[0], p.r * std::cos(0.1 / p.r), 1e-15);
+  EXPECT_TRUE(five_bar::path_interval(p, interval));
+  EXPECT_DOUBLE_EQ(interval[1], 2 * M_PI * p.r);
+}
+
+TEST(HardeningTest, FastMathIsRefusedAtCompileTime) {
+  const fs::path dir = scratch("fast_math");
+  const std::string source = source_path("generated/five_bar/five_bar.cpp");
+  for (const char* flag : {"-ffast-math", "-Ofast", "-ffinite-math-only"}) {
+    std::string output;
+    EXPECT_NE(run("c++ -std=c++17 " + std::string(flag) + " -c " + source + " -o " +
+                      (dir / "x.o").string(),
+                  &output),
+              0)
+        << flag;
+    EXPECT_NE(output.find("must not be compiled with -ffast-math/-ffinite-math-only"),
+              std::string::npos)
+        << output;
+  }
+  EXPECT_EQ(run("c++ -std=c++17 -ffast-math -fno-finite-math-only -c " + source + " -o " +
+                (dir / "x.o").string()),
+            0);
+}
+
+// ---- 9-13: files ------------------------------------------------------------------------
+
+struct Generated {
+  int status;
+  std::string output;
+};
+Generated generate_into(const std::string& target, const std::string& options = "",
+                        const std::string& in_folder = "") {
+  Generated g;
+  const std::string cd = in_folder.empty() ? "" : "cd " + sh_quote(in_folder) + " && ";
+  g.status = run(cd + kPfgen + " generate " + source_path("models/puck_circle.toml") + " -o " +
+                     sh_quote(target) + " -q " + options,
+                 &g.output);
+  return g;
+}
+
+TEST(HardeningTest, ForceReplacesFoldersOnly) {
+  const fs::path dir = scratch("force");
+  write(dir / "plain", "user data\n");
+  Generated g = generate_into((dir / "plain").string(), "--force");
+  EXPECT_EQ(g.status, 2);
+  EXPECT_NE(g.output.find("it exists and is not a folder (--force replaces only folders)"),
+            std::string::npos)
+      << g.output;
+  EXPECT_EQ(read_file((dir / "plain").string()), "user data\n");
+  ASSERT_EQ(mkfifo((dir / "fifo").c_str(), 0600), 0);
+  g = generate_into((dir / "fifo").string(), "--force");
+  EXPECT_EQ(g.status, 2);
+  EXPECT_TRUE(fs::is_fifo(dir / "fifo"));
+  // A device: refused before anything is touched (as root, /dev/null used to be replaced).
+  g = generate_into("/dev/null", "--force");
+  EXPECT_EQ(g.status, 2);
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+}
+
+TEST(HardeningTest, TrailingSlashAndDotAreTheFolderItself) {
+  const fs::path dir = scratch("slash");
+  for (const std::string suffix : {"/", "/.", "//", "/./"}) {
+    const Generated g = generate_into((dir / "out").string() + suffix);
+    EXPECT_EQ(g.status, 0) << suffix << ": " << g.output;
+    EXPECT_TRUE(fs::exists(dir / "out" / "puck_circle.hpp")) << suffix;
+  }
+  std::size_t entries = 0;
+  for (const auto& e : fs::directory_iterator(dir)) entries += e.path().filename() == "out" ? 0 : 1;
+  EXPECT_EQ(entries, 0u);  // no temporary sibling left
+}
+
+TEST(HardeningTest, ASymlinkIsFollowedAndADanglingOneRefused) {
+  const fs::path dir = scratch("symlink");
+  fs::create_directories(dir / "real");
+  write(dir / "real" / "puck_circle.hpp", "// Generated by pfgen old\n");
+  fs::create_directory_symlink("real", dir / "link");
+  Generated g = generate_into((dir / "link").string());
+  EXPECT_EQ(g.status, 0) << g.output;
+  EXPECT_TRUE(fs::is_symlink(dir / "link"));
+  EXPECT_NE(read_file((dir / "real" / "puck_circle.hpp").string()).find("content hash"),
+            std::string::npos);
+  fs::create_directory_symlink("nowhere", dir / "dangling");
+  g = generate_into((dir / "dangling").string());
+  EXPECT_EQ(g.status, 2);
+  EXPECT_NE(g.output.find("it is a symbolic link to nowhere, which does not exist"),
+            std::string::npos)
+      << g.output;
+  EXPECT_FALSE(fs::exists(dir / "nowhere"));
+}
+
+TEST(HardeningTest, TheCurrentFolderIsNeverReplaced) {
+  const fs::path dir = scratch("cwd");
+  fs::create_directories(dir / "inner");
+  for (const std::string& target :
+       {std::string("."), std::string(".."), (dir / "inner").string()}) {
+    const Generated g = generate_into(target, "--force", (dir / "inner").string());
+    EXPECT_EQ(g.status, 2) << target;
+    EXPECT_NE(g.output.find("it is the current folder or contains it"), std::string::npos)
+        << g.output;
+  }
+  EXPECT_TRUE(fs::is_directory(dir / "inner"));
+}
+
+// What SIGKILL leaves behind: a temporary sibling whose lock nobody holds (or without a lock
+// file at all, from an older pfgen). The next run removes those and keeps a live run's.
+TEST(HardeningTest, StaleTemporariesOfKilledRunsAreRemoved) {
+  const fs::path dir = scratch("stale");
+  const auto old_time = fs::file_time_type::clock::now() - std::chrono::hours(1);
+  auto leftover = [&](const std::string& name, bool with_lock) {
+    fs::create_directories(dir / name);
+    write(dir / name / "puck_circle.cpp", "// truncated");
+    fs::last_write_time(dir / name, old_time);
+    if (with_lock) {
+      write(dir / (name + ".lock"), "");
+      fs::last_write_time(dir / (name + ".lock"), old_time);
+    }
+  };
+  leftover(".out.pfgen-Ab12Cd", true);
+  leftover(".out.pfgen-Xy98Zw", false);
+  leftover(".out.pfgen-Live00", true);
+  const int held = open((dir / ".out.pfgen-Live00.lock").c_str(), O_RDWR);
+  ASSERT_GE(held, 0);
+  ASSERT_EQ(flock(held, LOCK_EX), 0);     // a run that is still going
+  leftover(".other.pfgen-Ab12Cd", true);  // another target's: not ours to judge
+  const Generated g = generate_into((dir / "out").string());
+  EXPECT_EQ(g.status, 0) << g.output;
+  close(held);
+  EXPECT_FALSE(fs::exists(dir / ".out.pfgen-Ab12Cd"));
+  EXPECT_FALSE(fs::exists(dir / ".out.pfgen-Ab12Cd.lock"));
+  EXPECT_FALSE(fs::exists(dir / ".out.pfgen-Xy98Zw"));
+  EXPECT_TRUE(fs::exists(dir / ".out.pfgen-Live00"));
+  EXPECT_TRUE(fs::exists(dir / ".other.pfgen-Ab12Cd"));
+  EXPECT_TRUE(fs::exists(dir / "out" / "puck_circle.hpp"));
+}
+
+TEST(HardeningTest, FolderNamesUpToTheFileNameLimitWork) {
+  const fs::path dir = scratch("long");
+  for (std::size_t length : {200u, 243u, 250u, 255u}) {
+    const std::string name(length, 'd');
+    const Generated first = generate_into((dir / name).string());
+    EXPECT_EQ(first.status, 0) << length << ": " << first.output;
+    const Generated again = generate_into((dir / name).string());  // the swap path
+    EXPECT_EQ(again.status, 0) << length << ": " << again.output;
+    EXPECT_TRUE(fs::exists(dir / name / "puck_circle.hpp")) << length;
+  }
+  std::size_t others = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    others += e.path().filename().string().find(".pfgen-") != std::string::npos;
+  }
+  EXPECT_EQ(others, 0u);
+}
+
+// The earlier output cannot be deleted (as root: an immutable file in it; otherwise: a
+// read-only folder). The new output is in place, so the run succeeds with a warning.
+TEST(HardeningTest, AnUndeletableEarlierOutputIsAWarningNotAFailure) {
+  const fs::path dir = scratch("undeletable");
+  ASSERT_EQ(generate_into((dir / "out").string()).status, 0);
+  write(dir / "out" / "keep", "");
+  std::string lock_command, unlock_command;
+  if (geteuid() == 0) {
+    lock_command = "chattr +i " + (dir / "out" / "keep").string();
+    unlock_command = "chattr -i ";
+  } else {
+    lock_command = "chmod 555 " + (dir / "out").string();
+    unlock_command = "chmod 755 ";
+  }
+  std::string output;
+  ASSERT_EQ(run(lock_command, &output), 0) << output;
+  const Generated g = generate_into((dir / "out").string(), "--force");
+  // Undo the lock wherever the earlier output went, so the scratch folder can be removed.
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const fs::path target = geteuid() == 0 ? e.path() / "keep" : e.path();
+    if (fs::exists(target)) run(unlock_command + target.string());
+  }
+  EXPECT_EQ(g.status, 0) << g.output;
+  EXPECT_NE(g.output.find("pfgen: warning: the earlier output could not be removed"),
+            std::string::npos)
+      << g.output;
+  EXPECT_NE(read_file((dir / "out" / "puck_circle.hpp").string()).find("Generated by pfgen"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "out" / "keep"));
+}
+
+// ---- 14: beam options -------------------------------------------------------------------
+
+TEST(HardeningTest, BeamRefusesLengthsAndIndicesItCannotPrint) {
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"beam", "--length", "nan"}, out, err), 2);
+  EXPECT_EQ(err, "pfgen: error: --length: unknown name \"nan\" in --length\n");
+  EXPECT_EQ(run_pfgen({"beam", "--length", "1e308"}, out, err), 2);
+  EXPECT_EQ(err, "pfgen: error: --length 1e308 gives mode constants beyond the range of double\n");
+  EXPECT_EQ(out, "");
+  EXPECT_EQ(run_pfgen({"beam", "--length", "-1"}, out, err), 2);
+  EXPECT_EQ(err, "pfgen: error: --length must be positive\n");
+  EXPECT_EQ(run_pfgen({"beam", "--length", "0.5", "--first-index", "2147483647"}, out, err), 2);
+  EXPECT_NE(err.find("--first-index: Value 2147483647 not in range 0 to 1000000"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(run_pfgen({"beam", "--length", "1/2"}, out, err), 0) << err;
+  EXPECT_NE(out.find("phi4l = 2.82842712474619"), std::string::npos) << out;
+}
+
+// ---- 15: messages -----------------------------------------------------------------------
+
+TEST(HardeningTest, ManyErrorsAreCollectedInLinearTime) {
+  const fs::path dir = scratch("many_keys");
+  std::string keys;
+  for (int i = 0; i < 200000; ++i) keys += "k" + std::to_string(i) + " = 1\n";
+  write(dir / "m.toml", puck_with("[parameters]", keys + "[parameters]"));
+  const auto start = std::chrono::steady_clock::now();
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", (dir / "m.toml").string()}, out, err), 2);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 200000);
+  EXPECT_LT(seconds, 10.0);  // 27 s when every error was compared with all before it
+}
+
+TEST(HardeningTest, DevZeroAndFoldersAreNamedForWhatTheyAre) {
+  std::string out, err;
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(run_pfgen({"check", "/dev/zero"}, out, err), 2);
+  EXPECT_EQ(err, "/dev/zero: error: file is larger than 16777216 bytes\n");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0);
+  EXPECT_EQ(run_pfgen({"check", "models"}, out, err), 2);
+  EXPECT_EQ(err, "models: error: is a directory, not a model file\n");
+}
+
+TEST(HardeningTest, ASymbolicStopSaysWhatRanOut) {
+  EXPECT_EQ(symbolic_stop_note(ChildOutcome::timed_out, 60, 4096),
+            "symbolic form not found within 60 s (--symbolic-timeout); checked numerically only");
+  EXPECT_EQ(symbolic_stop_note(ChildOutcome::out_of_memory, 60, 4096),
+            "symbolic form not found within the memory budget of 4096 MiB (--budget-memory); "
+            "checked numerically only");
+  EXPECT_EQ(symbolic_stop_note(ChildOutcome::died, 60, 4096),
+            "symbolic form could not be computed; checked numerically only");
+}
+
+}  // namespace
+}  // namespace pfgen
