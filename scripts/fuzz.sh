@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Fuzzes the model loader and the expression parser with libFuzzer (clang, with
-# AddressSanitizer and UndefinedBehaviorSanitizer) for SECONDS (default 60), starting from
-# the committed corpus: models/, tests/bad_models/, tests/fuzz/corpus/. The fuzzer is built
+# Fuzzes the model loader, the expression parser and (for small models that load) the
+# emitter with libFuzzer (clang, with AddressSanitizer and UndefinedBehaviorSanitizer) for
+# SECONDS (default 60), starting from the committed corpus: models/, tests/bad_models/,
+# tests/hostile_models/, tests/fuzz/corpus/. The fuzzer is built
 # in build-sanitize/ (the `sanitize` preset, shared with scripts/sanitize.sh). A crash is
 # written to build-sanitize/fuzz/crashes/ and makes the script fail; turn it into a test in
 # tests/bad_models (and its input into tests/fuzz/corpus/regression_*.toml).
@@ -20,7 +21,7 @@ export ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1
 export UBSAN_OPTIONS=print_stacktrace=1
 build-sanitize/tests/fuzz/model_fuzzer $limit -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
   -artifact_prefix="$out/crashes/" -print_final_stats=1 \
-  "$out/corpus" models tests/bad_models tests/fuzz/corpus > "$out/fuzz.log" 2>&1 || {
+  "$out/corpus" models tests/bad_models tests/hostile_models tests/fuzz/corpus > "$out/fuzz.log" 2>&1 || {
   # A crash: the report's head (what went wrong, where) and the reproducer's name.
   grep -m1 -A30 -E "^==[0-9]+==ERROR|^==[0-9]+== ERROR|uncaught exception|deadly signal" "$out/fuzz.log"
   grep -E "^(SUMMARY|artifact_prefix|Test unit written)" "$out/fuzz.log"

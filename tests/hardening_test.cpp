@@ -15,12 +15,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <regex>
 #include <sstream>
 
 #include "five_bar.hpp"
 #include "pfgen/conditions.hpp"
 #include "pfgen/cpp_names.hpp"
+#include "pfgen/model_loader.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {
@@ -128,6 +130,37 @@ TEST(HardeningTest, DescriptionAndPathCannotInjectCodeOrBreakAStrictBuild) {
                 &output),
             0)
       << output;
+}
+
+// A sample of random descriptions (printable ASCII with the characters that matter to C++
+// and Markdown, and non-ASCII letters) reaches emitted code that builds strictly; the fuzz
+// target checks many more for inertness without compiling.
+TEST(HardeningTest, RandomDescriptionsGiveCodeThatBuildsStrictly) {
+  const fs::path dir = scratch("random_descriptions");
+  std::mt19937 rng(14);
+  const std::vector<std::string> pieces = {
+      "\\\\", "?", "??", "/", "*", "*/", "/*", "\\\"", "'",   "@",   "@NAME@", "#", "`", "$",
+      "<",    ">", "{",  "}", "%", "a",  "Z",  " ",    "\\n", "\\t", "θ",      "ü", "≠", "中"};
+  std::uniform_int_distribution<std::size_t> pick(0, pieces.size() - 1), length(1, 60);
+  for (int sample = 0; sample < 3; ++sample) {
+    std::string description;
+    for (std::size_t i = 0, n = length(rng); i < n; ++i) description += pieces[pick(rng)];
+    SCOPED_TRACE(description);
+    const fs::path model = dir / ("m" + std::to_string(sample) + ".toml");
+    write(model, puck_with(kDescription, "description = \"" + description + "\""));
+    const fs::path out = dir / ("out" + std::to_string(sample));
+    std::string output;
+    ASSERT_EQ(
+        run(kPfgen + " generate " + model.string() + " -o " + out.string() + " --tests=plain -q",
+            &output),
+        0)
+        << output;
+    EXPECT_EQ(run("cd " + out.string() + " && c++ " + kStrict +
+                      " -c puck_circle.cpp puck_circle_test.cpp",
+                  &output),
+              0)
+        << output;
+  }
 }
 
 TEST(HardeningTest, BidiControlsAndNulBytesNeverReachEmittedCode) {
@@ -273,6 +306,20 @@ TEST(HardeningTest, AModelWithEdgeNamesCompilesStrictlyAndPassesItsSelfTest) {
           &output),
       0)
       << output;
+}
+
+// 14.6: a chain of 10000 parameter definitions accumulates no rounding (in double it gave
+// 1429.5714285712588); the value is the double nearest to 1 + 10000/7.
+TEST(HardeningTest, ParameterChainsAreEvaluatedExactly) {
+  std::string parameters = "[parameters]\nM = 1.0\np0 = 1\n";
+  for (int k = 1; k <= 10000; ++k) {
+    parameters += "p" + std::to_string(k) + " = \"p" + std::to_string(k - 1) + " + 1/7\"\n";
+  }
+  const Model m =
+      load_model_from_string(puck_with("[parameters]\nM = 1.0\n", parameters), "chain.toml");
+  EXPECT_EQ(m.parameters.back().value, 1429.5714285714287);
+  EXPECT_EQ(m.parameter_values().back(), 1429.5714285714287);
+  EXPECT_TRUE(m.parameters.back().exact == GiNaC::numeric(10007, 7));
 }
 
 // ---- 7-8: never NaN with ok -------------------------------------------------------------

@@ -1,12 +1,54 @@
 // libFuzzer target over the model loader and the expression parser. Any input must end in
 // a model or an InputError, never a crash, hang or sanitizer report. Inputs starting with
-// '=' go to the expression parser alone (with a small scope), the rest to the loader.
+// '=' go to the expression parser alone (with a small scope), the rest to the loader. A
+// small model that loads is also generated to memory, and its names and description must
+// have reached the emitted code inertly: the banner is comments only, and no control,
+// bidirectional or invisible character is written (issue 14).
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 
+#include "pfgen/control.hpp"
+#include "pfgen/emit.hpp"
 #include "pfgen/expression_parser.hpp"
+#include "pfgen/mechanics.hpp"
 #include "pfgen/model_loader.hpp"
+#include "pfgen/text_safety.hpp"
+
+namespace {
+
+// The first line that is neither empty nor a // comment is what the template puts after
+// the banner.
+bool banner_is_inert(const std::string& text, const std::string& first_code) {
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.empty() || line.rfind("//", 0) == 0) continue;
+    return line == first_code;
+  }
+  return false;
+}
+
+void check_emitted(const pfgen::Model& model) {
+  if (model.dof() > 3) return;  // keep the fuzzer fast; the names and text are what matter
+  const pfgen::Mechanics mechanics = pfgen::derive_mechanics(model);
+  const pfgen::ControlQuantities control = pfgen::derive_control(model);
+  pfgen::EmitOptions options;
+  options.tests = pfgen::SelfTest::plain;
+  const pfgen::GeneratedFiles files = pfgen::emit_controller(model, mechanics, control, options);
+  for (const std::string* text : {&files.header, &files.source, &files.test}) {
+    if (pfgen::find_unsafe_character(*text, true)) std::abort();
+  }
+  if (!banner_is_inert(files.header, "#pragma once") ||
+      !banner_is_inert(files.source, "#include \"" + model.name + ".hpp\"")) {
+    std::abort();
+  }
+}
+
+}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
@@ -24,9 +66,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                             diagnostics);
     return 0;
   }
+  std::optional<pfgen::Model> model;
   try {
-    pfgen::load_model_from_string(text, "fuzz.toml");
+    model = pfgen::load_model_from_string(text, "fuzz.toml");
   } catch (const pfgen::InputError&) {
+    return 0;
+  }
+  try {
+    check_emitted(*model);
+  } catch (const std::logic_error&) {
+    throw;  // InternalError: a bug in pfgen
+  } catch (const std::exception&) {
+    // A range error or GiNaC refusing the model's expressions: what `pfgen generate`
+    // reports as an input error.
   }
   return 0;
 }
