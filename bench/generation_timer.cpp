@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "pfgen/pipeline.hpp"
+#include "pfgen/app/pipeline.hpp"
 
 int main(int argc, char** argv) {
   if (argc < 3) {

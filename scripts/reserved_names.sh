@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Writes generator/src/reserved_names.inc: the names a model may not use because the
+# Writes generator/model/reserved_names.inc: the names a model may not use because the
 # emitted code would not compile with them (docs/model-format.md, "Names").
 #   - object-like macros defined by the headers the emitted code, its self-test and
 #     GoogleTest include, or predefined by the compiler (`linux`, `unix`, `NAN`, `M_PI`),
@@ -14,7 +14,7 @@
 set -euo pipefail
 export LC_ALL=C  # byte order: the lists are binary-searched
 cd "$(dirname "$0")/.."
-out=generator/src/reserved_names.inc
+out=generator/model/reserved_names.inc
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 

@@ -29,6 +29,7 @@ pfgen_add_test(robustness_test robustness_test.cpp)
 pfgen_add_test(report_test report_test.cpp)
 pfgen_add_test(exact_double_test exact_double_test.cpp)
 pfgen_add_test(text_safety_test text_safety_test.cpp)
+pfgen_add_test(layering_test layering_test.cpp)
 
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.

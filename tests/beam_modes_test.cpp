@@ -1,6 +1,6 @@
 // Clamped-free beam constants of (5.3)/(5.8) against the independently computed values
 // of ERRATA 1 (l = 0.593 m): |phi_j(l)| = 2/sqrt(l) for every mode.
-#include "pfgen/beam_modes.hpp"
+#include "pfgen/mechanics/beam_modes.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,10 +1,10 @@
 // The canonical printer and the condition simplifier.
-#include "pfgen/canonical_print.hpp"
+#include "pfgen/symbolic/canonical_print.hpp"
 
 #include <gtest/gtest.h>
 
-#include "pfgen/condition_simplify.hpp"
-#include "pfgen/derivation_budget.hpp"
+#include "pfgen/symbolic/condition_simplify.hpp"
+#include "pfgen/symbolic/expression_size.hpp"
 
 namespace pfgen {
 namespace {

@@ -1,14 +1,13 @@
 // Known answers of the conditions from the thesis: the five-bar determinant (4.12),
 // (5.20) for the flexible five-bar (with the sign of errata 2), Examples 3.3.2, 3.3.3 and
 // 3.3.5, and the along-path search finding failures between samples.
-#include "pfgen/conditions.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
 
-#include "pfgen/model_loader.hpp"
+#include "pfgen/analysis/check.hpp"
+#include "pfgen/model/model_loader.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {

@@ -1,7 +1,7 @@
 // Exact numbers into doubles (issue 14.6): the conversion is correctly rounded, checked
 // against strtod (correctly rounded for decimal text in glibc) on random decimals, and a
 // value outside double's normal range is a RangeError, never 0 or inf.
-#include "pfgen/exact_double.hpp"
+#include "pfgen/model/exact_double.hpp"
 
 #include <gtest/gtest.h>
 

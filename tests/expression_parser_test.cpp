@@ -1,6 +1,6 @@
 // The expression parser: operator precedence and signs (where GiNaC's own parser is
 // wrong), exact decimals, declared names only, positions and limits.
-#include "pfgen/expression_parser.hpp"
+#include "pfgen/model/expression_parser.hpp"
 
 #include <gtest/gtest.h>
 

@@ -20,9 +20,9 @@
 #include <sstream>
 
 #include "five_bar.hpp"
-#include "pfgen/conditions.hpp"
-#include "pfgen/cpp_names.hpp"
-#include "pfgen/model_loader.hpp"
+#include "pfgen/analysis/check.hpp"
+#include "pfgen/model/cpp_names.hpp"
+#include "pfgen/model/model_loader.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {

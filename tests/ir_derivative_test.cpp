@@ -2,15 +2,15 @@
 // pass (ir_sharing.hpp): reverse and forward sweeps against pfgen's symbolic derivative for
 // every operation, the Lagrangian right-hand side and the virtual-output pieces against
 // the symbolic route on real models, and sharing that keeps values and saves what it says.
-#include "pfgen/ir_derivative.hpp"
+#include "pfgen/ir/ir_derivative.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "pfgen/derivative.hpp"
-#include "pfgen/emitted_derivatives.hpp"
-#include "pfgen/ir_sharing.hpp"
+#include "pfgen/emit/emitted_derivatives.hpp"
+#include "pfgen/ir/ir_sharing.hpp"
+#include "pfgen/symbolic/derivative.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {

@@ -1,12 +1,12 @@
 // The IR: canonical forms, CSE independent of the order of outputs, numeric round trip,
 // integer powers as multiplications, and the literal policy.
-#include "pfgen/ir.hpp"
+#include "pfgen/ir/ir.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "pfgen/emit.hpp"
+#include "pfgen/emit/emit.hpp"
 
 namespace pfgen {
 namespace {

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <vector>
 
-#include "pfgen/derivative.hpp"
+#include "pfgen/symbolic/derivative.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {

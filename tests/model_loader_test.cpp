@@ -1,6 +1,6 @@
 // Model loading: the thesis' models load with the right counts; file order of
 // parameters; every broken model of tests/bad_models gets its exact diagnostics.
-#include "pfgen/model_loader.hpp"
+#include "pfgen/model/model_loader.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -9,7 +9,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "pfgen/cpp_names.hpp"
+#include "pfgen/mechanics/model_validation.hpp"
+#include "pfgen/model/cpp_names.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {
@@ -52,7 +53,7 @@ TEST(ModelLoaderTest, EveryModelInModelsDirectoryLoads) {
   for (const auto& entry : std::filesystem::directory_iterator(source_path("models"))) {
     if (entry.path().extension() != ".toml") continue;
     SCOPED_TRACE(entry.path().string());
-    EXPECT_NO_THROW(load_model(entry.path().string()));
+    EXPECT_NO_THROW(load_valid_model(entry.path().string()));
     ++count;
   }
   EXPECT_GE(count, 7);

@@ -14,8 +14,9 @@
 #include <regex>
 #include <thread>
 
-#include "pfgen/child_process.hpp"
-#include "pfgen/derivation_budget.hpp"
+#include "pfgen/app/derivation_budget.hpp"
+#include "pfgen/common/child_process.hpp"
+#include "pfgen/symbolic/expression_size.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {

@@ -1,6 +1,6 @@
 // The one gate for user text that reaches emitted code, reports, diagnostics or terminals
 // (issue 14.1-14.4).
-#include "pfgen/text_safety.hpp"
+#include "pfgen/common/text_safety.hpp"
 
 #include <gtest/gtest.h>
 

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "pfgen/json_writer.hpp"
+#include "pfgen/common/json_writer.hpp"
 #include "runner.hpp"
 
 namespace pfgen::pfsim {

@@ -12,12 +12,13 @@
 #include <stdexcept>
 #include <string>
 
-#include "pfgen/control.hpp"
-#include "pfgen/emit.hpp"
-#include "pfgen/expression_parser.hpp"
-#include "pfgen/mechanics.hpp"
-#include "pfgen/model_loader.hpp"
-#include "pfgen/text_safety.hpp"
+#include "pfgen/common/text_safety.hpp"
+#include "pfgen/control/control.hpp"
+#include "pfgen/emit/emit.hpp"
+#include "pfgen/mechanics/mechanics.hpp"
+#include "pfgen/mechanics/model_validation.hpp"
+#include "pfgen/model/expression_parser.hpp"
+#include "pfgen/model/model_loader.hpp"
 
 namespace {
 
@@ -68,7 +69,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   std::optional<pfgen::Model> model;
   try {
-    model = pfgen::load_model_from_string(text, "fuzz.toml");
+    model = pfgen::load_valid_model_from_string(text, "fuzz.toml");
   } catch (const pfgen::InputError&) {
     return 0;
   }

@@ -3,8 +3,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "pfgen/cli.hpp"
-#include "pfgen/model_loader.hpp"
+#include "pfgen/app/cli.hpp"
+#include "pfgen/mechanics/model_validation.hpp"
+#include "pfgen/model/model_loader.hpp"
 
 namespace pfgen::testing {
 
@@ -14,7 +15,7 @@ std::string source_path(const std::string& relative) {
 
 Derived derive(const std::string& relative_path) {
   Derived d;
-  d.model = load_model(source_path(relative_path));
+  d.model = load_valid_model(source_path(relative_path));
   d.mechanics = derive_mechanics(d.model);
   d.control = derive_control(d.model);
   d.evaluator = std::make_unique<Evaluator>(d.model, d.mechanics, d.control);

@@ -8,11 +8,11 @@
 #include <random>
 #include <string>
 
-#include "pfgen/control.hpp"
-#include "pfgen/evaluation.hpp"
-#include "pfgen/mechanics.hpp"
-#include "pfgen/model.hpp"
-#include "pfgen/numeric_function.hpp"
+#include "pfgen/analysis/evaluation.hpp"
+#include "pfgen/control/control.hpp"
+#include "pfgen/ir/numeric_function.hpp"
+#include "pfgen/mechanics/mechanics.hpp"
+#include "pfgen/model/model.hpp"
 
 namespace pfgen::testing {
 

@@ -1,0 +1,221 @@
+#include "pfgen/analysis/evaluation.hpp"
+
+namespace pfgen {
+
+using GiNaC::ex;
+
+namespace {
+
+void append_matrix(std::vector<ex>& out, const GiNaC::matrix& m) {
+  for (unsigned i = 0; i < m.rows(); ++i) {
+    for (unsigned j = 0; j < m.cols(); ++j) out.push_back(m(i, j));
+  }
+}
+
+void append_output(std::vector<ex>& out, const VirtualOutput& v) {
+  out.push_back(v.value);
+  append_matrix(out, v.gradient);
+  out.push_back(v.velocity_term);
+}
+
+std::vector<ex> symbols(const Model& model, bool with_q, bool with_dq) {
+  std::vector<ex> s;
+  for (const auto& p : model.parameters) s.push_back(p.symbol);
+  if (with_q) {
+    for (const auto& x : model.q) s.push_back(x);
+  }
+  if (with_dq) {
+    for (const auto& x : model.dq) s.push_back(x);
+  }
+  return s;
+}
+
+Eigen::MatrixXd take(const double*& cursor, long rows, long cols) {
+  Eigen::MatrixXd m(rows, cols);
+  for (long i = 0; i < rows; ++i) {
+    for (long j = 0; j < cols; ++j) m(i, j) = *cursor++;
+  }
+  return m;
+}
+
+}  // namespace
+
+std::optional<Eigen::MatrixXd> solve_mass(const Eigen::MatrixXd& M, const Eigen::MatrixXd& R) {
+  Eigen::LDLT<Eigen::MatrixXd> ldlt(M);
+  if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
+    const Eigen::VectorXd d = ldlt.vectorD();
+    if (d.minCoeff() > 1e-14 * d.maxCoeff()) return Eigen::MatrixXd(ldlt.solve(R));
+  }
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(M);
+  lu.setThreshold(1e-13);
+  if (!lu.isInvertible()) return std::nullopt;
+  return Eigen::MatrixXd(lu.solve(R));
+}
+
+Evaluator::Evaluator(const Model& model, const Mechanics& mech, const ControlQuantities& control)
+    : model_(model), params_(model.parameter_values()) {
+  std::vector<ex> all;
+  append_matrix(all, mech.mass);
+  append_matrix(all, mech.coriolis);
+  append_matrix(all, mech.gravity);
+  append_matrix(all, mech.dissipation);
+  append_matrix(all, mech.input);
+  append_matrix(all, control.output);
+  append_matrix(all, control.output_jacobian);
+  for (const auto& l : control.lambda) append_output(all, l);
+  if (control.pi) append_output(all, *control.pi);
+  all_ = NumericFunction(all, symbols(model, true, true));
+
+  std::vector<ex> kin;
+  append_matrix(kin, control.output);
+  append_matrix(kin, control.output_jacobian);
+  kinematics_ = NumericFunction(kin, symbols(model, true, false));
+
+  std::vector<ex> act;
+  append_matrix(act, mech.mass);
+  append_matrix(act, mech.input);
+  actuation_ = NumericFunction(act, symbols(model, true, false));
+
+  std::vector<ex> path;
+  append_matrix(path, control.constraint);
+  append_matrix(path, control.constraint_jacobian);
+  if (model.projection) path.push_back(model.projection->value);
+  std::vector<ex> path_inputs = symbols(model, false, false);
+  for (const auto& y : model.y) path_inputs.push_back(y);
+  path_ = NumericFunction(path, path_inputs);
+
+  std::vector<ex> curve_inputs = symbols(model, false, false);
+  curve_inputs.push_back(model.theta);
+  std::vector<ex> curve;
+  for (const auto& c : model.curve) curve.push_back(c.value);
+  curve_ = NumericFunction(curve, curve_inputs);
+}
+
+std::vector<double> Evaluator::inputs_q(const Eigen::VectorXd& q) const {
+  std::vector<double> in = params_;
+  in.insert(in.end(), q.data(), q.data() + q.size());
+  return in;
+}
+
+std::vector<double> Evaluator::inputs_qdq(const Eigen::VectorXd& q,
+                                          const Eigen::VectorXd& dq) const {
+  std::vector<double> in = inputs_q(q);
+  in.insert(in.end(), dq.data(), dq.data() + dq.size());
+  return in;
+}
+
+std::vector<double> Evaluator::inputs_y(const Eigen::VectorXd& y) const {
+  std::vector<double> in = params_;
+  in.insert(in.end(), y.data(), y.data() + y.size());
+  return in;
+}
+
+Evaluation Evaluator::evaluate(const Eigen::VectorXd& q, const Eigen::VectorXd& dq) const {
+  const long n = static_cast<long>(model_.dof()), m = static_cast<long>(model_.inputs()),
+             p = static_cast<long>(model_.outputs());
+  const std::vector<double> out = all_(inputs_qdq(q, dq));
+  const double* c = out.data();
+  Evaluation e;
+  e.q = q;
+  e.dq = dq;
+  e.M = take(c, n, n);
+  e.C = take(c, n, n);
+  e.G = take(c, n, 1);
+  e.dissipation = take(c, n, 1);
+  e.B = take(c, n, m);
+  e.y = take(c, p, 1);
+  e.dh = take(c, p, n);
+  // (3.10): f = (dq, M^-1(-C dq - dissipation - G)), g = (0, M^-1 B).
+  const Eigen::VectorXd rhs = -e.C * dq - e.dissipation - e.G;
+  Eigen::MatrixXd stacked(n, 1 + m);
+  stacked << rhs, e.B;
+  const auto solved = solve_mass(e.M, stacked);
+  Eigen::VectorXd fv;
+  Eigen::MatrixXd gv;
+  if (solved) {
+    fv = solved->col(0);
+    gv = solved->rightCols(m);
+  } else {
+    e.mass_singular = true;
+    fv = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
+    gv = Eigen::MatrixXd::Constant(n, m, std::numeric_limits<double>::quiet_NaN());
+  }
+  e.f.resize(2 * n);
+  e.f << dq, fv;
+  e.g = Eigen::MatrixXd::Zero(2 * n, m);
+  e.g.bottomRows(n) = gv;
+
+  auto read_output = [&](double& value, double& lf, double& lf2, Eigen::RowVectorXd& lglf) {
+    value = *c++;
+    const Eigen::MatrixXd grad = take(c, n, 1);
+    const double velocity_term = *c++;
+    lf = grad.col(0).dot(dq);
+    lf2 = velocity_term + grad.col(0).dot(fv);
+    lglf = grad.col(0).transpose() * gv;
+  };
+  e.lambda.resize(p - 1);
+  e.Lf_lambda.resize(p - 1);
+  e.Lf2_lambda.resize(p - 1);
+  e.LgLf_lambda.resize(p - 1, m);
+  e.xi.resize(2 * (p - 1));
+  for (long i = 0; i + 1 < p; ++i) {
+    Eigen::RowVectorXd row;
+    read_output(e.lambda[i], e.Lf_lambda[i], e.Lf2_lambda[i], row);
+    e.LgLf_lambda.row(i) = row;
+    e.xi[2 * i] = e.lambda[i];
+    e.xi[2 * i + 1] = e.Lf_lambda[i];
+  }
+  if (model_.projection) {
+    e.has_pi = true;
+    read_output(e.pi, e.Lf_pi, e.Lf2_pi, e.LgLf_pi);
+    e.eta << e.pi, e.Lf_pi;
+  }
+  return e;
+}
+
+void Evaluator::kinematics(const Eigen::VectorXd& q, Eigen::VectorXd& y,
+                           Eigen::MatrixXd& dh) const {
+  const long n = static_cast<long>(model_.dof()), p = static_cast<long>(model_.outputs());
+  const std::vector<double> out = kinematics_(inputs_q(q));
+  const double* c = out.data();
+  y = take(c, p, 1);
+  dh = take(c, p, n);
+}
+
+std::optional<Eigen::MatrixXd> Evaluator::input_field(const Eigen::VectorXd& q) const {
+  const long n = static_cast<long>(model_.dof()), m = static_cast<long>(model_.inputs());
+  const std::vector<double> out = actuation_(inputs_q(q));
+  const double* c = out.data();
+  const Eigen::MatrixXd M = take(c, n, n);
+  const Eigen::MatrixXd B = take(c, n, m);
+  return solve_mass(M, B);
+}
+
+Eigen::VectorXd Evaluator::constraint(const Eigen::VectorXd& y) const {
+  const long p = static_cast<long>(model_.outputs());
+  const std::vector<double> out = path_(inputs_y(y));
+  const double* c = out.data();
+  return take(c, p - 1, 1);
+}
+
+Eigen::MatrixXd Evaluator::constraint_jacobian(const Eigen::VectorXd& y) const {
+  const long p = static_cast<long>(model_.outputs());
+  const std::vector<double> out = path_(inputs_y(y));
+  const double* c = out.data() + (p - 1);
+  return take(c, p - 1, p);
+}
+
+std::optional<double> Evaluator::projection(const Eigen::VectorXd& y) const {
+  if (!model_.projection) return std::nullopt;
+  const std::vector<double> out = path_(inputs_y(y));
+  return out.back();
+}
+
+Eigen::VectorXd Evaluator::curve(double theta) const {
+  std::vector<double> in = params_;
+  in.push_back(theta);
+  const std::vector<double> out = curve_(in);
+  return Eigen::Map<const Eigen::VectorXd>(out.data(), static_cast<long>(out.size()));
+}
+
+}  // namespace pfgen

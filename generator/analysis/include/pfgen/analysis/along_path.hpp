@@ -1,0 +1,50 @@
+// The conditions (3.15) and (3.26) checked numerically along the path: inverse kinematics
+// with continuation from [check].seed, margins at each sample, sign changes of square
+// determinants located by bisection, failures.
+#pragma once
+
+#include <Eigen/Dense>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pfgen/analysis/evaluation.hpp"
+#include "pfgen/model/model.hpp"
+
+namespace pfgen {
+
+struct PathFailure {
+  double theta = 0.0;
+  Eigen::VectorXd y, q;
+  std::string condition;  // "3.15", "3.26", "path_regularity", "mass_matrix"
+  double margin = 0.0;
+  int sample = -1;  // index of the failing sample; -1 for a zero located between samples
+};
+
+struct AlongPathResult {
+  int samples = 0;
+  bool transversal_ok = true;
+  bool tangential_ok = true;
+  double min_margin_3_15 = 0.0;
+  std::optional<double> min_margin_3_26;
+  std::vector<PathFailure> failures;
+  std::vector<double> ik_failures;       // curve parameters where the path was not reached
+  double max_constraint_residual = 0.0;  // max |s(sigma(theta))| over the samples
+};
+
+AlongPathResult check_along_path(const Model& model, const Evaluator& evaluator);
+
+// Margins of (3.15) and (3.26) at configuration q (see docs/cli.md).
+struct PointMargins {
+  bool regular_path = true;
+  bool mass_invertible = true;
+  double margin_3_15 = 0.0, scale_3_15 = 0.0;
+  std::optional<double> margin_3_26;
+  double scale_3_26 = 0.0;
+  double det_3_15 = 0.0;  // signed determinant when [dh*g_v | kappa] is square
+  double det_3_26 = 0.0;  // signed determinant when dh*g_v is square
+};
+PointMargins point_margins(const Model& model, const Evaluator& evaluator, const Eigen::VectorXd& q,
+                           const Eigen::VectorXd& tangent);
+
+}  // namespace pfgen

@@ -1,0 +1,72 @@
+// Numeric evaluation of every derived quantity at a state, and of the pieces the
+// along-path check needs. f_v = M^-1(-C dq - dissipation - G) and g_v = M^-1 B are
+// taken by a numeric solve (LDL' when M is positive definite, pivoted LU otherwise).
+#pragma once
+
+#include <Eigen/Dense>
+#include <optional>
+
+#include "pfgen/control/control.hpp"
+#include "pfgen/ir/numeric_function.hpp"
+#include "pfgen/mechanics/mechanics.hpp"
+#include "pfgen/model/model.hpp"
+
+namespace pfgen {
+
+struct Evaluation {
+  Eigen::VectorXd q, dq;
+  Eigen::MatrixXd M, C;
+  Eigen::VectorXd G, dissipation;
+  Eigen::MatrixXd B;
+  Eigen::VectorXd y;
+  Eigen::MatrixXd dh;
+  Eigen::VectorXd f;
+  Eigen::MatrixXd g;
+  Eigen::VectorXd lambda, Lf_lambda, Lf2_lambda;
+  Eigen::MatrixXd LgLf_lambda;
+  Eigen::VectorXd xi;
+  bool has_pi = false;
+  double pi = 0, Lf_pi = 0, Lf2_pi = 0;
+  Eigen::RowVectorXd LgLf_pi;
+  Eigen::Vector2d eta = Eigen::Vector2d::Zero();
+  bool mass_singular = false;
+};
+
+class Evaluator {
+ public:
+  Evaluator(const Model& model, const Mechanics& mechanics, const ControlQuantities& control);
+
+  void set_parameters(const std::vector<double>& values) { params_ = values; }
+  const std::vector<double>& parameters() const { return params_; }
+
+  Evaluation evaluate(const Eigen::VectorXd& q, const Eigen::VectorXd& dq) const;
+
+  // Pieces for inverse kinematics and the along-path conditions.
+  void kinematics(const Eigen::VectorXd& q, Eigen::VectorXd& y, Eigen::MatrixXd& dh) const;
+  // g_v = M^-1 B at q; nullopt when M is singular there.
+  std::optional<Eigen::MatrixXd> input_field(const Eigen::VectorXd& q) const;
+  Eigen::VectorXd constraint(const Eigen::VectorXd& y) const;
+  Eigen::MatrixXd constraint_jacobian(const Eigen::VectorXd& y) const;
+  Eigen::VectorXd curve(double theta) const;
+  std::optional<double> projection(const Eigen::VectorXd& y) const;
+
+  const Model& model() const { return model_; }
+
+ private:
+  std::vector<double> inputs_q(const Eigen::VectorXd& q) const;
+  std::vector<double> inputs_qdq(const Eigen::VectorXd& q, const Eigen::VectorXd& dq) const;
+  std::vector<double> inputs_y(const Eigen::VectorXd& y) const;
+
+  Model model_;  // a copy (expressions are shared handles), so no lifetime coupling
+  std::vector<double> params_;
+  NumericFunction all_;         // (params, q, dq) -> everything of `evaluate`
+  NumericFunction kinematics_;  // (params, q) -> y, dh
+  NumericFunction actuation_;   // (params, q) -> M, B
+  NumericFunction path_;        // (params, y) -> s, ds/dy, varpi
+  NumericFunction curve_;       // (params, theta) -> sigma
+};
+
+// Solves M X = R for X; nullopt when M is numerically singular.
+std::optional<Eigen::MatrixXd> solve_mass(const Eigen::MatrixXd& M, const Eigen::MatrixXd& R);
+
+}  // namespace pfgen

@@ -1,0 +1,256 @@
+#include "pfgen/analysis/singularity_map.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "pfgen/analysis/check.hpp"
+#include "pfgen/analysis/inverse_kinematics.hpp"
+
+namespace pfgen {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// "y2" for +-e2, otherwise the direction's components: labels that say what the axis is.
+std::string axis_label(const Eigen::VectorXd& axis, const char* fallback) {
+  for (long i = 0; i < axis.size(); ++i) {
+    if (std::fabs(std::fabs(axis[i]) - 1.0) < 1e-12)
+      return fmt::format("{}y{}", axis[i] < 0 ? "-" : "", i + 1);
+  }
+  std::string s = fmt::format("{} = (", fallback);
+  for (long i = 0; i < axis.size(); ++i) s += fmt::format("{}{:.3g}", i ? ", " : "", axis[i]);
+  return s + ")·y";
+}
+
+double constant(const GiNaC::ex& e, const Model& model, const std::vector<double>& params) {
+  GiNaC::exmap values;
+  for (std::size_t i = 0; i < model.parameters.size(); ++i)
+    values[model.parameters[i].symbol] = params[i];
+  return GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(e.subs(values))).to_double();
+}
+
+}  // namespace
+
+SingularityMap compute_singularity_map(const Model& model, const Evaluator& ev, int grid) {
+  SingularityMap map;
+  map.grid = grid;
+  map.applies_3_26 = model.inputs() >= model.outputs();
+  const long p = static_cast<long>(model.outputs());
+  const double a = constant(model.interval_begin->value, model, ev.parameters());
+  const double b = constant(model.interval_end->value, model, ev.parameters());
+  constexpr int kCurvePoints = 128;
+  Eigen::MatrixXd points(p, kCurvePoints);
+  for (int k = 0; k < kCurvePoints; ++k)
+    points.col(k) = ev.curve(a + (b - a) * k / (kCurvePoints - 1));
+  map.origin = points.rowwise().mean();
+  const bool user_plane = !model.map_origin.empty();
+  if (user_plane) {
+    // [report].map_origin / map_axes, orthonormalized (Gram-Schmidt) so that plane
+    // coordinates are distances.
+    map.origin = Eigen::Map<const Eigen::VectorXd>(model.map_origin.data(), p);
+    map.axis_u = Eigen::Map<const Eigen::VectorXd>(model.map_axes[0].data(), p).normalized();
+    const Eigen::VectorXd v = Eigen::Map<const Eigen::VectorXd>(model.map_axes[1].data(), p);
+    map.axis_v = (v - v.dot(map.axis_u) * map.axis_u).normalized();
+  } else if (p == 2) {
+    map.origin.setZero();  // plane coordinates are the outputs themselves
+    map.axis_u = Eigen::Vector2d(1, 0);
+    map.axis_v = Eigen::Vector2d(0, 1);
+  } else {
+    const Eigen::MatrixXd centred = points.colwise() - map.origin;
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(centred, Eigen::ComputeThinU);
+    map.axis_u = svd.matrixU().col(0);
+    map.axis_v = svd.matrixU().col(1);
+  }
+  map.u_label = axis_label(map.axis_u, "u");
+  map.v_label = axis_label(map.axis_v, "v");
+  if (user_plane) {
+    std::string o;
+    for (long i = 0; i < p; ++i) o += fmt::format("{}{:g}", i ? ", " : "", map.origin[i]);
+    map.plane_text = fmt::format("the plane through ({}) along {} and {} ([report])", o,
+                                 map.u_label, map.v_label);
+  } else {
+    map.plane_text =
+        p == 2 ? "the output plane" : "the plane of the path (its principal directions)";
+  }
+  auto plane_coordinates = [&map](const Eigen::VectorXd& y) {
+    const Eigen::VectorXd d = y - map.origin;
+    return Eigen::Vector2d(d.dot(map.axis_u), d.dot(map.axis_v));
+  };
+  double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+  for (int k = 0; k < kCurvePoints; ++k) {
+    const Eigen::Vector2d uv = plane_coordinates(points.col(k));
+    map.path.push_back(uv);
+    u0 = std::min(u0, uv[0]), u1 = std::max(u1, uv[0]);
+    v0 = std::min(v0, uv[1]), v1 = std::max(v1, uv[1]);
+  }
+  // The window: for p = 2 and for a plane the model names, the reachable workspace's shadow
+  // on the plane (outputs of configurations spread around the seed, projected), at least
+  // twice the path's extent; for the path's own plane when p > 2, sixteen times the path's
+  // extent (the shadow of a spatial workspace on a plane away from its base is mostly not
+  // reachable in that plane). A degenerate extent (a line) borrows the other.
+  double half = (p == 2 || user_plane ? 1.0 : 8.0) * std::max({u1 - u0, v1 - v0, 1e-9});
+  double cu = (u0 + u1) / 2, cv = (v0 + v1) / 2;
+  if (p == 2 || user_plane) {
+    std::mt19937 rng(20261214u);
+    std::uniform_real_distribution<double> spread(-M_PI, M_PI);
+    double w0 = u0, w1 = u1, z0 = v0, z1 = v1;
+    for (int k = 0; k < 2000; ++k) {
+      Eigen::VectorXd q(static_cast<long>(model.dof()));
+      for (std::size_t i = 0; i < model.dof(); ++i) {
+        const bool held = std::find(model.hold.begin(), model.hold.end(), static_cast<int>(i)) !=
+                          model.hold.end();
+        q[static_cast<long>(i)] = model.seed[i] + (held ? 0.0 : spread(rng));
+      }
+      Eigen::VectorXd y;
+      Eigen::MatrixXd dh;
+      ev.kinematics(q, y, dh);
+      if (!y.allFinite()) continue;
+      const Eigen::Vector2d uv = plane_coordinates(y);
+      if (std::hypot(uv[0] - cu, uv[1] - cv) > 100 * (half + 1)) continue;
+      w0 = std::min(w0, uv[0]), w1 = std::max(w1, uv[0]), z0 = std::min(z0, uv[1]),
+      z1 = std::max(z1, uv[1]);
+    }
+    cu = (w0 + w1) / 2, cv = (z0 + z1) / 2;
+    half = std::max(half, 0.55 * std::max(w1 - w0, z1 - z0));
+  }
+  map.window_text = p == 2 || user_plane
+                        ? "the window holds the reachable workspace's shadow on the plane and "
+                          "at least twice the path's extent"
+                        : "the window is sixteen times the path's extent";
+  map.u_min = cu - half, map.u_max = cu + half, map.v_min = cv - half, map.v_max = cv + half;
+
+  std::vector<int> free;
+  for (std::size_t i = 0; i < model.dof(); ++i) {
+    if (std::find(model.hold.begin(), model.hold.end(), static_cast<int>(i)) == model.hold.end())
+      free.push_back(static_cast<int>(i));
+  }
+  const InverseKinematics ik([&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y,
+                                   Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
+                             free);
+  Eigen::VectorXd seed(static_cast<long>(model.dof()));
+  for (std::size_t i = 0; i < model.dof(); ++i) seed[static_cast<long>(i)] = model.seed[i];
+  // Start on the path, then sweep the grid row by row, each solve warm-started from a
+  // solved neighbour (the same branch of the inverse kinematics as the path's).
+  const IkResult start = ik.solve(seed, points.col(0));
+  const Eigen::VectorXd first = start.converged ? start.q : seed;
+  const auto n = static_cast<std::size_t>(grid) * static_cast<std::size_t>(grid);
+  map.reachable.assign(n, false);
+  map.ratio_3_26.assign(n, kNaN);
+  map.ratio_3_15.assign(n, kNaN);
+  std::vector<Eigen::VectorXd> solutions(n);
+  std::vector<int> det_sign(n, 0);  // sign of det(dh*g_v) when it is square (m = p)
+  auto target_of = [&map, grid](std::size_t k) -> Eigen::VectorXd {
+    const auto i = static_cast<int>(k % static_cast<std::size_t>(grid));
+    const auto j = static_cast<int>(k / static_cast<std::size_t>(grid));
+    const double u = map.u_min + (map.u_max - map.u_min) * i / (grid - 1);
+    const double v = map.v_min + (map.v_max - map.v_min) * j / (grid - 1);
+    return map.origin + u * map.axis_u + v * map.axis_v;
+  };
+  const double tolerance = 1e-9 * std::max(1.0, map.origin.norm() + half);
+  for (int j = 0; j < grid; ++j) {
+    for (int i = 0; i < grid; ++i) {
+      const std::size_t k = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid) +
+                            static_cast<std::size_t>(i);
+      const Eigen::VectorXd target = target_of(k);
+      std::vector<Eigen::VectorXd> starts;
+      if (i > 0 && map.reachable[k - 1]) starts.push_back(solutions[k - 1]);
+      if (j > 0 && map.reachable[k - static_cast<std::size_t>(grid)])
+        starts.push_back(solutions[k - static_cast<std::size_t>(grid)]);
+      starts.push_back(first);
+      for (const auto& s : starts) {
+        const IkResult r = ik.solve(s, target);
+        if (r.converged && r.residual <= tolerance) {
+          map.reachable[k] = true;
+          solutions[k] = r.q;
+          break;
+        }
+      }
+      if (!map.reachable[k]) continue;
+      ++map.reachable_count;
+      const Eigen::VectorXd tangent = map.axis_u;  // only its sign matters to kappa
+      const PointMargins pm = point_margins(model, ev, solutions[k], tangent);
+      if (!pm.mass_invertible) continue;
+      if (pm.margin_3_26) {
+        map.ratio_3_26[k] = *pm.margin_3_26 / std::max(pm.scale_3_26, 1e-300);
+        det_sign[k] = (pm.det_3_26 > 0) - (pm.det_3_26 < 0);
+      }
+      map.ratio_3_15[k] = pm.regular_path ? pm.margin_3_15 / std::max(pm.scale_3_15, 1e-300) : 0.0;
+      if (map.ratio_3_15[k] < kMapFailureRatio) ++map.failing_3_15;
+    }
+  }
+  // (3.26) fails where det(dh*g_v) changes sign between two neighbouring grid points on one
+  // branch of the inverse kinematics, even when no grid point lands on its zero set: the
+  // ratio passes zero linearly, in a band far thinner than a grid step ((5.21) for the
+  // flexible five-bar). One branch: solving the neighbour's target from this point's solution
+  // lands on the neighbour's solution (a branch switch of the sweep is not a failure).
+  map.crossing_3_26.assign(n, false);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (det_sign[k] == 0) continue;
+    const bool has_right = static_cast<int>(k % static_cast<std::size_t>(grid)) + 1 < grid;
+    for (const std::size_t nb : {has_right ? k + 1 : n, k + static_cast<std::size_t>(grid)}) {
+      if (nb >= n || det_sign[nb] != -det_sign[k]) continue;
+      const IkResult r = ik.solve(solutions[k], target_of(nb));
+      if (r.converged && (r.q - solutions[nb]).norm() <= 1e-6 * (1.0 + solutions[nb].norm())) {
+        map.crossing_3_26[k] = map.crossing_3_26[nb] = true;
+      }
+    }
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (map.crossing_3_26[k] || map.ratio_3_26[k] < kMapFailureRatio) ++map.failing_3_26;
+  }
+  return map;
+}
+
+std::string map_data(const SingularityMap& map) {
+  std::string s =
+      "# u v ratio_3_26 ratio_3_15 crossing_3_26 (NaN: unreachable or not applicable; "
+      "crossing: det(dh*g_v) changes sign next to this point)\n";
+  for (int j = 0; j < map.grid; ++j) {
+    for (int i = 0; i < map.grid; ++i) {
+      const std::size_t k = static_cast<std::size_t>(j * map.grid + i);
+      const double u = map.u_min + (map.u_max - map.u_min) * i / (map.grid - 1);
+      const double v = map.v_min + (map.v_max - map.v_min) * j / (map.grid - 1);
+      s += fmt::format("{:.9g} {:.9g} {:.6g} {:.6g} {:d}\n", u, v, map.ratio_3_26[k],
+                       map.ratio_3_15[k], map.crossing_3_26[k] ? 1 : 0);
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+std::string map_path_data(const SingularityMap& map) {
+  std::string s = "# u v\n";
+  for (const auto& p : map.path) s += fmt::format("{:.9g} {:.9g}\n", p[0], p[1]);
+  return s;
+}
+
+std::string map_script(const SingularityMap& map, const std::string& title,
+                       const std::string& png) {
+  // log10 of the ratio; below log10(kMapFailureRatio) = -3 the condition fails (dark).
+  return fmt::format(
+      "set terminal pngcairo size 1400,640 noenhanced\n"
+      "set output '{0}'\n"
+      "set multiplot layout 1,2 title '{1}: where the conditions fail (dark: ratio < {2:g}; "
+      "blank: unreachable)'\n"
+      "set view map\nset size ratio -1\nset xrange [{3:.9g}:{4:.9g}]\nset yrange "
+      "[{5:.9g}:{6:.9g}]\n"
+      "set cbrange [-4:0]\nset cblabel 'log10 sigma_min/sigma_max'\n"
+      "set palette defined (-4 'black', -3 'dark-red', -2 'orange', 0 'lemonchiffon')\n"
+      "set xlabel '{8}'\nset ylabel '{9}'\n"
+      "set title '(3.26): dh*g_v{7}'\n"
+      "plot 'map.dat' using 1:2:(log10($3)) with image notitle, 'map.dat' using 1:($5 > 0 ? $2 "
+      ": NaN) with points pt 7 ps 0.6 lc rgb 'black' title 'det changes sign', 'path.dat' "
+      "using 1:2 with lines lw 2 lc rgb 'blue' title 'path'\n"
+      "set title '(3.15): [dh*g_v | kappa]'\n"
+      "plot 'map.dat' using 1:2:(log10($4)) with image notitle, 'path.dat' using 1:2 with "
+      "lines lw 2 lc rgb 'blue' title 'path'\n"
+      "unset multiplot\n",
+      png, title, kMapFailureRatio, map.u_min, map.u_max, map.v_min, map.v_max,
+      map.applies_3_26 ? "" : " (not applicable: m < p)", map.u_label, map.v_label);
+}
+
+}  // namespace pfgen

@@ -1,0 +1,517 @@
+#include "pfgen/app/cli.hpp"
+
+#include <fmt/format.h>
+#include <pthread.h>
+#include <signal.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "pfgen/analysis/check.hpp"
+#include "pfgen/analysis/evaluation.hpp"
+#include "pfgen/analysis/singularity_map.hpp"
+#include "pfgen/app/cli_output.hpp"
+#include "pfgen/app/pipeline.hpp"
+#include "pfgen/common/child_process.hpp"
+#include "pfgen/common/json_writer.hpp"
+#include "pfgen/common/text_safety.hpp"
+#include "pfgen/control/control.hpp"
+#include "pfgen/emit/emit.hpp"
+#include "pfgen/mechanics/beam_modes.hpp"
+#include "pfgen/mechanics/mechanics.hpp"
+#include "pfgen/model/expression_parser.hpp"
+#include "pfgen/model/model_loader.hpp"
+#include "pfgen/report/report.hpp"
+
+#ifndef PFGEN_VERSION
+#define PFGEN_VERSION "unknown"
+#endif
+
+namespace pfgen {
+namespace {
+
+// Largest --first-index of `pfgen beam`: the indices of 20 modes stay far from INT_MAX.
+constexpr int kMaxBeamIndex = 1000000;
+
+// An option error: reported as "pfgen: error: ..." with exit status 2.
+struct OptionError {
+  std::string message;
+};
+
+// A number given on the command line: a constant expression such as 1.5708 or Pi/2.
+double parse_number(const std::string& text, const std::string& what) {
+  Diagnostics diag(what);
+  Scope empty;
+  auto value = parse_expression({text, {}, false}, empty, {what, 0, "numbers and Pi"}, diag);
+  if (!value) {
+    std::string message = diag.format();
+    const std::string prefix = what + ": error: ";
+    if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
+    while (!message.empty() && message.back() == '\n') message.pop_back();
+    throw OptionError{fmt::format("{}: {}", what, message)};
+  }
+  const GiNaC::ex v = GiNaC::evalf(*value);
+  if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real() ||
+      !std::isfinite(GiNaC::ex_to<GiNaC::numeric>(v).to_double())) {
+    throw OptionError{fmt::format("{}: \"{}\" is not a finite real number", what, text)};
+  }
+  return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+}
+
+Eigen::VectorXd parse_vector(const std::vector<std::string>& parts, std::size_t expected,
+                             const std::string& option) {
+  if (parts.size() != expected) {
+    throw OptionError{
+        fmt::format("{} needs {} comma-separated values, got {}", option, expected, parts.size())};
+  }
+  Eigen::VectorXd v(static_cast<long>(expected));
+  for (std::size_t i = 0; i < expected; ++i) {
+    v[static_cast<long>(i)] = parse_number(parts[i], fmt::format("{}[{}]", option, i));
+  }
+  return v;
+}
+
+std::vector<std::pair<std::string, double>> parse_overrides(const std::vector<std::string>& params,
+                                                            const Model& model) {
+  std::vector<std::pair<std::string, double>> overrides;
+  for (const auto& p : params) {
+    const auto eq = p.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw OptionError{fmt::format("--param \"{}\" must have the form NAME=VALUE", p)};
+    }
+    const std::string name = p.substr(0, eq);
+    const bool known = std::any_of(model.parameters.begin(), model.parameters.end(),
+                                   [&](const Parameter& x) { return x.name == name; });
+    if (!known) {
+      throw OptionError{fmt::format("--param: the model has no parameter \"{}\"", name)};
+    }
+    overrides.emplace_back(name, parse_number(p.substr(eq + 1), "--param " + name));
+  }
+  return overrides;
+}
+
+// The namespace of emitted code: the word after "namespace " in the header.
+std::string model_name_of(const GeneratedFiles& files) {
+  const std::size_t at = files.header.find("\nnamespace ");
+  const std::size_t start = at + 11;
+  return files.header.substr(start, files.header.find(' ', start) - start);
+}
+
+// The result of a child that derived: its exit status and standard output, and for
+// `generate` the emitted files, which the parent writes (see write_files).
+struct DerivedOutput {
+  int status = kExitOk;
+  std::string out;
+  GeneratedFiles files;
+  std::vector<std::pair<std::string, std::string>> report;  // `report`: file name, text
+};
+
+std::string serialize(const DerivedOutput& d) {
+  std::string s;
+  for (const std::string* text : {&d.out, &d.files.header, &d.files.source, &d.files.test}) {
+    append_record(s, *text);
+  }
+  append_record(s, std::to_string(d.status));
+  append_record(s, std::to_string(d.report.size()));
+  for (const auto& [name, text] : d.report) {
+    append_record(s, name);
+    append_record(s, text);
+  }
+  return s;
+}
+
+bool deserialize(const std::string& data, DerivedOutput& d) {
+  std::size_t at = 0;
+  std::string status, count;
+  for (std::string* text :
+       {&d.out, &d.files.header, &d.files.source, &d.files.test, &status, &count}) {
+    if (!read_record(data, at, *text)) return false;
+  }
+  d.report.resize(std::stoul(count));
+  for (auto& [name, text] : d.report) {
+    if (!read_record(data, at, name) || !read_record(data, at, text)) return false;
+  }
+  d.status = std::stoi(status);
+  return true;
+}
+
+// Writes the emitted files with SIGINT and SIGTERM held back: an interrupt arrives either
+// before anything is written (the derivation runs in a child) or after the rename.
+std::string write_files(const GeneratedFiles& files, const std::string& dir, bool force) {
+  sigset_t interrupts, previous;
+  sigemptyset(&interrupts);
+  sigaddset(&interrupts, SIGINT);
+  sigaddset(&interrupts, SIGTERM);
+  sigaddset(&interrupts, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &interrupts, &previous);
+  std::string failure, warning;
+  try {
+    warning = write_generated(files, dir, model_name_of(files), force);
+  } catch (const std::exception& e) {
+    failure = e.what();
+  }
+  pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+  if (!failure.empty()) throw OptionError{fmt::format("cannot write {}: {}", dir, failure)};
+  return warning;
+}
+
+// What a child that ran out of its budget (or died) tells the user.
+std::string budget_failure(const std::string& model_path, const ChildResult& r,
+                           const DerivationBudget& budget) {
+  const std::string stage = r.stage.empty() ? "starting" : r.stage;
+  switch (r.outcome) {
+    case ChildOutcome::timed_out:
+      return fmt::format(
+          "{}: error: pfgen ran out of its time budget of {:g} s while {} (raise it with "
+          "--budget-seconds)\n",
+          model_path, budget.seconds, stage);
+    case ChildOutcome::out_of_memory:
+      return fmt::format(
+          "{}: error: pfgen ran out of its memory budget of {} MiB while {} (raise it with "
+          "--budget-memory)\n",
+          model_path, budget.memory_mib, stage);
+    case ChildOutcome::failed:
+      return fmt::format("{}: error: the model's expressions cannot be derived: {}\n", model_path,
+                         r.output);
+    default:
+      return fmt::format(
+          "{}: error: internal error, please report: pfgen stopped while {}{}\n", model_path, stage,
+          r.signal != 0 ? fmt::format(" with signal {} ({})", r.signal, strsignal(r.signal))
+                        : std::string());
+  }
+}
+
+}  // namespace
+
+int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CLI::App app{
+      "pfgen: path-following controller generator for mechanical systems "
+      "(transverse feedback linearization)"};
+  app.set_version_flag("--version", std::string("pfgen ") + PFGEN_VERSION);
+  app.require_subcommand(1);
+
+  std::string model_path;
+  std::vector<std::string> q_text, dq_text, params;
+  auto* eval = app.add_subcommand("eval", "Evaluate every derived quantity at one state (JSON)");
+  eval->add_option("MODEL", model_path, "Model file (TOML)")->required();
+  eval->add_option("--q", q_text, "Coordinates q, comma-separated (N values; Pi/2 allowed)")
+      ->delimiter(',')
+      ->required()
+      ->allow_extra_args(false);
+  eval->add_option("--dq", dq_text, "Velocities dq, comma-separated (N values; default 0)")
+      ->delimiter(',')
+      ->allow_extra_args(false);
+  eval->add_option("--param", params, "Override a parameter: NAME=VALUE (repeatable)")
+      ->allow_extra_args(false);
+
+  bool json = false;
+  std::string require;
+  double symbolic_timeout = 10.0;
+  auto* check = app.add_subcommand("check",
+                                   "Check the conditions of transverse feedback "
+                                   "linearization, symbolically and along the path");
+  check->add_option("MODEL", model_path, "Model file (TOML)")->required();
+  check->add_flag("--json", json, "Print one JSON object instead of text");
+  check
+      ->add_option("--require", require,
+                   "Exit with status 1 unless the property holds: transversal or tangential")
+      ->check(CLI::IsMember({"transversal", "tangential"}));
+  check
+      ->add_option("--symbolic-timeout", symbolic_timeout,
+                   "Seconds allowed for the symbolic forms of the conditions (default 10)")
+      ->check(CLI::PositiveNumber);
+
+  std::string output_dir, scalar = "double";
+  auto* generate = app.add_subcommand("generate",
+                                      "Emit the controller code NAME.hpp and NAME.cpp "
+                                      "(C++17, allocation-free, dependency-free)");
+  generate->add_option("MODEL", model_path, "Model file (TOML)")->required();
+  generate->add_option("-o,--output", output_dir, "Output folder (replaced only when complete)")
+      ->required();
+  bool force = false;
+  generate->add_flag("--force", force,
+                     "Replace the output folder even if it holds files pfgen did not generate");
+  generate
+      ->add_option("--scalar", scalar, "Scalar type of the emitted code: double (default) or float")
+      ->check(CLI::IsMember({"double", "float"}));
+  std::string tests;
+  generate
+      ->add_flag("--tests{gtest}", tests,
+                 "Also write NAME_test.cpp, a self-test of the emitted code: --tests (or "
+                 "--tests=gtest) for GoogleTest, --tests=plain for a main() without it")
+      ->check(CLI::IsMember({"gtest", "plain"}));
+
+  int grid = 81;
+  auto* report_command =
+      app.add_subcommand("report",
+                         "Write a Markdown report of the derivation (LaTeX math) and "
+                         "the singularity map (PNG) into a folder");
+  report_command->add_option("MODEL", model_path, "Model file (TOML)")->required();
+  report_command
+      ->add_option("-o,--output", output_dir, "Output folder (replaced only when complete)")
+      ->required();
+  report_command->add_option("--grid", grid, "Points per side of the singularity map (default 81)")
+      ->check(CLI::Range(5, 1001));
+  report_command->add_flag("--force", force,
+                           "Replace the output folder even if it holds other files");
+  report_command
+      ->add_option("--symbolic-timeout", symbolic_timeout,
+                   "Seconds allowed for the symbolic forms of the conditions (default 10)")
+      ->check(CLI::PositiveNumber);
+
+  // The derivation budget (derivation_budget.hpp) of every subcommand that derives.
+  DerivationBudget budget;
+  for (CLI::App* sub : {eval, check, generate, report_command}) {
+    sub->add_option("--budget-seconds", budget.seconds,
+                    "Seconds the derivation may take before pfgen gives up (default 120)")
+        ->check(CLI::PositiveNumber);
+    sub->add_option("--budget-memory", budget.memory_mib,
+                    "MiB of memory the derivation may use (default 4096)")
+        ->check(CLI::PositiveNumber);
+    sub->add_option("--budget-size", budget.size,
+                    "Nodes the derived expressions may have together (default 20000000)")
+        ->check(CLI::PositiveNumber);
+  }
+
+  std::string beam_length_text;
+  int beam_modes = 3;
+  int first_index = 4;
+  auto* beam = app.add_subcommand("beam",
+                                  "Print the assumed-modes constants of a clamped-free beam "
+                                  "((5.3), (5.8)) as model parameters");
+  beam->add_option("--length", beam_length_text,
+                   "Beam length l in metres (a number or an expression such as 0.5 or 1/3)")
+      ->required();
+  beam->add_option("--modes", beam_modes, "Number of modes (default 3)")->check(CLI::Range(1, 20));
+  beam->add_option("--first-index", first_index,
+                   "Index of the first mode's coordinate (default 4, as in q4)")
+      ->check(CLI::Range(0, kMaxBeamIndex));
+
+  // One meaning everywhere: stdout keeps the command's result; errors are always printed.
+  bool quiet = false;
+  for (CLI::App* sub : {eval, check, generate, report_command, beam}) {
+    sub->add_flag("-q,--quiet", quiet,
+                  "No progress, notes, warnings or closing summary on stderr (errors still "
+                  "are)");
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    out << (app.get_subcommands().empty() ? app.help() : app.get_subcommands().front()->help());
+    return kExitOk;
+  } catch (const CLI::CallForAllHelp&) {
+    out << app.help("", CLI::AppFormatMode::All);
+    return kExitOk;
+  } catch (const CLI::CallForVersion&) {
+    out << app.version() << "\n";
+    return kExitOk;
+  } catch (const CLI::ParseError& e) {
+    err << "pfgen: error: " << display_text(e.what()) << "\n";
+    err << "Run 'pfgen --help' for usage.\n";
+    return kExitBadInput;
+  }
+
+  // The user's paths as messages show them (text_safety.hpp).
+  const std::string shown_model = display_text(model_path);
+  const std::string shown_output = display_text(output_dir);
+
+  if (beam->parsed()) {
+    double beam_length = 0.0;
+    std::vector<BeamMode> modes;
+    try {
+      beam_length = parse_number(beam_length_text, "--length");
+      if (!(beam_length > 0.0)) throw OptionError{"--length must be positive"};
+      modes = clamped_free_modes(beam_length, beam_modes);
+      for (const BeamMode& m : modes) {
+        if (!std::isfinite(m.tip) || !std::isfinite(m.integral) || !std::isfinite(m.moment) ||
+            !std::isfinite(m.k * beam_length)) {
+          throw OptionError{fmt::format(
+              "--length {} gives mode constants beyond the range of double", beam_length_text)};
+        }
+      }
+    } catch (const OptionError& e) {
+      err << "pfgen: error: " << display_text(e.message) << "\n";
+      return kExitBadInput;
+    }
+    out << fmt::format(
+        "# Clamped-free beam, l = {} m, normalized so that int_0^l phi_j^2 da = 1 "
+        "(pfgen beam)\n",
+        beam_length);
+    int j = first_index;
+    for (const BeamMode& m : modes) {
+      out << fmt::format("phi{0}l = {1:.15g}   # phi_{0}(l), k l = {2:.12g}\n", j, m.tip,
+                         m.k * beam_length);
+      out << fmt::format("Phi{0} = {1:.15g}\n", j, m.integral);
+      out << fmt::format("Phi{0}a = {1:.15g}\n", j, m.moment);
+      ++j;
+    }
+    return kExitOk;
+  }
+
+  // eval, check and generate: the work that derives. It runs in a child process (below).
+  auto derive_command = [&](std::ostream& cout, std::ostream& cerr, DerivedOutput& result) {
+    GeneratedFiles& files = result.files;
+    StageTimes times;
+    // Progress of a generation once it has taken a second (stage and elapsed time); eval
+    // and check print nothing that depends on timing.
+    bool reporting = false;
+    const ProgressFn progress = [&](const std::string& stage, double elapsed) {
+      if (!generate->parsed() || quiet || (!reporting && elapsed < 1.0)) return;
+      reporting = true;
+      cerr << fmt::format("pfgen: {} done, {:.2f} s\n", stage, elapsed);
+    };
+    try {
+      if (generate->parsed()) {
+        EmitOptions options;
+        options.use_float = scalar == "float";
+        options.generator_version = PFGEN_VERSION;
+        if (generate->count("--tests") > 0) {
+          options.tests = tests == "plain" ? SelfTest::plain : SelfTest::gtest;
+        }
+        files = generate_from_file(model_path, options, times, progress, budget);
+        return kExitOk;
+      }
+      const Derivation d = derive_from_file(model_path, budget, times, progress);
+      // Lowering for evaluation may meet a number double cannot hold: the model's error.
+      try {
+        announce_stage("preparing the numeric evaluation");
+        Evaluator evaluator(d.model, d.mechanics, d.control);
+        if (eval->parsed()) {
+          evaluator.set_parameters(d.model.parameter_values(parse_overrides(params, d.model)));
+          const Eigen::VectorXd q = parse_vector(q_text, d.model.dof(), "--q");
+          const Eigen::VectorXd dq = dq_text.empty()
+                                         ? Eigen::VectorXd::Zero(static_cast<long>(d.model.dof()))
+                                         : parse_vector(dq_text, d.model.dof(), "--dq");
+          const Evaluation e = evaluator.evaluate(q, dq);
+          cout << eval_json(e);
+          if (!all_finite(e)) {
+            if (!quiet)
+              cerr << shown_model << ": warning: some quantities are not finite at this state"
+                   << (e.mass_singular ? " (the mass matrix is singular)" : "")
+                   << "; printed as null\n";
+            return kExitPropertyFails;
+          }
+          return kExitOk;
+        }
+        CheckOptions options;
+        options.symbolic_timeout_seconds = symbolic_timeout;
+        options.memory_mib = budget.memory_mib;
+        if (report_command->parsed()) {
+          const CheckReport checked =
+              check_model(d.model, d.mechanics, d.control, evaluator, options);
+          std::optional<SingularityMap> map;
+          if (d.model.has_curve() && !d.model.seed.empty()) {
+            announce_stage("computing the singularity map");
+            map = compute_singularity_map(d.model, evaluator, grid);
+            result.report.emplace_back("map.dat", map_data(*map));
+            result.report.emplace_back("path.dat", map_path_data(*map));
+            result.report.emplace_back("singularity_map.gp",
+                                       map_script(*map, d.model.name, "singularity_map.png"));
+          }
+          result.report.emplace_back(d.model.name + ".md",
+                                     report_markdown(d, evaluator, checked, map, PFGEN_VERSION));
+          return kExitOk;
+        }
+        const CheckReport report = check_model(d.model, d.mechanics, d.control, evaluator, options);
+        cout << (json ? check_json(report) : check_text(d.model, report));
+        if (require == "transversal" || require == "tangential") {
+          const bool tangential = require == "tangential";
+          bool holds = report.relative_degree &&
+                       (tangential ? report.tangential_feasible && report.inputs >= report.outputs
+                                   : report.transversal_feasible);
+          const SymbolicCondition& c = tangential ? report.condition_3_26 : report.condition_3_15;
+          if (report.along_path) {
+            holds = holds && (tangential ? report.along_path->tangential_ok
+                                         : report.along_path->transversal_ok);
+          } else {
+            holds = holds && c.applies && !c.identically_zero;
+            if (!quiet)
+              cerr << shown_model << ": note: " << report.along_path_note
+                   << "; --require decided from the counts and the symbolic condition only\n";
+          }
+          if (!holds) {
+            cerr << shown_model << ": error: required property '" << require << "' does not hold\n";
+            return kExitPropertyFails;
+          }
+        }
+        return kExitOk;
+      } catch (const RangeError& e) {
+        throw range_input_error(d.model, e);
+      }
+    } catch (const std::bad_alloc&) {
+      throw;  // the memory budget: reported by the parent
+    } catch (const InputError& e) {
+      cerr << e.what();
+    } catch (const OptionError& e) {
+      cerr << "pfgen: error: " << display_text(e.message) << "\n";
+    } catch (const InternalError& e) {
+      cerr << shown_model << ": " << e.what() << "\n";
+    } catch (const std::exception& e) {
+      // GiNaC or CLN refusing an operation on this model's expressions.
+      cerr << shown_model << ": error: the model's expressions cannot be derived: " << e.what()
+           << "\n";
+    }
+    return kExitBadInput;
+  };
+
+  // The child keeps a hostile model from hanging pfgen or taking the machine's memory, and
+  // keeps an interrupted generation from writing anything: the parent writes the files.
+  DerivedOutput derived;
+  const ChildResult child = run_in_child(
+      {budget.seconds, budget.memory_mib},
+      [&](std::ostream& live) {
+        DerivedOutput d;
+        std::ostringstream child_out;
+        d.status = derive_command(child_out, live, d);
+        d.out = child_out.str();
+        return serialize(d);
+      },
+      err);
+  if (child.outcome != ChildOutcome::finished || !deserialize(child.output, derived)) {
+    err << budget_failure(shown_model, child, budget);
+    return kExitBadInput;
+  }
+  out << derived.out;
+  if (report_command->parsed() && derived.status == kExitOk) {
+    try {
+      const ReportWritten written = write_report(derived.report, output_dir, force);
+      const bool drawn = written.drawn;
+      if (!written.warning.empty())
+        err << "pfgen: warning: " << display_text(written.warning) << "\n";
+      if (!quiet || !drawn)
+        err << "pfgen: wrote " << shown_output << "/" << derived.report.back().first
+            << (derived.report.size() > 1
+                    ? drawn
+                          ? " and singularity_map.png"
+                          : " (gnuplot could not draw singularity_map.png; run singularity_map.gp)"
+                    : "")
+            << "\n";
+    } catch (const std::exception& e) {
+      err << "pfgen: error: cannot write " << shown_output << ": " << display_text(e.what())
+          << "\n";
+      return kExitBadInput;
+    }
+    return kExitOk;
+  }
+  if (!generate->parsed() || derived.status != kExitOk) return derived.status;
+  try {
+    const std::string warning = write_files(derived.files, output_dir, force);
+    if (!warning.empty()) err << "pfgen: warning: " << display_text(warning) << "\n";
+  } catch (const OptionError& e) {
+    err << "pfgen: error: " << display_text(e.message) << "\n";
+    return kExitBadInput;
+  }
+  if (!quiet) {
+    const std::string name = model_name_of(derived.files);
+    err << "pfgen: wrote " << shown_output << "/" << name << ".hpp"
+        << (derived.files.test.empty() ? " and " + name + ".cpp"
+                                       : ", " + name + ".cpp and " + name + "_test.cpp")
+        << "\n";
+  }
+  return kExitOk;
+}
+
+}  // namespace pfgen

@@ -1,0 +1,200 @@
+#include "pfgen/app/cli_output.hpp"
+
+#include <fmt/format.h>
+
+#include "pfgen/common/json_writer.hpp"
+
+namespace pfgen {
+
+namespace {
+
+void condition_json(JsonWriter& w, const SymbolicCondition& c) {
+  w.begin_object();
+  w.key("applies").boolean(c.applies);
+  w.key("symbolic").boolean(c.expression.has_value());
+  w.key("expression");
+  if (c.expression) {
+    w.string(*c.expression);
+  } else {
+    w.null();
+  }
+  w.key("form").string(c.form);
+  w.key("holds_where").string(c.expression ? c.form + " != 0" : "");
+  w.key("identically_zero").boolean(c.identically_zero);
+  w.key("sufficient_only").boolean(c.sufficient_only);
+  w.key("note").string(c.note);
+  w.end_object();
+}
+
+std::string yes_no(bool b) {
+  return b ? "yes" : "no";
+}
+
+std::string condition_text(const char* label, const SymbolicCondition& c) {
+  std::string s = fmt::format("condition {}: ", label);
+  if (!c.applies) return s + "cannot hold (" + c.note + ")\n";
+  if (c.expression) {
+    s += fmt::format("holds where {} != 0{}, {} = {}\n", c.form,
+                     c.sufficient_only ? " (sufficient)" : "", c.form, *c.expression);
+    if (!c.note.empty()) s += "  note: " + c.note + "\n";
+    return s;
+  }
+  return s + c.note + "\n";
+}
+
+}  // namespace
+
+bool all_finite(const Evaluation& e) {
+  auto ok = [](const Eigen::MatrixXd& m) { return m.allFinite(); };
+  bool finite = ok(e.M) && ok(e.C) && ok(e.G) && ok(e.dissipation) && ok(e.B) && ok(e.y) &&
+                ok(e.dh) && ok(e.f) && ok(e.g) && ok(e.lambda) && ok(e.Lf_lambda) &&
+                ok(e.Lf2_lambda) && ok(e.LgLf_lambda);
+  if (e.has_pi) {
+    finite = finite && std::isfinite(e.pi) && std::isfinite(e.Lf_pi) && std::isfinite(e.Lf2_pi) &&
+             e.LgLf_pi.allFinite();
+  }
+  return finite;
+}
+
+std::string eval_json(const Evaluation& e) {
+  JsonWriter w;
+  w.begin_object();
+  w.key("q").vector(e.q);
+  w.key("dq").vector(e.dq);
+  w.key("M").matrix(e.M);
+  w.key("C").matrix(e.C);
+  w.key("G").vector(e.G);
+  w.key("dissipation").vector(e.dissipation);
+  w.key("B").matrix(e.B);
+  w.key("y").vector(e.y);
+  w.key("dh").matrix(e.dh);
+  w.key("f").vector(e.f);
+  w.key("g").matrix(e.g);
+  w.key("lambda").vector(e.lambda);
+  w.key("Lf_lambda").vector(e.Lf_lambda);
+  w.key("Lf2_lambda").vector(e.Lf2_lambda);
+  w.key("LgLf_lambda").matrix(e.LgLf_lambda);
+  w.key("xi").vector(e.xi);
+  if (e.has_pi) {
+    w.key("pi").number(e.pi);
+    w.key("Lf_pi").number(e.Lf_pi);
+    w.key("Lf2_pi").number(e.Lf2_pi);
+    w.key("LgLf_pi").vector(e.LgLf_pi);
+    w.key("eta").vector(Eigen::VectorXd(e.eta));
+  }
+  w.end_object();
+  return w.str();
+}
+
+std::string check_json(const CheckReport& r) {
+  JsonWriter w;
+  w.begin_object();
+  w.key("dof").integer(static_cast<long>(r.dof));
+  w.key("inputs").integer(static_cast<long>(r.inputs));
+  w.key("outputs").integer(static_cast<long>(r.outputs));
+  w.key("states").integer(static_cast<long>(r.states));
+  w.key("manifold_dim").integer(static_cast<long>(r.manifold_dim));
+  w.key("relative_degree").boolean(r.relative_degree);
+  w.key("transversal_feasible").boolean(r.transversal_feasible);
+  w.key("tangential_feasible").boolean(r.tangential_feasible);
+  w.key("condition_3_15");
+  condition_json(w, r.condition_3_15);
+  w.key("condition_3_26");
+  condition_json(w, r.condition_3_26);
+  w.key("along_path");
+  if (!r.along_path) {
+    w.null();
+    w.key("along_path_note").string(r.along_path_note);
+  } else {
+    const AlongPathResult& a = *r.along_path;
+    w.begin_object();
+    w.key("samples").integer(a.samples);
+    w.key("checked").string(
+        "numerically, at the samples (sign changes of square determinants "
+        "located by bisection)");
+    w.key("transversal_ok").boolean(a.transversal_ok);
+    w.key("tangential_ok").boolean(a.tangential_ok);
+    w.key("min_margin_3_15").number(a.min_margin_3_15);
+    w.key("min_margin_3_26");
+    if (a.min_margin_3_26) {
+      w.number(*a.min_margin_3_26);
+    } else {
+      w.null();
+    }
+    w.key("failures").begin_array();
+    for (const auto& f : a.failures) {
+      w.begin_object();
+      w.key("theta").number(f.theta);
+      w.key("y").vector(f.y);
+      w.key("q").vector(f.q);
+      w.key("condition").string(f.condition);
+      w.key("margin").number(f.margin);
+      w.key("sample");
+      if (f.sample >= 0) {
+        w.integer(f.sample);
+      } else {
+        w.null();
+      }
+      w.end_object();
+    }
+    w.end_array();
+    w.key("inverse_kinematics_failures").begin_array();
+    for (double t : a.ik_failures) w.number(t);
+    w.end_array();
+    w.key("max_constraint_residual").number(a.max_constraint_residual);
+    w.end_object();
+  }
+  w.end_object();
+  return w.str();
+}
+
+std::string check_text(const Model& model, const CheckReport& r) {
+  std::string s = fmt::format("model {} ({})\n", model.name, model.file);
+  s += fmt::format("N = {} coordinates, m = {} inputs, p = {} outputs, n = {} states\n", r.dof,
+                   r.inputs, r.outputs, r.states);
+  s += fmt::format("path following manifold: dimension n* = {}\n", r.manifold_dim);
+  s += fmt::format("vector relative degree {{2,...,2}} of lambda (Lg lambda = 0): {}\n",
+                   yes_no(r.relative_degree));
+  s += fmt::format("transverse feedback linearization feasible (m >= p-1): {}\n",
+                   yes_no(r.transversal_feasible));
+  s += fmt::format("tangential linearization feasible (m > p-1): {}\n",
+                   yes_no(r.tangential_feasible));
+  s += condition_text("(3.15)", r.condition_3_15);
+  s += condition_text("(3.26)", r.condition_3_26);
+  if (!r.along_path) return s + r.along_path_note + "\n";
+  const AlongPathResult& a = *r.along_path;
+  s += fmt::format("along the path ({} samples, checked numerically):\n", a.samples);
+  s += fmt::format("  (3.15) transversal: {}, smallest margin {:.6g}\n",
+                   a.transversal_ok ? "holds" : "FAILS", a.min_margin_3_15);
+  if (a.min_margin_3_26) {
+    s += fmt::format("  (3.26) tangential: {}, smallest margin {:.6g}\n",
+                     a.tangential_ok ? "holds" : "FAILS", *a.min_margin_3_26);
+  }
+  constexpr std::size_t kMaxListed = 10;
+  for (std::size_t k = 0; k < a.failures.size(); ++k) {
+    const PathFailure& f = a.failures[k];
+    if (k == kMaxListed) {
+      s += fmt::format("  ... and {} more failing samples (all listed by --json)\n",
+                       a.failures.size() - kMaxListed);
+      break;
+    }
+    std::string y, q;
+    for (long i = 0; i < f.y.size(); ++i) y += fmt::format("{}{:.6g}", i ? ", " : "", f.y[i]);
+    for (long i = 0; i < f.q.size(); ++i) q += fmt::format("{}{:.6g}", i ? ", " : "", f.q[i]);
+    s += fmt::format("  fails ({}) at {} = {:.9g}: y = ({}), q = ({})\n", f.condition,
+                     model.theta_name, f.theta, y, q);
+  }
+  if (!a.ik_failures.empty()) {
+    s += fmt::format(
+        "  inverse kinematics failed to reach the path at {} sample(s), first at {} = "
+        "{:.9g}\n",
+        a.ik_failures.size(), model.theta_name, a.ik_failures.front());
+  }
+  if (a.max_constraint_residual > 1e-8) {
+    s += fmt::format("  warning: the curve leaves s(y) = 0 (max |s(sigma(theta))| = {:.3g})\n",
+                     a.max_constraint_residual);
+  }
+  return s;
+}
+
+}  // namespace pfgen

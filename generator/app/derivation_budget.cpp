@@ -1,0 +1,47 @@
+#include "pfgen/app/derivation_budget.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "pfgen/common/diagnostics.hpp"
+#include "pfgen/symbolic/expression_size.hpp"
+
+namespace pfgen {
+
+std::size_t derived_size(const Mechanics& mechanics, const ControlQuantities& control,
+                         std::size_t limit) {
+  ExpressionSize counter(limit);
+  std::size_t total = 0;
+  auto add = [&](const GiNaC::ex& e) { total = std::min(limit + 1, total + counter.of(e)); };
+  for (const GiNaC::matrix* m :
+       {&mechanics.mass, &mechanics.coriolis, &mechanics.gravity, &mechanics.dissipation,
+        &mechanics.input, &control.output, &control.output_jacobian, &control.constraint,
+        &control.constraint_jacobian}) {
+    for (unsigned i = 0; i < m->nops(); ++i) add(m->op(i));
+  }
+  std::vector<const VirtualOutput*> outputs;
+  for (const auto& l : control.lambda) outputs.push_back(&l);
+  if (control.pi) outputs.push_back(&*control.pi);
+  for (const VirtualOutput* v : outputs) {
+    add(v->value);
+    add(v->lie_f);
+    add(v->velocity_term);
+    for (unsigned i = 0; i < v->gradient.nops(); ++i) add(v->gradient.op(i));
+  }
+  return total;
+}
+
+void enforce_size_budget(const std::string& file, const Mechanics& mechanics,
+                         const ControlQuantities& control, const DerivationBudget& budget) {
+  if (derived_size(mechanics, control, budget.size) <= budget.size) return;
+  throw InputError(fmt::format(
+      "{}: error: the derived expressions have more than {} nodes, the derivation budget "
+      "(raise it with --budget-size)\n",
+      file, budget.size));
+}
+
+}  // namespace pfgen

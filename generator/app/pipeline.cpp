@@ -1,0 +1,79 @@
+#include "pfgen/app/pipeline.hpp"
+
+#include <chrono>
+
+#include "pfgen/common/child_process.hpp"
+#include "pfgen/control/control.hpp"
+#include "pfgen/mechanics/mechanics.hpp"
+#include "pfgen/mechanics/model_validation.hpp"
+#include "pfgen/model/model_loader.hpp"
+
+namespace pfgen {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Fills one StageTimes slot per call with the time since the previous call.
+class StageClock {
+ public:
+  explicit StageClock(const ProgressFn& progress) : progress_(progress) {}
+  void stage(const char* name, double& slot) {
+    const auto now = Clock::now();
+    slot = std::chrono::duration<double>(now - mark_).count();
+    mark_ = now;
+    if (progress_) progress_(name, std::chrono::duration<double>(now - start_).count());
+  }
+
+ private:
+  const ProgressFn& progress_;
+  Clock::time_point start_ = Clock::now(), mark_ = start_;
+};
+
+}  // namespace
+
+Derivation derive_from_file(const std::string& path, const DerivationBudget& budget,
+                            StageTimes& times, const ProgressFn& progress) {
+  StageClock clock(progress);
+  announce_stage("reading the model file");
+  Derivation d{load_model(path), {}, {}};
+  const GiNaC::matrix kinetic_mass = validate_model(d.model);
+  clock.stage("load", times.load);
+  announce_stage("deriving the mechanics (M, C, G, B)");
+  d.mechanics =
+      derive_mechanics(d.model, d.model.form == ModelForm::kLagrangian ? &kinetic_mass : nullptr);
+  clock.stage("mechanics", times.mechanics);
+  announce_stage("deriving the control quantities (lambda, pi, Lie derivatives)");
+  try {
+    d.control = derive_control(d.model);
+  } catch (const RangeError& e) {
+    throw range_input_error(d.model, e);
+  }
+  clock.stage("control", times.control);
+  enforce_size_budget(path, d.mechanics, d.control, budget);
+  return d;
+}
+
+GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options,
+                                  StageTimes& times, const ProgressFn& progress,
+                                  const DerivationBudget& budget) {
+  const auto start = Clock::now();
+  const Derivation d = derive_from_file(path, budget, times, progress);
+  const auto emit_start = Clock::now();
+  EmitStats stats;
+  EmitOptions with_stats = options;
+  with_stats.stats = &stats;
+  GeneratedFiles files;
+  announce_stage("emitting the controller code");
+  try {
+    files = emit_controller(d.model, d.mechanics, d.control, with_stats);
+  } catch (const RangeError& e) {
+    throw range_input_error(d.model, e);  // a coefficient double (or float) cannot hold
+  }
+  const auto end = Clock::now();
+  times.lowering = stats.lowering_seconds;
+  times.printing = std::chrono::duration<double>(end - emit_start).count() - stats.lowering_seconds;
+  if (progress) progress("emit", std::chrono::duration<double>(end - start).count());
+  return files;
+}
+
+}  // namespace pfgen

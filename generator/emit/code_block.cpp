@@ -1,0 +1,118 @@
+#include "pfgen/emit/code_block.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "pfgen/ir/ir_sharing.hpp"
+
+namespace pfgen {
+
+using GiNaC::ex;
+
+FunctionInputs function_inputs(const Model& m) {
+  FunctionInputs in;
+  auto add = [&](const ex& s, const std::string& name) {
+    in.symbols.emplace_back(s, static_cast<int>(in.names.size()));
+    in.names.push_back(name);
+  };
+  for (const auto& p : m.parameters) add(p.symbol, "p." + p.name);
+  for (std::size_t i = 0; i < m.dof(); ++i) add(m.q[i], fmt::format("q[{}]", i));
+  for (std::size_t i = 0; i < m.dof(); ++i) add(m.dq[i], fmt::format("dq[{}]", i));
+  for (std::size_t i = 0; i < m.inputs(); ++i) add(m.u[i], fmt::format("u[{}]", i));
+  return in;
+}
+
+ir::OpCounts CodeBlock::op_counts() {
+  const std::vector<int> roots = ir::share_partial_terms(graph_, roots_);
+  return ir::count_ops(graph_, ir::schedule(graph_, roots));
+}
+
+long CodeBlock::unshared_ops(const std::vector<int>& extra) const {
+  std::vector<int> roots = roots_;
+  roots.insert(roots.end(), extra.begin(), extra.end());
+  return ir::count_ops(graph_, ir::schedule(graph_, roots)).total();
+}
+
+std::string CodeBlock::code(std::vector<std::string>& root_text, ir::OpCounts& counts) {
+  const std::vector<int> roots = timed([&] { return ir::share_partial_terms(graph_, roots_); });
+  const std::vector<int> order = ir::schedule(graph_, roots);
+  counts = ir::count_ops(graph_, order);
+  std::map<int, std::string> names;
+  std::string out;
+  const char* scalar = use_float_ ? "float" : "double";
+  int next = 0;
+  for (int id : order) {
+    const ir::Node& n = graph_.node(id);
+    if (n.op == ir::Op::kConst || n.op == ir::Op::kInput) continue;
+    const std::string name = fmt::format("t{}", next++);
+    out += fmt::format("  const {} {} = {};\n", scalar, name, expression(n, names));
+    names[id] = name;
+  }
+  root_text.clear();
+  for (int r : roots) root_text.push_back(operand(r, names));
+  return out;
+}
+
+std::string CodeBlock::operand(int id, const std::map<int, std::string>& names) const {
+  const ir::Node& n = graph_.node(id);
+  if (n.op == ir::Op::kConst) {
+    const std::string lit = format_literal(n.value, use_float_);
+    return n.value < 0 ? "(" + lit + ")" : lit;
+  }
+  if (n.op == ir::Op::kInput) return inputs_.names[static_cast<std::size_t>(n.input)];
+  return names.at(id);
+}
+
+std::string CodeBlock::expression(const ir::Node& n,
+                                  const std::map<int, std::string>& names) const {
+  auto arg = [&](std::size_t i) { return operand(n.args[i], names); };
+  switch (n.op) {
+    case ir::Op::kAdd: {
+      std::string s;
+      for (std::size_t i = 0; i < n.args.size(); ++i) {
+        const double c = n.coeffs[i];
+        const bool negative = c < 0;
+        std::string term =
+            std::abs(c) == 1.0 ? arg(i) : format_literal(std::abs(c), use_float_) + " * " + arg(i);
+        if (i == 0) {
+          s = (negative ? "-" : "") + term;
+        } else {
+          s += (negative ? " - " : " + ") + term;
+        }
+      }
+      if (n.value != 0.0) {
+        s += (n.value < 0 ? " - " : " + ") + format_literal(std::abs(n.value), use_float_);
+      }
+      return s;
+    }
+    case ir::Op::kMul: {
+      std::vector<std::string> num, den;
+      for (std::size_t i = 0; i < n.args.size(); ++i)
+        (n.coeffs[i] > 0 ? num : den).push_back(arg(i));
+      std::string s = n.value < 0 ? "-" : "";
+      const double c = std::abs(n.value);
+      if (c != 1.0 || num.empty()) num.insert(num.begin(), format_literal(c, use_float_));
+      for (std::size_t i = 0; i < num.size(); ++i) s += (i ? " * " : "") + num[i];
+      if (!den.empty()) {
+        std::string d;
+        for (std::size_t i = 0; i < den.size(); ++i) d += (i ? " * " : "") + den[i];
+        s += den.size() > 1 ? " / (" + d + ")" : " / " + d;
+      }
+      return s;
+    }
+    case ir::Op::kPowInt: {
+      const int e = static_cast<int>(n.value);
+      if (e == 2) return arg(0) + " * " + arg(0);
+      if (e == 3) return arg(0) + " * " + arg(0) + " * " + arg(0);
+      return e % 2 ? arg(1) + " * " + arg(1) + " * " + arg(0) : arg(1) + " * " + arg(1);
+    }
+    case ir::Op::kAtan2:
+    case ir::Op::kPow:
+      return fmt::format("std::{}({}, {})", ir::function_name(n.op), arg(0), arg(1));
+    default:
+      return fmt::format("std::{}({})", ir::function_name(n.op), arg(0));
+  }
+}
+
+}  // namespace pfgen

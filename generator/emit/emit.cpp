@@ -1,0 +1,787 @@
+#include "pfgen/emit/emit.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/Dense>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <optional>
+#include <sstream>
+
+#include "pfgen/analysis/evaluation.hpp"
+#include "pfgen/common/folder_output.hpp"
+#include "pfgen/common/text_safety.hpp"
+#include "pfgen/emit/code_block.hpp"
+#include "pfgen/emit/emitted_derivatives.hpp"
+#include "pfgen/emit/mass_solve.hpp"
+#include "pfgen/ir/ir.hpp"
+#include "pfgen/model/exact_double.hpp"
+#include "pfgen/symbolic/derivative.hpp"
+#include "pfgen_templates.hpp"
+
+namespace pfgen {
+
+using GiNaC::ex;
+
+namespace {
+
+// ---- literals and text helpers -------------------------------------------------------
+
+std::string replace_all(std::string text, const std::string& key, const std::string& value) {
+  std::size_t at = 0;
+  while ((at = text.find(key, at)) != std::string::npos) {
+    text.replace(at, key.size(), value);
+    at += value.size();
+  }
+  return text;
+}
+
+using TemplateValues = std::map<std::string, std::string>;
+
+// Replaces every @KEY@ of a template by its value in one pass: a value is never scanned
+// again, so text that came from the model (a description holding "@NAME@") stays text.
+// A placeholder without a value is a bug in the templates.
+std::string fill_template(const std::string& text, const TemplateValues& values) {
+  std::string out;
+  std::size_t at = 0;
+  while (true) {
+    const std::size_t open = text.find('@', at);
+    if (open == std::string::npos) break;
+    std::size_t close = open + 1;
+    while (close < text.size() &&
+           (std::isupper(static_cast<unsigned char>(text[close])) || text[close] == '_')) {
+      ++close;
+    }
+    if (close == open + 1 || close >= text.size() || text[close] != '@') {
+      out.append(text, at, open + 1 - at);
+      at = open + 1;
+      continue;
+    }
+    const std::string key = text.substr(open + 1, close - open - 1);
+    const auto it = values.find(key);
+    if (it == values.end()) throw InternalError("template placeholder @" + key + "@ has no value");
+    out.append(text, at, open - at);
+    out += it->second;
+    at = close + 1;
+  }
+  out.append(text, at, std::string::npos);
+  return out;
+}
+
+// ---- the emitter ---------------------------------------------------------------------
+
+struct Function {
+  std::string declaration;  // for the header, with its comment
+  std::string definition;
+  std::string name;
+  ir::OpCounts counts;
+};
+
+// The symbolic route is abandoned when its partial cost outgrows the differentiated route's
+// this many times (Emitter::differentiate_rhs).
+constexpr long kSymbolicGiveUp = 2;
+
+// Asked with the nodes built so far; true ends the build early.
+using Stop = std::function<bool(const std::vector<int>&)>;
+
+std::string counts_text(const ir::OpCounts& c) {
+  return fmt::format("{} ops ({} add, {} mul, {} div, {} call)", c.total(), c.adds, c.muls, c.divs,
+                     c.calls);
+}
+
+class Emitter {
+ public:
+  Emitter(const Model& m, const Mechanics& mech, const ControlQuantities& c, const EmitOptions& o)
+      : m_(m),
+        mech_(mech),
+        c_(c),
+        o_(o),
+        inputs_(function_inputs(m)),
+        n_(static_cast<unsigned>(m.dof())),
+        nu_(static_cast<unsigned>(m.inputs())),
+        p_(static_cast<unsigned>(m.outputs())),
+        diagonal_(is_diagonal(mech.mass)) {
+    const int parameters = static_cast<int>(m.parameters.size());
+    state_ = StateInputs{parameters, parameters + static_cast<int>(n_),
+                         parameters + 2 * static_cast<int>(n_), static_cast<int>(n_)};
+    decoupling_rows_ = p_ - 1 + (m.has_projection() ? 1 : 0);
+    feedback_rows_ = m.has_projection() && nu_ >= p_ ? p_ : p_ - 1;
+  }
+
+  GeneratedFiles run() {
+    const std::string q_args = "const Params& p, const Scalar* q";
+    add_matrix_function("mass_matrix", "M(q), the mass matrix (kDof x kDof)",
+                        q_args + ", Scalar* M", mech_.mass);
+    add_matrix_function("coriolis_matrix", "C(q, dq), Coriolis matrix (kDof x kDof)",
+                        q_args + ", const Scalar* dq, Scalar* C", mech_.coriolis);
+    add_matrix_function("gravity_vector", "G(q) = dV/dq (kDof)", q_args + ", Scalar* G",
+                        mech_.gravity);
+    add_matrix_function("dissipation_vector", "dR/d dq (kDof)",
+                        q_args + ", const Scalar* dq, Scalar* d", mech_.dissipation);
+    add_matrix_function("input_matrix", "B(q) = d forces / du (kDof x kInputs)",
+                        q_args + ", Scalar* B", mech_.input);
+    add_matrix_function("output", "y = h(q) (kOutputs)", q_args + ", Scalar* y", c_.output);
+    add_matrix_function("output_jacobian", "dh/dq (kOutputs x kDof)", q_args + ", Scalar* J",
+                        c_.output_jacobian);
+    add_path();
+    add_dynamics();
+    add_coordinates();
+    add_decoupling();
+    add_drift();
+    add_feedback(
+        "feedback", feedback_rows_,
+        feedback_rows_ == p_
+            ? "u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed "
+              "loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) "
+              "moves along ker D"
+            : "u = alpha(x) + beta(x) v, the feedback (3.5) for lambda: the closed loop has "
+              "d2/dt2 lambda_i = v_i; v[kFeedbackRows..m) moves along ker D");
+    add_feedback("transversal_feedback", p_ - 1,
+                 "the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the "
+                 "tangential transformation is unavailable): d2/dt2 lambda_i = v_i, "
+                 "v[p-1..m) along the kernel of the lambda rows");
+    return files();
+  }
+
+ private:
+  using Matrix = GiNaC::matrix;
+
+  std::string scalar() const { return o_.use_float ? "float" : "double"; }
+  std::string lit(double v) const { return format_literal(v, o_.use_float); }
+  std::string sig(const std::string& s) const { return replace_all(s, "Scalar", scalar()); }
+
+  void add_function(const std::string& name, const std::string& ret, const std::string& args,
+                    const std::string& doc, const std::string& body, const ir::OpCounts& counts) {
+    Function f;
+    f.name = name;
+    f.counts = counts;
+    f.declaration = fmt::format("// {}.\n// Expressions after CSE: {}.\n{} {}({});\n", doc,
+                                counts_text(counts), ret, name, sig(args));
+    f.definition = fmt::format("{} {}({}) {{\n{}}}\n", ret, name, sig(args), body);
+    functions_.push_back(std::move(f));
+  }
+
+  void add_matrix_function(const std::string& name, const std::string& doc, const std::string& args,
+                           const Matrix& m) {
+    CodeBlock block(inputs_, o_.use_float, o_.stats);
+    for (unsigned i = 0; i < m.rows(); ++i) {
+      for (unsigned j = 0; j < m.cols(); ++j) block.add(m(i, j));
+    }
+    std::vector<std::string> roots;
+    ir::OpCounts counts;
+    const std::string out = args.substr(args.rfind('*') + 2);
+    const bool with_dq = args.find("dq") != std::string::npos;
+    const int count = static_cast<int>(m.rows() * m.cols());
+    std::string body = fmt::format(
+        "  if (!all_finite(q, kDof){}) {{\n    set_zero({}, {});\n    return "
+        "Status::non_finite_input;\n  }}\n  (void)p;\n",
+        with_dq ? " || !all_finite(dq, kDof)" : "", out, count);
+    body += block.code(roots, counts);
+    for (std::size_t k = 0; k < roots.size(); ++k)
+      body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
+    body += finish(out, count);
+    add_function(name, "Status", args, doc, body, counts);
+  }
+
+  // The symbolic pieces a function of the state needs, computed in one block.
+  struct Pieces {
+    bool mass = false, input = false, rhs_with_u = false, rhs_free = false, grads = false,
+         velocity = false;
+    unsigned rows = 0;  // number of virtual outputs used (lambda_1.., then pi)
+  };
+
+  std::vector<const VirtualOutput*> outputs(unsigned rows) const {
+    std::vector<const VirtualOutput*> v;
+    for (const auto& l : c_.lambda) v.push_back(&l);
+    if (c_.pi) v.push_back(&*c_.pi);
+    v.resize(rows);
+    return v;
+  }
+
+  // Declares arrays M (lower triangle), B (unless it is constant), r (B u - C dq - d - G,
+  // or without B u), grad (kDof x rows: column k is grad phi_k, so that one solve with M
+  // gives M^-1 grad') and vel (dq' Hess(phi_k) dq).
+  std::string pieces_code(const Pieces& pc, ir::OpCounts& counts) {
+    CodeBlock block(inputs_, o_.use_float, o_.stats);
+    std::vector<std::pair<std::string, int>> assignments;
+    auto put = [&](const std::string& target, const ex& e) {
+      assignments.emplace_back(target, block.add(e));
+    };
+    auto put_node = [&](const std::string& target, int id) {
+      assignments.emplace_back(target, block.add_node(id));
+    };
+    std::string decl;
+    if (pc.mass) {
+      decl += fmt::format("  {} M[kDof * kDof];\n", scalar());
+      for (unsigned i = 0; i < n_; ++i) {
+        for (unsigned j = 0; j <= i; ++j) {
+          if (i == j || !mech_.mass(i, j).is_zero())
+            put(fmt::format("M[{}]", i * n_ + j), mech_.mass(i, j));
+        }
+      }
+    }
+    if (pc.input && !input_is_constant()) {
+      decl += fmt::format("  {} B[kDof * kInputs];\n", scalar());
+      for (unsigned i = 0; i < n_; ++i) {
+        for (unsigned j = 0; j < nu_; ++j)
+          put(fmt::format("B[{}]", i * nu_ + j), mech_.input(i, j));
+      }
+    }
+    if (pc.rhs_with_u || pc.rhs_free) {
+      decl += fmt::format("  {} r[kDof];\n", scalar());
+      const std::vector<int> free = free_rhs(block, differentiate_rhs());
+      for (unsigned i = 0; i < n_; ++i) {
+        int r = free[i];
+        if (pc.rhs_with_u) {
+          ex forces = 0;
+          for (unsigned j = 0; j < nu_; ++j) forces += mech_.input(i, j) * m_.u[j];
+          const int f = block.node(forces);
+          r = block.graph().linear(0.0, {{1.0, r}, {1.0, f}});
+        }
+        put_node(fmt::format("r[{}]", i), r);
+      }
+    }
+    const auto outs = outputs(pc.rows);
+    if (pc.grads) decl += fmt::format("  {} grad[{}];\n", scalar(), pc.rows * n_);
+    if (pc.velocity) decl += fmt::format("  {} vel[{}];\n", scalar(), pc.rows);
+    if (pc.grads || pc.velocity) {
+      const bool differentiate = differentiate_outputs();
+      for (unsigned k = 0; k < pc.rows; ++k) {
+        const OutputDerivatives d = output_pieces(block, *outs[k], differentiate);
+        if (pc.grads) {
+          for (unsigned i = 0; i < n_; ++i)
+            put_node(fmt::format("grad[{}]", i * pc.rows + k), d.gradient[i]);
+        }
+        if (pc.velocity) put_node(fmt::format("vel[{}]", k), d.velocity);
+      }
+    }
+    std::vector<std::string> roots;
+    std::string code = block.code(roots, counts);
+    for (const auto& [target, index] : assignments) {
+      code += fmt::format("  {} = {};\n", target, roots[static_cast<std::size_t>(index)]);
+    }
+    return decl + code;
+  }
+
+  // -(C dq + dR/d dq + G): by algorithmic differentiation of the Lagrangian (or of
+  // 1/2 dq' M dq for equations of motion without C), or from the Christoffel (or given) C,
+  // G and damping. `stop` (asked with the entries so far, between entries of the symbolic
+  // route) ends it early, with fewer entries.
+  std::vector<int> free_rhs(CodeBlock& block, bool differentiate, const Stop& stop = nullptr) {
+    if (differentiate && m_.form == ModelForm::kLagrangian) {
+      return block.timed(
+          [&] { return lagrangian_rhs(block.graph(), block.lowering(), m_, state_); });
+    }
+    if (differentiate) {
+      return block.timed(
+          [&] { return equations_rhs(block.graph(), block.lowering(), m_, mech_, state_); });
+    }
+    std::vector<int> r;
+    for (unsigned i = 0; i < n_ && !(stop && stop(r)); ++i) {
+      ex e = -mech_.dissipation(i, 0) - mech_.gravity(i, 0);
+      for (unsigned j = 0; j < n_; ++j) e -= mech_.coriolis(i, j) * m_.dq[j];
+      r.push_back(block.node(e));
+    }
+    return r;
+  }
+
+  // grad phi, Lf phi and dq' Hess(phi) dq of a virtual output: by algorithmic
+  // differentiation of phi, or from the symbolic derivatives.
+  OutputDerivatives output_pieces(CodeBlock& block, const VirtualOutput& v, bool differentiate) {
+    if (differentiate) {
+      return block.timed(
+          [&] { return output_derivatives(block.graph(), block.node(v.value), state_); });
+    }
+    OutputDerivatives d;
+    for (unsigned i = 0; i < n_; ++i) d.gradient.push_back(block.node(v.gradient(i, 0)));
+    d.lie_f = block.node(v.lie_f);
+    d.velocity = block.node(v.velocity_term);
+    return d;
+  }
+
+  // Which route is cheaper is decided once per model by building both (with M, which the
+  // right-hand side shares much with) and counting operations: differentiation wins by far
+  // for chains and arms of four links and more, the symbolic route for smaller ones. The
+  // symbolic route is abandoned once its part built so far costs kSymbolicGiveUp times the
+  // differentiated route (before sharing, which saves less than that): its N^3 Christoffel
+  // terms are what make large models slow to generate.
+  bool differentiate_rhs() {
+    if (!differentiate_rhs_) {
+      // Given C is kept: the model's equations are the user's.
+      differentiate_rhs_ =
+          (m_.form == ModelForm::kLagrangian || m_.coriolis.empty()) &&
+          cheaper_by_differentiation([&](CodeBlock& b, bool differentiate, const Stop& stop) {
+            for (unsigned i = 0; i < n_; ++i) {
+              for (unsigned j = 0; j <= i; ++j) b.add(mech_.mass(i, j));
+            }
+            for (int r : free_rhs(b, differentiate, stop)) b.add_node(r);
+          });
+    }
+    return *differentiate_rhs_;
+  }
+
+  bool differentiate_outputs() {
+    if (!differentiate_outputs_) {
+      differentiate_outputs_ =
+          cheaper_by_differentiation([&](CodeBlock& b, bool differentiate, const Stop&) {
+            for (const VirtualOutput* v : outputs(decoupling_rows_)) {
+              const OutputDerivatives d = output_pieces(b, *v, differentiate);
+              for (int g : d.gradient) b.add_node(g);
+              b.add_node(d.velocity);
+            }
+          });
+    }
+    return *differentiate_outputs_;
+  }
+
+  template <typename Build>
+  bool cheaper_by_differentiation(Build&& build) {
+    CodeBlock differentiated(inputs_, o_.use_float, o_.stats);
+    build(differentiated, true, nullptr);
+    const long ops = differentiated.timed([&] { return differentiated.op_counts().total(); });
+    CodeBlock symbolic(inputs_, o_.use_float, o_.stats);
+    bool gave_up = false;
+    build(symbolic, false, [&](const std::vector<int>& partial) {
+      return gave_up = symbolic.timed([&] { return symbolic.unshared_ops(partial); }) >
+                       kSymbolicGiveUp * ops;
+    });
+    return gave_up || ops <= symbolic.timed([&] { return symbolic.op_counts().total(); });
+  }
+
+  bool input_is_constant() const {
+    for (unsigned i = 0; i < n_; ++i) {
+      for (unsigned j = 0; j < nu_; ++j) {
+        if (!GiNaC::is_a<GiNaC::numeric>(mech_.input(i, j))) return false;
+      }
+    }
+    return true;
+  }
+
+  std::string state_prelude(bool with_u, int out_count, const std::string& out) const {
+    std::string s = fmt::format("  if (!all_finite(x, kStates){}) {{\n",
+                                with_u ? " || !all_finite(u, kInputs)" : "");
+    s += fmt::format("    set_zero({}, {});\n    return Status::non_finite_input;\n  }}\n", out,
+                     out_count);
+    s += "  const Scalar* q = x;\n  const Scalar* dq = x + kDof;\n  (void)p;\n  (void)q;\n  "
+         "(void)dq;\n";
+    return replace_all(s, "Scalar", scalar());
+  }
+
+  static std::string finish(const std::string& out, int count) {
+    return fmt::format(
+        "  if (!all_finite({0}, {1})) {{\n    set_zero({0}, {1});\n    return "
+        "Status::non_finite_result;\n  }}\n  return Status::ok;\n",
+        out, count);
+  }
+
+  std::string solve_call(const std::string& rhs, unsigned cols, const std::string& out,
+                         int out_count) const {
+    MassSolve solve;
+    solve.mass = &mech_.mass;
+    solve.rhs = rhs;
+    solve.cols = cols;
+    solve.on_failure = fmt::format("return singular_mass_matrix({}, {});", out, out_count);
+    solve.use_float = o_.use_float;
+    return mass_solve_code(solve);
+  }
+
+  // sigma(theta), its derivative and the interval, so that firmware and the runtime can
+  // place states on the path without the generator.
+  void add_path() {
+    FunctionInputs in;
+    for (const auto& prm : m_.parameters) {
+      in.symbols.emplace_back(prm.symbol, static_cast<int>(in.names.size()));
+      in.names.push_back("p." + prm.name);
+    }
+    in.symbols.emplace_back(m_.theta, static_cast<int>(in.names.size()));
+    in.names.push_back("theta");
+    // true = ok. Like every emitted function, never NaN: a non-finite theta, no curve, or
+    // a result that is not finite (a parameter 0 or NaN, theta = 1e308) gives zeros and
+    // false.
+    auto path_function = [&](const std::string& name, const std::string& doc,
+                             const std::vector<ex>& exprs, const std::string& args,
+                             const std::string& out, std::size_t size) {
+      CodeBlock block(in, o_.use_float, o_.stats);
+      for (const ex& e : exprs) block.add(e);
+      std::vector<std::string> roots;
+      ir::OpCounts counts;
+      const bool has_theta = args.find("theta") != std::string::npos;
+      std::string body = has_theta ? "  (void)p;\n  (void)theta;\n" : "  (void)p;\n";
+      if (exprs.empty()) {
+        body += fmt::format("  set_zero({}, {});\n  return false;\n", out, size);
+      } else {
+        if (has_theta) {
+          body += fmt::format(
+              "  if (!std::isfinite(theta)) {{\n    set_zero({}, {});\n"
+              "    return false;\n  }}\n",
+              out, size);
+        }
+        body += block.code(roots, counts);
+        for (std::size_t k = 0; k < roots.size(); ++k)
+          body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
+        body += fmt::format(
+            "  if (!all_finite({0}, {1})) {{\n    set_zero({0}, {1});\n"
+            "    return false;\n  }}\n  return true;\n",
+            out, size);
+      }
+      add_function(name, "bool", args, doc, body, counts);
+    };
+    std::vector<ex> point, tangent, interval;
+    for (const auto& c : m_.curve) {
+      point.push_back(c.value);
+      tangent.push_back(derivative(c.value, m_.theta));
+    }
+    if (m_.has_curve()) interval = {m_.interval_begin->value, m_.interval_end->value};
+    const std::string theta_args = "const Params& p, Scalar theta, Scalar* ";
+    path_function("path_point",
+                  "y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or "
+                  "a finite result",
+                  point, theta_args + "y", "y", p_);
+    path_function("path_tangent",
+                  "d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite "
+                  "result",
+                  tangent, theta_args + "dy", "dy", p_);
+    path_function("path_interval",
+                  "[begin, end] of the curve parameter (2); false (and zeros) without a curve or "
+                  "a finite result",
+                  interval, "const Params& p, Scalar* interval", "interval", 2);
+  }
+
+  void add_dynamics() {
+    Pieces pc;
+    pc.mass = true;
+    pc.rhs_with_u = true;
+    ir::OpCounts counts;
+    std::string body = state_prelude(true, static_cast<int>(2 * n_), "xdot");
+    body += pieces_code(pc, counts);
+    body += solve_call("r", 1, "xdot", static_cast<int>(2 * n_));
+    body +=
+        "  for (int i = 0; i < kDof; ++i) {\n    xdot[i] = dq[i];\n    xdot[kDof + i] = r[i];\n  "
+        "}\n";
+    body += finish("xdot", static_cast<int>(2 * n_));
+    add_function("dynamics", "Status",
+                 "const Params& p, const Scalar* x, const Scalar* u, Scalar* xdot",
+                 "xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with "
+                 "M numerically",
+                 body, counts);
+  }
+
+  void add_coordinates() {
+    auto coordinates = [&](const std::string& name, const std::string& doc,
+                           const std::vector<const VirtualOutput*>& outs, const std::string& out) {
+      CodeBlock block(inputs_, o_.use_float, o_.stats);
+      for (const auto* v : outs) {
+        block.add(v->value);
+        block.add(v->lie_f);
+      }
+      std::vector<std::string> roots;
+      ir::OpCounts counts;
+      const int count = static_cast<int>(2 * outs.size());
+      std::string body = state_prelude(false, count, out);
+      body += block.code(roots, counts);
+      for (std::size_t k = 0; k < roots.size(); ++k)
+        body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
+      body += finish(out, count);
+      add_function(name, "Status", "const Params& p, const Scalar* x, Scalar* " + out, doc, body,
+                   counts);
+    };
+    std::vector<const VirtualOutput*> lambdas;
+    for (const auto& l : c_.lambda) lambdas.push_back(&l);
+    coordinates("transversal_coordinates",
+                "xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), "
+                "lambda = s(h(q))",
+                lambdas, "xi");
+    // Always emitted so that code can be written for any model; without a projection
+    // kTangential is 0 and nothing is written.
+    std::vector<const VirtualOutput*> pis;
+    if (c_.pi) pis.push_back(&*c_.pi);
+    coordinates("tangential_coordinates",
+                c_.pi ? "eta = (pi, Lf pi) (kTangential), pi = varpi(h(q))"
+                      : "eta: the model has no projection (kTangential = 0), nothing is written",
+                pis, "eta");
+  }
+
+  // D = Z' B (3.4)/(3.24), where grad holds Z = M^-1 grad' (kDof x rows) after the solve:
+  // D[k][j] = sum_i Z[i][k] B[i][j], unrolled over B's structural non-zeros with constant
+  // entries folded in.
+  std::string decoupling_code(unsigned rows, const std::string& d) const {
+    std::string s;
+    for (unsigned k = 0; k < rows; ++k) {
+      for (unsigned j = 0; j < nu_; ++j) {
+        std::string sum;
+        for (unsigned i = 0; i < n_; ++i) {
+          const ex& bij = mech_.input(i, j);
+          if (bij.is_zero()) continue;
+          const std::string z = fmt::format("grad[{}]", i * rows + k);
+          std::string term;
+          bool negative = false;
+          if (GiNaC::is_a<GiNaC::numeric>(bij)) {
+            const double c = GiNaC::ex_to<GiNaC::numeric>(bij).to_double();
+            negative = c < 0;
+            term = std::abs(c) == 1.0 ? z : lit(std::abs(c)) + " * " + z;
+          } else {
+            term = fmt::format("{} * B[{}]", z, i * nu_ + j);
+          }
+          if (sum.empty()) {
+            sum = (negative ? "-" : "") + term;
+          } else {
+            sum += (negative ? " - " : " + ") + term;
+          }
+        }
+        s += fmt::format("  {}[{}] = {};\n", d, k * nu_ + j, sum.empty() ? lit(0.0) : sum);
+      }
+    }
+    return s;
+  }
+
+  // b[k] = vel[k] + sum_i grad[i][k] f[i] with f = M^-1 r (or grad = M^-1 grad' and f = r):
+  // the drift terms Lf^2 phi_k.
+  std::string drift_code(unsigned rows, const std::string& b) const {
+    return replace_all(
+        fmt::format("  for (int k = 0; k < {0}; ++k) {{\n    Scalar sum = vel[k];\n    for (int "
+                    "i = 0; i < kDof; ++i) sum += grad[i * {0} + k] * r[i];\n    {1}[k] = "
+                    "sum;\n  }}\n",
+                    rows, b),
+        "Scalar", scalar());
+  }
+
+  void add_decoupling() {
+    Pieces pc;
+    pc.mass = pc.input = pc.grads = true;
+    pc.rows = decoupling_rows_;
+    ir::OpCounts counts;
+    const int count = static_cast<int>(decoupling_rows_ * nu_);
+    std::string body = state_prelude(false, count, "D");
+    body += pieces_code(pc, counts);
+    body += solve_call("grad", decoupling_rows_, "D", count);
+    body += decoupling_code(decoupling_rows_, "D");
+    body += finish("D", count);
+    add_function(
+        "decoupling_matrix", "Status", "const Params& p, const Scalar* x, Scalar* D",
+        "Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi",
+        body, counts);
+  }
+
+  void add_drift() {
+    Pieces pc;
+    pc.mass = pc.rhs_free = pc.grads = pc.velocity = true;
+    pc.rows = decoupling_rows_;
+    ir::OpCounts counts;
+    const int count = static_cast<int>(decoupling_rows_);
+    std::string body = state_prelude(false, count, "b");
+    body += pieces_code(pc, counts);
+    body += solve_call("r", 1, "b", count);
+    body += drift_code(decoupling_rows_, "b");
+    body += finish("b", count);
+    add_function("drift_terms", "Status", "const Params& p, const Scalar* x, Scalar* b",
+                 "Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi", body, counts);
+  }
+
+  // Columns of the projector onto ker D that span it near the reference configuration.
+  std::vector<int> kernel_columns(unsigned rows) const {
+    const unsigned free = nu_ > rows ? nu_ - rows : 0;
+    std::vector<int> cols;
+    if (free == 0) return cols;
+    Evaluator ev(m_, mech_, c_);
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(n_);
+    for (unsigned i = 0; i < m_.seed.size(); ++i) q[i] = m_.seed[i];
+    const Evaluation e = ev.evaluate(q, Eigen::VectorXd::Zero(n_));
+    Eigen::MatrixXd d(rows, nu_);
+    for (unsigned k = 0; k < rows; ++k)
+      d.row(k) = k < p_ - 1 ? Eigen::RowVectorXd(e.LgLf_lambda.row(k)) : e.LgLf_pi;
+    Eigen::MatrixXd projector = Eigen::MatrixXd::Identity(nu_, nu_);
+    if (d.allFinite()) projector -= d.transpose() * (d * d.transpose()).ldlt().solve(d);
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(projector);
+    for (unsigned c = 0; c < free; ++c) cols.push_back(qr.colsPermutation().indices()[c]);
+    std::sort(cols.begin(), cols.end());
+    return cols;
+  }
+
+  void add_feedback(const std::string& name, unsigned rows, const std::string& doc) {
+    Pieces pc;
+    pc.mass = pc.input = pc.rhs_free = pc.grads = pc.velocity = true;
+    pc.rows = rows;
+    ir::OpCounts counts;
+    std::string body = fmt::format(
+        "  if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {{\n    set_zero(u, kInputs);\n "
+        "   return Status::non_finite_input;\n  }}\n");
+    body += replace_all(
+        "  const Scalar* q = x;\n  const Scalar* dq = x + kDof;\n  (void)p;\n  (void)q;\n  "
+        "(void)dq;\n",
+        "Scalar", scalar());
+    body += pieces_code(pc, counts);
+    // LgLf phi_k = grad_k' M^-1 B and the M^-1 r part of Lf^2 phi_k both come from
+    // Z = M^-1 grad' (M is symmetric): one solve with `rows` right-hand sides.
+    body += solve_call("grad", rows, "u", static_cast<int>(nu_));
+    body += fmt::format("  {0} D[{1} * kInputs];\n  {0} b[{1}];\n", scalar(), rows);
+    body += decoupling_code(rows, "D");
+    body += drift_code(rows, "b");
+    const std::vector<int> cols = kernel_columns(rows);
+    std::string list;
+    for (std::size_t i = 0; i < cols.size(); ++i) list += (i ? ", " : "") + std::to_string(cols[i]);
+    if (cols.empty()) {
+      body += fmt::format("  const Status status = linearizing_input<{}>(D, b, v, u, nullptr);\n",
+                          rows);
+    } else {
+      body += fmt::format("  static constexpr int kKernelColumns[] = {{{}}};\n", list);
+      body += fmt::format(
+          "  const Status status = linearizing_input<{}>(D, b, v, u, kKernelColumns);\n", rows);
+    }
+    body += "  if (status != Status::ok) {\n    set_zero(u, kInputs);\n    return status;\n  }\n";
+    body += finish("u", static_cast<int>(nu_));
+    add_function(name, "Status", "const Params& p, const Scalar* x, const Scalar* v, Scalar* u",
+                 doc + (cols.empty() ? "" : fmt::format(" (kernel: projector columns {})", list)),
+                 body, counts);
+  }
+
+  std::string banner() const {
+    std::string b = fmt::format(
+        "// Generated by pfgen {} from {} (content hash fnv1a64:{}) -- DO NOT EDIT.\n"
+        "// Model: {}{}\n"
+        "// Scalar type: {}. Regenerate with: pfgen generate {} -o DIR{}\n"
+        "// SPDX-License-Identifier: MIT (code emitted by pfgen may be used without restriction)\n"
+        "// Operation counts of each function's expressions after common-subexpression\n"
+        "// elimination (the numeric solves with M and D D' come on top):\n",
+        o_.generator_version, m_.file, m_.content_hash, m_.name,
+        m_.description.empty() ? "" : " -- " + one_line(m_.description), scalar(), m_.file,
+        o_.use_float ? " --scalar float" : "");
+    for (const auto& f : functions_)
+      b += fmt::format("//   {:<24} {}\n", f.name, counts_text(f.counts));
+    return b;
+  }
+
+  GeneratedFiles files() const {
+    std::string fields, from_array, to_array, names, declarations, definitions;
+    for (std::size_t i = 0; i < m_.parameters.size(); ++i) {
+      const auto& prm = m_.parameters[i];
+      fields += fmt::format("  {} {} = {};\n", scalar(), prm.name, lit(prm.value));
+      from_array += fmt::format("  p.{} = values[{}];\n", prm.name, i);
+      to_array += fmt::format("  values[{}] = p.{};\n", i, prm.name);
+      names += fmt::format("{}\"{}\"", i ? ", " : "", prm.name);
+    }
+    if (m_.parameters.empty()) {
+      from_array = "  (void)values;\n";
+      to_array = "  (void)p;\n  (void)values;\n";
+      names = "nullptr";
+    }
+    for (const auto& f : functions_) {
+      declarations += f.declaration + "\n";
+      definitions += f.definition + "\n";
+    }
+    const TemplateValues values = {
+        {"BANNER", banner()},
+        {"NAMESPACE", m_.name},
+        {"NAME", m_.name},
+        {"SCALAR", scalar()},
+        {"DOF", std::to_string(n_)},
+        {"INPUTS", std::to_string(nu_)},
+        {"OUTPUTS", std::to_string(p_)},
+        {"STATES", std::to_string(2 * n_)},
+        {"TRANSVERSAL", std::to_string(2 * (p_ - 1))},
+        {"TANGENTIAL", m_.has_projection() ? "2" : "0"},
+        {"DECOUPLING_ROWS", std::to_string(decoupling_rows_)},
+        {"FEEDBACK_ROWS", std::to_string(feedback_rows_)},
+        {"PARAMETER_COUNT", std::to_string(m_.parameters.size())},
+        {"HAS_CURVE", m_.has_curve() ? "true" : "false"},
+        {"PATH_CLOSED", m_.closed ? "true" : "false"},
+        {"PARAMETER_ARRAY", std::to_string(std::max<std::size_t>(1, m_.parameters.size()))},
+        {"PARAMS_FIELDS", fields},
+        {"PARAMS_FROM_ARRAY", from_array},
+        {"PARAMS_TO_ARRAY", to_array},
+        {"PARAMETER_NAMES", names},
+        {"DECLARATIONS", declarations},
+        {"DEFINITIONS", definitions},
+        {"PIVOT_TOLERANCE", lit(o_.use_float ? 1e-6 : 1e-12)},
+        {"RANK_TOLERANCE", lit(o_.use_float ? 1e-6 : 1e-13)},
+    };
+    auto fill = [&](const std::string& t) { return fill_template(t, values); };
+    return GeneratedFiles{fill(templates::kHeader), fill(templates::kSource), self_test()};
+  }
+
+  // NAME_test.cpp: the checks of templates/controller_test.cpp.in with the runner of the
+  // chosen variant (the part of the runner template after its "runner" line).
+  std::string self_test() const {
+    if (o_.tests == SelfTest::none) return "";
+    const bool gtest = o_.tests == SelfTest::gtest;
+    const std::string runner = gtest ? templates::kRunnerGtest : templates::kRunnerPlain;
+    const std::string split = "// ---- runner ----\n";
+    const std::size_t at = runner.find(split);
+    const std::string prelude = runner.substr(runner.find('\n') + 1, at - runner.find('\n') - 1);
+    std::string seed;
+    for (unsigned i = 0; i < n_; ++i) {
+      seed += (i ? ", " : "") + format_literal(m_.seed.empty() ? 0.0 : m_.seed[i], false);
+    }
+    const std::string flags = "-std=c++17 -O2 -Wall -Wextra -Wpedantic -Werror";
+    TemplateValues values = {
+        {"INCLUDES", gtest ? "#include <gtest/gtest.h>\n\n" : ""},
+        {"GTEST_NOTE", gtest ? " and GoogleTest (link gtest_main)" : ""},
+        {"VARIANT", gtest ? "GoogleTest" : "plain"},
+        {"BUILD_HINT",
+         fmt::format(gtest ? "c++ {0} {1}.cpp {1}_test.cpp -lgtest -lgtest_main -pthread"
+                           : "c++ {0} {1}.cpp {1}_test.cpp && ./a.out",
+                     flags, m_.name)},
+        {"VERSION", o_.generator_version},
+        {"MODEL_FILE", m_.file},
+        {"HASH", m_.content_hash},
+        {"NAME", m_.name},
+        {"SCALAR", scalar()},
+        {"SEED", seed},
+        {"HAS_SEED", m_.seed.empty() ? "false" : "true"},
+        {"CHRISTOFFEL",
+         m_.form == ModelForm::kLagrangian || m_.coriolis.empty() ? "true" : "false"},
+    };
+    // The runner's own placeholders first; then it is a value like any other.
+    values["RUNNER_PRELUDE"] = fill_template(prelude, values);
+    values["RUNNER"] = fill_template(runner.substr(at + split.size()), values);
+    const std::string t = fill_template(templates::kSelfTest, values);
+    return t;
+  }
+
+  const Model& m_;
+  const Mechanics& mech_;
+  const ControlQuantities& c_;
+  const EmitOptions& o_;
+  FunctionInputs inputs_;
+  unsigned n_, nu_, p_;
+  bool diagonal_;
+  StateInputs state_;
+  std::optional<bool> differentiate_rhs_, differentiate_outputs_;
+  unsigned decoupling_rows_ = 0, feedback_rows_ = 0;
+  std::vector<Function> functions_;
+};
+
+}  // namespace
+
+GeneratedFiles emit_controller(const Model& model, const Mechanics& mechanics,
+                               const ControlQuantities& control, const EmitOptions& options) {
+  return Emitter(model, mechanics, control, options).run();
+}
+
+std::string write_generated(const GeneratedFiles& files, const std::string& dir,
+                            const std::string& name, bool force) {
+  const std::filesystem::path target = output_folder(dir);
+  refuse_foreign_files(
+      target, force,
+      [](const std::filesystem::path& file) {
+        std::ifstream in(file, std::ios::binary);
+        std::string first(22, '\0');
+        in.read(first.data(), static_cast<std::streamsize>(first.size()));
+        return std::filesystem::is_regular_file(file) && first == "// Generated by pfgen ";
+      },
+      "which pfgen did not generate");
+  NamedTexts texts;
+  for (const auto& [file, text] : {std::pair{name + ".hpp", &files.header},
+                                   {name + ".cpp", &files.source},
+                                   {name + "_test.cpp", &files.test}}) {
+    if (!text->empty()) texts.emplace_back(file, *text);
+  }
+  return replace_folder(target, texts);
+}
+
+}  // namespace pfgen

@@ -1,0 +1,537 @@
+#include "pfgen/ir/ir.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <unordered_map>
+
+#include "pfgen/common/diagnostics.hpp"
+#include "pfgen/model/exact_double.hpp"
+
+namespace pfgen::ir {
+
+using GiNaC::ex;
+
+namespace {
+
+std::uint64_t bits(double v) {
+  if (v == 0.0) v = 0.0;  // -0 and +0 are one constant
+  std::uint64_t b;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+
+std::uint64_t mix(std::uint64_t h, std::uint64_t v) {
+  v *= 0x9e3779b97f4a7c15ull;
+  v ^= v >> 32;
+  h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+  return h * 0xff51afd7ed558ccdull;
+}
+
+bool is_odd(Op op) {
+  return op == Op::kSin || op == Op::kTan || op == Op::kAsin || op == Op::kAtan ||
+         op == Op::kSinh || op == Op::kTanh;
+}
+
+double apply(Op op, double a, double b = 0.0) {
+  switch (op) {
+    case Op::kSqrt:
+      return std::sqrt(a);
+    case Op::kPow:
+      return std::pow(a, b);
+    case Op::kSin:
+      return std::sin(a);
+    case Op::kCos:
+      return std::cos(a);
+    case Op::kTan:
+      return std::tan(a);
+    case Op::kAsin:
+      return std::asin(a);
+    case Op::kAcos:
+      return std::acos(a);
+    case Op::kAtan:
+      return std::atan(a);
+    case Op::kAtan2:
+      return std::atan2(a, b);
+    case Op::kSinh:
+      return std::sinh(a);
+    case Op::kCosh:
+      return std::cosh(a);
+    case Op::kTanh:
+      return std::tanh(a);
+    case Op::kExp:
+      return std::exp(a);
+    case Op::kLog:
+      return std::log(a);
+    case Op::kAbs:
+      return std::abs(a);
+    default:
+      throw InternalError("apply: not a function");
+  }
+}
+
+double power(double x, int n) {
+  double r = 1.0;
+  for (int i = 0; i < std::abs(n); ++i) r *= x;
+  return n < 0 ? 1.0 / r : r;
+}
+
+// Coefficients are folded in double while building the graph; a product that leaves
+// double's normal range throws RangeError (exact_double.hpp) instead of dropping a term as
+// 0 or emitting inf. (Evaluation at a state uses plain `power`: there underflow is the
+// usual arithmetic of doubles.)
+double folded_power(double x, int n) {
+  double r = 1.0;
+  for (int i = 0; i < std::abs(n); ++i) r = checked_product(r, x);
+  return n < 0 ? checked_quotient(1.0, r) : r;
+}
+
+}  // namespace
+
+const char* function_name(Op op) {
+  switch (op) {
+    case Op::kSqrt:
+      return "sqrt";
+    case Op::kPow:
+      return "pow";
+    case Op::kSin:
+      return "sin";
+    case Op::kCos:
+      return "cos";
+    case Op::kTan:
+      return "tan";
+    case Op::kAsin:
+      return "asin";
+    case Op::kAcos:
+      return "acos";
+    case Op::kAtan:
+      return "atan";
+    case Op::kAtan2:
+      return "atan2";
+    case Op::kSinh:
+      return "sinh";
+    case Op::kCosh:
+      return "cosh";
+    case Op::kTanh:
+      return "tanh";
+    case Op::kExp:
+      return "exp";
+    case Op::kLog:
+      return "log";
+    case Op::kAbs:
+      return "abs";
+    default:
+      return "?";
+  }
+}
+
+Graph::Graph() {
+  one_ = constant(1.0);
+}
+
+int Graph::intern(Node n) {
+  std::vector<std::uint64_t> coeff_bits;
+  for (double c : n.coeffs) coeff_bits.push_back(bits(c));
+  Key key{static_cast<int>(n.op), bits(n.value), n.input, n.args, coeff_bits};
+  auto it = table_.find(key);
+  if (it != table_.end()) return it->second;
+  std::uint64_t h = mix(static_cast<std::uint64_t>(n.op) + 17, bits(n.value));
+  h = mix(h, static_cast<std::uint64_t>(n.input + 2));
+  for (std::size_t i = 0; i < n.args.size(); ++i) {
+    h = mix(h, nodes_[static_cast<std::size_t>(n.args[i])].key);
+    if (i < n.coeffs.size()) h = mix(h, bits(n.coeffs[i]));
+  }
+  n.key = h;
+  nodes_.push_back(std::move(n));
+  const int id = static_cast<int>(nodes_.size() - 1);
+  table_.emplace(std::move(key), id);
+  return id;
+}
+
+int Graph::constant(double v) {
+  Node n;
+  n.op = Op::kConst;
+  n.value = v;
+  return intern(n);
+}
+
+int Graph::input(int index) {
+  Node n;
+  n.op = Op::kInput;
+  n.input = index;
+  return intern(n);
+}
+
+int Graph::add(double c0, std::vector<std::pair<double, int>> terms) {
+  return make_sum(c0, std::move(terms), true);
+}
+
+int Graph::linear(double c0, std::vector<std::pair<double, int>> terms) {
+  return make_sum(c0, std::move(terms), false);
+}
+
+int Graph::make_sum(double c0, std::vector<std::pair<double, int>> terms, bool flatten) {
+  // Collect equal nodes (and, when flattening, the terms of nested sums).
+  std::map<int, double> collected;
+  std::function<void(double, int)> take = [&](double c, int id) {
+    const Node& n = node(id);
+    if (n.op == Op::kConst) {
+      c0 += checked_product(c, n.value);
+    } else if (n.op == Op::kAdd && (flatten || (n.args.size() == 1 && n.value == 0.0))) {
+      // c x is always folded: that costs no repeated work.
+      c0 += checked_product(c, n.value);
+      for (std::size_t i = 0; i < n.args.size(); ++i) {
+        take(checked_product(c, n.coeffs[i]), n.args[i]);
+      }
+    } else {
+      collected[id] += c;
+    }
+  };
+  for (const auto& [c, id] : terms) take(c, id);
+  std::vector<std::pair<double, int>> kept;
+  for (const auto& [id, c] : collected) {
+    if (c != 0.0) kept.emplace_back(c, id);
+  }
+  if (kept.empty()) return constant(c0);
+  if (kept.size() == 1 && c0 == 0.0 && kept[0].first == 1.0) return kept[0].second;
+  std::sort(kept.begin(), kept.end(),
+            [&](const auto& a, const auto& b) { return node(a.second).key < node(b.second).key; });
+  Node n;
+  n.op = Op::kAdd;
+  n.value = c0;
+  for (const auto& [c, id] : kept) {
+    n.args.push_back(id);
+    n.coeffs.push_back(c);
+  }
+  return intern(n);
+}
+
+int Graph::pow_int(int base, int exponent) {
+  Node n;
+  n.op = Op::kPowInt;
+  n.value = exponent;
+  n.args.push_back(base);
+  // x^e from x^(e/2): a square and at most one more multiplication.
+  if (exponent >= 4) n.args.push_back(pow_int(base, exponent / 2));
+  return intern(n);
+}
+
+int Graph::mul(double coefficient, const std::vector<std::pair<int, int>>& factors) {
+  return make_product(coefficient, factors, true);
+}
+
+int Graph::product(double coefficient, const std::vector<std::pair<int, int>>& factors) {
+  return make_product(coefficient, factors, false);
+}
+
+int Graph::make_product(double coefficient, const std::vector<std::pair<int, int>>& factors,
+                        bool flatten) {
+  std::map<int, int> exponents;
+  std::function<void(int, int)> take = [&](int id, int e) {
+    const Node& n = node(id);
+    if (n.op == Op::kConst) {
+      coefficient = checked_product(coefficient, folded_power(n.value, e));
+    } else if (n.op == Op::kMul && (flatten || n.args.size() == 1)) {
+      coefficient = checked_product(coefficient, folded_power(n.value, e));
+      for (std::size_t i = 0; i < n.args.size(); ++i) {
+        take(n.args[i], e * static_cast<int>(n.coeffs[i]));
+      }
+    } else if (n.op == Op::kPowInt) {
+      take(n.args[0], e * static_cast<int>(n.value));
+    } else {
+      exponents[id] += e;
+    }
+  };
+  for (const auto& [id, e] : factors) take(id, e);
+  std::vector<std::pair<int, int>> kept;  // (node with |exponent| folded in, sign)
+  for (const auto& [id, e] : exponents) {
+    if (e == 0) continue;
+    const int magnitude = std::abs(e);
+    kept.emplace_back(magnitude == 1 ? id : pow_int(id, magnitude), e > 0 ? 1 : -1);
+  }
+  if (kept.empty() || coefficient == 0.0) return constant(coefficient);
+  if (kept.size() == 1 && kept[0].second == 1 && coefficient == 1.0) return kept[0].first;
+  std::sort(kept.begin(), kept.end(), [&](const auto& a, const auto& b) {
+    return node(a.first).key != node(b.first).key ? node(a.first).key < node(b.first).key
+                                                  : a.second < b.second;
+  });
+  Node n;
+  n.op = Op::kMul;
+  n.value = coefficient;
+  for (const auto& [id, sign] : kept) {
+    n.args.push_back(id);
+    n.coeffs.push_back(sign);
+  }
+  return intern(n);
+}
+
+int Graph::call(Op op, std::vector<int> args) {
+  bool constant_args = true;
+  for (int a : args) constant_args = constant_args && node(a).op == Op::kConst;
+  if (constant_args) {
+    const double v = apply(op, node(args[0]).value, args.size() > 1 ? node(args[1]).value : 0.0);
+    return constant(checked_value(v));
+  }
+  Node n;
+  n.op = op;
+  n.args = std::move(args);
+  return intern(n);
+}
+
+// ---- lowering ----------------------------------------------------------------------
+
+Lowering::Lowering(Graph& graph, const std::vector<std::pair<ex, int>>& inputs) : g_(graph) {
+  for (const auto& [symbol, index] : inputs) inputs_[symbol] = index;
+}
+
+int Lowering::lower(const ex& e) {
+  return materialize(lower_scaled(e));
+}
+
+int Lowering::materialize(const Scaled& s) {
+  if (s.scale == 1.0) return s.node;
+  const Node& n = g_.node(s.node);
+  if (n.op == Op::kConst) return g_.constant(checked_product(s.scale, n.value));
+  if (n.op == Op::kAdd) return g_.add(0.0, {{s.scale, s.node}});
+  return g_.mul(s.scale, {{s.node, 1}});
+}
+
+Scaled Lowering::normalize_sum(double c0, std::vector<std::pair<double, int>> terms) {
+  const int id = g_.add(c0, std::move(terms));
+  const Node& n = g_.node(id);
+  if (n.op == Op::kConst) return Scaled{n.value, g_.one()};
+  if (n.op != Op::kAdd) return Scaled{1.0, id};
+  // Leading coefficient 1: a sum and its multiples share one node.
+  const double lead = n.coeffs.front();
+  if (lead == 1.0) return Scaled{1.0, id};
+  std::vector<std::pair<double, int>> scaled;
+  for (std::size_t i = 0; i < n.args.size(); ++i)
+    scaled.emplace_back(checked_quotient(n.coeffs[i], lead), n.args[i]);
+  const double c = checked_quotient(n.value, lead);
+  return Scaled{lead, g_.add(c, scaled)};
+}
+
+Scaled Lowering::lower_add(const ex& e) {
+  std::vector<std::pair<double, int>> terms;
+  double c0 = 0.0;
+  for (std::size_t i = 0; i < e.nops(); ++i) {
+    const Scaled s = lower_scaled(e.op(i));
+    if (s.node == g_.one()) {
+      c0 += s.scale;
+    } else {
+      terms.emplace_back(s.scale, s.node);
+    }
+  }
+  return normalize_sum(c0, std::move(terms));
+}
+
+Scaled Lowering::lower_mul(const std::vector<ex>& operands) {
+  double k = 1.0;
+  std::vector<std::pair<int, int>> factors;
+  for (const ex& f : operands) {
+    if (GiNaC::is_a<GiNaC::power>(f) && GiNaC::is_a<GiNaC::numeric>(f.op(1)) &&
+        GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_integer()) {
+      const int n = GiNaC::ex_to<GiNaC::numeric>(f.op(1)).to_int();
+      const Scaled b = lower_scaled(f.op(0));
+      k = checked_product(k, folded_power(b.scale, n));
+      if (b.node != g_.one()) factors.emplace_back(b.node, n);
+      continue;
+    }
+    const Scaled s = lower_scaled(f);
+    k = checked_product(k, s.scale);
+    if (s.node != g_.one()) factors.emplace_back(s.node, 1);
+  }
+  const int id = g_.mul(1.0, factors);
+  const Node& n = g_.node(id);
+  if (n.op == Op::kConst) return Scaled{checked_product(k, n.value), g_.one()};
+  if (n.op == Op::kMul && n.value != 1.0) {
+    // Keep the coefficient outside so that equal products share a node.
+    std::vector<std::pair<int, int>> same;
+    for (std::size_t i = 0; i < n.args.size(); ++i)
+      same.emplace_back(n.args[i], static_cast<int>(n.coeffs[i]));
+    return Scaled{checked_product(k, n.value), g_.mul(1.0, same)};
+  }
+  return Scaled{k, id};
+}
+
+Scaled Lowering::lower_power(const ex& base, const ex& exponent) {
+  if (GiNaC::is_a<GiNaC::numeric>(exponent)) {
+    const GiNaC::numeric n = GiNaC::ex_to<GiNaC::numeric>(exponent);
+    if (n.is_integer()) return lower_mul({GiNaC::pow(base, exponent)});
+    if (n.is_rational() && n.denom().is_equal(2)) {
+      // x^(p/2) = sqrt(x)^p.
+      const int root = g_.call(Op::kSqrt, {lower(base)});
+      const int p = n.numer().to_int();
+      return Scaled{1.0, p == 1 ? root : g_.mul(1.0, {{root, p}})};
+    }
+    return Scaled{1.0, g_.call(Op::kPow, {lower(base), g_.constant(exact_to_double(n))})};
+  }
+  return Scaled{1.0, g_.call(Op::kPow, {lower(base), lower(exponent)})};
+}
+
+Scaled Lowering::lower_function(const ex& e) {
+  static const std::unordered_map<std::string, Op> kFunctions = {
+      {"sin", Op::kSin},   {"cos", Op::kCos},   {"tan", Op::kTan},     {"asin", Op::kAsin},
+      {"acos", Op::kAcos}, {"atan", Op::kAtan}, {"atan2", Op::kAtan2}, {"sinh", Op::kSinh},
+      {"cosh", Op::kCosh}, {"tanh", Op::kTanh}, {"exp", Op::kExp},     {"log", Op::kLog},
+      {"abs", Op::kAbs}};
+  const std::string name = GiNaC::ex_to<GiNaC::function>(e).get_name();
+  auto it = kFunctions.find(name);
+  if (it == kFunctions.end()) throw InternalError("unsupported function " + name);
+  const Op op = it->second;
+  if (op == Op::kAtan2) return Scaled{1.0, g_.call(op, {lower(e.op(0)), lower(e.op(1))})};
+  Scaled a = lower_scaled(e.op(0));
+  double sign = 1.0;
+  if (a.scale < 0 && (is_odd(op) || op == Op::kCos || op == Op::kCosh || op == Op::kAbs)) {
+    // f(-x) = -f(x) for odd f, f(x) for even f: the argument keeps a canonical sign.
+    if (is_odd(op)) sign = -1.0;
+    a.scale = -a.scale;
+  }
+  if (op == Op::kAbs && a.node != g_.one()) {
+    return Scaled{a.scale, g_.call(op, {a.node})};  // |s x| = s |x| for s > 0
+  }
+  const int node = g_.call(op, {materialize(a)});
+  if (g_.node(node).op == Op::kConst) return Scaled{sign * g_.node(node).value, g_.one()};
+  return Scaled{sign, node};
+}
+
+Scaled Lowering::lower_scaled(const ex& e) {
+  auto found = memo_.find(e);
+  if (found != memo_.end()) return found->second;
+  Scaled s;
+  if (GiNaC::is_a<GiNaC::numeric>(e)) {
+    const GiNaC::numeric n = GiNaC::ex_to<GiNaC::numeric>(e);
+    if (!n.is_real()) throw InternalError("complex constant in emitted code");
+    s = Scaled{exact_to_double(n), g_.one()};
+  } else if (GiNaC::is_a<GiNaC::constant>(e)) {
+    s = Scaled{exact_to_double(GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(e))), g_.one()};
+  } else if (GiNaC::is_a<GiNaC::symbol>(e)) {
+    auto it = inputs_.find(e);
+    if (it == inputs_.end()) {
+      throw InternalError("unbound symbol " + GiNaC::ex_to<GiNaC::symbol>(e).get_name());
+    }
+    s = Scaled{1.0, g_.input(it->second)};
+  } else if (GiNaC::is_a<GiNaC::add>(e)) {
+    s = lower_add(e);
+  } else if (GiNaC::is_a<GiNaC::mul>(e)) {
+    std::vector<ex> ops;
+    for (std::size_t i = 0; i < e.nops(); ++i) ops.push_back(e.op(i));
+    s = lower_mul(ops);
+  } else if (GiNaC::is_a<GiNaC::power>(e)) {
+    s = lower_power(e.op(0), e.op(1));
+  } else if (GiNaC::is_a<GiNaC::function>(e)) {
+    s = lower_function(e);
+  } else {
+    throw InternalError("unsupported expression in emitted code");
+  }
+  memo_[e] = s;
+  return s;
+}
+
+// ---- scheduling, counting, evaluation -------------------------------------------------
+
+std::vector<int> schedule(const Graph& graph, const std::vector<int>& roots) {
+  std::vector<int> order;
+  std::vector<char> seen(graph.size(), 0);
+  std::vector<std::pair<int, std::size_t>> stack;  // iterative DFS: deep graphs are fine
+  for (int root : roots) {
+    if (seen[static_cast<std::size_t>(root)]) continue;
+    stack.emplace_back(root, 0);
+    seen[static_cast<std::size_t>(root)] = 1;
+    while (!stack.empty()) {
+      auto& [id, next] = stack.back();
+      const Node& n = graph.node(id);
+      if (next < n.args.size()) {
+        const int child = n.args[next++];
+        if (!seen[static_cast<std::size_t>(child)]) {
+          seen[static_cast<std::size_t>(child)] = 1;
+          stack.emplace_back(child, 0);
+        }
+      } else {
+        order.push_back(id);
+        stack.pop_back();
+      }
+    }
+  }
+  return order;
+}
+
+OpCounts count_ops(const Graph& graph, const std::vector<int>& scheduled) {
+  OpCounts c;
+  for (int id : scheduled) {
+    const Node& n = graph.node(id);
+    switch (n.op) {
+      case Op::kConst:
+      case Op::kInput:
+        break;
+      case Op::kAdd: {
+        c.adds += static_cast<long>(n.args.size()) - 1 + (n.value != 0.0 ? 1 : 0);
+        for (double k : n.coeffs) c.muls += std::abs(k) != 1.0 ? 1 : 0;
+        break;
+      }
+      case Op::kMul: {
+        long num = 0, den = 0;
+        for (double e : n.coeffs) (e > 0 ? num : den) += 1;
+        const bool coefficient = std::abs(n.value) != 1.0;
+        c.muls += std::max(0L, num - 1) + std::max(0L, den - 1) + (coefficient && num > 0 ? 1 : 0);
+        c.divs += den > 0 ? 1 : 0;
+        break;
+      }
+      case Op::kPowInt: {
+        const int e = static_cast<int>(n.value);
+        c.muls += e == 2 ? 1 : e == 3 ? 2 : (e % 2 ? 2 : 1);
+        break;
+      }
+      default:
+        c.calls += 1;
+    }
+  }
+  return c;
+}
+
+void evaluate_nodes(const Graph& graph, const std::vector<int>& order, const double* inputs,
+                    double* v) {
+  for (int id : order) {
+    const Node& n = graph.node(id);
+    auto arg = [&](std::size_t i) { return v[static_cast<std::size_t>(n.args[i])]; };
+    double& out = v[static_cast<std::size_t>(id)];
+    switch (n.op) {
+      case Op::kConst:
+        out = n.value;
+        break;
+      case Op::kInput:
+        out = inputs[n.input];
+        break;
+      case Op::kAdd: {
+        double s = n.value;
+        for (std::size_t i = 0; i < n.args.size(); ++i) s += n.coeffs[i] * arg(i);
+        out = s;
+        break;
+      }
+      case Op::kMul: {
+        double p = n.value;
+        for (std::size_t i = 0; i < n.args.size(); ++i)
+          p = n.coeffs[i] > 0 ? p * arg(i) : p / arg(i);
+        out = p;
+        break;
+      }
+      case Op::kPowInt:
+        out = power(arg(0), static_cast<int>(n.value));
+        break;
+      default:
+        out = apply(n.op, arg(0), n.args.size() > 1 ? arg(1) : 0.0);
+    }
+  }
+}
+
+std::vector<double> evaluate(const Graph& graph, const std::vector<double>& inputs) {
+  // Nodes are created after their operands, so index order is a valid schedule.
+  std::vector<int> order(graph.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::vector<double> v(graph.size());
+  evaluate_nodes(graph, order, inputs.data(), v.data());
+  return v;
+}
+
+}  // namespace pfgen::ir

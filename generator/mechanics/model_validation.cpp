@@ -1,0 +1,445 @@
+#include "pfgen/mechanics/model_validation.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <random>
+
+#include "pfgen/common/child_process.hpp"
+#include "pfgen/common/diagnostics.hpp"
+#include "pfgen/ir/numeric_function.hpp"
+#include "pfgen/mechanics/mechanics.hpp"
+#include "pfgen/model/exact_double.hpp"
+#include "pfgen/model/model_loader.hpp"
+#include "pfgen/symbolic/derivative.hpp"
+
+namespace pfgen {
+namespace {
+
+using GiNaC::ex;
+
+// Evaluates expressions of a model at pseudo-random points (fixed seed, so a verdict
+// never changes from run to run). Symbolic identities that GiNaC cannot prove without
+// a trigonometric simplifier (sin^2 + cos^2 = 1) are decided this way.
+class Probe {
+ public:
+  explicit Probe(const Model& model) : model_(model), rng_(20261214u) {
+    for (const auto& p : model.parameters) symbols_.push_back(p.symbol);
+    for (const auto* list : {&model.q, &model.dq, &model.u, &model.y}) {
+      for (const auto& s : *list) symbols_.push_back(s);
+    }
+  }
+
+  // A fresh random point: q near the seed (or in [-1.5, 1.5]), dq, u, y in +-[0.5, 1.5].
+  void next() {
+    std::uniform_real_distribution<double> spread(-1.5, 1.5);
+    std::uniform_real_distribution<double> mag(0.5, 1.5);
+    std::bernoulli_distribution sign(0.5);
+    auto nonzero = [&] { return (sign(rng_) ? 1.0 : -1.0) * mag(rng_); };
+    point_.clear();
+    for (const auto& p : model_.parameters) point_.push_back(p.value);
+    for (std::size_t i = 0; i < model_.q.size(); ++i) {
+      const double base = model_.seed.empty() ? 0.0 : model_.seed[i];
+      point_.push_back(base + (model_.seed.empty() ? spread(rng_) : 0.2 * spread(rng_)));
+    }
+    for (std::size_t i = 0; i < model_.dq.size() + model_.u.size() + model_.y.size(); ++i) {
+      point_.push_back(nonzero());
+    }
+  }
+
+  void set(const GiNaC::realsymbol& s, double v) {
+    for (std::size_t i = 0; i < symbols_.size(); ++i) {
+      if (symbols_[i].is_equal(s)) point_[i] = v;
+    }
+  }
+
+  // Values of several expressions at the point, through one compiled tape (GiNaC's
+  // subs + evalf is far slower on large kinetic energies); nullopt where not finite.
+  std::vector<std::optional<double>> values(const std::vector<ex>& exprs) const {
+    const NumericFunction f(exprs, symbols_);
+    std::vector<double> out(exprs.size());
+    f.evaluate(point_.data(), out.data());
+    std::vector<std::optional<double>> result;
+    for (double v : out)
+      result.push_back(std::isfinite(v) ? std::optional<double>(v) : std::nullopt);
+    return result;
+  }
+  std::optional<double> value(const ex& e) const { return values({e})[0]; }
+
+  // The same for one matrix, its tape compiled once per Probe and matrix.
+  std::vector<std::optional<double>> matrix_values(const GiNaC::matrix& m) const {
+    auto it = tapes_->find(&m);
+    if (it == tapes_->end()) {
+      std::vector<ex> entries;
+      for (unsigned i = 0; i < m.rows(); ++i) {
+        for (unsigned j = 0; j < m.cols(); ++j) entries.push_back(m(i, j));
+      }
+      it = tapes_->emplace(&m, NumericFunction(entries, symbols_)).first;
+    }
+    std::vector<double> out(it->second.output_count());
+    it->second.evaluate(point_.data(), out.data());
+    std::vector<std::optional<double>> result;
+    for (double v : out)
+      result.push_back(std::isfinite(v) ? std::optional<double>(v) : std::nullopt);
+    return result;
+  }
+
+ private:
+  const Model& model_;
+  std::mt19937 rng_;
+  std::vector<ex> symbols_;
+  std::vector<double> point_;
+  // Shared by copies of the probe (a copy only moves the point).
+  std::shared_ptr<std::map<const GiNaC::matrix*, NumericFunction>> tapes_ =
+      std::make_shared<std::map<const GiNaC::matrix*, NumericFunction>>();
+};
+
+constexpr int kProbePoints = 4;
+constexpr double kRelTol = 1e-9;
+
+// |a - b| small relative to the scale of the terms.
+bool close(double a, double b, double scale) {
+  return std::abs(a - b) <= kRelTol * (std::abs(scale) + std::abs(a) + std::abs(b)) + 1e-300;
+}
+
+std::optional<Eigen::MatrixXd> numeric_matrix(const GiNaC::matrix& m, const Probe& probe) {
+  const auto values = probe.matrix_values(m);
+  Eigen::MatrixXd out(m.rows(), m.cols());
+  for (unsigned i = 0; i < m.rows(); ++i) {
+    for (unsigned j = 0; j < m.cols(); ++j) {
+      const auto& v = values[i * m.cols() + j];
+      if (!v) return std::nullopt;
+      out(i, j) = *v;
+    }
+  }
+  return out;
+}
+
+std::string format_q(const Model& model, const Probe& probe) {
+  std::string s;
+  for (std::size_t i = 0; i < model.q.size(); ++i) {
+    auto v = probe.value(model.q[i]);
+    s += fmt::format("{}{}", i ? ", " : "", v ? fmt::format("{:.6g}", *v) : "?");
+  }
+  return s;
+}
+
+bool positive_definite(const Eigen::MatrixXd& m) {
+  Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (m + m.transpose()));
+  return llt.info() == Eigen::Success;
+}
+
+void check_kinetic(const Model& model, const GiNaC::matrix& kinetic_mass, Diagnostics& diag) {
+  const ex& k = model.kinetic.value;
+  const SourcePos pos = model.kinetic.pos;
+  Probe probe(model);
+  GiNaC::exmap at_rest;
+  for (const auto& s : model.dq) at_rest[s] = 0;
+  // K, K at rest and dK/ddq_i at rest, evaluated through one compiled tape at every point.
+  GiNaC::matrix scalars(static_cast<unsigned>(model.dq.size() + 2), 1);
+  try {
+    scalars(0, 0) = k;
+    scalars(1, 0) = k.subs(at_rest);
+    for (std::size_t i = 0; i < model.dq.size(); ++i) {
+      scalars(static_cast<unsigned>(i + 2), 0) = derivative(k, model.dq[i]).subs(at_rest);
+    }
+  } catch (const std::exception& e) {
+    // GiNaC evaluates 1/dq at dq = 0 eagerly (found by fuzzing).
+    diag.error(pos, fmt::format("[lagrangian].kinetic is not defined at zero velocity ({}): it "
+                                "must be a quadratic form 1/2 dq' M(q) dq",
+                                e.what()));
+    return;
+  }
+  const GiNaC::matrix& m = kinetic_mass;
+  bool constant_reported = false, linear_reported = false, quadratic_reported = false;
+  for (int point = 0; point < kProbePoints; ++point) {
+    probe.next();
+    const auto values = probe.matrix_values(scalars);
+    const auto& kv = values[0];
+    if (!kv) continue;
+    const auto& k0v = values[1];
+    if (k0v && !constant_reported && !close(*k0v, 0.0, *kv)) {
+      diag.error(pos,
+                 "[lagrangian].kinetic must vanish at zero velocity: it has terms free of "
+                 "the velocities");
+      constant_reported = true;
+    }
+    for (std::size_t i = 0; i < model.dq.size() && !linear_reported; ++i) {
+      const auto& lin = values[i + 2];
+      if (lin && !close(*lin, 0.0, *kv)) {
+        diag.error(pos, fmt::format("[lagrangian].kinetic has terms linear in the velocities "
+                                    "(dK/d{} is not zero at rest)",
+                                    model.dq[i].get_name()));
+        linear_reported = true;
+      }
+    }
+    // K = 1/2 dq' M dq with M free of dq.
+    auto mv = numeric_matrix(m, probe);
+    if (!mv || quadratic_reported) continue;
+    Eigen::VectorXd dq(model.dq.size());
+    for (std::size_t i = 0; i < model.dq.size(); ++i) dq[i] = *probe.value(model.dq[i]);
+    const double quadratic = 0.5 * dq.dot(*mv * dq);
+    bool depends = false;
+    Probe other = probe;
+    for (std::size_t i = 0; i < model.dq.size(); ++i) other.set(model.dq[i], 0.7 * dq[i] + 0.3);
+    if (auto mv2 = numeric_matrix(m, other)) {
+      depends = !((*mv2 - *mv).norm() <= kRelTol * (mv->norm() + 1e-300));
+    }
+    if (constant_reported || linear_reported) continue;  // already explained
+    if (depends || !close(quadratic, *kv, *kv)) {
+      diag.error(pos,
+                 "[lagrangian].kinetic is not a quadratic form in the velocities "
+                 "(K = 1/2 dq' M(q) dq)");
+      quadratic_reported = true;
+    }
+  }
+}
+
+void check_mass_symmetric(const Model& model, Diagnostics& diag) {
+  Probe probe(model);
+  const std::size_t n = model.dof();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const ex diff = model.mass[i][j].value - model.mass[j][i].value;
+      if (diff.is_zero()) continue;
+      bool symmetric = true;
+      for (int point = 0; point < kProbePoints && symmetric; ++point) {
+        probe.next();
+        auto d = probe.value(diff);
+        auto a = probe.value(model.mass[i][j].value);
+        if (d && a && !close(*d, 0.0, *a)) symmetric = false;
+      }
+      if (!symmetric) {
+        diag.error(model.mass[j][i].pos,
+                   fmt::format("[equations].mass is not symmetric: entry [{}][{}] differs from "
+                               "[{}][{}]",
+                               j, i, i, j));
+      }
+    }
+  }
+}
+
+void check_mass_positive(const Model& model, const GiNaC::matrix& mass, SourcePos pos,
+                         const std::string& what, Diagnostics& diag) {
+  Probe probe(model);
+  if (!model.seed.empty()) {
+    probe.next();
+    for (std::size_t i = 0; i < model.q.size(); ++i) probe.set(model.q[i], model.seed[i]);
+    auto m = numeric_matrix(mass, probe);
+    if (!m || !positive_definite(*m)) {
+      diag.error(pos, fmt::format("{} is not positive definite at the configuration "
+                                  "[check].seed = ({})",
+                                  what, format_q(model, probe)));
+    }
+    return;
+  }
+  std::string last;
+  for (int point = 0; point < kProbePoints; ++point) {
+    probe.next();
+    auto m = numeric_matrix(mass, probe);
+    if (m && positive_definite(*m)) return;
+    last = format_q(model, probe);
+  }
+  diag.error(pos, fmt::format("{} is not positive definite (e.g. at q = ({}))", what, last));
+}
+
+void check_forces(const Model& model, Diagnostics& diag) {
+  const GiNaC::matrix b = input_matrix(model.forces, model.u);
+  const std::size_t n = model.forces.size(), m = model.u.size();
+  // Forces, B = d forces / du and u, each through one tape at every point.
+  GiNaC::matrix forces(static_cast<unsigned>(n), 1), inputs(static_cast<unsigned>(m), 1);
+  for (std::size_t i = 0; i < n; ++i) forces(static_cast<unsigned>(i), 0) = model.forces[i].value;
+  for (std::size_t j = 0; j < m; ++j) inputs(static_cast<unsigned>(j), 0) = model.u[j];
+  std::vector<bool> linear(n, true), homogeneous(n, true);
+  Probe probe(model);
+  for (int point = 0; point < kProbePoints; ++point) {
+    probe.next();
+    const auto fv = probe.matrix_values(forces);
+    const auto bv = probe.matrix_values(b);
+    const auto uv = probe.matrix_values(inputs);
+    // Linearity: the derivative must not change when the inputs do.
+    Probe other = probe;
+    for (std::size_t j = 0; j < m; ++j) {
+      if (uv[j]) other.set(model.u[j], 2.0 * *uv[j] - 0.25);
+    }
+    const auto bv2 = other.matrix_values(b);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!linear[i] || !homogeneous[i] || !fv[i]) continue;
+      double bu = 0.0, scale = std::abs(*fv[i]);
+      bool ok = true;
+      for (std::size_t j = 0; j < m && ok; ++j) {
+        const auto& bij = bv[i * m + j];
+        ok = bij && uv[j];
+        if (!ok) break;
+        bu += *bij * *uv[j];
+        scale += std::abs(*bij * *uv[j]);
+        if (bv2[i * m + j] && !close(*bij, *bv2[i * m + j], std::abs(*bij))) linear[i] = false;
+      }
+      if (ok && linear[i] && !close(*fv[i], bu, scale)) homogeneous[i] = false;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!linear[i]) {
+      diag.error(model.forces[i].pos,
+                 fmt::format("{} is not linear in the inputs", model.forces[i].where));
+    } else if (!homogeneous[i]) {
+      diag.error(model.forces[i].pos,
+                 fmt::format("{} has a term without inputs: forces must be linear and "
+                             "homogeneous in u (move it to the potential or the damping)",
+                             model.forces[i].where));
+    }
+  }
+}
+
+void check_interval(const Model& model, Diagnostics& diag) {
+  if (!model.interval_begin || !model.interval_end) return;
+  Probe probe(model);
+  probe.next();
+  auto a = probe.value(model.interval_begin->value);
+  auto b = probe.value(model.interval_end->value);
+  if (!a) diag.error(model.interval_begin->pos, "[path].interval[0] is not a finite real number");
+  if (!b) diag.error(model.interval_end->pos, "[path].interval[1] is not a finite real number");
+  if (a && b && !(*a < *b)) {
+    diag.error(model.interval_begin->pos, "[path].interval must satisfy begin < end");
+  }
+}
+
+// The path must be a regular level set where the curve runs (ds/dy of full rank p - 1:
+// otherwise the transversal output lambda = s o h has no well-defined relative degree,
+// Section 3.1) and the curve must lie on it. Checked at sample points of the interval.
+void check_path(const Model& model, Diagnostics& diag) {
+  if (!model.has_curve() || !model.interval_begin || !model.interval_end) return;
+  if (model.curve.size() != model.y.size() || model.constraint.size() + 1 != model.y.size()) return;
+  const std::size_t p = model.y.size(), rows = model.constraint.size();
+  GiNaC::exmap on_curve;
+  for (std::size_t k = 0; k < p; ++k) on_curve[model.y[k]] = model.curve[k].value;
+  std::vector<ex> exprs, symbols;
+  for (const auto& c : model.curve) exprs.push_back(c.value);
+  for (const auto& c : model.constraint) {
+    exprs.push_back(c.value.subs(on_curve));
+    for (std::size_t k = 0; k < p; ++k)
+      exprs.push_back(derivative(c.value, model.y[k]).subs(on_curve));
+  }
+  for (const auto& par : model.parameters) symbols.push_back(par.symbol);
+  symbols.push_back(model.theta);
+  const NumericFunction f(exprs, symbols);
+  std::vector<double> in;
+  for (const auto& par : model.parameters) in.push_back(par.value);
+  in.push_back(0.0);
+  Probe probe(model);
+  probe.next();
+  const auto a = probe.value(model.interval_begin->value);
+  const auto b = probe.value(model.interval_end->value);
+  if (!a || !b || !(*a < *b)) return;  // reported by check_interval
+  constexpr int kSamples = 64;
+  std::vector<double> out(exprs.size());
+  for (int i = 0; i < kSamples; ++i) {
+    const double theta = *a + (*b - *a) * i / (model.closed ? kSamples : kSamples - 1);
+    in.back() = theta;
+    f.evaluate(in.data(), out.data());
+    const Eigen::Map<const Eigen::VectorXd> y(out.data(), static_cast<long>(p));
+    std::string where;
+    for (std::size_t k = 0; k < p; ++k) where += fmt::format("{}{:.6g}", k ? ", " : "", y[k]);
+    if (!y.allFinite()) {
+      diag.error(model.curve[0].pos,
+                 fmt::format("[path].curve is not finite at {} = {:.6g}", model.theta_name, theta));
+      return;
+    }
+    Eigen::VectorXd s(static_cast<long>(rows));
+    Eigen::MatrixXd ds(static_cast<long>(rows), static_cast<long>(p));
+    for (std::size_t j = 0; j < rows; ++j) {
+      s[static_cast<long>(j)] = out[p + j * (p + 1)];
+      for (std::size_t k = 0; k < p; ++k)
+        ds(static_cast<long>(j), static_cast<long>(k)) = out[p + j * (p + 1) + 1 + k];
+    }
+    if (!s.allFinite() || !ds.allFinite()) {
+      diag.error(model.constraint[0].pos,
+                 fmt::format("[path].constraint or its gradient is not finite on the curve at "
+                             "{} = {:.6g} (y = ({}))",
+                             model.theta_name, theta, where));
+      return;
+    }
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(ds);
+    const auto& sigma = svd.singularValues();
+    const double scale = std::max(1.0, y.norm());
+    if (sigma[sigma.size() - 1] <= 1e-9 * std::max(1.0, sigma[0])) {
+      diag.error(model.constraint[0].pos,
+                 fmt::format("[path].constraint is not regular on the curve: {} at {} = {:.6g} "
+                             "(y = ({})); the path must be a regular level set",
+                             rows == 1 ? std::string("its gradient vanishes")
+                                       : fmt::format("ds/dy has rank below {}", rows),
+                             model.theta_name, theta, where));
+      return;
+    }
+    // |s| / smallest singular value bounds the distance from y to the level set, to
+    // first order.
+    const double distance = s.norm() / sigma[sigma.size() - 1];
+    if (distance > 1e-6 * scale) {
+      diag.error(model.curve[0].pos,
+                 fmt::format("[path].curve leaves [path].constraint: at {} = {:.6g}, y = ({}) is "
+                             "{:.3g} away from s(y) = 0",
+                             model.theta_name, theta, where, distance));
+      return;
+    }
+  }
+}
+}  // namespace
+
+GiNaC::matrix validate_model(const Model& model) {
+  Diagnostics diagnostics(model.file);
+  announce_stage("checking the model's expressions");
+  GiNaC::matrix kinetic_mass;
+  try {
+    if (model.form == ModelForm::kLagrangian) {
+      kinetic_mass = mass_from_kinetic(model.kinetic.value, model.dq);
+      const std::size_t before = diagnostics.count();
+      check_kinetic(model, kinetic_mass, diagnostics);
+      if (diagnostics.count() == before) {
+        check_mass_positive(model, kinetic_mass, model.kinetic.pos,
+                            "the mass matrix of [lagrangian].kinetic", diagnostics);
+      }
+    } else {
+      const std::size_t before = diagnostics.count();
+      check_mass_symmetric(model, diagnostics);
+      if (diagnostics.count() == before) {
+        GiNaC::matrix m(static_cast<unsigned>(model.dof()), static_cast<unsigned>(model.dof()));
+        for (unsigned i = 0; i < model.dof(); ++i) {
+          for (unsigned j = 0; j < model.dof(); ++j) m(i, j) = model.mass[i][j].value;
+        }
+        check_mass_positive(model, m, model.mass[0][0].pos, "[equations].mass", diagnostics);
+      }
+    }
+    check_forces(model, diagnostics);
+    check_interval(model, diagnostics);
+    check_path(model, diagnostics);
+  } catch (const std::bad_alloc&) {
+    throw;  // the memory budget
+  } catch (const RangeError& e) {
+    throw range_input_error(model, e);
+  } catch (const std::exception& e) {
+    // GiNaC refusing an operation (a pole, a division by zero) on the model's expressions.
+    diagnostics.error(fmt::format("the model's expressions cannot be derived: {}", e.what()));
+  }
+  if (diagnostics.has_errors()) throw InputError(diagnostics);
+  return kinetic_mass;
+}
+
+Model load_valid_model(const std::string& path) {
+  Model model = load_model(path);
+  validate_model(model);
+  return model;
+}
+
+Model load_valid_model_from_string(const std::string& text, const std::string& path) {
+  Model model = load_model_from_string(text, path);
+  validate_model(model);
+  return model;
+}
+
+}  // namespace pfgen

@@ -1,0 +1,100 @@
+// A validated model: the typed form of a model file (see docs/model-format.md).
+#pragma once
+
+#include <ginac/ginac.h>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pfgen/common/diagnostics.hpp"
+#include "pfgen/model/expression_parser.hpp"
+
+namespace pfgen {
+
+using SymbolList = std::vector<GiNaC::realsymbol>;
+using ExprList = std::vector<GiNaC::ex>;
+
+// An expression together with the place it came from, for later diagnostics.
+struct LocatedExpr {
+  GiNaC::ex value;
+  SourcePos pos;
+  std::string where;  // e.g. "[output].y[0]"
+};
+
+struct Parameter {
+  std::string name;
+  GiNaC::realsymbol symbol;
+  GiNaC::ex definition;  // a number, or an expression in earlier parameters
+  GiNaC::numeric exact;  // its value, exact where the definition is rational
+  double value = 0.0;    // the double nearest to `exact` (the default in emitted Params)
+};
+
+enum class ModelForm { kLagrangian, kEquations };
+
+struct Model {
+  std::string file;
+  std::string content_hash;  // FNV-1a 64 of the file's bytes, hex
+  std::string name;
+  std::string description;
+
+  std::vector<Parameter> parameters;
+  SymbolList q;
+  SymbolList dq;
+  SymbolList u;
+
+  ModelForm form = ModelForm::kLagrangian;
+  // [lagrangian]
+  LocatedExpr kinetic;
+  LocatedExpr potential;
+  LocatedExpr dissipation;
+  // [equations]: N x N and N-vectors; coriolis empty when defaulted to Christoffel symbols
+  std::vector<std::vector<LocatedExpr>> mass;
+  std::vector<std::vector<LocatedExpr>> coriolis;
+  std::vector<LocatedExpr> gravity;
+  std::vector<LocatedExpr> damping;
+
+  std::vector<LocatedExpr> forces;  // N generalized forces, linear in u
+  std::vector<LocatedExpr> output;  // h(q), p entries
+
+  // [path]
+  SymbolList y;  // y1 .. yp, the names the path expressions use
+  GiNaC::realsymbol theta;
+  std::string theta_name = "theta";
+  std::vector<LocatedExpr> constraint;    // s(y), p - 1 entries
+  std::optional<LocatedExpr> projection;  // varpi(y)
+  std::vector<LocatedExpr> curve;         // sigma(theta), p entries or empty
+  std::optional<LocatedExpr> interval_begin;
+  std::optional<LocatedExpr> interval_end;
+  bool closed = false;
+
+  // [check]
+  std::vector<double> seed;  // N values, or empty
+  int samples = 256;
+  std::vector<int> hold;  // coordinate indices kept at their seed values
+  SourcePos check_pos;
+
+  // The smallest and largest numbers the file writes, where range errors are reported.
+  NumberExtremes numbers;
+
+  // [report] (optional): the plane of the singularity map, an output-space point and two
+  // independent directions (p entries each); empty = the path's plane (see singularity_map).
+  std::vector<double> map_origin;
+  std::vector<std::vector<double>> map_axes;
+
+  std::size_t dof() const { return q.size(); }
+  std::size_t inputs() const { return u.size(); }
+  std::size_t outputs() const { return output.size(); }
+  bool has_projection() const { return projection.has_value(); }
+  bool has_curve() const { return !curve.empty(); }
+
+  // Parameter symbols in declaration order.
+  SymbolList parameter_symbols() const;
+  // Default parameter values, with `overrides` (name -> value) applied; parameters
+  // defined by expressions are re-evaluated from the overridden ones unless overridden
+  // themselves.
+  std::vector<double> parameter_values(
+      const std::vector<std::pair<std::string, double>>& overrides = {}) const;
+};
+
+}  // namespace pfgen

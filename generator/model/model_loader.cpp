@@ -1,0 +1,852 @@
+#include "pfgen/model/model_loader.hpp"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <new>
+#include <set>
+#include <sstream>
+
+#include "pfgen/common/text_safety.hpp"
+#include "pfgen/model/cpp_names.hpp"
+#include "pfgen/model/exact_double.hpp"
+#include "pfgen/model/expression_parser.hpp"
+
+namespace pfgen {
+namespace {
+
+using GiNaC::ex;
+
+std::uint64_t fnv1a(const std::string& bytes) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+SourcePos pos_of(const toml::source_region& r) {
+  return SourcePos{static_cast<int>(r.begin.line), static_cast<int>(r.begin.column)};
+}
+SourcePos pos_of(const toml::node& n) {
+  return pos_of(n.source());
+}
+
+// Table entries in file order (toml++ keeps tables sorted by key).
+std::vector<std::pair<const toml::key*, const toml::node*>> in_file_order(const toml::table& t) {
+  std::vector<std::pair<const toml::key*, const toml::node*>> entries;
+  for (auto&& [k, v] : t) entries.emplace_back(&k, &v);
+  std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) {
+    const auto& ra = a.first->source().begin;
+    const auto& rb = b.first->source().begin;
+    return ra.line != rb.line ? ra.line < rb.line : ra.column < rb.column;
+  });
+  return entries;
+}
+
+// A name as a message quotes it: names over the length limit are cut, so that one bad
+// name does not fill the terminal.
+std::string quote_name(const std::string& name) {
+  if (name.size() <= kMaxNameLength) return "\"" + name + "\"";
+  return fmt::format("\"{}...\"", name.substr(0, 16));
+}
+
+struct DeclaredName {
+  std::string name;
+  SourcePos pos;
+  std::string where;
+  NameUse use = NameUse::kUnemitted;
+};
+
+class Loader {
+ public:
+  Loader(Model& model, Diagnostics& diagnostics) : m_(model), diag_(diagnostics) {}
+
+  void load(const toml::table& root) {
+    check_keys(root, "the top level",
+               {"name", "description", "parameters", "coordinates", "lagrangian", "equations",
+                "inputs", "output", "path", "check", "report"});
+    load_name(root);
+    load_description(root);
+    load_parameters(root);
+    load_coordinates(root);
+    load_inputs_names(root);
+    check_declared_names();
+    build_scope();
+    load_dynamics(root);
+    load_forces(root);
+    load_output(root);
+    load_path(root);
+    load_check(root);
+    load_report(root);
+  }
+
+ private:
+  // ---- generic helpers -------------------------------------------------------------
+  void check_keys(const toml::table& t, const std::string& table_name,
+                  std::initializer_list<const char*> allowed) {
+    for (auto&& [k, v] : t) {
+      (void)v;
+      bool ok = false;
+      for (const char* a : allowed) ok = ok || k.str() == a;
+      if (!ok) {
+        diag_.error(pos_of(k.source()), fmt::format("unknown key {} in {}",
+                                                    quote_name(std::string(k.str())), table_name));
+      }
+    }
+  }
+
+  const toml::table* table_at(const toml::table& root, const char* key, bool required) {
+    const toml::node* n = root.get(key);
+    if (n == nullptr) {
+      if (required) diag_.error(fmt::format("missing required table [{}]", key));
+      return nullptr;
+    }
+    if (!n->is_table()) {
+      diag_.error(pos_of(*n), fmt::format("\"{}\" must be a table", key));
+      return nullptr;
+    }
+    return n->as_table();
+  }
+
+  std::optional<std::string> string_at(const toml::table& t, const char* key,
+                                       const std::string& where, bool required) {
+    const toml::node* n = t.get(key);
+    if (n == nullptr) {
+      if (required) diag_.error(fmt::format("missing required key {}", where));
+      return std::nullopt;
+    }
+    if (!n->is_string()) {
+      diag_.error(pos_of(*n), fmt::format("{} must be a string", where));
+      return std::nullopt;
+    }
+    return n->as_string()->get();
+  }
+
+  std::optional<std::vector<DeclaredName>> names_at(const toml::table& t, const char* key,
+                                                    const std::string& where, bool required) {
+    const toml::node* n = t.get(key);
+    if (n == nullptr) {
+      if (required) diag_.error(fmt::format("missing required key {}", where));
+      return std::nullopt;
+    }
+    if (!n->is_array()) {
+      diag_.error(pos_of(*n), fmt::format("{} must be an array of names", where));
+      return std::nullopt;
+    }
+    // Entries that are strings are kept even when others are not, so that later
+    // expressions do not report their names as unknown; counts are then unreliable.
+    std::vector<DeclaredName> names;
+    const toml::array& a = *n->as_array();
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const toml::node& e = a[i];
+      if (!e.is_string()) {
+        diag_.error(pos_of(e), fmt::format("{}[{}] must be a string", where, i));
+        incomplete_ = true;
+        continue;
+      }
+      names.push_back(
+          DeclaredName{e.as_string()->get(), pos_of(e), fmt::format("{}[{}]", where, i)});
+    }
+    return names;
+  }
+
+  // The text of an expression node (string or number) and whether columns are exact.
+  std::optional<ExpressionText> expression_text(const toml::node& n, const std::string& where) {
+    ExpressionText text;
+    text.pos = pos_of(n);
+    if (n.is_string()) {
+      text.text = n.as_string()->get();
+      const auto& r = n.source();
+      // A one-line string whose source span is its text plus two quotes has no escapes.
+      text.exact_columns =
+          r.begin.line == r.end.line && r.end.column - r.begin.column == text.text.size() + 2;
+      return text;
+    }
+    if (n.is_integer()) {
+      text.text = std::to_string(n.as_integer()->get());
+      return text;
+    }
+    if (n.is_floating_point()) {
+      const double v = n.as_floating_point()->get();
+      if (!std::isfinite(v)) {
+        diag_.error(text.pos, fmt::format("{} must be a finite number", where));
+        return std::nullopt;
+      }
+      // Shortest text that reads back to the same double, so 0.32 stays exactly 32/100.
+      // The parser checks its range (a subnormal 1e-310 is refused there).
+      char buffer[64];
+      const auto end = std::to_chars(buffer, buffer + sizeof buffer, v).ptr;
+      text.text.assign(buffer, end);
+      return text;
+    }
+    diag_.error(text.pos, fmt::format("{} must be an expression (a string or a number)", where));
+    return std::nullopt;
+  }
+
+  std::optional<LocatedExpr> expression(const toml::node& n, const std::string& where,
+                                        unsigned allowed, const std::string& allowed_text) {
+    auto text = expression_text(n, where);
+    if (!text) return std::nullopt;
+    ExpressionContext context{where, allowed, allowed_text, &m_.numbers};
+    auto value = parse_expression(*text, scope_, context, diag_);
+    if (!value) return std::nullopt;
+    return LocatedExpr{*value, text->pos, where};
+  }
+
+  std::optional<LocatedExpr> expression_at(const toml::table& t, const char* key,
+                                           const std::string& where, unsigned allowed,
+                                           const std::string& allowed_text, bool required) {
+    const toml::node* n = t.get(key);
+    if (n == nullptr) {
+      if (required) diag_.error(fmt::format("missing required key {}", where));
+      return std::nullopt;
+    }
+    return expression(*n, where, allowed, allowed_text);
+  }
+
+  // An array of expressions; `expected` < 0 means any length.
+  std::optional<std::vector<LocatedExpr>> expression_list(const toml::table& t, const char* key,
+                                                          const std::string& where,
+                                                          unsigned allowed,
+                                                          const std::string& allowed_text,
+                                                          bool required, long expected,
+                                                          const std::string& expected_text) {
+    const toml::node* n = t.get(key);
+    if (n == nullptr) {
+      if (required) diag_.error(fmt::format("missing required key {}", where));
+      return std::nullopt;
+    }
+    if (!n->is_array()) {
+      diag_.error(pos_of(*n), fmt::format("{} must be an array of expressions", where));
+      return std::nullopt;
+    }
+    const toml::array& a = *n->as_array();
+    if (expected >= 0 && static_cast<long>(a.size()) != expected) {
+      diag_.error(pos_of(*n), fmt::format("{} has {} entr{}, expected {} ({})", where, a.size(),
+                                          a.size() == 1 ? "y" : "ies", expected, expected_text));
+      return std::nullopt;
+    }
+    std::vector<LocatedExpr> list;
+    bool ok = true;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      auto e = expression(a[i], fmt::format("{}[{}]", where, i), allowed, allowed_text);
+      if (e) {
+        list.push_back(*e);
+      } else {
+        ok = false;
+      }
+    }
+    if (!ok) return std::nullopt;
+    return list;
+  }
+
+  std::optional<std::vector<std::vector<LocatedExpr>>> expression_matrix(
+      const toml::table& t, const char* key, const std::string& where, unsigned allowed,
+      const std::string& allowed_text, bool required) {
+    const toml::node* n = t.get(key);
+    if (n == nullptr) {
+      if (required) diag_.error(fmt::format("missing required key {}", where));
+      return std::nullopt;
+    }
+    const long dof = static_cast<long>(m_.q.size());
+    if (!n->is_array() || n->as_array()->size() != static_cast<std::size_t>(dof)) {
+      diag_.error(pos_of(*n),
+                  fmt::format("{} must be an array of {} rows (N x N, N = {})", where, dof, dof));
+      return std::nullopt;
+    }
+    std::vector<std::vector<LocatedExpr>> rows;
+    bool ok = true;
+    const toml::array& a = *n->as_array();
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const toml::node& row = a[i];
+      if (!row.is_array() || row.as_array()->size() != static_cast<std::size_t>(dof)) {
+        diag_.error(pos_of(row),
+                    fmt::format("{}[{}] must be an array of {} expressions", where, i, dof));
+        ok = false;
+        continue;
+      }
+      std::vector<LocatedExpr> r;
+      for (std::size_t j = 0; j < static_cast<std::size_t>(dof); ++j) {
+        auto e = expression((*row.as_array())[j], fmt::format("{}[{}][{}]", where, i, j), allowed,
+                            allowed_text);
+        if (e) {
+          r.push_back(*e);
+        } else {
+          ok = false;
+        }
+      }
+      rows.push_back(std::move(r));
+    }
+    if (!ok) return std::nullopt;
+    return rows;
+  }
+
+  // ---- sections --------------------------------------------------------------------
+  void load_name(const toml::table& root) {
+    auto name = string_at(root, "name", "name", true);
+    if (!name) return;
+    const SourcePos p = pos_of(*root.get("name"));
+    bool lower = !name->empty() &&
+                 (std::islower(static_cast<unsigned char>((*name)[0])) || (*name)[0] == '_');
+    for (char c : *name) {
+      lower = lower && (std::islower(static_cast<unsigned char>(c)) ||
+                        std::isdigit(static_cast<unsigned char>(c)) || c == '_');
+    }
+    if (!lower) {
+      diag_.error(p, fmt::format("name {} must be a lower-case C++ identifier "
+                                 "([a-z_][a-z0-9_]*)",
+                                 quote_name(*name)));
+    } else if (auto reason = unusable_name_reason(*name, NameUse::kNamespace)) {
+      diag_.error(p, fmt::format("name {} is {}", quote_name(*name), *reason));
+    }
+    m_.name = *name;
+  }
+
+  // Free text, shown in emitted comments and reports: printable, on any number of lines.
+  void load_description(const toml::table& root) {
+    auto d = string_at(root, "description", "description", false);
+    if (!d) return;
+    if (auto bad = find_unsafe_character(*d, true)) {
+      const toml::node& n = *root.get("description");
+      SourcePos p = pos_of(n);
+      const auto& r = n.source();
+      // Columns are exact for a one-line string without escapes (see expression_text).
+      if (r.begin.line == r.end.line && r.end.column - r.begin.column == d->size() + 2) {
+        p.column += 1 + static_cast<int>(bad->offset);
+      }
+      diag_.error(p, fmt::format("description contains {}, which may not appear in emitted "
+                                 "code or reports",
+                                 bad->what));
+      return;
+    }
+    m_.description = *d;
+  }
+
+  void load_parameters(const toml::table& root) {
+    const toml::table* t = table_at(root, "parameters", false);
+    if (t == nullptr) return;
+    Scope earlier;
+    std::vector<std::pair<std::string, double>> values;
+    for (auto [key, node] : in_file_order(*t)) {
+      const std::string name(key->str());
+      const std::string where = "[parameters]." + name;
+      declared_.push_back({name, pos_of(key->source()), where, NameUse::kField});
+      Parameter param{name, GiNaC::realsymbol(name), ex(0), 0.0};
+      auto text = expression_text(*node, where);
+      std::optional<ex> definition;
+      if (text) {
+        definition = parse_expression(*text, earlier,
+                                      {where, static_cast<unsigned>(NameKind::kParameter),
+                                       "numbers and earlier parameters", &m_.numbers},
+                                      diag_);
+      }
+      if (definition) {
+        param.definition = *definition;
+        evaluate_parameter(param, text->pos);
+      }
+      earlier.add(name, param.symbol, NameKind::kParameter);
+      m_.parameters.push_back(param);
+    }
+  }
+
+  // The exact value of a parameter from the exact values of the earlier ones (a long chain
+  // of definitions accumulates no rounding), then the nearest double.
+  void evaluate_parameter(Parameter& param, SourcePos pos) {
+    try {
+      ex v = param.definition.subs(exact_values_);
+      if (!GiNaC::is_a<GiNaC::numeric>(v)) {
+        // Transcendental (sin(1), Pi): evaluated with digits to spare before rounding.
+        const long digits = GiNaC::Digits;
+        GiNaC::Digits = 40;
+        v = GiNaC::evalf(v);
+        GiNaC::Digits = digits;
+      }
+      if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real()) {
+        diag_.error(
+            pos, fmt::format("parameter {} does not evaluate to a finite real number", param.name));
+        return;
+      }
+      param.exact = GiNaC::ex_to<GiNaC::numeric>(v);
+      exact_values_[param.symbol] = param.exact;
+      param.value = exact_to_double(param.exact);
+    } catch (const RangeError& e) {
+      diag_.error(pos, fmt::format("parameter {} is {}, outside the range of double (magnitude "
+                                   "2.2e-308 to 1.8e308)",
+                                   param.name, e.value()));
+    } catch (const std::exception&) {
+      diag_.error(pos, fmt::format("parameter {} cannot be evaluated", param.name));
+    }
+  }
+
+  void load_coordinates(const toml::table& root) {
+    const toml::table* t = table_at(root, "coordinates", true);
+    if (t == nullptr) return;
+    check_keys(*t, "[coordinates]", {"q", "dq"});
+    auto q = names_at(*t, "q", "[coordinates].q", true);
+    if (!q) return;
+    if (q->empty()) {
+      diag_.error(pos_of(*t->get("q")), "[coordinates].q must name at least one coordinate");
+      return;
+    }
+    if (q->size() > kMaxDimension) {
+      diag_.error(pos_of(*t->get("q")), fmt::format("[coordinates].q has {} coordinates; pfgen "
+                                                    "supports at most {}",
+                                                    q->size(), kMaxDimension));
+      incomplete_ = true;
+      return;
+    }
+    for (const auto& n : *q) {
+      declared_.push_back(n);
+      m_.q.emplace_back(n.name);
+    }
+    auto dq = names_at(*t, "dq", "[coordinates].dq", false);
+    if (dq) {
+      if (dq->size() != q->size()) {
+        diag_.error(pos_of(*t->get("dq")),
+                    fmt::format("[coordinates].dq has {} names, expected {} (one per coordinate)",
+                                dq->size(), q->size()));
+        return;
+      }
+      for (const auto& n : *dq) {
+        declared_.push_back(n);
+        m_.dq.emplace_back(n.name);
+      }
+    } else {
+      for (const auto& n : *q) {
+        declared_.push_back({"d" + n.name, n.pos, "the velocity of " + n.where});
+        m_.dq.emplace_back("d" + n.name);
+      }
+    }
+  }
+
+  void load_inputs_names(const toml::table& root) {
+    inputs_ = table_at(root, "inputs", true);
+    if (inputs_ == nullptr) return;
+    check_keys(*inputs_, "[inputs]", {"u", "forces"});
+    auto u = names_at(*inputs_, "u", "[inputs].u", true);
+    if (!u) return;
+    if (u->empty()) {
+      diag_.error(pos_of(*inputs_->get("u")), "[inputs].u must name at least one input");
+      return;
+    }
+    if (u->size() > kMaxDimension) {
+      diag_.error(pos_of(*inputs_->get("u")), fmt::format("[inputs].u has {} inputs; pfgen "
+                                                          "supports at most {}",
+                                                          u->size(), kMaxDimension));
+      incomplete_ = true;
+      return;
+    }
+    for (const auto& n : *u) {
+      declared_.push_back(n);
+      m_.u.emplace_back(n.name);
+    }
+  }
+
+  void check_declared_names() {
+    std::map<std::string, const DeclaredName*> seen;
+    for (const auto& d : declared_) {
+      if (d.name.size() > kMaxNameLength) {
+        diag_.error(d.pos, fmt::format("{} is {} characters long; names may have at most {}",
+                                       quote_name(d.name), d.name.size(), kMaxNameLength));
+        continue;
+      }
+      if (!is_identifier(d.name)) {
+        diag_.error(d.pos, fmt::format("\"{}\" in {} is not an identifier ([A-Za-z_][A-Za-z0-9_]*)",
+                                       d.name, d.where));
+        continue;
+      }
+      if (auto reason = unusable_name_reason(d.name, d.use)) {
+        diag_.error(d.pos, fmt::format("\"{}\" in {} is {}", d.name, d.where, *reason));
+        continue;
+      }
+      if (is_reserved_expression_name(d.name)) {
+        diag_.error(d.pos, fmt::format("\"{}\" in {} is reserved by the expression language "
+                                       "(a constant or function)",
+                                       d.name, d.where));
+        continue;
+      }
+      auto [it, inserted] = seen.emplace(d.name, &d);
+      if (!inserted) {
+        diag_.error(d.pos, fmt::format("\"{}\" in {} is already declared in {}", d.name, d.where,
+                                       it->second->where));
+      }
+    }
+  }
+
+  void build_scope() {
+    for (const auto& p : m_.parameters) scope_.add(p.name, p.symbol, NameKind::kParameter);
+    for (const auto& s : m_.q) scope_.add(s.get_name(), s, NameKind::kCoordinate);
+    for (const auto& s : m_.dq) scope_.add(s.get_name(), s, NameKind::kVelocity);
+    for (const auto& s : m_.u) scope_.add(s.get_name(), s, NameKind::kInput);
+  }
+
+  void load_dynamics(const toml::table& root) {
+    const toml::table* lag = table_at(root, "lagrangian", false);
+    const toml::table* eqs = table_at(root, "equations", false);
+    if (lag != nullptr && eqs != nullptr) {
+      diag_.error(pos_of(*root.get("equations")),
+                  "a model has either [lagrangian] or [equations], not both");
+      return;
+    }
+    if (lag == nullptr && eqs == nullptr) {
+      if (root.get("lagrangian") == nullptr && root.get("equations") == nullptr) {
+        diag_.error("missing [lagrangian] or [equations]");
+      }
+      return;
+    }
+    if (m_.q.empty()) return;
+    const unsigned pcv = NameKind::kParameter | NameKind::kCoordinate | NameKind::kVelocity;
+    const unsigned pc = NameKind::kParameter | NameKind::kCoordinate;
+    const std::string pcv_text = "parameters, coordinates and velocities";
+    const std::string pc_text = "parameters and coordinates";
+    if (lag != nullptr) {
+      m_.form = ModelForm::kLagrangian;
+      check_keys(*lag, "[lagrangian]", {"kinetic", "potential", "dissipation"});
+      if (auto k = expression_at(*lag, "kinetic", "[lagrangian].kinetic", pcv, pcv_text, true)) {
+        m_.kinetic = *k;
+      }
+      m_.potential = expression_at(*lag, "potential", "[lagrangian].potential", pc, pc_text, false)
+                         .value_or(LocatedExpr{ex(0), pos_of(*lag), "[lagrangian].potential"});
+      m_.dissipation =
+          expression_at(*lag, "dissipation", "[lagrangian].dissipation", pcv, pcv_text, false)
+              .value_or(LocatedExpr{ex(0), pos_of(*lag), "[lagrangian].dissipation"});
+      return;
+    }
+    m_.form = ModelForm::kEquations;
+    check_keys(*eqs, "[equations]", {"mass", "coriolis", "gravity", "damping"});
+    const long dof = static_cast<long>(m_.q.size());
+    if (auto mass = expression_matrix(*eqs, "mass", "[equations].mass", pc, pc_text, true)) {
+      m_.mass = *mass;
+    }
+    if (auto c =
+            expression_matrix(*eqs, "coriolis", "[equations].coriolis", pcv, pcv_text, false)) {
+      m_.coriolis = *c;
+    }
+    const std::string n_text = "one per coordinate";
+    auto zeros = [&](const std::string& where) {
+      std::vector<LocatedExpr> z;
+      for (long i = 0; i < dof; ++i) z.push_back({ex(0), pos_of(*eqs), where});
+      return z;
+    };
+    m_.gravity =
+        expression_list(*eqs, "gravity", "[equations].gravity", pc, pc_text, false, dof, n_text)
+            .value_or(zeros("[equations].gravity"));
+    m_.damping =
+        expression_list(*eqs, "damping", "[equations].damping", pcv, pcv_text, false, dof, n_text)
+            .value_or(zeros("[equations].damping"));
+  }
+
+  void load_forces(const toml::table&) {
+    if (inputs_ == nullptr || m_.q.empty() || m_.u.empty()) return;
+    const long dof = static_cast<long>(m_.q.size());
+    const unsigned allowed = NameKind::kParameter | NameKind::kCoordinate | NameKind::kInput;
+    if (inputs_->get("forces") == nullptr) {
+      if (incomplete_) return;  // counts unreliable; the name lists were reported
+      if (m_.u.size() != m_.q.size()) {
+        diag_.error(pos_of(*inputs_->get("u")),
+                    fmt::format("[inputs].forces is required when the number of inputs ({}) "
+                                "differs from the number of coordinates ({})",
+                                m_.u.size(), m_.q.size()));
+        return;
+      }
+      for (std::size_t i = 0; i < m_.u.size(); ++i) {
+        m_.forces.push_back(
+            {m_.u[i], pos_of(*inputs_->get("u")), fmt::format("[inputs].u[{}]", i)});
+      }
+      return;
+    }
+    auto forces = expression_list(*inputs_, "forces", "[inputs].forces", allowed,
+                                  "parameters, coordinates and inputs", true, dof,
+                                  "one generalized force per coordinate");
+    if (forces) m_.forces = *forces;
+  }
+
+  void load_output(const toml::table& root) {
+    const toml::table* t = table_at(root, "output", true);
+    if (t == nullptr) return;
+    check_keys(*t, "[output]", {"y"});
+    const toml::node* raw = t->get("y");
+    if (raw != nullptr && raw->is_array()) output_count_ = raw->as_array()->size();
+    auto y = expression_list(*t, "y", "[output].y", NameKind::kParameter | NameKind::kCoordinate,
+                             "coordinates and parameters", true, -1, "");
+    if (output_count_ > kMaxDimension) {
+      diag_.error(pos_of(*raw), fmt::format("[output].y has {} entries; pfgen supports at most {}",
+                                            output_count_, kMaxDimension));
+      output_count_ = 0;
+      return;
+    }
+    if (output_count_ < 2 && raw != nullptr && raw->is_array()) {
+      diag_.error(
+          pos_of(*raw),
+          fmt::format("[output].y has {} entr{}; a path needs an output of dimension p >= 2",
+                      output_count_, output_count_ == 1 ? "y" : "ies"));
+      return;
+    }
+    if (y) m_.output = *y;
+  }
+
+  void load_path(const toml::table& root) {
+    const toml::table* t = table_at(root, "path", true);
+    if (t == nullptr) return;
+    check_keys(*t, "[path]",
+               {"constraint", "projection", "curve", "parameter", "interval", "closed"});
+    // p from the array itself, so that a bad output entry does not make y_p unknown.
+    const std::size_t p = output_count_;
+    if (p < 2) return;  // the output was reported; its names are unknown
+    Scope path_scope = scope_;
+    for (std::size_t i = 0; i < p; ++i) {
+      const std::string name = fmt::format("y{}", i + 1);
+      m_.y.emplace_back(name);
+      if (scope_.find(name) != nullptr) {
+        diag_.error(pos_of(*t), fmt::format("the output name {} used by [path] is already declared "
+                                            "by the model",
+                                            name));
+      }
+      path_scope.add(name, m_.y.back(), NameKind::kOutput);
+    }
+    if (auto name = string_at(*t, "parameter", "[path].parameter", false)) {
+      const SourcePos ppos = pos_of(*t->get("parameter"));
+      if (!is_identifier(*name) || unusable_name_reason(*name, NameUse::kUnemitted) ||
+          is_reserved_expression_name(*name)) {
+        diag_.error(ppos, fmt::format("[path].parameter \"{}\" is not a usable identifier", *name));
+      } else if (path_scope.find(*name) != nullptr) {
+        diag_.error(ppos, fmt::format("[path].parameter \"{}\" is already declared", *name));
+      }
+      m_.theta_name = *name;
+    }
+    m_.theta = GiNaC::realsymbol(m_.theta_name);
+    path_scope.add(m_.theta_name, m_.theta, NameKind::kCurveParameter);
+    std::swap(scope_, path_scope);
+    const std::string y_text = fmt::format("parameters and the outputs y1..y{}", p);
+    const unsigned py = NameKind::kParameter | NameKind::kOutput;
+    {
+      auto s = expression_list(*t, "constraint", "[path].constraint", py, y_text, true,
+                               static_cast<long>(p) - 1, "p - 1 constraints");
+      if (s) m_.constraint = *s;
+    }
+    m_.projection = expression_at(*t, "projection", "[path].projection", py, y_text, false);
+    if (t->get("curve") != nullptr && p >= 2) {
+      auto c = expression_list(*t, "curve", "[path].curve",
+                               NameKind::kParameter | NameKind::kCurveParameter,
+                               "parameters and the curve parameter " + m_.theta_name, true,
+                               static_cast<long>(p), "one per output");
+      if (c) m_.curve = *c;
+    }
+    if (const toml::node* iv = t->get("interval")) {
+      if (!iv->is_array() || iv->as_array()->size() != 2) {
+        diag_.error(pos_of(*iv),
+                    "[path].interval must be an array of two expressions [begin, end]");
+      } else {
+        m_.interval_begin = expression((*iv->as_array())[0], "[path].interval[0]",
+                                       static_cast<unsigned>(NameKind::kParameter), "parameters");
+        m_.interval_end = expression((*iv->as_array())[1], "[path].interval[1]",
+                                     static_cast<unsigned>(NameKind::kParameter), "parameters");
+      }
+    } else if (t->get("curve") != nullptr) {
+      diag_.error(pos_of(*t->get("curve")), "[path].interval is required with [path].curve");
+    }
+    if (const toml::node* c = t->get("closed")) {
+      if (!c->is_boolean()) {
+        diag_.error(pos_of(*c), "[path].closed must be true or false");
+      } else {
+        m_.closed = c->as_boolean()->get();
+      }
+    }
+    std::swap(scope_, path_scope);
+  }
+
+  void load_check(const toml::table& root) {
+    const toml::table* t = table_at(root, "check", false);
+    if (t == nullptr) return;
+    m_.check_pos = pos_of(*root.get("check"));
+    check_keys(*t, "[check]", {"seed", "samples", "hold"});
+    if (const toml::node* s = t->get("seed")) {
+      // Without a reliable coordinate count ([coordinates] was reported) the seed is skipped.
+      if (!incomplete_) {
+        if (auto v = numbers_at(*s, "[check].seed", m_.q.size(), "one per coordinate"))
+          m_.seed = *v;
+      }
+    }
+    if (const toml::node* s = t->get("samples")) {
+      if (!s->is_integer() || s->as_integer()->get() < 2 || s->as_integer()->get() > 1000000) {
+        diag_.error(pos_of(*s), "[check].samples must be an integer from 2 to 1000000");
+      } else {
+        m_.samples = static_cast<int>(s->as_integer()->get());
+      }
+    }
+    if (auto hold = names_at(*t, "hold", "[check].hold", false)) {
+      for (const auto& h : *hold) {
+        auto it = std::find_if(m_.q.begin(), m_.q.end(),
+                               [&](const GiNaC::realsymbol& s) { return s.get_name() == h.name; });
+        if (it == m_.q.end()) {
+          diag_.error(h.pos, fmt::format("{} \"{}\" is not a coordinate", h.where, h.name));
+        } else {
+          m_.hold.push_back(static_cast<int>(it - m_.q.begin()));
+        }
+      }
+      if (!m_.hold.empty() && m_.seed.empty()) {
+        diag_.error(pos_of(*t->get("hold")), "[check].hold needs [check].seed");
+      }
+    }
+  }
+
+  // An array of `count` finite numbers (integers allowed), or a diagnostic at the node or
+  // at the offending entry.
+  std::optional<std::vector<double>> numbers_at(const toml::node& n, const std::string& what,
+                                                std::size_t count, const char* meaning) {
+    const toml::array* a = n.as_array();
+    if (a == nullptr || a->size() != count) {
+      diag_.error(pos_of(n),
+                  fmt::format("{} must be an array of {} numbers ({})", what, count, meaning));
+      return std::nullopt;
+    }
+    std::vector<double> values;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::node& e = (*a)[i];
+      std::optional<double> v;
+      if (e.is_integer()) v = static_cast<double>(e.as_integer()->get());
+      if (e.is_floating_point()) v = e.as_floating_point()->get();
+      if (!v || !std::isfinite(*v)) {
+        diag_.error(pos_of(e), fmt::format("{}[{}] must be a finite number", what, i));
+        return std::nullopt;
+      }
+      values.push_back(*v);
+    }
+    return values;
+  }
+
+  void load_report(const toml::table& root) {
+    const toml::table* t = table_at(root, "report", false);
+    if (t == nullptr) return;
+    check_keys(*t, "[report]", {"map_origin", "map_axes"});
+    const toml::node* origin = t->get("map_origin");
+    const toml::node* axes = t->get("map_axes");
+    if ((origin == nullptr) != (axes == nullptr)) {
+      diag_.error(pos_of(origin != nullptr ? *origin : *axes),
+                  "[report].map_origin and [report].map_axes go together");
+      return;
+    }
+    if (origin == nullptr || output_count_ == 0) return;
+    const std::size_t p = output_count_;
+    auto o = numbers_at(*origin, "[report].map_origin", p, "a point of the output space");
+    const toml::array* list = axes->as_array();
+    if (list == nullptr || list->size() != 2) {
+      diag_.error(pos_of(*axes), fmt::format("[report].map_axes must be an array of two arrays of "
+                                             "{} numbers (directions in the output space)",
+                                             p));
+      return;
+    }
+    std::vector<std::vector<double>> directions;
+    for (std::size_t k = 0; k < 2; ++k) {
+      auto d = numbers_at((*list)[k], fmt::format("[report].map_axes[{}]", k), p,
+                          "a direction in the output space");
+      if (!d) return;
+      directions.push_back(*d);
+    }
+    // Independent: the Gram determinant of the normalized directions is sin^2 of their angle.
+    double uu = 0, vv = 0, uv = 0;
+    for (std::size_t i = 0; i < p; ++i) {
+      uu += directions[0][i] * directions[0][i];
+      vv += directions[1][i] * directions[1][i];
+      uv += directions[0][i] * directions[1][i];
+    }
+    if (!(uu > 0 && vv > 0 && 1.0 - uv * uv / (uu * vv) > 1e-12)) {
+      diag_.error(pos_of(*axes), "[report].map_axes must be two independent directions");
+      return;
+    }
+    if (o) {
+      m_.map_origin = *o;
+      m_.map_axes = directions;
+    }
+  }
+
+  Model& m_;
+  Diagnostics& diag_;
+  Scope scope_;
+  GiNaC::exmap exact_values_;  // parameter symbol -> exact value, in file order
+  std::vector<DeclaredName> declared_;
+  const toml::table* inputs_ = nullptr;
+  bool incomplete_ = false;       // a name list had non-string entries
+  std::size_t output_count_ = 0;  // entries of [output].y
+};
+
+}  // namespace
+
+Model load_model_from_string(const std::string& text, const std::string& path) {
+  Diagnostics diagnostics(path);
+  Model model;
+  model.file = display_text(path);  // as emitted code, reports and messages show it
+  model.content_hash = fmt::format("{:016x}", fnv1a(text));
+  if (text.size() > kMaxModelFileSize) {
+    diagnostics.error(fmt::format("file is larger than {} bytes", kMaxModelFileSize));
+    throw InputError(diagnostics);
+  }
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    diagnostics.error(pos_of(e.source()), std::string(e.description()));
+    throw InputError(diagnostics);
+  }
+  Loader(model, diagnostics).load(root);
+  if (diagnostics.has_errors()) throw InputError(diagnostics);
+  return model;
+}
+
+Model load_model(const std::string& path) {
+  Diagnostics diagnostics(path);
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    diagnostics.error("is a directory, not a model file");
+    throw InputError(diagnostics);
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    diagnostics.error("cannot open file");
+    throw InputError(diagnostics);
+  }
+  // Read at most one byte past the limit: /dev/zero or a huge file stops here, not after
+  // filling memory.
+  std::string text(kMaxModelFileSize + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (in.bad()) {
+    diagnostics.error("cannot read file");
+    throw InputError(diagnostics);
+  }
+  return load_model_from_string(text, path);
+}
+
+InputError range_input_error(const Model& model, const RangeError& e) {
+  Diagnostics diagnostics(model.file);
+  // Large coefficients come from small numbers too (a sum is normalized by dividing by one
+  // of its coefficients), so the error sits at the number farthest from 1.
+  const auto& small = model.numbers.smallest;
+  const auto& large = model.numbers.largest;
+  const bool smallest_is_farther =
+      small && (!large || GiNaC::numeric(1) / small->magnitude > large->magnitude);
+  const auto& site = smallest_is_farther ? small : large;
+  const std::string hint =
+      std::string(e.type() == "float" ? "generate with --scalar double or " : "") +
+      "rescale the model's units";
+  const std::string range =
+      fmt::format("{} the range of {}", e.overflow() ? "beyond" : "below", e.type());
+  if (site) {
+    diagnostics.error(site->pos, fmt::format("{}: the code derived from this model needs {}, {}; "
+                                             "its number farthest from 1 is {}, here: {}",
+                                             site->where, e.value(), range, site->text, hint));
+  } else {
+    diagnostics.error(
+        fmt::format("the code derived from this model needs {}, {}: {}", e.value(), range, hint));
+  }
+  return InputError(diagnostics);
+}
+
+}  // namespace pfgen

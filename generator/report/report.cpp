@@ -1,0 +1,234 @@
+#include "pfgen/report/report.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <set>
+#include <sstream>
+
+#include "pfgen/common/child_process.hpp"
+#include "pfgen/common/folder_output.hpp"
+#include "pfgen/common/text_safety.hpp"
+#include "pfgen/symbolic/expression_size.hpp"
+
+namespace pfgen {
+namespace {
+
+using GiNaC::ex;
+
+// LaTeX of an expression, or its size when it is too long to read.
+std::string tex(const ex& e) {
+  const std::size_t size = expression_size(e, kReportMaxNodes);
+  if (size > kReportMaxNodes) return fmt::format("\\text{{(more than {} nodes)}}", kReportMaxNodes);
+  std::ostringstream os;
+  os << GiNaC::latex << e;
+  return os.str();
+}
+
+std::string tex_matrix(const GiNaC::matrix& m) {
+  std::string s = "\\begin{bmatrix}";
+  for (unsigned i = 0; i < m.rows(); ++i) {
+    for (unsigned j = 0; j < m.cols(); ++j) s += (j ? " & " : "") + tex(m(i, j));
+    s += i + 1 < m.rows() ? " \\\\ " : "";
+  }
+  return s + "\\end{bmatrix}";
+}
+
+std::string numbers(const Eigen::MatrixXd& m) {
+  std::string s = "\\begin{bmatrix}";
+  for (long i = 0; i < m.rows(); ++i) {
+    for (long j = 0; j < m.cols(); ++j) s += fmt::format("{}{:.6g}", j ? " & " : "", m(i, j));
+    s += i + 1 < m.rows() ? " \\\\ " : "";
+  }
+  return s + "\\end{bmatrix}";
+}
+
+std::string names(const SymbolList& symbols) {
+  std::string s;
+  for (std::size_t i = 0; i < symbols.size(); ++i) s += (i ? ", " : "") + symbols[i].get_name();
+  return s;
+}
+
+std::string condition_text(const char* label, const SymbolicCondition& c) {
+  std::string s = fmt::format("- **{}**: ", label);
+  if (!c.applies) return s + "ruled out by the counts of inputs and outputs.\n";
+  if (c.expression) {
+    s += fmt::format("holds where `{}` ≠ 0{}, with `{}` = `{}`.", c.form,
+                     c.sufficient_only ? " (sufficient)" : "", c.form, *c.expression);
+  }
+  if (!c.note.empty()) s += " " + c.note + ".";
+  return s + "\n";
+}
+
+}  // namespace
+
+std::string report_markdown(const Derivation& d, const Evaluator& ev, const CheckReport& r,
+                            const std::optional<SingularityMap>& map,
+                            const std::string& generator_version) {
+  const Model& m = d.model;
+  const Mechanics& mech = d.mechanics;
+  const ControlQuantities& c = d.control;
+  std::string s;
+  s += fmt::format("# Derivation report: {}\n\n", m.name);
+  // The description and the path are the user's text: escaped, so that they cannot add
+  // headings, HTML, code fences or math to the report.
+  s += fmt::format("Model file {} (content hash fnv1a64:{}), written by pfgen {}. ",
+                   markdown_text(m.file), m.content_hash, generator_version);
+  if (!m.description.empty()) s += fmt::format("Description: {}. ", markdown_text(m.description));
+  s += fmt::format(
+      "Expressions of more than {} nodes are shown by their size; equation numbers are "
+      "those of Hladio's thesis.\n\n",
+      kReportMaxNodes);
+
+  s += "## The model\n\n";
+  s += "| quantity | value |\n|---|---|\n";
+  s += fmt::format("| coordinates q (N = {}) | {} |\n", m.dof(), names(m.q));
+  s += fmt::format("| velocities | {} |\n", names(m.dq));
+  s += fmt::format("| inputs u (m = {}) | {} |\n", m.inputs(), names(m.u));
+  s += fmt::format("| outputs y (p = {}) | {} |\n", m.outputs(), names(m.y));
+  s += fmt::format("| states n = 2N | {} |\n", r.states);
+  s += fmt::format("| form | {} |\n\n", m.form == ModelForm::kLagrangian
+                                            ? "Lagrangian (kinetic, potential, dissipation)"
+                                            : "explicit equations of motion");
+  if (!m.parameters.empty()) {
+    s += "| parameter | value |\n|---|---|\n";
+    for (const auto& prm : m.parameters) s += fmt::format("| {} | {:.9g} |\n", prm.name, prm.value);
+    s += "\n";
+  }
+
+  s += "## Mechanics (3.8)\n\n";
+  s += "M(q) q̈ + C(q, q̇) q̇ + ∂R/∂q̇ + G(q) = B(q) u, with C from the Christoffel symbols "
+       "of M (unless given):\n\n";
+  s += fmt::format("$$M(q) = {}$$\n\n", tex_matrix(mech.mass));
+  s += fmt::format("$$C(q, \\dot q) = {}$$\n\n", tex_matrix(mech.coriolis));
+  s += fmt::format("$$G(q) = {}, \\quad \\frac{{\\partial R}}{{\\partial \\dot q}} = {}$$\n\n",
+                   tex_matrix(mech.gravity), tex_matrix(mech.dissipation));
+  s += fmt::format("$$B(q) = {}$$\n\n", tex_matrix(mech.input));
+
+  s += "## State space (3.10)\n\n";
+  s += "$$f(x) = \\begin{bmatrix} \\dot q \\\\ M^{-1}(q)\\,(-C \\dot q - \\partial R/\\partial "
+       "\\dot q - G) \\end{bmatrix}, \\qquad g(x) = \\begin{bmatrix} 0 \\\\ M^{-1}(q) B(q) "
+       "\\end{bmatrix}$$\n\n";
+  s += "M⁻¹ is not expanded symbolically (it swells beyond small systems); the emitted code "
+       "solves with M numerically (LDLᵀ).";
+  if (!m.seed.empty()) {
+    Eigen::VectorXd q(static_cast<long>(m.dof()));
+    for (std::size_t i = 0; i < m.dof(); ++i) q[static_cast<long>(i)] = m.seed[i];
+    const Evaluation e = ev.evaluate(q, Eigen::VectorXd::Zero(q.size()));
+    s += " At the seed $q = " + numbers(q.transpose()) + "^T$, $\\dot q = 0$:\n\n";
+    s += fmt::format("$$f = {}^T, \\quad g = {}$$\n\n", numbers(e.f.transpose()), numbers(e.g));
+    s += fmt::format(
+        "$$\\text{{decoupling matrix (3.4)/(3.24)}}: \\; {}$$\n\n",
+        numbers(e.has_pi ? Eigen::MatrixXd(
+                               (Eigen::MatrixXd(e.LgLf_lambda.rows() + 1, e.LgLf_lambda.cols())
+                                    << e.LgLf_lambda,
+                                e.LgLf_pi)
+                                   .finished())
+                         : e.LgLf_lambda));
+  } else {
+    s += "\n\n";
+  }
+
+  s += "## Virtual outputs\n\n";
+  s += fmt::format("$$h(q) = {}, \\qquad s(y) = {}$$\n\n", tex_matrix(c.output),
+                   tex_matrix(c.constraint));
+  auto virtual_output = [&](const char* name, const VirtualOutput& v) {
+    std::string t = fmt::format("$${0} = {1}$$\n\n", name, tex(v.value));
+    t += fmt::format(
+        "$$\\frac{{\\partial {0}}}{{\\partial q}} = {1}^T, \\qquad L_f {0} = "
+        "\\frac{{\\partial {0}}}{{\\partial q}} \\dot q$$\n\n",
+        name, tex_matrix(v.gradient.transpose()));
+    t += fmt::format(
+        "$$L_f^2 {0} = \\dot q^T \\frac{{\\partial^2 {0}}}{{\\partial q^2}} \\dot q + "
+        "\\frac{{\\partial {0}}}{{\\partial q}} f_v, \\quad \\dot q^T "
+        "\\frac{{\\partial^2 {0}}}{{\\partial q^2}} \\dot q = {1}, \\quad L_g L_f {0} = "
+        "\\frac{{\\partial {0}}}{{\\partial q}} M^{{-1}} B$$\n\n",
+        name, tex(v.velocity_term));
+    return t;
+  };
+  for (std::size_t k = 0; k < c.lambda.size(); ++k) {
+    s += virtual_output(fmt::format("\\lambda_{{{}}}", k + 1).c_str(), c.lambda[k]);
+  }
+  if (c.pi) {
+    s += fmt::format("Projection: $$\\varpi(y) = {}$$\n\n", tex(m.projection->value));
+    s += virtual_output("\\pi", *c.pi);
+  }
+  s += fmt::format("L_g λ = 0 identically (relative degree 2 of λ): **{}**. L_g π = 0: **{}**.\n\n",
+                   c.lg_lambda_zero ? "yes" : "no", c.lg_pi_zero ? "yes" : "no");
+
+  s += "## Conditions\n\n";
+  s += fmt::format(
+      "Transverse feedback linearization needs m ≥ p − 1 ({}), tangential control "
+      "m > p − 1 ({}). The path following manifold has dimension n* = {}.\n\n",
+      r.transversal_feasible ? "yes" : "no", r.tangential_feasible ? "yes" : "no", r.manifold_dim);
+  s += condition_text("(3.15) (Theorem 3.3.1, transversal)", r.condition_3_15);
+  s += condition_text("(3.26) (Theorem 3.3.5, tangential; with (3.15) equivalent to (3.22))",
+                      r.condition_3_26);
+  s += "\n";
+  if (r.along_path) {
+    const AlongPathResult& a = *r.along_path;
+    s += fmt::format(
+        "Along the path, at {} samples of the curve (inverse kinematics from the "
+        "seed, with continuation):\n\n",
+        a.samples);
+    s += fmt::format("- (3.15) transversal: **{}**, smallest margin {:.6g}\n",
+                     a.transversal_ok ? "holds" : "fails", a.min_margin_3_15);
+    if (a.min_margin_3_26) {
+      s += fmt::format("- (3.26) tangential: **{}**, smallest margin {:.6g}\n",
+                       a.tangential_ok ? "holds" : "fails", *a.min_margin_3_26);
+    }
+    for (const auto& f : a.failures) {
+      s += fmt::format(
+          "- ({}) fails at θ = {:.9g}, y = {}\n", f.condition, f.theta,
+          fmt::format("({:.6g})", fmt::join(f.y.data(), f.y.data() + f.y.size(), ", ")));
+    }
+    if (!a.ik_failures.empty())
+      s += fmt::format("- the path was not reached at {} samples\n", a.ik_failures.size());
+    s += "\n";
+  } else {
+    s += r.along_path_note + ".\n\n";
+  }
+
+  s += "## Singularity map\n\n";
+  if (map) {
+    s += fmt::format(
+        "![singularity map](singularity_map.png)\n\n"
+        "Over {}×{} points of {} ({}): σ_min/σ_max of dh·g_v ((3.26), left) and of "
+        "[dh·g_v | κ] ((3.15), right) at q̇ = 0, on the branch of the inverse kinematics "
+        "through the path{}. Dark: below {:g}, the condition fails.{} Blank: not reached. {} "
+        "points reached; (3.26) fails at {}, (3.15) at {}. Data: `map.dat`, `path.dat`; "
+        "script: `singularity_map.gp`.\n",
+        map->grid, map->grid, map->plane_text, map->window_text,
+        m.hold.empty() ? "" : " (held coordinates at their seed values)", kMapFailureRatio,
+        m.inputs() == m.outputs()
+            ? " Black dots: det(dh·g_v) changes sign between neighbouring points on one branch, "
+              "so (3.26) fails between them."
+            : "",
+        map->reachable_count, map->failing_3_26, map->failing_3_15);
+  } else {
+    s += "Not drawn: the map needs a `[path].curve` and a `[check].seed`.\n";
+  }
+  return s;
+}
+
+ReportWritten write_report(const NamedTexts& files, const std::string& dir, bool force) {
+  std::set<std::string> ours = {"singularity_map.png"};
+  for (const auto& f : files) ours.insert(f.first);
+  const std::filesystem::path target = output_folder(dir);
+  refuse_foreign_files(
+      target, force,
+      [&ours](const std::filesystem::path& file) {
+        return ours.count(file.filename().string()) != 0;
+      },
+      "which is not part of a report");
+  ReportWritten written;
+  written.warning = replace_folder(target, files, [&](const std::filesystem::path& temp) {
+    if (ours.count("singularity_map.gp") == 0) return;
+    written.drawn = run_program({"gnuplot", "singularity_map.gp"}, temp.string()) &&
+                    std::filesystem::exists(temp / "singularity_map.png");
+  });
+  return written;
+}
+
+}  // namespace pfgen

@@ -1,7 +1,0 @@
-#include <iostream>
-
-#include "pfgen/cli.hpp"
-
-int main(int argc, char** argv) {
-  return pfgen::run_cli(argc, argv, std::cout, std::cerr);
-}
