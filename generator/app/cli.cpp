@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <sstream>
 
 #include "pfgen/analysis/check.hpp"
@@ -183,120 +184,148 @@ std::string budget_failure(const std::string& model_path, const ChildResult& r,
   }
 }
 
-}  // namespace
+// Everything the command line says; one subcommand is given.
+struct Options {
+  enum class Command { eval, check, generate, report, beam } command = Command::eval;
+  std::string model_path, output_dir, scalar = "double", tests, require, beam_length;
+  std::vector<std::string> q_text, dq_text, params;
+  bool json = false, force = false, quiet = false, tests_given = false;
+  double symbolic_timeout = 10.0;
+  int grid = 81, beam_modes = 3, first_index = 4;
+  DerivationBudget budget;
+  // The user's paths as messages show them (text_safety.hpp).
+  std::string shown_model() const { return display_text(model_path); }
+  std::string shown_output() const { return display_text(output_dir); }
+};
 
-int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+CLI::App* add_model_command(CLI::App& app, const char* name, const char* what, Options& o) {
+  CLI::App* sub = app.add_subcommand(name, what);
+  sub->add_option("MODEL", o.model_path, "Model file (TOML)")->required();
+  return sub;
+}
+
+void add_output_options(CLI::App* sub, Options& o, const char* force_text) {
+  sub->add_option("-o,--output", o.output_dir, "Output folder (replaced only when complete)")
+      ->required();
+  sub->add_flag("--force", o.force, force_text);
+}
+
+void add_symbolic_timeout(CLI::App* sub, Options& o) {
+  sub->add_option("--symbolic-timeout", o.symbolic_timeout,
+                  "Seconds allowed for the symbolic forms of the conditions (default 10)")
+      ->check(CLI::PositiveNumber);
+}
+
+// The derivation budget (derivation_budget.hpp) of a subcommand that derives.
+void add_budget_options(CLI::App* sub, DerivationBudget& budget) {
+  sub->add_option("--budget-seconds", budget.seconds,
+                  "Seconds the derivation may take before pfgen gives up (default 120)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--budget-memory", budget.memory_mib,
+                  "MiB of memory the derivation may use (default 4096)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--budget-size", budget.size,
+                  "Nodes the derived expressions may have together (default 20000000)")
+      ->check(CLI::PositiveNumber);
+}
+
+CLI::App* add_eval(CLI::App& app, Options& o) {
+  CLI::App* eval =
+      add_model_command(app, "eval", "Evaluate every derived quantity at one state (JSON)", o);
+  eval->add_option("--q", o.q_text, "Coordinates q, comma-separated (N values; Pi/2 allowed)")
+      ->delimiter(',')
+      ->required()
+      ->allow_extra_args(false);
+  eval->add_option("--dq", o.dq_text, "Velocities dq, comma-separated (N values; default 0)")
+      ->delimiter(',')
+      ->allow_extra_args(false);
+  eval->add_option("--param", o.params, "Override a parameter: NAME=VALUE (repeatable)")
+      ->allow_extra_args(false);
+  return eval;
+}
+
+CLI::App* add_check(CLI::App& app, Options& o) {
+  CLI::App* check = add_model_command(app, "check",
+                                      "Check the conditions of transverse feedback "
+                                      "linearization, symbolically and along the path",
+                                      o);
+  check->add_flag("--json", o.json, "Print one JSON object instead of text");
+  check
+      ->add_option("--require", o.require,
+                   "Exit with status 1 unless the property holds: transversal or tangential")
+      ->check(CLI::IsMember({"transversal", "tangential"}));
+  add_symbolic_timeout(check, o);
+  return check;
+}
+
+CLI::App* add_generate(CLI::App& app, Options& o) {
+  CLI::App* generate = add_model_command(app, "generate",
+                                         "Emit the controller code NAME.hpp and NAME.cpp "
+                                         "(C++17, allocation-free, dependency-free)",
+                                         o);
+  add_output_options(generate, o,
+                     "Replace the output folder even if it holds files pfgen did not generate");
+  generate
+      ->add_option("--scalar", o.scalar,
+                   "Scalar type of the emitted code: double (default) or float")
+      ->check(CLI::IsMember({"double", "float"}));
+  generate
+      ->add_flag("--tests{gtest}", o.tests,
+                 "Also write NAME_test.cpp, a self-test of the emitted code: --tests (or "
+                 "--tests=gtest) for GoogleTest, --tests=plain for a main() without it")
+      ->check(CLI::IsMember({"gtest", "plain"}));
+  return generate;
+}
+
+CLI::App* add_report(CLI::App& app, Options& o) {
+  CLI::App* report = add_model_command(app, "report",
+                                       "Write a Markdown report of the derivation (LaTeX math) "
+                                       "and the singularity map (PNG) into a folder",
+                                       o);
+  add_output_options(report, o, "Replace the output folder even if it holds other files");
+  report->add_option("--grid", o.grid, "Points per side of the singularity map (default 81)")
+      ->check(CLI::Range(5, 1001));
+  add_symbolic_timeout(report, o);
+  return report;
+}
+
+CLI::App* add_beam(CLI::App& app, Options& o) {
+  CLI::App* beam = app.add_subcommand("beam",
+                                      "Print the assumed-modes constants of a clamped-free beam "
+                                      "((5.3), (5.8)) as model parameters");
+  beam->add_option("--length", o.beam_length,
+                   "Beam length l in metres (a number or an expression such as 0.5 or 1/3)")
+      ->required();
+  beam->add_option("--modes", o.beam_modes, "Number of modes (default 3)")
+      ->check(CLI::Range(1, 20));
+  beam->add_option("--first-index", o.first_index,
+                   "Index of the first mode's coordinate (default 4, as in q4)")
+      ->check(CLI::Range(0, kMaxBeamIndex));
+  return beam;
+}
+
+// Parses the command line into `o`; an exit status when that is all (help, version, an
+// option error), otherwise nullopt.
+std::optional<int> parse_command_line(int argc, const char* const* argv, Options& o,
+                                      std::ostream& out, std::ostream& err) {
   CLI::App app{
       "pfgen: path-following controller generator for mechanical systems "
       "(transverse feedback linearization)"};
   app.set_version_flag("--version", std::string("pfgen ") + PFGEN_VERSION);
   app.require_subcommand(1);
-
-  std::string model_path;
-  std::vector<std::string> q_text, dq_text, params;
-  auto* eval = app.add_subcommand("eval", "Evaluate every derived quantity at one state (JSON)");
-  eval->add_option("MODEL", model_path, "Model file (TOML)")->required();
-  eval->add_option("--q", q_text, "Coordinates q, comma-separated (N values; Pi/2 allowed)")
-      ->delimiter(',')
-      ->required()
-      ->allow_extra_args(false);
-  eval->add_option("--dq", dq_text, "Velocities dq, comma-separated (N values; default 0)")
-      ->delimiter(',')
-      ->allow_extra_args(false);
-  eval->add_option("--param", params, "Override a parameter: NAME=VALUE (repeatable)")
-      ->allow_extra_args(false);
-
-  bool json = false;
-  std::string require;
-  double symbolic_timeout = 10.0;
-  auto* check = app.add_subcommand("check",
-                                   "Check the conditions of transverse feedback "
-                                   "linearization, symbolically and along the path");
-  check->add_option("MODEL", model_path, "Model file (TOML)")->required();
-  check->add_flag("--json", json, "Print one JSON object instead of text");
-  check
-      ->add_option("--require", require,
-                   "Exit with status 1 unless the property holds: transversal or tangential")
-      ->check(CLI::IsMember({"transversal", "tangential"}));
-  check
-      ->add_option("--symbolic-timeout", symbolic_timeout,
-                   "Seconds allowed for the symbolic forms of the conditions (default 10)")
-      ->check(CLI::PositiveNumber);
-
-  std::string output_dir, scalar = "double";
-  auto* generate = app.add_subcommand("generate",
-                                      "Emit the controller code NAME.hpp and NAME.cpp "
-                                      "(C++17, allocation-free, dependency-free)");
-  generate->add_option("MODEL", model_path, "Model file (TOML)")->required();
-  generate->add_option("-o,--output", output_dir, "Output folder (replaced only when complete)")
-      ->required();
-  bool force = false;
-  generate->add_flag("--force", force,
-                     "Replace the output folder even if it holds files pfgen did not generate");
-  generate
-      ->add_option("--scalar", scalar, "Scalar type of the emitted code: double (default) or float")
-      ->check(CLI::IsMember({"double", "float"}));
-  std::string tests;
-  generate
-      ->add_flag("--tests{gtest}", tests,
-                 "Also write NAME_test.cpp, a self-test of the emitted code: --tests (or "
-                 "--tests=gtest) for GoogleTest, --tests=plain for a main() without it")
-      ->check(CLI::IsMember({"gtest", "plain"}));
-
-  int grid = 81;
-  auto* report_command =
-      app.add_subcommand("report",
-                         "Write a Markdown report of the derivation (LaTeX math) and "
-                         "the singularity map (PNG) into a folder");
-  report_command->add_option("MODEL", model_path, "Model file (TOML)")->required();
-  report_command
-      ->add_option("-o,--output", output_dir, "Output folder (replaced only when complete)")
-      ->required();
-  report_command->add_option("--grid", grid, "Points per side of the singularity map (default 81)")
-      ->check(CLI::Range(5, 1001));
-  report_command->add_flag("--force", force,
-                           "Replace the output folder even if it holds other files");
-  report_command
-      ->add_option("--symbolic-timeout", symbolic_timeout,
-                   "Seconds allowed for the symbolic forms of the conditions (default 10)")
-      ->check(CLI::PositiveNumber);
-
-  // The derivation budget (derivation_budget.hpp) of every subcommand that derives.
-  DerivationBudget budget;
-  for (CLI::App* sub : {eval, check, generate, report_command}) {
-    sub->add_option("--budget-seconds", budget.seconds,
-                    "Seconds the derivation may take before pfgen gives up (default 120)")
-        ->check(CLI::PositiveNumber);
-    sub->add_option("--budget-memory", budget.memory_mib,
-                    "MiB of memory the derivation may use (default 4096)")
-        ->check(CLI::PositiveNumber);
-    sub->add_option("--budget-size", budget.size,
-                    "Nodes the derived expressions may have together (default 20000000)")
-        ->check(CLI::PositiveNumber);
-  }
-
-  std::string beam_length_text;
-  int beam_modes = 3;
-  int first_index = 4;
-  auto* beam = app.add_subcommand("beam",
-                                  "Print the assumed-modes constants of a clamped-free beam "
-                                  "((5.3), (5.8)) as model parameters");
-  beam->add_option("--length", beam_length_text,
-                   "Beam length l in metres (a number or an expression such as 0.5 or 1/3)")
-      ->required();
-  beam->add_option("--modes", beam_modes, "Number of modes (default 3)")->check(CLI::Range(1, 20));
-  beam->add_option("--first-index", first_index,
-                   "Index of the first mode's coordinate (default 4, as in q4)")
-      ->check(CLI::Range(0, kMaxBeamIndex));
-
-  // One meaning everywhere: stdout keeps the command's result; errors are always printed.
-  bool quiet = false;
-  for (CLI::App* sub : {eval, check, generate, report_command, beam}) {
-    sub->add_flag("-q,--quiet", quiet,
+  const std::vector<std::pair<Options::Command, CLI::App*>> commands = {
+      {Options::Command::eval, add_eval(app, o)},
+      {Options::Command::check, add_check(app, o)},
+      {Options::Command::generate, add_generate(app, o)},
+      {Options::Command::report, add_report(app, o)},
+      {Options::Command::beam, add_beam(app, o)}};
+  for (const auto& [command, sub] : commands) {
+    if (command != Options::Command::beam) add_budget_options(sub, o.budget);
+    // One meaning everywhere: stdout keeps the command's result; errors are always printed.
+    sub->add_flag("-q,--quiet", o.quiet,
                   "No progress, notes, warnings or closing summary on stderr (errors still "
                   "are)");
   }
-
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -313,204 +342,242 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
     err << "Run 'pfgen --help' for usage.\n";
     return kExitBadInput;
   }
-
-  // The user's paths as messages show them (text_safety.hpp).
-  const std::string shown_model = display_text(model_path);
-  const std::string shown_output = display_text(output_dir);
-
-  if (beam->parsed()) {
-    double beam_length = 0.0;
-    std::vector<BeamMode> modes;
-    try {
-      beam_length = parse_number(beam_length_text, "--length");
-      if (!(beam_length > 0.0)) throw OptionError{"--length must be positive"};
-      modes = clamped_free_modes(beam_length, beam_modes);
-      for (const BeamMode& m : modes) {
-        if (!std::isfinite(m.tip) || !std::isfinite(m.integral) || !std::isfinite(m.moment) ||
-            !std::isfinite(m.k * beam_length)) {
-          throw OptionError{fmt::format(
-              "--length {} gives mode constants beyond the range of double", beam_length_text)};
-        }
-      }
-    } catch (const OptionError& e) {
-      err << "pfgen: error: " << display_text(e.message) << "\n";
-      return kExitBadInput;
-    }
-    out << fmt::format(
-        "# Clamped-free beam, l = {} m, normalized so that int_0^l phi_j^2 da = 1 "
-        "(pfgen beam)\n",
-        beam_length);
-    int j = first_index;
-    for (const BeamMode& m : modes) {
-      out << fmt::format("phi{0}l = {1:.15g}   # phi_{0}(l), k l = {2:.12g}\n", j, m.tip,
-                         m.k * beam_length);
-      out << fmt::format("Phi{0} = {1:.15g}\n", j, m.integral);
-      out << fmt::format("Phi{0}a = {1:.15g}\n", j, m.moment);
-      ++j;
-    }
-    return kExitOk;
+  for (const auto& [command, sub] : commands) {
+    if (sub->parsed()) o.command = command;
   }
+  o.tests_given = o.command == Options::Command::generate &&
+                  app.get_subcommand("generate")->count("--tests") > 0;
+  return std::nullopt;
+}
 
-  // eval, check and generate: the work that derives. It runs in a child process (below).
-  auto derive_command = [&](std::ostream& cout, std::ostream& cerr, DerivedOutput& result) {
-    GeneratedFiles& files = result.files;
-    StageTimes times;
-    // Progress of a generation once it has taken a second (stage and elapsed time); eval
-    // and check print nothing that depends on timing.
-    bool reporting = false;
-    const ProgressFn progress = [&](const std::string& stage, double elapsed) {
-      if (!generate->parsed() || quiet || (!reporting && elapsed < 1.0)) return;
-      reporting = true;
-      cerr << fmt::format("pfgen: {} done, {:.2f} s\n", stage, elapsed);
-    };
-    try {
-      if (generate->parsed()) {
-        EmitOptions options;
-        options.use_float = scalar == "float";
-        options.generator_version = PFGEN_VERSION;
-        if (generate->count("--tests") > 0) {
-          options.tests = tests == "plain" ? SelfTest::plain : SelfTest::gtest;
-        }
-        files = generate_from_file(model_path, options, times, progress, budget);
-        return kExitOk;
-      }
-      const Derivation d = derive_from_file(model_path, budget, times, progress);
-      // Lowering for evaluation may meet a number double cannot hold: the model's error.
-      try {
-        announce_stage("preparing the numeric evaluation");
-        Evaluator evaluator(d.model, d.mechanics, d.control);
-        if (eval->parsed()) {
-          evaluator.set_parameters(d.model.parameter_values(parse_overrides(params, d.model)));
-          const Eigen::VectorXd q = parse_vector(q_text, d.model.dof(), "--q");
-          const Eigen::VectorXd dq = dq_text.empty()
-                                         ? Eigen::VectorXd::Zero(static_cast<long>(d.model.dof()))
-                                         : parse_vector(dq_text, d.model.dof(), "--dq");
-          const Evaluation e = evaluator.evaluate(q, dq);
-          cout << eval_json(e);
-          if (!all_finite(e)) {
-            if (!quiet)
-              cerr << shown_model << ": warning: some quantities are not finite at this state"
-                   << (e.mass_singular ? " (the mass matrix is singular)" : "")
-                   << "; printed as null\n";
-            return kExitPropertyFails;
-          }
-          return kExitOk;
-        }
-        CheckOptions options;
-        options.symbolic_timeout_seconds = symbolic_timeout;
-        options.memory_mib = budget.memory_mib;
-        if (report_command->parsed()) {
-          const CheckReport checked =
-              check_model(d.model, d.mechanics, d.control, evaluator, options);
-          std::optional<SingularityMap> map;
-          if (d.model.has_curve() && !d.model.seed.empty()) {
-            announce_stage("computing the singularity map");
-            map = compute_singularity_map(d.model, evaluator, grid);
-            result.report.emplace_back("map.dat", map_data(*map));
-            result.report.emplace_back("path.dat", map_path_data(*map));
-            result.report.emplace_back("singularity_map.gp",
-                                       map_script(*map, d.model.name, "singularity_map.png"));
-          }
-          result.report.emplace_back(d.model.name + ".md",
-                                     report_markdown(d, evaluator, checked, map, PFGEN_VERSION));
-          return kExitOk;
-        }
-        const CheckReport report = check_model(d.model, d.mechanics, d.control, evaluator, options);
-        cout << (json ? check_json(report) : check_text(d.model, report));
-        if (require == "transversal" || require == "tangential") {
-          const bool tangential = require == "tangential";
-          bool holds = report.relative_degree &&
-                       (tangential ? report.tangential_feasible && report.inputs >= report.outputs
-                                   : report.transversal_feasible);
-          const SymbolicCondition& c = tangential ? report.condition_3_26 : report.condition_3_15;
-          if (report.along_path) {
-            holds = holds && (tangential ? report.along_path->tangential_ok
-                                         : report.along_path->transversal_ok);
-          } else {
-            holds = holds && c.applies && !c.identically_zero;
-            if (!quiet)
-              cerr << shown_model << ": note: " << report.along_path_note
-                   << "; --require decided from the counts and the symbolic condition only\n";
-          }
-          if (!holds) {
-            cerr << shown_model << ": error: required property '" << require << "' does not hold\n";
-            return kExitPropertyFails;
-          }
-        }
-        return kExitOk;
-      } catch (const RangeError& e) {
-        throw range_input_error(d.model, e);
-      }
-    } catch (const std::bad_alloc&) {
-      throw;  // the memory budget: reported by the parent
-    } catch (const InputError& e) {
-      cerr << e.what();
-    } catch (const OptionError& e) {
-      cerr << "pfgen: error: " << display_text(e.message) << "\n";
-    } catch (const InternalError& e) {
-      cerr << shown_model << ": " << e.what() << "\n";
-    } catch (const std::exception& e) {
-      // GiNaC or CLN refusing an operation on this model's expressions.
-      cerr << shown_model << ": error: the model's expressions cannot be derived: " << e.what()
-           << "\n";
-    }
-    return kExitBadInput;
-  };
-
-  // The child keeps a hostile model from hanging pfgen or taking the machine's memory, and
-  // keeps an interrupted generation from writing anything: the parent writes the files.
-  DerivedOutput derived;
-  const ChildResult child = run_in_child(
-      {budget.seconds, budget.memory_mib},
-      [&](std::ostream& live) {
-        DerivedOutput d;
-        std::ostringstream child_out;
-        d.status = derive_command(child_out, live, d);
-        d.out = child_out.str();
-        return serialize(d);
-      },
-      err);
-  if (child.outcome != ChildOutcome::finished || !deserialize(child.output, derived)) {
-    err << budget_failure(shown_model, child, budget);
-    return kExitBadInput;
-  }
-  out << derived.out;
-  if (report_command->parsed() && derived.status == kExitOk) {
-    try {
-      const ReportWritten written = write_report(derived.report, output_dir, force);
-      const bool drawn = written.drawn;
-      if (!written.warning.empty())
-        err << "pfgen: warning: " << display_text(written.warning) << "\n";
-      if (!quiet || !drawn)
-        err << "pfgen: wrote " << shown_output << "/" << derived.report.back().first
-            << (derived.report.size() > 1
-                    ? drawn
-                          ? " and singularity_map.png"
-                          : " (gnuplot could not draw singularity_map.png; run singularity_map.gp)"
-                    : "")
-            << "\n";
-    } catch (const std::exception& e) {
-      err << "pfgen: error: cannot write " << shown_output << ": " << display_text(e.what())
-          << "\n";
-      return kExitBadInput;
-    }
-    return kExitOk;
-  }
-  if (!generate->parsed() || derived.status != kExitOk) return derived.status;
+int run_beam(const Options& o, std::ostream& out, std::ostream& err) {
+  double length = 0.0;
+  std::vector<BeamMode> modes;
   try {
-    const std::string warning = write_files(derived.files, output_dir, force);
+    length = parse_number(o.beam_length, "--length");
+    if (!(length > 0.0)) throw OptionError{"--length must be positive"};
+    modes = clamped_free_modes(length, o.beam_modes);
+    for (const BeamMode& m : modes) {
+      if (!std::isfinite(m.tip) || !std::isfinite(m.integral) || !std::isfinite(m.moment) ||
+          !std::isfinite(m.k * length)) {
+        throw OptionError{fmt::format("--length {} gives mode constants beyond the range of double",
+                                      o.beam_length)};
+      }
+    }
+  } catch (const OptionError& e) {
+    err << "pfgen: error: " << display_text(e.message) << "\n";
+    return kExitBadInput;
+  }
+  out << fmt::format(
+      "# Clamped-free beam, l = {} m, normalized so that int_0^l phi_j^2 da = 1 (pfgen beam)\n",
+      length);
+  int j = o.first_index;
+  for (const BeamMode& m : modes) {
+    out << fmt::format("phi{0}l = {1:.15g}   # phi_{0}(l), k l = {2:.12g}\n", j, m.tip,
+                       m.k * length);
+    out << fmt::format("Phi{0} = {1:.15g}\n", j, m.integral);
+    out << fmt::format("Phi{0}a = {1:.15g}\n", j, m.moment);
+    ++j;
+  }
+  return kExitOk;
+}
+
+// ---- in the child: the work that derives ---------------------------------------------------
+
+int derived_eval(const Options& o, const Derivation& d, Evaluator& evaluator, std::ostream& cout,
+                 std::ostream& cerr) {
+  evaluator.set_parameters(d.model.parameter_values(parse_overrides(o.params, d.model)));
+  const Eigen::VectorXd q = parse_vector(o.q_text, d.model.dof(), "--q");
+  const Eigen::VectorXd dq = o.dq_text.empty()
+                                 ? Eigen::VectorXd::Zero(static_cast<long>(d.model.dof()))
+                                 : parse_vector(o.dq_text, d.model.dof(), "--dq");
+  const Evaluation e = evaluator.evaluate(q, dq);
+  cout << eval_json(e);
+  if (all_finite(e)) return kExitOk;
+  if (!o.quiet) {
+    cerr << o.shown_model() << ": warning: some quantities are not finite at this state"
+         << (e.mass_singular ? " (the mass matrix is singular)" : "") << "; printed as null\n";
+  }
+  return kExitPropertyFails;
+}
+
+CheckOptions check_options(const Options& o) {
+  CheckOptions options;
+  options.symbolic_timeout_seconds = o.symbolic_timeout;
+  options.memory_mib = o.budget.memory_mib;
+  return options;
+}
+
+// Whether the property `check --require` names holds.
+bool required_property_holds(const Options& o, const CheckReport& report, std::ostream& cerr) {
+  const bool tangential = o.require == "tangential";
+  bool holds = report.relative_degree &&
+               (tangential ? report.tangential_feasible && report.inputs >= report.outputs
+                           : report.transversal_feasible);
+  const SymbolicCondition& c = tangential ? report.condition_3_26 : report.condition_3_15;
+  if (report.along_path) {
+    return holds &&
+           (tangential ? report.along_path->tangential_ok : report.along_path->transversal_ok);
+  }
+  if (!o.quiet) {
+    cerr << o.shown_model() << ": note: " << report.along_path_note
+         << "; --require decided from the counts and the symbolic condition only\n";
+  }
+  return holds && c.applies && !c.identically_zero;
+}
+
+int derived_check(const Options& o, const Derivation& d, const Evaluator& evaluator,
+                  std::ostream& cout, std::ostream& cerr) {
+  const CheckReport report =
+      check_model(d.model, d.mechanics, d.control, evaluator, check_options(o));
+  cout << (o.json ? check_json(report) : check_text(d.model, report));
+  if (o.require.empty() || required_property_holds(o, report, cerr)) return kExitOk;
+  cerr << o.shown_model() << ": error: required property '" << o.require << "' does not hold\n";
+  return kExitPropertyFails;
+}
+
+int derived_report(const Options& o, const Derivation& d, const Evaluator& evaluator,
+                   DerivedOutput& result) {
+  const CheckReport checked =
+      check_model(d.model, d.mechanics, d.control, evaluator, check_options(o));
+  std::optional<SingularityMap> map;
+  if (d.model.has_curve() && !d.model.seed.empty()) {
+    announce_stage("computing the singularity map");
+    map = compute_singularity_map(d.model, evaluator, o.grid);
+    result.report.emplace_back("map.dat", map_data(*map));
+    result.report.emplace_back("path.dat", map_path_data(*map));
+    result.report.emplace_back("singularity_map.gp",
+                               map_script(*map, d.model.name, "singularity_map.png"));
+  }
+  result.report.emplace_back(d.model.name + ".md",
+                             report_markdown(d, evaluator, checked, map, PFGEN_VERSION));
+  return kExitOk;
+}
+
+// The subcommand's work, in the child; its exit status. Errors are reported on `cerr`.
+int derive(const Options& o, std::ostream& cout, std::ostream& cerr, DerivedOutput& result) {
+  StageTimes times;
+  // Progress of a generation once it has taken a second (stage and elapsed time); eval and
+  // check print nothing that depends on timing.
+  bool reporting = false;
+  const ProgressFn progress = [&](const std::string& stage, double elapsed) {
+    if (o.command != Options::Command::generate || o.quiet || (!reporting && elapsed < 1.0)) {
+      return;
+    }
+    reporting = true;
+    cerr << fmt::format("pfgen: {} done, {:.2f} s\n", stage, elapsed);
+  };
+  try {
+    if (o.command == Options::Command::generate) {
+      EmitOptions options;
+      options.use_float = o.scalar == "float";
+      options.generator_version = PFGEN_VERSION;
+      if (o.tests_given) options.tests = o.tests == "plain" ? SelfTest::plain : SelfTest::gtest;
+      result.files = generate_from_file(o.model_path, options, times, progress, o.budget);
+      return kExitOk;
+    }
+    const Derivation d = derive_from_file(o.model_path, o.budget, times, progress);
+    // Lowering for evaluation may meet a number double cannot hold: the model's error.
+    try {
+      announce_stage("preparing the numeric evaluation");
+      Evaluator evaluator(d.model, d.mechanics, d.control);
+      switch (o.command) {
+        case Options::Command::eval:
+          return derived_eval(o, d, evaluator, cout, cerr);
+        case Options::Command::report:
+          return derived_report(o, d, evaluator, result);
+        default:
+          return derived_check(o, d, evaluator, cout, cerr);
+      }
+    } catch (const RangeError& e) {
+      throw range_input_error(d.model, e);
+    }
+  } catch (const std::bad_alloc&) {
+    throw;  // the memory budget: reported by the parent
+  } catch (const InputError& e) {
+    cerr << e.what();
+  } catch (const OptionError& e) {
+    cerr << "pfgen: error: " << display_text(e.message) << "\n";
+  } catch (const InternalError& e) {
+    cerr << o.shown_model() << ": " << e.what() << "\n";
+  } catch (const std::exception& e) {
+    // GiNaC or CLN refusing an operation on this model's expressions.
+    cerr << o.shown_model() << ": error: the model's expressions cannot be derived: " << e.what()
+         << "\n";
+  }
+  return kExitBadInput;
+}
+
+// ---- in the parent: writing what the child derived --------------------------------------
+
+int write_report_folder(const Options& o, const DerivedOutput& derived, std::ostream& err) {
+  try {
+    const ReportWritten written = write_report(derived.report, o.output_dir, o.force);
+    if (!written.warning.empty()) {
+      err << "pfgen: warning: " << display_text(written.warning) << "\n";
+    }
+    if (!o.quiet || !written.drawn) {
+      const char* map =
+          derived.report.size() == 1 ? ""
+          : written.drawn            ? " and singularity_map.png"
+                          : " (gnuplot could not draw singularity_map.png; run singularity_map.gp)";
+      err << "pfgen: wrote " << o.shown_output() << "/" << derived.report.back().first << map
+          << "\n";
+    }
+  } catch (const std::exception& e) {
+    err << "pfgen: error: cannot write " << o.shown_output() << ": " << display_text(e.what())
+        << "\n";
+    return kExitBadInput;
+  }
+  return kExitOk;
+}
+
+int write_generated_folder(const Options& o, const DerivedOutput& derived, std::ostream& err) {
+  try {
+    const std::string warning = write_files(derived.files, o.output_dir, o.force);
     if (!warning.empty()) err << "pfgen: warning: " << display_text(warning) << "\n";
   } catch (const OptionError& e) {
     err << "pfgen: error: " << display_text(e.message) << "\n";
     return kExitBadInput;
   }
-  if (!quiet) {
+  if (!o.quiet) {
     const std::string name = model_name_of(derived.files);
-    err << "pfgen: wrote " << shown_output << "/" << name << ".hpp"
+    err << "pfgen: wrote " << o.shown_output() << "/" << name << ".hpp"
         << (derived.files.test.empty() ? " and " + name + ".cpp"
                                        : ", " + name + ".cpp and " + name + "_test.cpp")
         << "\n";
   }
+  return kExitOk;
+}
+
+}  // namespace
+
+int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  Options o;
+  if (const auto status = parse_command_line(argc, argv, o, out, err)) return *status;
+  if (o.command == Options::Command::beam) return run_beam(o, out, err);
+
+  // The child keeps a hostile model from hanging pfgen or taking the machine's memory, and
+  // keeps an interrupted generation from writing anything: the parent writes the files.
+  DerivedOutput derived;
+  const ChildResult child = run_in_child(
+      {o.budget.seconds, o.budget.memory_mib},
+      [&](std::ostream& live) {
+        DerivedOutput d;
+        std::ostringstream child_out;
+        d.status = derive(o, child_out, live, d);
+        d.out = child_out.str();
+        return serialize(d);
+      },
+      err);
+  if (child.outcome != ChildOutcome::finished || !deserialize(child.output, derived)) {
+    err << budget_failure(o.shown_model(), child, o.budget);
+    return kExitBadInput;
+  }
+  out << derived.out;
+  if (derived.status != kExitOk) return derived.status;
+  if (o.command == Options::Command::report) return write_report_folder(o, derived, err);
+  if (o.command == Options::Command::generate) return write_generated_folder(o, derived, err);
   return kExitOk;
 }
 
