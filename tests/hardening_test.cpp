@@ -193,7 +193,7 @@ TEST(HardeningTest, ReportEscapesTheDescriptionAndThePath) {
   EXPECT_EQ(md.find("<script>"), std::string::npos);
   EXPECT_EQ(md.find("\\input{"), std::string::npos);
   EXPECT_EQ(md.find("\n# Fake heading"), std::string::npos);  // \# is an escaped #
-  EXPECT_NE(md.find("Description: &lt;script&gt;alert\\(1\\)&lt;/script&gt; \\# Fake heading "
+  EXPECT_NE(md.find("Description: &lt;script&gt;alert(1)&lt;/script&gt; \\# Fake heading "
                     "\\`\\`\\` \\$\\$\\\\input\\{/etc/passwd\\}\\$\\$."),
             std::string::npos);
   EXPECT_NE(md.find("/m\\`x\\.toml"), std::string::npos);
@@ -257,7 +257,8 @@ TEST(HardeningTest, TheIssuesNamesAreRefusedWithAReason) {
                            "NULL", "linux", "unix"}) {
     EXPECT_TRUE(unusable_name_reason(name, NameUse::kField)) << name;
   }
-  for (const char* name : {"sin", "nan", "isnan", "tm", "main", "model", "printf", "signal"}) {
+  for (const char* name : {"sin", "nan", "isnan", "tm", "main", "pfgen_self_test", "printf",
+                           "signal", "_tolower", "_reent", "_impure_ptr"}) {
     EXPECT_TRUE(unusable_name_reason(name, NameUse::kNamespace)) << name;
   }
   // Names that appear only inside expressions are free to be anything an identifier can.
@@ -279,7 +280,9 @@ TEST(HardeningTest, AModelWithEdgeNamesCompilesStrictlyAndPassesItsSelfTest) {
     ASSERT_NE(at, std::string::npos) << from;
     model.replace(at, from.size(), to);
   };
-  replace("name = \"puck_circle\"", "name = \"edge_names\"");
+  // The self-test's own helpers live in a namespace of their own: a model named like one of
+  // them builds.
+  replace("name = \"puck_circle\"", "name = \"mass_matrix_test\"");
   replace("M = 1.0", "M = 1.0\ntm = 2\nprintf = 3\nsin_x = 4\ninf = 5\nmodel = 6");
   replace("q = [\"x1\", \"x2\"]", "q = [\"linux\", \"unix\"]");
   replace("dq = [\"v1\", \"v2\"]", "dq = [\"errno\", \"stdout\"]");
@@ -287,24 +290,24 @@ TEST(HardeningTest, AModelWithEdgeNamesCompilesStrictlyAndPassesItsSelfTest) {
           "kinetic = \"1/2*M*(errno^2 + stdout^2)*tm*printf*sin_x*inf*model/120\"");
   replace("u = [\"tau1\", \"tau2\"]", "u = [\"NULL\", \"EOF\"]");
   replace("y = [\"x1\", \"x2\"]", "y = [\"linux\", \"unix\"]");
-  write(dir / "edge_names.toml", model);
+  write(dir / "mass_matrix_test.toml", model);
   std::string output;
-  ASSERT_EQ(run(kPfgen + " generate " + (dir / "edge_names.toml").string() + " -o " +
+  ASSERT_EQ(run(kPfgen + " generate " + (dir / "mass_matrix_test.toml").string() + " -o " +
                     (dir / "out").string() + " --tests=plain -q",
                 &output),
             0)
       << output;
   EXPECT_EQ(run("cd " + (dir / "out").string() + " && c++ " + kStrict +
-                    " edge_names.cpp edge_names_test.cpp -o self_test && ./self_test",
+                    " mass_matrix_test.cpp mass_matrix_test_test.cpp -o self_test && ./self_test",
                 &output),
             0)
       << output;
-  EXPECT_EQ(
-      run("arm-none-eabi-g++ -std=gnu++17 -Wall -Wextra -Wpedantic -Werror -mcpu=cortex-m4 "
-          "-mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -fno-exceptions -fno-rtti -O2 -c " +
-              (dir / "out" / "edge_names.cpp").string() + " -o " + (dir / "edge_names.o").string(),
-          &output),
-      0)
+  EXPECT_EQ(run("arm-none-eabi-g++ -std=gnu++17 -Wall -Wextra -Wpedantic -Werror -mcpu=cortex-m4 "
+                "-mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -fno-exceptions -fno-rtti -O2 -c " +
+                    (dir / "out" / "mass_matrix_test.cpp").string() + " -o " +
+                    (dir / "edge_names.o").string(),
+                &output),
+            0)
       << output;
 }
 
@@ -461,8 +464,9 @@ TEST(HardeningTest, TheCurrentFolderIsNeverReplaced) {
   EXPECT_TRUE(fs::is_directory(dir / "inner"));
 }
 
-// What SIGKILL leaves behind: a temporary sibling whose lock nobody holds (or without a lock
-// file at all, from an older pfgen). The next run removes those and keeps a live run's.
+// What SIGKILL leaves behind: a temporary sibling whose lock nobody holds. The next run
+// removes it, and keeps a live run's and a folder without a lock file, which may be a
+// user's (`.out.pfgen-backup`).
 TEST(HardeningTest, StaleTemporariesOfKilledRunsAreRemoved) {
   const fs::path dir = scratch("stale");
   const auto old_time = fs::file_time_type::clock::now() - std::chrono::hours(1);
@@ -477,6 +481,8 @@ TEST(HardeningTest, StaleTemporariesOfKilledRunsAreRemoved) {
   };
   leftover(".out.pfgen-Ab12Cd", true);
   leftover(".out.pfgen-Xy98Zw", false);
+  leftover(".out.pfgen-backup", false);
+  leftover(".out.pfgen-old", false);
   leftover(".out.pfgen-Live00", true);
   const int held = open((dir / ".out.pfgen-Live00.lock").c_str(), O_RDWR);
   ASSERT_GE(held, 0);
@@ -487,8 +493,10 @@ TEST(HardeningTest, StaleTemporariesOfKilledRunsAreRemoved) {
   close(held);
   EXPECT_FALSE(fs::exists(dir / ".out.pfgen-Ab12Cd"));
   EXPECT_FALSE(fs::exists(dir / ".out.pfgen-Ab12Cd.lock"));
-  EXPECT_FALSE(fs::exists(dir / ".out.pfgen-Xy98Zw"));
+  EXPECT_TRUE(fs::exists(dir / ".out.pfgen-Xy98Zw"));
   EXPECT_TRUE(fs::exists(dir / ".out.pfgen-Live00"));
+  EXPECT_TRUE(fs::exists(dir / ".out.pfgen-backup" / "puck_circle.cpp"));
+  EXPECT_TRUE(fs::exists(dir / ".out.pfgen-old" / "puck_circle.cpp"));
   EXPECT_TRUE(fs::exists(dir / ".other.pfgen-Ab12Cd"));
   EXPECT_TRUE(fs::exists(dir / "out" / "puck_circle.hpp"));
 }
@@ -594,6 +602,135 @@ TEST(HardeningTest, ASymbolicStopSaysWhatRanOut) {
             "checked numerically only");
   EXPECT_EQ(symbolic_stop_note(ChildOutcome::died, 60, 4096),
             "symbolic form could not be computed; checked numerically only");
+}
+
+// ---- found by attacking the first round of fixes ------------------------------------------
+
+std::string emitted_header(const fs::path& dir, const std::string& model,
+                           const std::string& options = "") {
+  write(dir / "m.toml", model);
+  std::string output;
+  EXPECT_EQ(run(kPfgen + " generate " + (dir / "m.toml").string() + " -o " +
+                    (dir / "out").string() + " -q --force " + options,
+                &output),
+            0)
+      << output;
+  return read_file((dir / "out" / "puck_circle.hpp").string()) +
+         read_file((dir / "out" / "puck_circle.cpp").string());
+}
+
+// Transcendental constants are evaluated with the precision they need (the first round
+// used 40 digits: sin(1e100) became 0.0, cos(1e64) lost 14 digits, exp(1e-300) - 1 was 0).
+// Expected values: mpmath at 200 digits, rounded to double.
+TEST(HardeningTest, TranscendentalConstantsAreEvaluatedPrecisely) {
+  const fs::path dir = scratch("precise");
+  const std::string text =
+      emitted_header(dir, puck_with("M = 1.0",
+                                    "M = 1.0\na = \"exp(1e-300) - 1\"\nb = \"sin(1e100)\"\n"
+                                    "c = \"cos(1e64)\"\nd = \"sqrt(1 + 1e-80) - 1\""));
+  EXPECT_NE(text.find("double a = 1.0e-300;"), std::string::npos);
+  EXPECT_NE(text.find("double b = -0.3723761236612767;"), std::string::npos);
+  EXPECT_NE(text.find("double c = -0.8477846633857893;"), std::string::npos);
+  EXPECT_NE(text.find("double d = 5.0e-81;"), std::string::npos);
+  // The same constant inside an expression (cos(10^100) = -0.92808190507465534...).
+  const std::string inline_constant =
+      emitted_header(dir, puck_with("y = [\"x1\", \"x2\"]", "y = [\"x1*cos(1e100)\", \"x2\"]"));
+  EXPECT_NE(inline_constant.find("-0.9280819050746554 * q[0]"), std::string::npos)
+      << inline_constant.substr(inline_constant.find("Status output("), 400);
+  std::string out, err;
+  write(dir / "bad.toml", puck_with("M = 1.0", "M = 1.0\na = \"sqrt(cos(1e100) - 1)\""));
+  EXPECT_EQ(run_pfgen({"check", (dir / "bad.toml").string()}, out, err), 2);
+  EXPECT_NE(err.find("bad.toml:9:5: error: parameter a is not a real number"), std::string::npos)
+      << err;
+  write(dir / "tiny.toml", puck_with("M = 1.0", "M = 1.0\na = \"exp(-800)\""));
+  EXPECT_EQ(run_pfgen({"check", (dir / "tiny.toml").string()}, out, err), 2);
+  EXPECT_NE(err.find("parameter a is 3.67e-348, outside the range of double"), std::string::npos)
+      << err;
+  write(dir / "sqrt.toml", puck_with("M = 1.0", "M = \"sqrt(-1)\""));
+  EXPECT_EQ(run_pfgen({"check", (dir / "sqrt.toml").string()}, out, err), 2);
+  EXPECT_NE(err.find("function sqrt in [parameters].M gives a number that is not real"),
+            std::string::npos)
+      << err;
+}
+
+// A float literal is rounded once, from the model's value: 1.0000000596046448 lies above the
+// midpoint between 1 and the next float, so it is 1.00000012f, not 1.0f.
+TEST(HardeningTest, FloatLiteralsAreRoundedOnce) {
+  const fs::path dir = scratch("float_literal");
+  const std::string text =
+      emitted_header(dir, puck_with("M = 1.0", "M = 1.0000000596046448"), "--scalar float");
+  EXPECT_NE(text.find("float M = 1.0000000596046448f;"), std::string::npos);
+  // What the compiler reads from that literal; rounding through the double (exactly the
+  // midpoint 1 + 2^-24) would give 1.0f.
+  EXPECT_EQ(1.0000000596046448f, 1.00000012f);
+  EXPECT_EQ(static_cast<float>(1.0000000596046448), 1.0f);
+}
+
+TEST(HardeningTest, BeamAndBudgetNumbersThatCannotBeUsedAreRefused) {
+  std::string out, err;
+  for (const char* length : {"1e308", "1.5e308", "1e154*1e154", "1e-206", "1e-250"}) {
+    EXPECT_EQ(run_pfgen({"beam", "--length", length}, out, err), 2) << length << ": " << out;
+  }
+  for (const char* seconds : {"nan", "1e10", "0", "-1", "inf"}) {
+    EXPECT_EQ(
+        run_pfgen({"check", "models/puck_circle.toml", "--budget-seconds", seconds}, out, err), 2)
+        << seconds;
+    EXPECT_NE(err.find("--budget-seconds"), std::string::npos) << err;
+    EXPECT_EQ(
+        run_pfgen({"check", "models/puck_circle.toml", "--symbolic-timeout", seconds}, out, err), 2)
+        << seconds;
+  }
+  EXPECT_EQ(run_pfgen({"check", "models/puck_circle.toml", "--budget-seconds", "604800"}, out, err),
+            0)
+      << err;
+}
+
+TEST(HardeningTest, OutputFolderPermissionsAreKeptAndFailedRunsLeaveNoParents) {
+  const fs::path dir = scratch("permissions");
+  fs::create_directories(dir / "private");
+  fs::permissions(dir / "private", fs::perms::owner_all);
+  ASSERT_EQ(generate_into((dir / "private").string(), "--force").status, 0);
+  EXPECT_EQ(fs::status(dir / "private").permissions() & fs::perms::all, fs::perms::owner_all);
+  // A new folder under umask 077 is private too.
+  std::string output;
+  EXPECT_EQ(run("umask 077 && " + kPfgen + " generate " + source_path("models/puck_circle.toml") +
+                    " -o " + (dir / "fresh").string() + " -q",
+                &output),
+            0)
+      << output;
+  EXPECT_EQ(fs::status(dir / "fresh").permissions() & fs::perms::all, fs::perms::owner_all);
+  // The folder name is too long: nothing is left, not even the parents pfgen created.
+  const Generated g = generate_into((dir / "new1" / "new2" / std::string(256, 'x')).string());
+  EXPECT_EQ(g.status, 2) << g.output;
+  EXPECT_FALSE(fs::exists(dir / "new1"));
+}
+
+TEST(HardeningTest, TheRegenerateLineQuotesThePathForTheShell) {
+  const fs::path dir = scratch("regenerate_line");
+  fs::create_directories(dir / "inj;touch PWN;");
+  const fs::path model = dir / "inj;touch PWN;" / "m $(id).toml";
+  write(model, read_file(source_path("models/puck_circle.toml")));
+  std::string output;
+  ASSERT_EQ(run(kPfgen + " generate " + sh_quote(model.string()) + " -o " + (dir / "out").string() +
+                    " -q",
+                &output),
+            0)
+      << output;
+  const std::string header = read_file((dir / "out" / "puck_circle.hpp").string());
+  EXPECT_NE(header.find("Regenerate with: pfgen generate '" + model.string() + "' -o DIR"),
+            std::string::npos)
+      << header.substr(0, 600);
+}
+
+TEST(HardeningTest, ASubnormalSeedIsRefusedWhereItIsWritten) {
+  const fs::path dir = scratch("seed");
+  write(dir / "m.toml", puck_with("seed = [1.0, 0.0]", "seed = [1.0, 1e-310]"));
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", (dir / "m.toml").string()}, out, err), 2);
+  EXPECT_NE(err.find("m.toml:31:14: error: [check].seed[1] is outside the range of double "
+                     "(magnitude 2.2e-308 to 1.8e308)"),
+            std::string::npos)
+      << err;
 }
 
 }  // namespace

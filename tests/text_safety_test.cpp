@@ -29,6 +29,11 @@ TEST(TextSafetyTest, BidiAndInvisibleCharactersAreShownAsCodePoints) {
   EXPECT_EQ(display_text("a\u200bb\ufeff"), "a<U+200B>b<U+FEFF>");
   EXPECT_EQ(display_text("a\u2028b"), "a<U+2028>b");
   EXPECT_EQ(display_text("\xc2\x85"), "<U+0085>");  // C1 control (NEL)
+  // Default-ignorable code points: they render as nothing.
+  for (const char* invisible : {"\u00ad", "\u034f", "\u115f", "\u3164", "\uffa0", "\u180e",
+                                "\u206a", "\ufe0f", "\U000e0100", "\U0001d173"}) {
+    EXPECT_TRUE(find_unsafe_character(invisible)) << invisible;
+  }
   // Printable non-ASCII text cannot change how code parses: kept.
   EXPECT_EQ(display_text("Fünf-Gelenk θ ≠ 0"), "Fünf-Gelenk θ ≠ 0");
 }
@@ -54,13 +59,12 @@ TEST(TextSafetyTest, OneLineCollapsesWhitespace) {
 }
 
 TEST(TextSafetyTest, MarkdownTextRendersLiterally) {
-  EXPECT_EQ(markdown_text("<script>alert(1)</script>"),
-            "&lt;script&gt;alert\\(1\\)&lt;/script&gt;");
+  EXPECT_EQ(markdown_text("<script>alert(1)</script>"), "&lt;script&gt;alert(1)&lt;/script&gt;");
   EXPECT_EQ(markdown_text("# fake heading"), "\\# fake heading");
   EXPECT_EQ(markdown_text("```"), "\\`\\`\\`");
   EXPECT_EQ(markdown_text("$$\\input{/etc/passwd}$$"), "\\$\\$\\\\input\\{/etc/passwd\\}\\$\\$");
   EXPECT_EQ(markdown_text("a | b *c* _d_ [e](f) & g"),
-            "a \\| b \\*c\\* \\_d\\_ \\[e\\]\\(f\\) &amp; g");
+            "a \\| b \\*c\\* \\_d\\_ \\[e\\](f) &amp; g");
 }
 
 }  // namespace

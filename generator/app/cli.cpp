@@ -33,6 +33,10 @@
 namespace pfgen {
 namespace {
 
+// Longest --budget-seconds and --symbolic-timeout: a week (the child's deadline in
+// milliseconds stays far from overflow).
+constexpr double kMaxSeconds = 7 * 24 * 3600.0;
+
 // Largest --first-index of `pfgen beam`: the indices of 20 modes stay far from INT_MAX.
 constexpr int kMaxBeamIndex = 1000000;
 
@@ -53,12 +57,11 @@ double parse_number(const std::string& text, const std::string& what) {
     while (!message.empty() && message.back() == '\n') message.pop_back();
     throw OptionError{fmt::format("{}: {}", what, message)};
   }
-  const GiNaC::ex v = GiNaC::evalf(*value);
-  if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real() ||
-      !std::isfinite(GiNaC::ex_to<GiNaC::numeric>(v).to_double())) {
+  try {
+    return precise_to_double(*value);
+  } catch (const std::exception&) {
     throw OptionError{fmt::format("{}: \"{}\" is not a finite real number", what, text)};
   }
-  return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
 }
 
 Eigen::VectorXd parse_vector(const std::vector<std::string>& parts, std::size_t expected,
@@ -161,7 +164,7 @@ std::string write_files(const GeneratedFiles& files, const std::string& dir, boo
 // What a child that ran out of its budget (or died) tells the user.
 std::string budget_failure(const std::string& model_path, const ChildResult& r,
                            const DerivationBudget& budget) {
-  const std::string stage = r.stage.empty() ? "starting" : r.stage;
+  const std::string stage = r.stage.empty() ? "starting the derivation" : r.stage;
   switch (r.outcome) {
     case ChildOutcome::timed_out:
       return fmt::format(
@@ -182,6 +185,24 @@ std::string budget_failure(const std::string& model_path, const ChildResult& r,
           r.signal != 0 ? fmt::format(" with signal {} ({})", r.signal, strsignal(r.signal))
                         : std::string());
   }
+}
+
+// A finite number in (0, max]: CLI11's own range checks let NaN through.
+CLI::Validator positive_up_to(double max) {
+  return CLI::Validator(
+      [max](std::string& text) -> std::string {
+        double v = 0.0;
+        try {
+          std::size_t used = 0;
+          v = std::stod(text, &used);
+          if (used != text.size()) return "not a number: " + text;
+        } catch (const std::exception&) {
+          return "not a number: " + text;
+        }
+        if (!(v > 0.0 && v <= max)) return fmt::format("{} is not in (0, {:g}]", text, max);
+        return "";
+      },
+      fmt::format("POSITIVE <= {:g}", max));
 }
 
 // Everything the command line says; one subcommand is given.
@@ -213,17 +234,18 @@ void add_output_options(CLI::App* sub, Options& o, const char* force_text) {
 void add_symbolic_timeout(CLI::App* sub, Options& o) {
   sub->add_option("--symbolic-timeout", o.symbolic_timeout,
                   "Seconds allowed for the symbolic forms of the conditions (default 10)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(kMaxSeconds));
 }
 
 // The derivation budget (derivation_budget.hpp) of a subcommand that derives.
 void add_budget_options(CLI::App* sub, DerivationBudget& budget) {
   sub->add_option("--budget-seconds", budget.seconds,
-                  "Seconds the derivation may take before pfgen gives up (default 120)")
-      ->check(CLI::PositiveNumber);
+                  "Seconds the derivation may take before pfgen gives up (default 120, at most "
+                  "one week)")
+      ->check(positive_up_to(kMaxSeconds));
   sub->add_option("--budget-memory", budget.memory_mib,
                   "MiB of memory the derivation may use (default 4096)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(1 << 30));
   sub->add_option("--budget-size", budget.size,
                   "Nodes the derived expressions may have together (default 20000000)")
       ->check(CLI::PositiveNumber);
@@ -358,8 +380,9 @@ int run_beam(const Options& o, std::ostream& out, std::ostream& err) {
     if (!(length > 0.0)) throw OptionError{"--length must be positive"};
     modes = clamped_free_modes(length, o.beam_modes);
     for (const BeamMode& m : modes) {
-      if (!std::isfinite(m.tip) || !std::isfinite(m.integral) || !std::isfinite(m.moment) ||
-          !std::isfinite(m.k * length)) {
+      // None of them is 0 for a real beam: 0, a subnormal or inf means double ran out.
+      if (!std::isnormal(m.tip) || !std::isnormal(m.integral) || !std::isnormal(m.moment) ||
+          !std::isnormal(m.k * length)) {
         throw OptionError{fmt::format("--length {} gives mode constants beyond the range of double",
                                       o.beam_length)};
       }
@@ -386,7 +409,16 @@ int run_beam(const Options& o, std::ostream& out, std::ostream& err) {
 
 int derived_eval(const Options& o, const Derivation& d, Evaluator& evaluator, std::ostream& cout,
                  std::ostream& cerr) {
-  evaluator.set_parameters(d.model.parameter_values(parse_overrides(o.params, d.model)));
+  const auto overrides = parse_overrides(o.params, d.model);
+  try {
+    evaluator.set_parameters(d.model.parameter_values(overrides));
+  } catch (const std::exception& e) {
+    // A parameter defined from an overridden one overflows (--param M=1e308).
+    throw OptionError{
+        fmt::format("--param: the parameters defined from the given values cannot "
+                    "be evaluated: {}",
+                    e.what())};
+  }
   const Eigen::VectorXd q = parse_vector(o.q_text, d.model.dof(), "--q");
   const Eigen::VectorXd dq = o.dq_text.empty()
                                  ? Eigen::VectorXd::Zero(static_cast<long>(d.model.dof()))

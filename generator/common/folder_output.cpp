@@ -12,7 +12,9 @@
 #include <cstdio>  // renameat2 (glibc, _GNU_SOURCE)
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <stdexcept>
+#include <vector>
 
 namespace pfgen {
 
@@ -60,33 +62,32 @@ bool older_than_stale_age(const fs::path& p) {
   return !ec && fs::file_time_type::clock::now() - written > kStaleAfter;
 }
 
-// Removes temporary siblings of earlier runs that died (SIGKILL, power loss): their lock
-// is free. Best effort: what cannot be removed stays for a later run.
+// Removes temporary siblings of earlier runs that died (SIGKILL, power loss): a folder
+// named like one whose lock file exists and is free. A folder without its lock file is not
+// known to be pfgen's (it may be a user's `.out.pfgen-backup`) and is left alone. Best
+// effort: what cannot be removed stays for a later run.
 void remove_stale_temporaries(const fs::path& parent, const std::string& prefix) {
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(parent, ec)) {
     const std::string name = entry.path().filename().string();
     if (!is_temporary(name, prefix)) continue;
     const fs::path lock = parent / (name + kLockSuffix);
-    const int fd = ::open(lock.c_str(), O_RDWR | O_CLOEXEC);
-    if (fd >= 0) {
-      const bool free = ::flock(fd, LOCK_EX | LOCK_NB) == 0;
-      if (free && older_than_stale_age(lock)) {
-        fs::remove_all(entry.path(), ec);
-        ::unlink(lock.c_str());
-      }
-      ::close(fd);  // releases the lock
-    } else if (older_than_stale_age(entry.path())) {
-      fs::remove_all(entry.path(), ec);  // no lock file at all: a killed run's
+    const int fd = ::open(lock.c_str(), O_RDWR | O_CLOEXEC | O_NOFOLLOW);
+    if (fd < 0) continue;
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0 && older_than_stale_age(lock)) {
+      fs::remove_all(entry.path(), ec);
+      ::unlink(lock.c_str());
     }
+    ::close(fd);  // releases the lock
   }
-  fs::remove_all(parent / (prefix + "old"), ec);  // the two-rename fallback's leftover
 }
 
 // The temporary sibling and its lock, held until the object goes (or the process dies).
+// With `create` false only the name is reserved (for the earlier output in the fallback of
+// two renames).
 class Temporary {
  public:
-  Temporary(const fs::path& parent, const std::string& prefix) {
+  Temporary(const fs::path& parent, const std::string& prefix, bool create = true) {
     for (int attempt = 0; attempt < 16 && folder_.empty(); ++attempt) {
       std::string pattern = (parent / (prefix + "XXXXXX" + kLockSuffix)).string();
       fd_ =
@@ -95,7 +96,9 @@ class Temporary {
       ::flock(fd_, LOCK_EX);
       lock_ = pattern;
       const fs::path folder = pattern.substr(0, pattern.size() - std::string(kLockSuffix).size());
-      if (::mkdir(folder.c_str(), 0700) == 0) {
+      std::error_code ec;
+      if (create ? ::mkdir(folder.c_str(), 0700) == 0
+                 : !fs::exists(fs::symlink_status(folder, ec))) {
         folder_ = folder;
       } else {
         release();
@@ -166,10 +169,44 @@ void refuse_foreign_files(const fs::path& target, bool force,
   }
 }
 
+// The permissions the new folder gets: those of the folder it replaces, or what mkdir would
+// give under the process's umask.
+fs::perms folder_permissions(const fs::path& target) {
+  std::error_code ec;
+  const fs::file_status status = fs::status(target, ec);
+  if (!ec && fs::is_directory(status)) return status.permissions();
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  return static_cast<fs::perms>(0777 & ~mask);
+}
+
+// Creates the missing ancestors of `folder`, removing them again unless `keep()` is called.
+class CreatedParents {
+ public:
+  explicit CreatedParents(const fs::path& folder) {
+    for (fs::path p = folder; !p.empty() && !fs::exists(p); p = p.parent_path()) {
+      created_.push_back(p);
+      if (p == p.parent_path()) break;
+    }
+    fs::create_directories(folder);
+  }
+  CreatedParents(const CreatedParents&) = delete;
+  CreatedParents& operator=(const CreatedParents&) = delete;
+  ~CreatedParents() {
+    std::error_code ec;
+    for (const fs::path& p : created_) fs::remove(p, ec);  // innermost first; only if empty
+  }
+  void keep() { created_.clear(); }
+
+ private:
+  std::vector<fs::path> created_;
+};
+
 std::string replace_folder(const fs::path& target, const NamedTexts& files,
                            const std::function<void(const fs::path&)>& finish) {
   const fs::path parent = target.parent_path();
-  fs::create_directories(parent);
+  CreatedParents parents(parent);
+  const fs::perms permissions = folder_permissions(target);
   const std::string prefix = temporary_prefix(target.filename().string());
   remove_stale_temporaries(parent, prefix);
   const Temporary temporary(parent, prefix);
@@ -183,18 +220,20 @@ std::string replace_folder(const fs::path& target, const NamedTexts& files,
       if (!out) throw std::runtime_error("cannot write " + (temp / name).string());
     }
     if (finish) finish(temp);
-    fs::permissions(temp, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
-                              fs::perms::others_read | fs::perms::others_exec);
+    fs::permissions(temp, permissions);
     if (!fs::exists(target)) {
       fs::rename(temp, target);
+      parents.keep();
       return "";
     }
     // One atomic swap where the file system supports it: there is no moment at which the
-    // target is missing. Otherwise two renames, the earlier output kept until the second.
+    // target is missing. Otherwise two renames, the earlier output kept until the second
+    // under a name of its own that the lock protocol covers.
     fs::path earlier = temp;
+    std::optional<Temporary> slot;
     if (renameat2(AT_FDCWD, temp.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0) {
-      earlier = parent / (prefix + "old");
-      fs::remove_all(earlier);
+      slot.emplace(parent, prefix, false);
+      earlier = slot->folder();
       fs::rename(target, earlier);
       fs::rename(temp, target);
     }

@@ -61,8 +61,13 @@ const char* unsafe_kind(std::uint32_t c, bool allow_whitespace) {
     return "a bidirectional control";
   }
   if (c == 0x2028 || c == 0x2029) return "a line separator";
-  if ((c >= 0x200B && c <= 0x200D) || (c >= 0x2060 && c <= 0x2064) || c == 0xFEFF ||
-      (c >= 0xFFF9 && c <= 0xFFFB) || (c >= 0xE0000 && c <= 0xE007F)) {
+  // Unicode's default-ignorable code points (DerivedCoreProperties.txt): they render as
+  // nothing, so text holding them reads differently from what it is.
+  if (c == 0x00AD || c == 0x034F || (c >= 0x115F && c <= 0x1160) || (c >= 0x17B4 && c <= 0x17B5) ||
+      (c >= 0x180B && c <= 0x180F) || (c >= 0x200B && c <= 0x200D) ||
+      (c >= 0x2060 && c <= 0x206F) || c == 0x3164 || (c >= 0xFE00 && c <= 0xFE0F) || c == 0xFEFF ||
+      c == 0xFFA0 || (c >= 0xFFF0 && c <= 0xFFFB) || (c >= 0x1BCA0 && c <= 0x1BCA3) ||
+      (c >= 0x1D173 && c <= 0x1D17A) || (c >= 0xE0000 && c <= 0xE0FFF)) {
     return "an invisible formatting character";
   }
   return nullptr;
@@ -146,7 +151,8 @@ std::string markdown_text(std::string_view text) {
         // Every other ASCII punctuation character may be backslash-escaped in CommonMark;
         // escaping all of them keeps headings, fences, emphasis, links, tables and $ math
         // from starting inside the text.
-        if (std::string_view("\\`*_{}[]()#+-.!|~$^").find(c) != std::string_view::npos) {
+        // Parentheses stay: escaped, \( would open math for MathJax-style renderers.
+        if (std::string_view("\\`*_{}[]#+-.!|~$^").find(c) != std::string_view::npos) {
           out += '\\';
         }
         out += c;

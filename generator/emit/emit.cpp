@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -13,6 +14,7 @@
 #include <map>
 #include <optional>
 #include <sstream>
+#include <string_view>
 
 #include "pfgen/analysis/evaluation.hpp"
 #include "pfgen/common/folder_output.hpp"
@@ -40,6 +42,19 @@ std::string replace_all(std::string text, const std::string& key, const std::str
     at += value.size();
   }
   return text;
+}
+
+// `text` as one shell word: the "Regenerate with" line may be copied into a shell, and a
+// model path such as `m;touch x.toml` must not run anything there.
+std::string shell_word(const std::string& text) {
+  const bool plain = std::all_of(text.begin(), text.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) ||
+           std::string_view("/._-+,:=@%").find(c) != std::string_view::npos;
+  });
+  if (plain && !text.empty()) return text;
+  std::string quoted = "'";
+  for (char c : text) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
 }
 
 using TemplateValues = std::map<std::string, std::string>;
@@ -649,8 +664,8 @@ class Emitter {
         "// Operation counts of each function's expressions after common-subexpression\n"
         "// elimination (the numeric solves with M and D D' come on top):\n",
         o_.generator_version, m_.file, m_.content_hash, m_.name,
-        m_.description.empty() ? "" : " -- " + one_line(m_.description), scalar(), m_.file,
-        o_.use_float ? " --scalar float" : "");
+        m_.description.empty() ? "" : " -- " + one_line(m_.description), scalar(),
+        shell_word(m_.file), o_.use_float ? " --scalar float" : "");
     for (const auto& f : functions_)
       b += fmt::format("//   {:<24} {}\n", f.name, counts_text(f.counts));
     return b;

@@ -13,9 +13,10 @@ std::string format_literal(double value, bool use_float) {
   // to zero or be subnormal) is a range error of the model, never an inf or a lost term.
   checked_value(value, use_float ? "float" : "double");
   char buffer[64];
-  std::to_chars_result r =
-      use_float ? std::to_chars(buffer, buffer + sizeof buffer, static_cast<float>(value))
-                : std::to_chars(buffer, buffer + sizeof buffer, value);
+  // A float literal is printed from the double (the nearest to the model's exact value),
+  // and the compiler rounds that decimal to float once: printing the float instead would
+  // round twice (1.0000000596046448 would become 1.0f, not the nearest float 1.0000001f).
+  const std::to_chars_result r = std::to_chars(buffer, buffer + sizeof buffer, value);
   std::string s(buffer, r.ptr);
   if (s == "inf" || s == "-inf" || s == "nan") throw InternalError("non-finite literal");
   if (s.find_first_of(".e") == std::string::npos) {

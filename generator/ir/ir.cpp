@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "pfgen/common/diagnostics.hpp"
@@ -404,8 +405,16 @@ Scaled Lowering::lower_scaled(const ex& e) {
     const GiNaC::numeric n = GiNaC::ex_to<GiNaC::numeric>(e);
     if (!n.is_real()) throw InternalError("complex constant in emitted code");
     s = Scaled{exact_to_double(n), g_.one()};
-  } else if (GiNaC::is_a<GiNaC::constant>(e)) {
-    s = Scaled{exact_to_double(GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(e))), g_.one()};
+  } else if ((GiNaC::is_a<GiNaC::constant>(e) || GiNaC::is_a<GiNaC::function>(e) ||
+              GiNaC::is_a<GiNaC::power>(e)) &&
+             symbol_free(e)) {
+    // A constant such as Pi, cos(1e100) or 2^(1/3): its value is found with the precision it
+    // needs (argument reduction of 1e100), not from double arithmetic on rounded operands.
+    try {
+      s = Scaled{precise_to_double(e), g_.one()};
+    } catch (const std::domain_error& error) {
+      throw std::domain_error(std::string("a constant of the model ") + error.what());
+    }
   } else if (GiNaC::is_a<GiNaC::symbol>(e)) {
     auto it = inputs_.find(e);
     if (it == inputs_.end()) {

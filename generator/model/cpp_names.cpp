@@ -55,10 +55,10 @@ bool contains(const char* const (&sorted)[N], const std::string& name) {
 }
 
 // Names the emitted header and source declare in the model's namespace, and the global
-// names of its self-test (the test runner's main, the alias `model`).
+// names of its self-test (the runner's main, the namespace of everything else).
 bool is_emitted_name(const std::string& name, NameUse use) {
   static const std::set<std::string_view> in_namespace = {"Params", "Status"};
-  static const std::set<std::string_view> global = {"main", "model"};
+  static const std::set<std::string_view> global = {"main", "pfgen_self_test"};
   return in_namespace.count(name) > 0 || (use == NameUse::kNamespace && global.count(name) > 0);
 }
 
@@ -90,6 +90,11 @@ std::optional<std::string> unusable_name_reason(const std::string& name, NameUse
                        kMaxNameLength);
   }
   if (is_reserved_cpp_name(name)) return std::string("a reserved C++ name");
+  if (use == NameUse::kNamespace && name[0] == '_') {
+    // The standard reserves them at global scope; newlib and glibc use them (_reent,
+    // _tolower).
+    return std::string("reserved at global scope (it begins with an underscore)");
+  }
   if (is_emitted_name(name, use)) return std::string("reserved by the emitted code");
   if (use == NameUse::kUnemitted) return std::nullopt;
   if (is_header_macro(name)) {

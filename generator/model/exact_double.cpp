@@ -4,6 +4,8 @@
 
 #include <cfloat>
 #include <cmath>
+#include <optional>
+#include <stdexcept>
 #include <string_view>
 
 #include "pfgen/common/diagnostics.hpp"
@@ -19,8 +21,13 @@ numeric power_of_two(long k) {
 
 // floor(log10(x)) for a rational x > 0, exactly.
 long decimal_exponent(const numeric& x) {
-  const long bits = x.numer().int_length() - x.denom().int_length();
-  long e = static_cast<long>(std::floor(static_cast<double>(bits) * 0.30102999566398120));
+  long e = 0;
+  if (x.is_rational()) {
+    const long bits = x.numer().int_length() - x.denom().int_length();
+    e = static_cast<long>(std::floor(static_cast<double>(bits) * 0.30102999566398120));
+  } else {
+    e = static_cast<long>(std::floor(GiNaC::log(x).to_double() / std::log(10.0)));
+  }
   const auto ten_to = [](long k) { return numeric(10).power(numeric(k)); };
   while (ten_to(e) > x) --e;
   while (ten_to(e + 1) <= x) ++e;
@@ -40,7 +47,8 @@ double exact_to_double(const numeric& n) {
   if (!n.is_real()) throw InternalError("complex number where a real one is needed");
   if (n.is_zero()) return 0.0;
   if (!n.is_rational()) {
-    // A floating-point number (an evalf of Pi, say): its precision exceeds double's.
+    // A floating-point number from precise_value: its precision far exceeds double's.
+    if (!in_double_range(n)) throw RangeError(approximate_text(n), GiNaC::abs(n) > 1);
     return checked_value(n.to_double());
   }
   if (!in_double_range(n)) throw RangeError(approximate_text(n), GiNaC::abs(n) > 1);
@@ -67,7 +75,7 @@ double exact_to_double(const numeric& n) {
 
 bool in_double_range(const numeric& n) {
   if (n.is_zero()) return true;
-  if (!n.is_rational()) return std::isnormal(n.to_double());
+  if (!n.is_real()) return false;
   const numeric m = GiNaC::abs(n);
   // The largest double is (2 - 2^-52) 2^1023; values up to half an ulp above it round
   // down to it, but nothing that large is worth the subtlety.
@@ -103,9 +111,55 @@ double checked_value(double v, const char* type) {
   throw RangeError(fmt::format("{:.3g}", v), !(m < smallest), type);
 }
 
+numeric precise_value(const GiNaC::ex& constant) {
+  if (GiNaC::is_a<numeric>(constant)) {
+    const numeric& n = GiNaC::ex_to<numeric>(constant);
+    if (!n.is_real()) throw std::domain_error("is not a real number");
+    return n;
+  }
+  // Digits is GiNaC's global precision; restored however this ends.
+  struct Precision {
+    long saved = GiNaC::Digits;
+    ~Precision() { GiNaC::Digits = saved; }
+  } precision;
+  std::optional<numeric> previous;
+  for (long digits = 50; digits <= 3200; digits *= 2) {
+    GiNaC::Digits = digits;
+    const GiNaC::ex v = GiNaC::evalf(constant);
+    if (!GiNaC::is_a<numeric>(v)) throw std::domain_error("cannot be evaluated to a number");
+    const numeric n = GiNaC::ex_to<numeric>(v);
+    if (!n.is_real()) {
+      // A tiny imaginary part at one precision may be rounding: decide at the next.
+      if (GiNaC::abs(n.imag()) > GiNaC::abs(n.real()) * numeric(1, 1000000) || digits >= 1600) {
+        throw std::domain_error("is not a real number");
+      }
+      previous.reset();
+      continue;
+    }
+    // Zero agrees with nothing: exp(1e-300) - 1 is exactly 0 at 50 to 200 digits.
+    if (previous && !n.is_zero() &&
+        GiNaC::abs(n - *previous) <= GiNaC::abs(n) * numeric(1, 10).power(30)) {
+      return n;
+    }
+    previous = n;
+  }
+  throw std::domain_error("cannot be evaluated accurately (it does not settle within 3200 digits)");
+}
+
+double precise_to_double(const GiNaC::ex& constant) {
+  return exact_to_double(precise_value(constant));
+}
+
+bool symbol_free(const GiNaC::ex& e) {
+  if (GiNaC::is_a<GiNaC::symbol>(e)) return false;
+  for (std::size_t i = 0; i < e.nops(); ++i) {
+    if (!symbol_free(e.op(i))) return false;
+  }
+  return true;
+}
+
 std::string approximate_text(const numeric& n) {
   if (n.is_zero()) return "0";
-  if (!n.is_rational()) return fmt::format("{:.3g}", n.to_double());
   const numeric m = GiNaC::abs(n);
   const long e = decimal_exponent(m);
   const double lead = (m / numeric(10).power(numeric(e))).to_double();  // in [1, 10)

@@ -161,6 +161,9 @@ class Parser {
   ex guarded(std::size_t offset, const char* what, F&& f) {
     try {
       ex result = f();
+      if (GiNaC::is_a<GiNaC::numeric>(result) && !GiNaC::ex_to<GiNaC::numeric>(result).is_real()) {
+        fail(offset, fmt::format("{} in {} gives a number that is not real", what, context_.where));
+      }
       if (GiNaC::is_a<GiNaC::numeric>(result) &&
           !in_double_range(GiNaC::ex_to<GiNaC::numeric>(result))) {
         fail(offset, fmt::format("{} in {} gives {}, outside the range of double "

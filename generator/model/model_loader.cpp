@@ -360,26 +360,16 @@ class Loader {
   // of definitions accumulates no rounding), then the nearest double.
   void evaluate_parameter(Parameter& param, SourcePos pos) {
     try {
-      ex v = param.definition.subs(exact_values_);
-      if (!GiNaC::is_a<GiNaC::numeric>(v)) {
-        // Transcendental (sin(1), Pi): evaluated with digits to spare before rounding.
-        const long digits = GiNaC::Digits;
-        GiNaC::Digits = 40;
-        v = GiNaC::evalf(v);
-        GiNaC::Digits = digits;
-      }
-      if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real()) {
-        diag_.error(
-            pos, fmt::format("parameter {} does not evaluate to a finite real number", param.name));
-        return;
-      }
-      param.exact = GiNaC::ex_to<GiNaC::numeric>(v);
+      // Transcendental values (sin(1e100), exp(1e-300) - 1) to the precision they need.
+      param.exact = precise_value(param.definition.subs(exact_values_));
       exact_values_[param.symbol] = param.exact;
       param.value = exact_to_double(param.exact);
     } catch (const RangeError& e) {
       diag_.error(pos, fmt::format("parameter {} is {}, outside the range of double (magnitude "
                                    "2.2e-308 to 1.8e308)",
                                    param.name, e.value()));
+    } catch (const std::domain_error& e) {
+      diag_.error(pos, fmt::format("parameter {} {}", param.name, e.what()));
     } catch (const std::exception&) {
       diag_.error(pos, fmt::format("parameter {} cannot be evaluated", param.name));
     }
@@ -715,6 +705,14 @@ class Loader {
       if (e.is_floating_point()) v = e.as_floating_point()->get();
       if (!v || !std::isfinite(*v)) {
         diag_.error(pos_of(e), fmt::format("{}[{}] must be a finite number", what, i));
+        return std::nullopt;
+      }
+      // Normal or 0, like every number of a model (exact_double.hpp): a subnormal seed value
+      // would surface later as a range error far from here.
+      if (*v != 0.0 && !std::isnormal(*v)) {
+        diag_.error(pos_of(e), fmt::format("{}[{}] is outside the range of double (magnitude "
+                                           "2.2e-308 to 1.8e308)",
+                                           what, i));
         return std::nullopt;
       }
       values.push_back(*v);

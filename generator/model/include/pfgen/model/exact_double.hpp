@@ -50,6 +50,18 @@ double checked_quotient(double a, double b);
 // type the value must fit ("double", or "float" for --scalar float literals).
 double checked_value(double v, const char* type = "double");
 
+// The value of an expression without symbols (sin(1e100), exp(-800), sqrt(2), Pi/2): exact
+// where it is rational, otherwise evaluated with doubling precision (from 50 digits) until
+// two evaluations agree to 30 digits, so that argument reduction and cancellation
+// (exp(1e-300) - 1) cannot give a wrong value. Throws std::domain_error when the value is
+// not real or does not settle within 3200 digits.
+GiNaC::numeric precise_value(const GiNaC::ex& constant);
+// precise_value as the nearest double: RangeError outside double's range (exp(-800)).
+double precise_to_double(const GiNaC::ex& constant);
+
+// True when `e` contains no symbol (a constant expression).
+bool symbol_free(const GiNaC::ex& e);
+
 // About three significant digits of `n` for messages ("1e-310", "3.33e+400"), for any
 // magnitude (no conversion to double, which could not hold it).
 std::string approximate_text(const GiNaC::numeric& n);
