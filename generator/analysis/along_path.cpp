@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -72,148 +73,202 @@ PointMargins point_margins(const Model& model, const Evaluator& ev, const Eigen:
   return pm;
 }
 
-AlongPathResult check_along_path(const Model& model, const Evaluator& ev) {
-  const std::size_t n = model.dof();
-  AlongPathResult result;
-  const double a = constant_value(model.interval_begin->value, model, ev.parameters());
-  const double b = constant_value(model.interval_end->value, model, ev.parameters());
-  const std::vector<double> thetas = sample_points(a, b, model.samples, model.closed);
-  result.samples = model.samples;
-  std::vector<int> free;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (std::find(model.hold.begin(), model.hold.end(), static_cast<int>(i)) == model.hold.end()) {
-      free.push_back(static_cast<int>(i));
-    }
-  }
-  const InverseKinematics ik([&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y,
-                                   Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
-                             free);
-  auto curve = [&ev](double t) { return ev.curve(t); };
-  const double h = 1e-6 * std::max(1.0, b - a);
-  auto tangent = [&](double t) -> Eigen::VectorXd {
-    return (curve(t + h) - curve(t - h)) / (2 * h);
-  };
+namespace {
 
+// One run of the along-path check: the samples (inverse kinematics continued along theta,
+// margins at each), then bisection of the sign changes of square determinants between
+// samples, then the verdicts.
+class AlongPathCheck {
+ public:
+  AlongPathCheck(const Model& model, const Evaluator& ev)
+      : model_(model),
+        ev_(ev),
+        begin_(constant_value(model.interval_begin->value, model, ev.parameters())),
+        end_(constant_value(model.interval_end->value, model, ev.parameters())),
+        thetas_(sample_points(begin_, end_, model.samples, model.closed)),
+        ik_([&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y,
+                  Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
+            free_coordinates(model)),
+        step_(1e-6 * std::max(1.0, end_ - begin_)) {
+    result_.samples = model.samples;
+    result_.min_margin_3_15 = std::numeric_limits<double>::infinity();
+  }
+
+  AlongPathResult run() {
+    sample_the_path();
+    bisect_sign_changes();
+    return finish();
+  }
+
+ private:
   struct Sample {
     double theta;
     Eigen::VectorXd q;
     PointMargins margins;
     bool failed_3_15, failed_3_26;
   };
-  std::vector<Sample> ok_samples;
-  result.min_margin_3_15 = std::numeric_limits<double>::infinity();
-  const bool tangential = model.inputs() >= model.outputs();
-  Eigen::VectorXd seed = Eigen::Map<const Eigen::VectorXd>(model.seed.data(), static_cast<long>(n));
-  Eigen::VectorXd q_prev = seed;
-  double theta_prev = thetas.front();
-  bool have_prev = false;
 
-  int sample_index = -1;
-  auto add_failure = [&](double theta, const Eigen::VectorXd& q, const std::string& condition,
-                         double margin) {
+  static std::vector<int> free_coordinates(const Model& model) {
+    std::vector<int> free;
+    for (int i = 0; i < static_cast<int>(model.dof()); ++i) {
+      if (std::find(model.hold.begin(), model.hold.end(), i) == model.hold.end()) {
+        free.push_back(i);
+      }
+    }
+    return free;
+  }
+
+  Eigen::VectorXd curve(double t) const { return ev_.curve(t); }
+  Eigen::VectorXd tangent(double t) const {
+    return (curve(t + step_) - curve(t - step_)) / (2 * step_);
+  }
+  static bool failed(double margin, double scale) { return !(margin > kRankTolerance * scale); }
+
+  void add_failure(double theta, const Eigen::VectorXd& q, const std::string& condition,
+                   double margin, int sample) {
     Eigen::VectorXd y;
     Eigen::MatrixXd dh;
-    ev.kinematics(q, y, dh);
-    result.failures.push_back(PathFailure{theta, y, q, condition, margin, sample_index});
-  };
-  auto failed = [](double margin, double scale) { return !(margin > kRankTolerance * scale); };
+    ev_.kinematics(q, y, dh);
+    result_.failures.push_back(PathFailure{theta, y, q, condition, margin, sample});
+  }
 
-  for (double theta : thetas) {
-    ++sample_index;
-    const Eigen::VectorXd target = curve(theta);
-    result.max_constraint_residual =
-        std::max(result.max_constraint_residual, ev.constraint(target).cwiseAbs().maxCoeff());
-    IkResult r = have_prev ? ik.follow(q_prev, theta_prev, theta, curve) : ik.solve(q_prev, target);
-    if (!r.converged) {
-      result.ik_failures.push_back(theta);
-      continue;
-    }
-    q_prev = r.q;
-    theta_prev = theta;
-    have_prev = true;
-    const PointMargins pm = point_margins(model, ev, r.q, tangent(theta));
+  // A configuration where M is singular or the path is not a regular level set: its own
+  // failure kinds, and no margins. True when it was one.
+  bool add_degenerate(double theta, const Eigen::VectorXd& q, const PointMargins& pm, int sample) {
     if (!pm.mass_invertible) {
-      add_failure(theta, r.q, "mass_matrix", 0.0);
-      continue;
+      add_failure(theta, q, "mass_matrix", 0.0, sample);
+      return true;
     }
     if (!pm.regular_path) {
-      add_failure(theta, r.q, "path_regularity", 0.0);
-      continue;
+      add_failure(theta, q, "path_regularity", 0.0, sample);
+      return true;
     }
-    Sample s{theta, r.q, pm, failed(pm.margin_3_15, pm.scale_3_15), false};
-    result.min_margin_3_15 = std::min(result.min_margin_3_15, pm.margin_3_15);
-    if (s.failed_3_15) add_failure(theta, r.q, "3.15", pm.margin_3_15);
-    if (pm.margin_3_26) {
-      result.min_margin_3_26 = std::min(result.min_margin_3_26.value_or(INFINITY), *pm.margin_3_26);
-      s.failed_3_26 = failed(*pm.margin_3_26, pm.scale_3_26);
-      if (s.failed_3_26) add_failure(theta, r.q, "3.26", *pm.margin_3_26);
+    return false;
+  }
+
+  void sample_the_path() {
+    Eigen::VectorXd q_prev =
+        Eigen::Map<const Eigen::VectorXd>(model_.seed.data(), static_cast<long>(model_.dof()));
+    double theta_prev = thetas_.front();
+    bool have_prev = false;
+    for (int index = 0; index < static_cast<int>(thetas_.size()); ++index) {
+      const double theta = thetas_[static_cast<std::size_t>(index)];
+      const Eigen::VectorXd target = curve(theta);
+      result_.max_constraint_residual =
+          std::max(result_.max_constraint_residual, ev_.constraint(target).cwiseAbs().maxCoeff());
+      const auto follow = [this](double t) { return curve(t); };
+      IkResult r =
+          have_prev ? ik_.follow(q_prev, theta_prev, theta, follow) : ik_.solve(q_prev, target);
+      if (!r.converged) {
+        result_.ik_failures.push_back(theta);
+        continue;
+      }
+      q_prev = r.q;
+      theta_prev = theta;
+      have_prev = true;
+      const PointMargins pm = point_margins(model_, ev_, r.q, tangent(theta));
+      if (add_degenerate(theta, r.q, pm, index)) continue;
+      Sample s{theta, r.q, pm, failed(pm.margin_3_15, pm.scale_3_15), false};
+      result_.min_margin_3_15 = std::min(result_.min_margin_3_15, pm.margin_3_15);
+      if (s.failed_3_15) add_failure(theta, r.q, "3.15", pm.margin_3_15, index);
+      if (pm.margin_3_26) {
+        result_.min_margin_3_26 =
+            std::min(result_.min_margin_3_26.value_or(INFINITY), *pm.margin_3_26);
+        s.failed_3_26 = failed(*pm.margin_3_26, pm.scale_3_26);
+        if (s.failed_3_26) add_failure(theta, r.q, "3.26", *pm.margin_3_26, index);
+      }
+      samples_.push_back(s);
     }
-    ok_samples.push_back(s);
   }
 
   // A square determinant that changes sign between two samples vanishes in between even
   // when no sample lands on the zero: locate it by bisection.
-  sample_index = -1;
-  const bool square_315 = model.inputs() + 1 == model.outputs();
-  const bool square_326 = model.inputs() == model.outputs();
-  auto refine = [&](const Sample& lo, const Sample& hi, bool for_315) {
+  void refine(const Sample& lo, const Sample& hi, bool for_315) {
     auto det = [&](const PointMargins& pm) { return for_315 ? pm.det_3_15 : pm.det_3_26; };
     double t0 = lo.theta, t1 = hi.theta;
-    if (t1 < t0) t1 += b - a;  // wrap-around pair of a closed curve
+    if (t1 < t0) t1 += end_ - begin_;  // wrap-around pair of a closed curve
     Eigen::VectorXd q0 = lo.q;
     const double d0 = det(lo.margins);
-    PointMargins mid_pm = lo.margins;
+    PointMargins mid = lo.margins;
     Eigen::VectorXd q_mid = q0;
     double t_mid = t0;
+    const auto follow = [this](double t) { return curve(t); };
     for (int it = 0; it < 50; ++it) {
       t_mid = 0.5 * (t0 + t1);
-      IkResult r = ik.follow(q0, t0, t_mid, curve);
+      IkResult r = ik_.follow(q0, t0, t_mid, follow);
       if (!r.converged) return;
       q_mid = r.q;
-      mid_pm = point_margins(model, ev, q_mid, tangent(t_mid));
-      if ((det(mid_pm) > 0) == (d0 > 0)) {
+      mid = point_margins(model_, ev_, q_mid, tangent(t_mid));
+      // A singular M or an irregular path between the samples has no determinant to follow:
+      // it is the failure found there.
+      if (!mid.mass_invertible || !mid.regular_path) break;
+      if ((det(mid) > 0) == (d0 > 0)) {
         t0 = t_mid;
         q0 = q_mid;
       } else {
         t1 = t_mid;
       }
     }
-    const double theta = t_mid > b ? t_mid - (b - a) : t_mid;
+    const double theta = t_mid > end_ ? t_mid - (end_ - begin_) : t_mid;
+    if (add_degenerate(theta, q_mid, mid, -1)) return;
     if (for_315) {
-      result.min_margin_3_15 = std::min(result.min_margin_3_15, mid_pm.margin_3_15);
-      add_failure(theta, q_mid, "3.15", mid_pm.margin_3_15);
-    } else {
-      result.min_margin_3_26 =
-          std::min(result.min_margin_3_26.value_or(INFINITY), *mid_pm.margin_3_26);
-      add_failure(theta, q_mid, "3.26", *mid_pm.margin_3_26);
-    }
-  };
-  for (std::size_t k = 0; k < ok_samples.size(); ++k) {
-    const bool last = k + 1 == ok_samples.size();
-    if (last && !(model.closed && ok_samples.size() == thetas.size())) break;
-    const Sample& lo = ok_samples[k];
-    const Sample& hi = ok_samples[last ? 0 : k + 1];
-    if (square_315 && !lo.failed_3_15 && !hi.failed_3_15 &&
-        lo.margins.det_3_15 * hi.margins.det_3_15 < 0) {
-      refine(lo, hi, true);
-    }
-    if (square_326 && !lo.failed_3_26 && !hi.failed_3_26 &&
-        lo.margins.det_3_26 * hi.margins.det_3_26 < 0) {
-      refine(lo, hi, false);
+      result_.min_margin_3_15 = std::min(result_.min_margin_3_15, mid.margin_3_15);
+      add_failure(theta, q_mid, "3.15", mid.margin_3_15, -1);
+    } else if (mid.margin_3_26) {
+      result_.min_margin_3_26 =
+          std::min(result_.min_margin_3_26.value_or(INFINITY), *mid.margin_3_26);
+      add_failure(theta, q_mid, "3.26", *mid.margin_3_26, -1);
     }
   }
-  std::stable_sort(result.failures.begin(), result.failures.end(),
-                   [](const PathFailure& x, const PathFailure& y) { return x.theta < y.theta; });
-  if (!std::isfinite(result.min_margin_3_15)) result.min_margin_3_15 = 0.0;
-  bool transversal_fail = !result.ik_failures.empty();
-  bool tangential_fail = !tangential;
-  for (const auto& f : result.failures) {
-    if (f.condition != "3.26") transversal_fail = true;
-    if (f.condition == "3.26") tangential_fail = true;
+
+  void bisect_sign_changes() {
+    const bool square_315 = model_.inputs() + 1 == model_.outputs();
+    const bool square_326 = model_.inputs() == model_.outputs();
+    for (std::size_t k = 0; k < samples_.size(); ++k) {
+      const bool last = k + 1 == samples_.size();
+      if (last && !(model_.closed && samples_.size() == thetas_.size())) break;
+      const Sample& lo = samples_[k];
+      const Sample& hi = samples_[last ? 0 : k + 1];
+      if (square_315 && !lo.failed_3_15 && !hi.failed_3_15 &&
+          lo.margins.det_3_15 * hi.margins.det_3_15 < 0) {
+        refine(lo, hi, true);
+      }
+      if (square_326 && !lo.failed_3_26 && !hi.failed_3_26 &&
+          lo.margins.det_3_26 * hi.margins.det_3_26 < 0) {
+        refine(lo, hi, false);
+      }
+    }
   }
-  result.transversal_ok = !transversal_fail;
-  result.tangential_ok = !transversal_fail && !tangential_fail;
-  return result;
+
+  AlongPathResult finish() {
+    std::stable_sort(result_.failures.begin(), result_.failures.end(),
+                     [](const PathFailure& x, const PathFailure& y) { return x.theta < y.theta; });
+    if (!std::isfinite(result_.min_margin_3_15)) result_.min_margin_3_15 = 0.0;
+    bool transversal_fail = !result_.ik_failures.empty();
+    bool tangential_fail = model_.inputs() < model_.outputs();
+    for (const auto& f : result_.failures) {
+      if (f.condition != "3.26") transversal_fail = true;
+      if (f.condition == "3.26") tangential_fail = true;
+    }
+    result_.transversal_ok = !transversal_fail;
+    result_.tangential_ok = !transversal_fail && !tangential_fail;
+    return result_;
+  }
+
+  const Model& model_;
+  const Evaluator& ev_;
+  const double begin_, end_;
+  const std::vector<double> thetas_;
+  const InverseKinematics ik_;
+  const double step_;  // of the central difference for the curve's tangent
+  std::vector<Sample> samples_;
+  AlongPathResult result_;
+};
+
+}  // namespace
+
+AlongPathResult check_along_path(const Model& model, const Evaluator& ev) {
+  return AlongPathCheck(model, ev).run();
 }
 
 }  // namespace pfgen

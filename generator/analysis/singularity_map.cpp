@@ -35,22 +35,18 @@ double constant(const GiNaC::ex& e, const Model& model, const std::vector<double
 
 }  // namespace
 
-SingularityMap compute_singularity_map(const Model& model, const Evaluator& ev, int grid) {
-  SingularityMap map;
-  map.grid = grid;
-  map.applies_3_26 = model.inputs() >= model.outputs();
-  const long p = static_cast<long>(model.outputs());
-  const double a = constant(model.interval_begin->value, model, ev.parameters());
-  const double b = constant(model.interval_end->value, model, ev.parameters());
-  constexpr int kCurvePoints = 128;
-  Eigen::MatrixXd points(p, kCurvePoints);
-  for (int k = 0; k < kCurvePoints; ++k)
-    points.col(k) = ev.curve(a + (b - a) * k / (kCurvePoints - 1));
+namespace {
+
+constexpr int kCurvePoints = 128;
+
+// The map's plane: [report].map_origin / map_axes orthonormalized (Gram-Schmidt, so that
+// plane coordinates are distances), else for p = 2 the output plane, else the path's two
+// principal directions.
+void choose_plane(SingularityMap& map, const Model& model, const Eigen::MatrixXd& points) {
+  const long p = points.rows();
   map.origin = points.rowwise().mean();
   const bool user_plane = !model.map_origin.empty();
   if (user_plane) {
-    // [report].map_origin / map_axes, orthonormalized (Gram-Schmidt) so that plane
-    // coordinates are distances.
     map.origin = Eigen::Map<const Eigen::VectorXd>(model.map_origin.data(), p);
     map.axis_u = Eigen::Map<const Eigen::VectorXd>(model.map_axes[0].data(), p).normalized();
     const Eigen::VectorXd v = Eigen::Map<const Eigen::VectorXd>(model.map_axes[1].data(), p);
@@ -76,25 +72,31 @@ SingularityMap compute_singularity_map(const Model& model, const Evaluator& ev, 
     map.plane_text =
         p == 2 ? "the output plane" : "the plane of the path (its principal directions)";
   }
-  auto plane_coordinates = [&map](const Eigen::VectorXd& y) {
-    const Eigen::VectorXd d = y - map.origin;
-    return Eigen::Vector2d(d.dot(map.axis_u), d.dot(map.axis_v));
-  };
+}
+
+Eigen::Vector2d plane_coordinates(const SingularityMap& map, const Eigen::VectorXd& y) {
+  const Eigen::VectorXd d = y - map.origin;
+  return Eigen::Vector2d(d.dot(map.axis_u), d.dot(map.axis_v));
+}
+
+// The window: for p = 2 and for a plane the model names, the reachable workspace's shadow on
+// the plane (outputs of configurations spread around the seed, projected), at least twice
+// the path's extent; for the path's own plane when p > 2, sixteen times the path's extent
+// (the shadow of a spatial workspace on a plane away from its base is mostly not reachable
+// in that plane). A degenerate extent (a line) borrows the other. Returns the half width.
+double choose_window(SingularityMap& map, const Model& model, const Evaluator& ev,
+                     const Eigen::MatrixXd& points) {
   double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
-  for (int k = 0; k < kCurvePoints; ++k) {
-    const Eigen::Vector2d uv = plane_coordinates(points.col(k));
+  for (long k = 0; k < points.cols(); ++k) {
+    const Eigen::Vector2d uv = plane_coordinates(map, points.col(k));
     map.path.push_back(uv);
     u0 = std::min(u0, uv[0]), u1 = std::max(u1, uv[0]);
     v0 = std::min(v0, uv[1]), v1 = std::max(v1, uv[1]);
   }
-  // The window: for p = 2 and for a plane the model names, the reachable workspace's shadow
-  // on the plane (outputs of configurations spread around the seed, projected), at least
-  // twice the path's extent; for the path's own plane when p > 2, sixteen times the path's
-  // extent (the shadow of a spatial workspace on a plane away from its base is mostly not
-  // reachable in that plane). A degenerate extent (a line) borrows the other.
-  double half = (p == 2 || user_plane ? 1.0 : 8.0) * std::max({u1 - u0, v1 - v0, 1e-9});
+  const bool shadow = points.rows() == 2 || !model.map_origin.empty();
+  double half = (shadow ? 1.0 : 8.0) * std::max({u1 - u0, v1 - v0, 1e-9});
   double cu = (u0 + u1) / 2, cv = (v0 + v1) / 2;
-  if (p == 2 || user_plane) {
+  if (shadow) {
     std::mt19937 rng(20261214u);
     std::uniform_real_distribution<double> spread(-M_PI, M_PI);
     double w0 = u0, w1 = u1, z0 = v0, z1 = v1;
@@ -109,7 +111,7 @@ SingularityMap compute_singularity_map(const Model& model, const Evaluator& ev, 
       Eigen::MatrixXd dh;
       ev.kinematics(q, y, dh);
       if (!y.allFinite()) continue;
-      const Eigen::Vector2d uv = plane_coordinates(y);
+      const Eigen::Vector2d uv = plane_coordinates(map, y);
       if (std::hypot(uv[0] - cu, uv[1] - cv) > 100 * (half + 1)) continue;
       w0 = std::min(w0, uv[0]), w1 = std::max(w1, uv[0]), z0 = std::min(z0, uv[1]),
       z1 = std::max(z1, uv[1]);
@@ -117,91 +119,136 @@ SingularityMap compute_singularity_map(const Model& model, const Evaluator& ev, 
     cu = (w0 + w1) / 2, cv = (z0 + z1) / 2;
     half = std::max(half, 0.55 * std::max(w1 - w0, z1 - z0));
   }
-  map.window_text = p == 2 || user_plane
-                        ? "the window holds the reachable workspace's shadow on the plane and "
-                          "at least twice the path's extent"
-                        : "the window is sixteen times the path's extent";
+  map.window_text = shadow ? "the window holds the reachable workspace's shadow on the plane and "
+                             "at least twice the path's extent"
+                           : "the window is sixteen times the path's extent";
   map.u_min = cu - half, map.u_max = cu + half, map.v_min = cv - half, map.v_max = cv + half;
+  return half;
+}
 
-  std::vector<int> free;
-  for (std::size_t i = 0; i < model.dof(); ++i) {
-    if (std::find(model.hold.begin(), model.hold.end(), static_cast<int>(i)) == model.hold.end())
-      free.push_back(static_cast<int>(i));
+// The sweep over the grid: each point solved by inverse kinematics, warm-started from a
+// solved neighbour (the same branch as the path's), and its margins.
+class GridSweep {
+ public:
+  GridSweep(SingularityMap& map, const Model& model, const Evaluator& ev)
+      : map_(map),
+        model_(model),
+        ev_(ev),
+        grid_(static_cast<std::size_t>(map.grid)),
+        ik_([&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y,
+                  Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
+            free_coordinates(model)),
+        solutions_(grid_ * grid_),
+        det_sign_(grid_ * grid_, 0) {}
+
+  void run(const Eigen::VectorXd& start_target, double half) {
+    Eigen::VectorXd seed(static_cast<long>(model_.dof()));
+    for (std::size_t i = 0; i < model_.dof(); ++i) seed[static_cast<long>(i)] = model_.seed[i];
+    // Start on the path, then sweep the grid row by row.
+    const IkResult start = ik_.solve(seed, start_target);
+    const Eigen::VectorXd first = start.converged ? start.q : seed;
+    const std::size_t n = grid_ * grid_;
+    map_.reachable.assign(n, false);
+    map_.ratio_3_26.assign(n, kNaN);
+    map_.ratio_3_15.assign(n, kNaN);
+    const double tolerance = 1e-9 * std::max(1.0, map_.origin.norm() + half);
+    for (std::size_t k = 0; k < n; ++k) solve_point(k, first, tolerance);
+    mark_crossings();
   }
-  const InverseKinematics ik([&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y,
-                                   Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
-                             free);
-  Eigen::VectorXd seed(static_cast<long>(model.dof()));
-  for (std::size_t i = 0; i < model.dof(); ++i) seed[static_cast<long>(i)] = model.seed[i];
-  // Start on the path, then sweep the grid row by row, each solve warm-started from a
-  // solved neighbour (the same branch of the inverse kinematics as the path's).
-  const IkResult start = ik.solve(seed, points.col(0));
-  const Eigen::VectorXd first = start.converged ? start.q : seed;
-  const auto n = static_cast<std::size_t>(grid) * static_cast<std::size_t>(grid);
-  map.reachable.assign(n, false);
-  map.ratio_3_26.assign(n, kNaN);
-  map.ratio_3_15.assign(n, kNaN);
-  std::vector<Eigen::VectorXd> solutions(n);
-  std::vector<int> det_sign(n, 0);  // sign of det(dh*g_v) when it is square (m = p)
-  auto target_of = [&map, grid](std::size_t k) -> Eigen::VectorXd {
-    const auto i = static_cast<int>(k % static_cast<std::size_t>(grid));
-    const auto j = static_cast<int>(k / static_cast<std::size_t>(grid));
-    const double u = map.u_min + (map.u_max - map.u_min) * i / (grid - 1);
-    const double v = map.v_min + (map.v_max - map.v_min) * j / (grid - 1);
-    return map.origin + u * map.axis_u + v * map.axis_v;
-  };
-  const double tolerance = 1e-9 * std::max(1.0, map.origin.norm() + half);
-  for (int j = 0; j < grid; ++j) {
-    for (int i = 0; i < grid; ++i) {
-      const std::size_t k = static_cast<std::size_t>(j) * static_cast<std::size_t>(grid) +
-                            static_cast<std::size_t>(i);
-      const Eigen::VectorXd target = target_of(k);
-      std::vector<Eigen::VectorXd> starts;
-      if (i > 0 && map.reachable[k - 1]) starts.push_back(solutions[k - 1]);
-      if (j > 0 && map.reachable[k - static_cast<std::size_t>(grid)])
-        starts.push_back(solutions[k - static_cast<std::size_t>(grid)]);
-      starts.push_back(first);
-      for (const auto& s : starts) {
-        const IkResult r = ik.solve(s, target);
-        if (r.converged && r.residual <= tolerance) {
-          map.reachable[k] = true;
-          solutions[k] = r.q;
-          break;
-        }
-      }
-      if (!map.reachable[k]) continue;
-      ++map.reachable_count;
-      const Eigen::VectorXd tangent = map.axis_u;  // only its sign matters to kappa
-      const PointMargins pm = point_margins(model, ev, solutions[k], tangent);
-      if (!pm.mass_invertible) continue;
-      if (pm.margin_3_26) {
-        map.ratio_3_26[k] = *pm.margin_3_26 / std::max(pm.scale_3_26, 1e-300);
-        det_sign[k] = (pm.det_3_26 > 0) - (pm.det_3_26 < 0);
-      }
-      map.ratio_3_15[k] = pm.regular_path ? pm.margin_3_15 / std::max(pm.scale_3_15, 1e-300) : 0.0;
-      if (map.ratio_3_15[k] < kMapFailureRatio) ++map.failing_3_15;
+
+ private:
+  static std::vector<int> free_coordinates(const Model& model) {
+    std::vector<int> free;
+    for (std::size_t i = 0; i < model.dof(); ++i) {
+      if (std::find(model.hold.begin(), model.hold.end(), static_cast<int>(i)) == model.hold.end())
+        free.push_back(static_cast<int>(i));
     }
+    return free;
   }
+
+  Eigen::VectorXd target_of(std::size_t k) const {
+    const auto i = static_cast<double>(k % grid_), j = static_cast<double>(k / grid_);
+    const double steps = static_cast<double>(grid_ - 1);
+    const double u = map_.u_min + (map_.u_max - map_.u_min) * i / steps;
+    const double v = map_.v_min + (map_.v_max - map_.v_min) * j / steps;
+    return map_.origin + u * map_.axis_u + v * map_.axis_v;
+  }
+
+  void solve_point(std::size_t k, const Eigen::VectorXd& first, double tolerance) {
+    const Eigen::VectorXd target = target_of(k);
+    std::vector<Eigen::VectorXd> starts;
+    if (k % grid_ > 0 && map_.reachable[k - 1]) starts.push_back(solutions_[k - 1]);
+    if (k >= grid_ && map_.reachable[k - grid_]) starts.push_back(solutions_[k - grid_]);
+    starts.push_back(first);
+    for (const auto& s : starts) {
+      const IkResult r = ik_.solve(s, target);
+      if (r.converged && r.residual <= tolerance) {
+        map_.reachable[k] = true;
+        solutions_[k] = r.q;
+        break;
+      }
+    }
+    if (!map_.reachable[k]) return;
+    ++map_.reachable_count;
+    const Eigen::VectorXd tangent = map_.axis_u;  // only its sign matters to kappa
+    const PointMargins pm = point_margins(model_, ev_, solutions_[k], tangent);
+    if (!pm.mass_invertible) return;
+    if (pm.margin_3_26) {
+      map_.ratio_3_26[k] = *pm.margin_3_26 / std::max(pm.scale_3_26, 1e-300);
+      det_sign_[k] = (pm.det_3_26 > 0) - (pm.det_3_26 < 0);
+    }
+    map_.ratio_3_15[k] = pm.regular_path ? pm.margin_3_15 / std::max(pm.scale_3_15, 1e-300) : 0.0;
+    if (map_.ratio_3_15[k] < kMapFailureRatio) ++map_.failing_3_15;
+  }
+
   // (3.26) fails where det(dh*g_v) changes sign between two neighbouring grid points on one
   // branch of the inverse kinematics, even when no grid point lands on its zero set: the
   // ratio passes zero linearly, in a band far thinner than a grid step ((5.21) for the
-  // flexible five-bar). One branch: solving the neighbour's target from this point's solution
-  // lands on the neighbour's solution (a branch switch of the sweep is not a failure).
-  map.crossing_3_26.assign(n, false);
-  for (std::size_t k = 0; k < n; ++k) {
-    if (det_sign[k] == 0) continue;
-    const bool has_right = static_cast<int>(k % static_cast<std::size_t>(grid)) + 1 < grid;
-    for (const std::size_t nb : {has_right ? k + 1 : n, k + static_cast<std::size_t>(grid)}) {
-      if (nb >= n || det_sign[nb] != -det_sign[k]) continue;
-      const IkResult r = ik.solve(solutions[k], target_of(nb));
-      if (r.converged && (r.q - solutions[nb]).norm() <= 1e-6 * (1.0 + solutions[nb].norm())) {
-        map.crossing_3_26[k] = map.crossing_3_26[nb] = true;
+  // flexible five-bar). One branch: solving the neighbour's target from this point's
+  // solution lands on the neighbour's solution (a branch switch of the sweep is not a
+  // failure).
+  void mark_crossings() {
+    const std::size_t n = grid_ * grid_;
+    map_.crossing_3_26.assign(n, false);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (det_sign_[k] == 0) continue;
+      const bool has_right = k % grid_ + 1 < grid_;
+      for (const std::size_t nb : {has_right ? k + 1 : n, k + grid_}) {
+        if (nb >= n || det_sign_[nb] != -det_sign_[k]) continue;
+        const IkResult r = ik_.solve(solutions_[k], target_of(nb));
+        if (r.converged && (r.q - solutions_[nb]).norm() <= 1e-6 * (1.0 + solutions_[nb].norm())) {
+          map_.crossing_3_26[k] = map_.crossing_3_26[nb] = true;
+        }
       }
     }
+    for (std::size_t k = 0; k < n; ++k) {
+      if (map_.crossing_3_26[k] || map_.ratio_3_26[k] < kMapFailureRatio) ++map_.failing_3_26;
+    }
   }
-  for (std::size_t k = 0; k < n; ++k) {
-    if (map.crossing_3_26[k] || map.ratio_3_26[k] < kMapFailureRatio) ++map.failing_3_26;
-  }
+
+  SingularityMap& map_;
+  const Model& model_;
+  const Evaluator& ev_;
+  const std::size_t grid_;
+  const InverseKinematics ik_;
+  std::vector<Eigen::VectorXd> solutions_;
+  std::vector<int> det_sign_;  // sign of det(dh*g_v) when it is square (m = p)
+};
+
+}  // namespace
+
+SingularityMap compute_singularity_map(const Model& model, const Evaluator& ev, int grid) {
+  SingularityMap map;
+  map.grid = grid;
+  map.applies_3_26 = model.inputs() >= model.outputs();
+  const double a = constant(model.interval_begin->value, model, ev.parameters());
+  const double b = constant(model.interval_end->value, model, ev.parameters());
+  Eigen::MatrixXd points(static_cast<long>(model.outputs()), kCurvePoints);
+  for (int k = 0; k < kCurvePoints; ++k)
+    points.col(k) = ev.curve(a + (b - a) * k / (kCurvePoints - 1));
+  choose_plane(map, model, points);
+  const double half = choose_window(map, model, ev, points);
+  GridSweep(map, model, ev).run(points.col(0), half);
   return map;
 }
 

@@ -61,14 +61,7 @@ std::string condition_text(const char* label, const SymbolicCondition& c) {
   return s + "\n";
 }
 
-}  // namespace
-
-std::string report_markdown(const Derivation& d, const Evaluator& ev, const CheckReport& r,
-                            const std::optional<SingularityMap>& map,
-                            const std::string& generator_version) {
-  const Model& m = d.model;
-  const Mechanics& mech = d.mechanics;
-  const ControlQuantities& c = d.control;
+std::string header_section(const Model& m, const std::string& generator_version) {
   std::string s;
   s += fmt::format("# Derivation report: {}\n\n", m.name);
   // The description and the path are the user's text: escaped, so that they cannot add
@@ -81,6 +74,11 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
       "those of Hladio's thesis.\n\n",
       kReportMaxNodes);
 
+  return s;
+}
+
+std::string model_section(const Model& m, const CheckReport& r) {
+  std::string s;
   s += "## The model\n\n";
   s += "| quantity | value |\n|---|---|\n";
   s += fmt::format("| coordinates q (N = {}) | {} |\n", m.dof(), names(m.q));
@@ -97,6 +95,11 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
     s += "\n";
   }
 
+  return s;
+}
+
+std::string mechanics_section(const Mechanics& mech) {
+  std::string s;
   s += "## Mechanics (3.8)\n\n";
   s += "M(q) q̈ + C(q, q̇) q̇ + ∂R/∂q̇ + G(q) = B(q) u, with C from the Christoffel symbols "
        "of M (unless given):\n\n";
@@ -106,6 +109,11 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
                    tex_matrix(mech.gravity), tex_matrix(mech.dissipation));
   s += fmt::format("$$B(q) = {}$$\n\n", tex_matrix(mech.input));
 
+  return s;
+}
+
+std::string state_space_section(const Model& m, const Evaluator& ev) {
+  std::string s;
   s += "## State space (3.10)\n\n";
   s += "$$f(x) = \\begin{bmatrix} \\dot q \\\\ M^{-1}(q)\\,(-C \\dot q - \\partial R/\\partial "
        "\\dot q - G) \\end{bmatrix}, \\qquad g(x) = \\begin{bmatrix} 0 \\\\ M^{-1}(q) B(q) "
@@ -130,6 +138,11 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
     s += "\n\n";
   }
 
+  return s;
+}
+
+std::string virtual_outputs_section(const Model& m, const ControlQuantities& c) {
+  std::string s;
   s += "## Virtual outputs\n\n";
   s += fmt::format("$$h(q) = {}, \\qquad s(y) = {}$$\n\n", tex_matrix(c.output),
                    tex_matrix(c.constraint));
@@ -157,6 +170,11 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
   s += fmt::format("L_g λ = 0 identically (relative degree 2 of λ): **{}**. L_g π = 0: **{}**.\n\n",
                    c.lg_lambda_zero ? "yes" : "no", c.lg_pi_zero ? "yes" : "no");
 
+  return s;
+}
+
+std::string conditions_section(const CheckReport& r) {
+  std::string s;
   s += "## Conditions\n\n";
   s += fmt::format(
       "Transverse feedback linearization needs m ≥ p − 1 ({}), tangential control "
@@ -190,6 +208,11 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
     s += r.along_path_note + ".\n\n";
   }
 
+  return s;
+}
+
+std::string map_section(const Model& m, const std::optional<SingularityMap>& map) {
+  std::string s;
   s += "## Singularity map\n\n";
   if (map) {
     s += fmt::format(
@@ -210,6 +233,17 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
     s += "Not drawn: the map needs a `[path].curve` and a `[check].seed`.\n";
   }
   return s;
+}
+
+}  // namespace
+
+std::string report_markdown(const Derivation& d, const Evaluator& ev, const CheckReport& r,
+                            const std::optional<SingularityMap>& map,
+                            const std::string& generator_version) {
+  return header_section(d.model, generator_version) + model_section(d.model, r) +
+         mechanics_section(d.mechanics) + state_space_section(d.model, ev) +
+         virtual_outputs_section(d.model, d.control) + conditions_section(r) +
+         map_section(d.model, map);
 }
 
 ReportWritten write_report(const NamedTexts& files, const std::string& dir, bool force) {

@@ -127,25 +127,12 @@ std::vector<std::string> scenario_names(const std::string& path) {
   return out;
 }
 
-runtime::Scenario load_scenario(const std::string& path, const std::string& name,
-                                const ModelShape& shape) {
-  Context ctx{path, {}};
-  const toml::table root = parse(path, ctx);
-  const toml::node* node = root.get(name);
-  if (node == nullptr || !node->is_table()) {
-    std::string known;
-    for (const auto& n : scenario_names(path)) known += (known.empty() ? "" : ", ") + n;
-    throw ScenarioError{
-        fmt::format("{}: error: no scenario \"{}\" (the file has: {})\n", path, name, known)};
-  }
-  const toml::table& t = *node->as_table();
-  const std::string where = "[" + name + "]";
-  check_keys(ctx, t, where,
-             {"description", "duration", "step", "settle", "integrator", "start", "q0", "dq0",
-              "transversal", "tangential", "disturbance", "observer"});
-  runtime::Scenario s;
-  s.name = name;
-  if (auto d = t["description"].value<std::string>()) s.description = *d;
+namespace {
+
+// duration, step, settle, integrator
+void load_timing(Context& ctx, const toml::table& t, const std::string& where,
+                 const ModelShape& shape, runtime::Scenario& s) {
+  (void)shape;
   s.duration = number(ctx, t, "duration", where, 1.0, true);
   s.step = number(ctx, t, "step", where, 0.002);
   s.settle = number(ctx, t, "settle", where, 0.0);
@@ -162,6 +149,11 @@ runtime::Scenario load_scenario(const std::string& path, const std::string& name
     ctx.error(t["integrator"].node()->source(),
               fmt::format("{}.integrator must be \"rk4\" or \"dopri5\"", where));
   }
+}
+
+// Where the run starts: on the path (start) or at q0, dq0.
+void load_start(Context& ctx, const toml::table& t, const std::string& where,
+                const ModelShape& shape, runtime::Scenario& s) {
   if (const toml::table* start = subtable(ctx, t, "start", where)) {
     check_keys(ctx, *start, where + ".start", {"theta", "speed", "offset", "seed", "hold"});
     s.start_theta = number(ctx, *start, "theta", where + ".start", 0.0, true);
@@ -176,6 +168,11 @@ runtime::Scenario load_scenario(const std::string& path, const std::string& name
       ctx.error(t.source(), fmt::format("{} needs start = {{theta = ...}} or q0 and dq0", where));
     if (s.dq0.empty()) s.dq0.assign(static_cast<std::size_t>(shape.dof), 0.0);
   }
+}
+
+// The transversal law (4.16).
+void load_transversal(Context& ctx, const toml::table& t, const std::string& where,
+                      const ModelShape& shape, runtime::Scenario& s) {
   // Transversal law (4.16): explicit PID gains, or LQR weights (section 4.3.3).
   const int rows = shape.outputs - 1;
   if (const toml::table* tr = subtable(ctx, t, "transversal", where)) {
@@ -204,6 +201,11 @@ runtime::Scenario load_scenario(const std::string& path, const std::string& name
   } else {
     ctx.error(t.source(), fmt::format("{} needs a transversal law", where));
   }
+}
+
+// The tangential law (4.17) and its reference.
+void load_tangential(Context& ctx, const toml::table& t, const std::string& where,
+                     const ModelShape& shape, runtime::Scenario& s) {
   if (const toml::table* tg = subtable(ctx, t, "tangential", where)) {
     const std::string w = where + ".tangential";
     check_keys(ctx, *tg, w, {"mode", "kp", "kd", "lqr", "reference"});
@@ -249,6 +251,11 @@ runtime::Scenario load_scenario(const std::string& path, const std::string& name
     }
     s.tangential.reference = runtime::PiecewiseConstant(steps);
   }
+}
+
+// An obstruction or a locked joint (experiment 3).
+void load_disturbance(Context& ctx, const toml::table& t, const std::string& where,
+                      const ModelShape& shape, runtime::Scenario& s) {
   if (const toml::table* d = subtable(ctx, t, "disturbance", where)) {
     const std::string w = where + ".disturbance";
     check_keys(ctx, *d, w, {"kind", "start", "end", "stiffness", "damping", "joints"});
@@ -266,6 +273,11 @@ runtime::Scenario load_scenario(const std::string& path, const std::string& name
     s.disturbance.damping = number(ctx, *d, "damping", w, 1e2);
     s.disturbance.joints = indices(ctx, d->get("joints"), w + ".joints", shape.dof);
   }
+}
+
+// The velocity observer (4.18).
+void load_observer(Context& ctx, const toml::table& t, const std::string& where,
+                   const ModelShape& shape, runtime::Scenario& s) {
   if (const toml::table* o = subtable(ctx, t, "observer", where)) {
     const std::string w = where + ".observer";
     check_keys(ctx, *o, w, {"poles", "velocity_error"});
@@ -276,6 +288,33 @@ runtime::Scenario load_scenario(const std::string& path, const std::string& name
     s.observer.lc.assign(static_cast<std::size_t>(shape.dof), 2 * pole);
     s.observer.lv.assign(static_cast<std::size_t>(shape.dof), pole * pole);
     s.observer.initial_velocity_error = number(ctx, *o, "velocity_error", w, 0.0);
+  }
+}
+
+}  // namespace
+
+runtime::Scenario load_scenario(const std::string& path, const std::string& name,
+                                const ModelShape& shape) {
+  Context ctx{path, {}};
+  const toml::table root = parse(path, ctx);
+  const toml::node* node = root.get(name);
+  if (node == nullptr || !node->is_table()) {
+    std::string known;
+    for (const auto& n : scenario_names(path)) known += (known.empty() ? "" : ", ") + n;
+    throw ScenarioError{
+        fmt::format("{}: error: no scenario \"{}\" (the file has: {})\n", path, name, known)};
+  }
+  const toml::table& t = *node->as_table();
+  const std::string where = "[" + name + "]";
+  check_keys(ctx, t, where,
+             {"description", "duration", "step", "settle", "integrator", "start", "q0", "dq0",
+              "transversal", "tangential", "disturbance", "observer"});
+  runtime::Scenario s;
+  s.name = name;
+  if (auto d = t["description"].value<std::string>()) s.description = *d;
+  for (auto load : {load_timing, load_start, load_transversal, load_tangential, load_disturbance,
+                    load_observer}) {
+    load(ctx, t, where, shape, s);
   }
   if (!ctx.errors.empty()) {
     std::string all;
