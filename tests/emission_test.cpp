@@ -129,6 +129,41 @@ TEST(EmissionTest, ChainFeedbackStaysWithinHalfOfSympysOperations) {
   EXPECT_NE(feedback_code.find("for (int c = 0; c < 2; ++c)"), std::string::npos);
 }
 
+// A parameter defined by others (issue 15.8) is no field of Params: every function computes
+// it from the independent ones, so firmware that updates p.m1 after identification never
+// keeps a stale I1.
+TEST(EmissionTest, DerivedParametersFollowTheirBaseParameters) {
+  const std::string dir = testing::scratch_folder("derived_parameters");
+  std::string model = read_file(testing::source_path("models/puck_circle.toml"));
+  model.replace(model.find("M = 1.0"), 7, "m1 = 2.0\nl1 = 0.5\nM = \"m1*l1^2/12 + 1\"");
+  testing::write_file(dir + "/m.toml", model);
+  generate(dir + "/m.toml", dir + "/out");
+  const std::string header = read_file(dir + "/out/puck_circle.hpp");
+  EXPECT_NE(header.find("  double m1 = 2.0;\n  double l1 = 0.5;\n};"), std::string::npos)
+      << header;
+  EXPECT_NE(header.find("kParameters = 2;"), std::string::npos);
+  testing::write_file(dir + "/main.cpp", R"(#include <cstdio>
+#include "puck_circle.hpp"
+int main() {
+  puck_circle::Params p;
+  double q[2] = {0.3, 0.4}, M[4];
+  puck_circle::mass_matrix(p, q, M);
+  std::printf("%.17g ", M[0]);
+  p.m1 = 6.0;  // identified later: M = 6 * 0.25 / 12 + 1
+  puck_circle::mass_matrix(p, q, M);
+  std::printf("%.17g\n", M[3]);
+}
+)");
+  std::string output;
+  ASSERT_EQ(testing::run_command("c++ -std=c++17 -Wall -Wextra -Werror -I" + dir + "/out " + dir +
+                                     "/main.cpp " + dir + "/out/puck_circle.cpp -o " + dir +
+                                     "/main && " + dir + "/main",
+                                 &output),
+            0)
+      << output;
+  EXPECT_EQ(output, "1.0416666666666667 1.125\n");
+}
+
 TEST(EmissionTest, FloatVariantUsesFloatEverywhere) {
   const std::string dir =
       generate("models/five_bar.toml", ::testing::TempDir() + "/pfgen_float", "--scalar float");

@@ -36,31 +36,14 @@ using testing::source_path;
 const std::string kPfgen = PFGEN_BINARY;
 const std::string kStrict = "-std=gnu++17 -Wall -Wextra -Wpedantic -Werror";
 
-// A fresh folder for one test.
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "pfgen_hardening" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return testing::scratch_folder("hardening/" + name);
 }
-
-// Single-quoted for /bin/sh, whatever the path holds.
 std::string sh_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
+  return testing::shell_quote(s);
 }
-
-// Runs a shell command; its exit status, and what it printed (stdout and stderr).
 int run(const std::string& command, std::string* output = nullptr) {
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return -1;
-  std::string text;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) text += buffer;
-  const int status = pclose(pipe);
-  if (output != nullptr) *output = text;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return testing::run_command(command, output);
 }
 
 std::string puck_with(const std::string& from, const std::string& to) {
@@ -71,7 +54,7 @@ std::string puck_with(const std::string& from, const std::string& to) {
 }
 
 void write(const fs::path& file, const std::string& text) {
-  std::ofstream(file, std::ios::binary) << text;
+  testing::write_file(file.string(), text);
 }
 
 const std::string kDescription =

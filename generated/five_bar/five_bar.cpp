@@ -134,7 +134,6 @@ Params params_from_array(const Scalar* values) {
   p.l1 = values[4];
   p.l4 = values[5];
   p.r = values[6];
-
   return p;
 }
 
@@ -146,7 +145,6 @@ void params_to_array(const Params& p, Scalar* values) {
   values[4] = p.l1;
   values[5] = p.l4;
   values[6] = p.r;
-
 }
 
 Status mass_matrix(const Params& p, const double* q, double* M) {

@@ -60,7 +60,6 @@ struct Params {
   double l1 = 0.3;
   double l4 = 0.593;
   double r = 0.05;
-
 };
 
 // The parameter names in declaration order, and a Params from values in that order.

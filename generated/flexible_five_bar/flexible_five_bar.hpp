@@ -74,7 +74,6 @@ struct Params {
   double Phi4a = 0.26177545341067;
   double Phi5a = 0.183762806307797;
   double Phi6a = 0.134584564095619;
-
 };
 
 // The parameter names in declaration order, and a Params from values in that order.

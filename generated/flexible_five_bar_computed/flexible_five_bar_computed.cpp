@@ -148,7 +148,6 @@ Params params_from_array(const Scalar* values) {
   p.Phi4a = values[18];
   p.Phi5a = values[19];
   p.Phi6a = values[20];
-
   return p;
 }
 
@@ -174,7 +173,6 @@ void params_to_array(const Params& p, Scalar* values) {
   values[18] = p.Phi4a;
   values[19] = p.Phi5a;
   values[20] = p.Phi6a;
-
 }
 
 Status mass_matrix(const Params& p, const double* q, double* M) {

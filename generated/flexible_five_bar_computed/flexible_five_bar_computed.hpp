@@ -74,7 +74,6 @@ struct Params {
   double Phi4a = 0.259753425396692;
   double Phi5a = 0.041448517523523;
   double Phi6a = 0.0148028888892464;
-
 };
 
 // The parameter names in declaration order, and a Params from values in that order.

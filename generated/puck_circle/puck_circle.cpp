@@ -128,13 +128,11 @@ const char* const kParameterNames[1] = {"M"};
 Params params_from_array(const Scalar* values) {
   Params p;
   p.M = values[0];
-
   return p;
 }
 
 void params_to_array(const Params& p, Scalar* values) {
   values[0] = p.M;
-
 }
 
 Status mass_matrix(const Params& p, const double* q, double* M) {

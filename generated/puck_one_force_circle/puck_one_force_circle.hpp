@@ -54,7 +54,6 @@ enum class Status : int {
 // Model parameters with the model file's values as defaults.
 struct Params {
   double M = 1.0;
-
 };
 
 // The parameter names in declaration order, and a Params from values in that order.

@@ -129,14 +129,12 @@ Params params_from_array(const Scalar* values) {
   Params p;
   p.M = values[0];
   p.J = values[1];
-
   return p;
 }
 
 void params_to_array(const Params& p, Scalar* values) {
   values[0] = p.M;
   values[1] = p.J;
-
 }
 
 Status mass_matrix(const Params& p, const double* q, double* M) {

@@ -55,7 +55,6 @@ enum class Status : int {
 struct Params {
   double M = 1.0;
   double J = 1.0;
-
 };
 
 // The parameter names in declaration order, and a Params from values in that order.

@@ -140,7 +140,6 @@ Params params_from_array(const Scalar* values) {
   p.cx = values[10];
   p.cy = values[11];
   p.r = values[12];
-
   return p;
 }
 
@@ -158,7 +157,6 @@ void params_to_array(const Params& p, Scalar* values) {
   values[10] = p.cx;
   values[11] = p.cy;
   values[12] = p.r;
-
 }
 
 Status mass_matrix(const Params& p, const double* q, double* M) {

@@ -66,7 +66,6 @@ struct Params {
   double cx = 0.45;
   double cy = 0.25;
   double r = 0.1;
-
 };
 
 // The parameter names in declaration order, and a Params from values in that order.

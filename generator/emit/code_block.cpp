@@ -10,16 +10,24 @@ namespace pfgen {
 
 using GiNaC::ex;
 
-FunctionInputs function_inputs(const Model& m) {
+FunctionInputs parameter_inputs(const Model& m) {
   FunctionInputs in;
-  auto add = [&](const ex& s, const std::string& name) {
-    in.symbols.emplace_back(s, static_cast<int>(in.names.size()));
-    in.names.push_back(name);
-  };
-  for (const auto& p : m.parameters) add(p.symbol, "p." + p.name);
-  for (std::size_t i = 0; i < m.dof(); ++i) add(m.q[i], fmt::format("q[{}]", i));
-  for (std::size_t i = 0; i < m.dof(); ++i) add(m.dq[i], fmt::format("dq[{}]", i));
-  for (std::size_t i = 0; i < m.inputs(); ++i) add(m.u[i], fmt::format("u[{}]", i));
+  for (const auto& p : m.parameters) {
+    if (p.is_derived()) {
+      // In file order, so earlier derived parameters are already expanded.
+      in.derived[p.symbol] = p.definition.subs(in.derived);
+    } else {
+      in.add(p.symbol, "p." + p.name);
+    }
+  }
+  return in;
+}
+
+FunctionInputs function_inputs(const Model& m) {
+  FunctionInputs in = parameter_inputs(m);
+  for (std::size_t i = 0; i < m.dof(); ++i) in.add(m.q[i], fmt::format("q[{}]", i));
+  for (std::size_t i = 0; i < m.dof(); ++i) in.add(m.dq[i], fmt::format("dq[{}]", i));
+  for (std::size_t i = 0; i < m.inputs(); ++i) in.add(m.u[i], fmt::format("u[{}]", i));
   return in;
 }
 

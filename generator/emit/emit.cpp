@@ -57,6 +57,11 @@ std::string shell_word(const std::string& text) {
   return quoted + "'";
 }
 
+std::string without_final_newline(std::string text) {
+  if (!text.empty() && text.back() == '\n') text.pop_back();
+  return text;
+}
+
 using TemplateValues = std::map<std::string, std::string>;
 
 // Replaces every @KEY@ of a template by its value in one pass: a value is never scanned
@@ -113,37 +118,38 @@ std::string counts_text(const ir::OpCounts& c) {
 class Emitter {
  public:
   Emitter(const Model& m, const Mechanics& mech, const ControlQuantities& c, const EmitOptions& o)
-      : m_(m),
-        mech_(mech),
-        c_(c),
-        o_(o),
+      : model_(m),
+        mechanics_(mech),
+        control_(c),
+        options_(o),
         inputs_(function_inputs(m)),
-        n_(static_cast<unsigned>(m.dof())),
-        nu_(static_cast<unsigned>(m.inputs())),
-        p_(static_cast<unsigned>(m.outputs())),
+        dof_(static_cast<unsigned>(m.dof())),
+        input_count_(static_cast<unsigned>(m.inputs())),
+        output_count_(static_cast<unsigned>(m.outputs())),
         diagonal_(is_diagonal(mech.mass)) {
     const int parameters = static_cast<int>(m.parameters.size());
-    state_ = StateInputs{parameters, parameters + static_cast<int>(n_),
-                         parameters + 2 * static_cast<int>(n_), static_cast<int>(n_)};
-    decoupling_rows_ = p_ - 1 + (m.has_projection() ? 1 : 0);
-    feedback_rows_ = m.has_projection() && nu_ >= p_ ? p_ : p_ - 1;
+    state_ = StateInputs{parameters, parameters + static_cast<int>(dof_),
+                         parameters + 2 * static_cast<int>(dof_), static_cast<int>(dof_)};
+    decoupling_rows_ = output_count_ - 1 + (m.has_projection() ? 1 : 0);
+    feedback_rows_ =
+        m.has_projection() && input_count_ >= output_count_ ? output_count_ : output_count_ - 1;
   }
 
   GeneratedFiles run() {
     const std::string q_args = "const Params& p, const Scalar* q";
     add_matrix_function("mass_matrix", "M(q), the mass matrix (kDof x kDof)",
-                        q_args + ", Scalar* M", mech_.mass);
+                        q_args + ", Scalar* M", mechanics_.mass);
     add_matrix_function("coriolis_matrix", "C(q, dq), Coriolis matrix (kDof x kDof)",
-                        q_args + ", const Scalar* dq, Scalar* C", mech_.coriolis);
+                        q_args + ", const Scalar* dq, Scalar* C", mechanics_.coriolis);
     add_matrix_function("gravity_vector", "G(q) = dV/dq (kDof)", q_args + ", Scalar* G",
-                        mech_.gravity);
+                        mechanics_.gravity);
     add_matrix_function("dissipation_vector", "dR/d dq (kDof)",
-                        q_args + ", const Scalar* dq, Scalar* d", mech_.dissipation);
+                        q_args + ", const Scalar* dq, Scalar* d", mechanics_.dissipation);
     add_matrix_function("input_matrix", "B(q) = d forces / du (kDof x kInputs)",
-                        q_args + ", Scalar* B", mech_.input);
-    add_matrix_function("output", "y = h(q) (kOutputs)", q_args + ", Scalar* y", c_.output);
+                        q_args + ", Scalar* B", mechanics_.input);
+    add_matrix_function("output", "y = h(q) (kOutputs)", q_args + ", Scalar* y", control_.output);
     add_matrix_function("output_jacobian", "dh/dq (kOutputs x kDof)", q_args + ", Scalar* J",
-                        c_.output_jacobian);
+                        control_.output_jacobian);
     add_path();
     add_dynamics();
     add_coordinates();
@@ -151,13 +157,13 @@ class Emitter {
     add_drift();
     add_feedback(
         "feedback", feedback_rows_,
-        feedback_rows_ == p_
+        feedback_rows_ == output_count_
             ? "u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed "
               "loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) "
               "moves along ker D"
             : "u = alpha(x) + beta(x) v, the feedback (3.5) for lambda: the closed loop has "
               "d2/dt2 lambda_i = v_i; v[kFeedbackRows..m) moves along ker D");
-    add_feedback("transversal_feedback", p_ - 1,
+    add_feedback("transversal_feedback", output_count_ - 1,
                  "the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the "
                  "tangential transformation is unavailable): d2/dt2 lambda_i = v_i, "
                  "v[p-1..m) along the kernel of the lambda rows");
@@ -167,8 +173,8 @@ class Emitter {
  private:
   using Matrix = GiNaC::matrix;
 
-  std::string scalar() const { return o_.use_float ? "float" : "double"; }
-  std::string lit(double v) const { return format_literal(v, o_.use_float); }
+  std::string scalar() const { return options_.use_float ? "float" : "double"; }
+  std::string lit(double v) const { return format_literal(v, options_.use_float); }
   std::string sig(const std::string& s) const { return replace_all(s, "Scalar", scalar()); }
 
   void add_function(const std::string& name, const std::string& ret, const std::string& args,
@@ -184,7 +190,7 @@ class Emitter {
 
   void add_matrix_function(const std::string& name, const std::string& doc, const std::string& args,
                            const Matrix& m) {
-    CodeBlock block(inputs_, o_.use_float, o_.stats);
+    CodeBlock block(inputs_, options_.use_float, options_.stats);
     for (unsigned i = 0; i < m.rows(); ++i) {
       for (unsigned j = 0; j < m.cols(); ++j) block.add(m(i, j));
     }
@@ -213,8 +219,8 @@ class Emitter {
 
   std::vector<const VirtualOutput*> outputs(unsigned rows) const {
     std::vector<const VirtualOutput*> v;
-    for (const auto& l : c_.lambda) v.push_back(&l);
-    if (c_.pi) v.push_back(&*c_.pi);
+    for (const auto& l : control_.lambda) v.push_back(&l);
+    if (control_.pi) v.push_back(&*control_.pi);
     v.resize(rows);
     return v;
   }
@@ -223,7 +229,7 @@ class Emitter {
   // or without B u), grad (kDof x rows: column k is grad phi_k, so that one solve with M
   // gives M^-1 grad') and vel (dq' Hess(phi_k) dq).
   std::string pieces_code(const Pieces& pc, ir::OpCounts& counts) {
-    CodeBlock block(inputs_, o_.use_float, o_.stats);
+    CodeBlock block(inputs_, options_.use_float, options_.stats);
     std::vector<std::pair<std::string, int>> assignments;
     auto put = [&](const std::string& target, const ex& e) {
       assignments.emplace_back(target, block.add(e));
@@ -234,28 +240,29 @@ class Emitter {
     std::string decl;
     if (pc.mass) {
       decl += fmt::format("  {} M[kDof * kDof];\n", scalar());
-      for (unsigned i = 0; i < n_; ++i) {
+      for (unsigned i = 0; i < dof_; ++i) {
         for (unsigned j = 0; j <= i; ++j) {
-          if (i == j || !mech_.mass(i, j).is_zero())
-            put(fmt::format("M[{}]", i * n_ + j), mech_.mass(i, j));
+          if (i == j || !mechanics_.mass(i, j).is_zero())
+            put(fmt::format("M[{}]", i * dof_ + j), mechanics_.mass(i, j));
         }
       }
     }
     if (pc.input && !input_is_constant()) {
       decl += fmt::format("  {} B[kDof * kInputs];\n", scalar());
-      for (unsigned i = 0; i < n_; ++i) {
-        for (unsigned j = 0; j < nu_; ++j)
-          put(fmt::format("B[{}]", i * nu_ + j), mech_.input(i, j));
+      for (unsigned i = 0; i < dof_; ++i) {
+        for (unsigned j = 0; j < input_count_; ++j)
+          put(fmt::format("B[{}]", i * input_count_ + j), mechanics_.input(i, j));
       }
     }
     if (pc.rhs_with_u || pc.rhs_free) {
       decl += fmt::format("  {} r[kDof];\n", scalar());
       const std::vector<int> free = free_rhs(block, differentiate_rhs());
-      for (unsigned i = 0; i < n_; ++i) {
+      for (unsigned i = 0; i < dof_; ++i) {
         int r = free[i];
         if (pc.rhs_with_u) {
           ex forces = 0;
-          for (unsigned j = 0; j < nu_; ++j) forces += mech_.input(i, j) * m_.u[j];
+          for (unsigned j = 0; j < input_count_; ++j)
+            forces += mechanics_.input(i, j) * model_.u[j];
           const int f = block.node(forces);
           r = block.graph().linear(0.0, {{1.0, r}, {1.0, f}});
         }
@@ -263,14 +270,14 @@ class Emitter {
       }
     }
     const auto outs = outputs(pc.rows);
-    if (pc.grads) decl += fmt::format("  {} grad[{}];\n", scalar(), pc.rows * n_);
+    if (pc.grads) decl += fmt::format("  {} grad[{}];\n", scalar(), pc.rows * dof_);
     if (pc.velocity) decl += fmt::format("  {} vel[{}];\n", scalar(), pc.rows);
     if (pc.grads || pc.velocity) {
       const bool differentiate = differentiate_outputs();
       for (unsigned k = 0; k < pc.rows; ++k) {
         const OutputDerivatives d = output_pieces(block, *outs[k], differentiate);
         if (pc.grads) {
-          for (unsigned i = 0; i < n_; ++i)
+          for (unsigned i = 0; i < dof_; ++i)
             put_node(fmt::format("grad[{}]", i * pc.rows + k), d.gradient[i]);
         }
         if (pc.velocity) put_node(fmt::format("vel[{}]", k), d.velocity);
@@ -289,18 +296,19 @@ class Emitter {
   // G and damping. `stop` (asked with the entries so far, between entries of the symbolic
   // route) ends it early, with fewer entries.
   std::vector<int> free_rhs(CodeBlock& block, bool differentiate, const Stop& stop = nullptr) {
-    if (differentiate && m_.form == ModelForm::kLagrangian) {
+    if (differentiate && model_.form == ModelForm::kLagrangian) {
       return block.timed(
-          [&] { return lagrangian_rhs(block.graph(), block.lowering(), m_, state_); });
+          [&] { return lagrangian_rhs(block.graph(), block.lowering(), model_, state_); });
     }
     if (differentiate) {
-      return block.timed(
-          [&] { return equations_rhs(block.graph(), block.lowering(), m_, mech_, state_); });
+      return block.timed([&] {
+        return equations_rhs(block.graph(), block.lowering(), model_, mechanics_, state_);
+      });
     }
     std::vector<int> r;
-    for (unsigned i = 0; i < n_ && !(stop && stop(r)); ++i) {
-      ex e = -mech_.dissipation(i, 0) - mech_.gravity(i, 0);
-      for (unsigned j = 0; j < n_; ++j) e -= mech_.coriolis(i, j) * m_.dq[j];
+    for (unsigned i = 0; i < dof_ && !(stop && stop(r)); ++i) {
+      ex e = -mechanics_.dissipation(i, 0) - mechanics_.gravity(i, 0);
+      for (unsigned j = 0; j < dof_; ++j) e -= mechanics_.coriolis(i, j) * model_.dq[j];
       r.push_back(block.node(e));
     }
     return r;
@@ -314,7 +322,7 @@ class Emitter {
           [&] { return output_derivatives(block.graph(), block.node(v.value), state_); });
     }
     OutputDerivatives d;
-    for (unsigned i = 0; i < n_; ++i) d.gradient.push_back(block.node(v.gradient(i, 0)));
+    for (unsigned i = 0; i < dof_; ++i) d.gradient.push_back(block.node(v.gradient(i, 0)));
     d.lie_f = block.node(v.lie_f);
     d.velocity = block.node(v.velocity_term);
     return d;
@@ -330,10 +338,10 @@ class Emitter {
     if (!differentiate_rhs_) {
       // Given C is kept: the model's equations are the user's.
       differentiate_rhs_ =
-          (m_.form == ModelForm::kLagrangian || m_.coriolis.empty()) &&
+          (model_.form == ModelForm::kLagrangian || model_.coriolis.empty()) &&
           cheaper_by_differentiation([&](CodeBlock& b, bool differentiate, const Stop& stop) {
-            for (unsigned i = 0; i < n_; ++i) {
-              for (unsigned j = 0; j <= i; ++j) b.add(mech_.mass(i, j));
+            for (unsigned i = 0; i < dof_; ++i) {
+              for (unsigned j = 0; j <= i; ++j) b.add(mechanics_.mass(i, j));
             }
             for (int r : free_rhs(b, differentiate, stop)) b.add_node(r);
           });
@@ -357,10 +365,10 @@ class Emitter {
 
   template <typename Build>
   bool cheaper_by_differentiation(Build&& build) {
-    CodeBlock differentiated(inputs_, o_.use_float, o_.stats);
+    CodeBlock differentiated(inputs_, options_.use_float, options_.stats);
     build(differentiated, true, nullptr);
     const long ops = differentiated.timed([&] { return differentiated.op_counts().total(); });
-    CodeBlock symbolic(inputs_, o_.use_float, o_.stats);
+    CodeBlock symbolic(inputs_, options_.use_float, options_.stats);
     bool gave_up = false;
     build(symbolic, false, [&](const std::vector<int>& partial) {
       return gave_up = symbolic.timed([&] { return symbolic.unshared_ops(partial); }) >
@@ -370,9 +378,9 @@ class Emitter {
   }
 
   bool input_is_constant() const {
-    for (unsigned i = 0; i < n_; ++i) {
-      for (unsigned j = 0; j < nu_; ++j) {
-        if (!GiNaC::is_a<GiNaC::numeric>(mech_.input(i, j))) return false;
+    for (unsigned i = 0; i < dof_; ++i) {
+      for (unsigned j = 0; j < input_count_; ++j) {
+        if (!GiNaC::is_a<GiNaC::numeric>(mechanics_.input(i, j))) return false;
       }
     }
     return true;
@@ -398,31 +406,26 @@ class Emitter {
   std::string solve_call(const std::string& rhs, unsigned cols, const std::string& out,
                          int out_count) const {
     MassSolve solve;
-    solve.mass = &mech_.mass;
+    solve.mass = &mechanics_.mass;
     solve.rhs = rhs;
     solve.cols = cols;
     solve.on_failure = fmt::format("return singular_mass_matrix({}, {});", out, out_count);
-    solve.use_float = o_.use_float;
+    solve.use_float = options_.use_float;
     return mass_solve_code(solve);
   }
 
   // sigma(theta), its derivative and the interval, so that firmware and the runtime can
   // place states on the path without the generator.
   void add_path() {
-    FunctionInputs in;
-    for (const auto& prm : m_.parameters) {
-      in.symbols.emplace_back(prm.symbol, static_cast<int>(in.names.size()));
-      in.names.push_back("p." + prm.name);
-    }
-    in.symbols.emplace_back(m_.theta, static_cast<int>(in.names.size()));
-    in.names.push_back("theta");
+    FunctionInputs in = parameter_inputs(model_);
+    in.add(model_.theta, "theta");
     // true = ok. Like every emitted function, never NaN: a non-finite theta, no curve, or
     // a result that is not finite (a parameter 0 or NaN, theta = 1e308) gives zeros and
     // false.
     auto path_function = [&](const std::string& name, const std::string& doc,
                              const std::vector<ex>& exprs, const std::string& args,
                              const std::string& out, std::size_t size) {
-      CodeBlock block(in, o_.use_float, o_.stats);
+      CodeBlock block(in, options_.use_float, options_.stats);
       for (const ex& e : exprs) block.add(e);
       std::vector<std::string> roots;
       ir::OpCounts counts;
@@ -448,20 +451,20 @@ class Emitter {
       add_function(name, "bool", args, doc, body, counts);
     };
     std::vector<ex> point, tangent, interval;
-    for (const auto& c : m_.curve) {
+    for (const auto& c : model_.curve) {
       point.push_back(c.value);
-      tangent.push_back(derivative(c.value, m_.theta));
+      tangent.push_back(derivative(c.value, model_.theta));
     }
-    if (m_.has_curve()) interval = {m_.interval_begin->value, m_.interval_end->value};
+    if (model_.has_curve()) interval = {model_.interval_begin->value, model_.interval_end->value};
     const std::string theta_args = "const Params& p, Scalar theta, Scalar* ";
     path_function("path_point",
                   "y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or "
                   "a finite result",
-                  point, theta_args + "y", "y", p_);
+                  point, theta_args + "y", "y", output_count_);
     path_function("path_tangent",
                   "d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite "
                   "result",
-                  tangent, theta_args + "dy", "dy", p_);
+                  tangent, theta_args + "dy", "dy", output_count_);
     path_function("path_interval",
                   "[begin, end] of the curve parameter (2); false (and zeros) without a curve or "
                   "a finite result",
@@ -473,13 +476,13 @@ class Emitter {
     pc.mass = true;
     pc.rhs_with_u = true;
     ir::OpCounts counts;
-    std::string body = state_prelude(true, static_cast<int>(2 * n_), "xdot");
+    std::string body = state_prelude(true, static_cast<int>(2 * dof_), "xdot");
     body += pieces_code(pc, counts);
-    body += solve_call("r", 1, "xdot", static_cast<int>(2 * n_));
+    body += solve_call("r", 1, "xdot", static_cast<int>(2 * dof_));
     body +=
         "  for (int i = 0; i < kDof; ++i) {\n    xdot[i] = dq[i];\n    xdot[kDof + i] = r[i];\n  "
         "}\n";
-    body += finish("xdot", static_cast<int>(2 * n_));
+    body += finish("xdot", static_cast<int>(2 * dof_));
     add_function("dynamics", "Status",
                  "const Params& p, const Scalar* x, const Scalar* u, Scalar* xdot",
                  "xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with "
@@ -490,7 +493,7 @@ class Emitter {
   void add_coordinates() {
     auto coordinates = [&](const std::string& name, const std::string& doc,
                            const std::vector<const VirtualOutput*>& outs, const std::string& out) {
-      CodeBlock block(inputs_, o_.use_float, o_.stats);
+      CodeBlock block(inputs_, options_.use_float, options_.stats);
       for (const auto* v : outs) {
         block.add(v->value);
         block.add(v->lie_f);
@@ -507,7 +510,7 @@ class Emitter {
                    counts);
     };
     std::vector<const VirtualOutput*> lambdas;
-    for (const auto& l : c_.lambda) lambdas.push_back(&l);
+    for (const auto& l : control_.lambda) lambdas.push_back(&l);
     coordinates("transversal_coordinates",
                 "xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), "
                 "lambda = s(h(q))",
@@ -515,10 +518,11 @@ class Emitter {
     // Always emitted so that code can be written for any model; without a projection
     // kTangential is 0 and nothing is written.
     std::vector<const VirtualOutput*> pis;
-    if (c_.pi) pis.push_back(&*c_.pi);
+    if (control_.pi) pis.push_back(&*control_.pi);
     coordinates("tangential_coordinates",
-                c_.pi ? "eta = (pi, Lf pi) (kTangential), pi = varpi(h(q))"
-                      : "eta: the model has no projection (kTangential = 0), nothing is written",
+                control_.pi
+                    ? "eta = (pi, Lf pi) (kTangential), pi = varpi(h(q))"
+                    : "eta: the model has no projection (kTangential = 0), nothing is written",
                 pis, "eta");
   }
 
@@ -528,10 +532,10 @@ class Emitter {
   std::string decoupling_code(unsigned rows, const std::string& d) const {
     std::string s;
     for (unsigned k = 0; k < rows; ++k) {
-      for (unsigned j = 0; j < nu_; ++j) {
+      for (unsigned j = 0; j < input_count_; ++j) {
         std::string sum;
-        for (unsigned i = 0; i < n_; ++i) {
-          const ex& bij = mech_.input(i, j);
+        for (unsigned i = 0; i < dof_; ++i) {
+          const ex& bij = mechanics_.input(i, j);
           if (bij.is_zero()) continue;
           const std::string z = fmt::format("grad[{}]", i * rows + k);
           std::string term;
@@ -541,7 +545,7 @@ class Emitter {
             negative = c < 0;
             term = std::abs(c) == 1.0 ? z : lit(std::abs(c)) + " * " + z;
           } else {
-            term = fmt::format("{} * B[{}]", z, i * nu_ + j);
+            term = fmt::format("{} * B[{}]", z, i * input_count_ + j);
           }
           if (sum.empty()) {
             sum = (negative ? "-" : "") + term;
@@ -549,7 +553,7 @@ class Emitter {
             sum += (negative ? " - " : " + ") + term;
           }
         }
-        s += fmt::format("  {}[{}] = {};\n", d, k * nu_ + j, sum.empty() ? lit(0.0) : sum);
+        s += fmt::format("  {}[{}] = {};\n", d, k * input_count_ + j, sum.empty() ? lit(0.0) : sum);
       }
     }
     return s;
@@ -571,7 +575,7 @@ class Emitter {
     pc.mass = pc.input = pc.grads = true;
     pc.rows = decoupling_rows_;
     ir::OpCounts counts;
-    const int count = static_cast<int>(decoupling_rows_ * nu_);
+    const int count = static_cast<int>(decoupling_rows_ * input_count_);
     std::string body = state_prelude(false, count, "D");
     body += pieces_code(pc, counts);
     body += solve_call("grad", decoupling_rows_, "D", count);
@@ -600,17 +604,17 @@ class Emitter {
 
   // Columns of the projector onto ker D that span it near the reference configuration.
   std::vector<int> kernel_columns(unsigned rows) const {
-    const unsigned free = nu_ > rows ? nu_ - rows : 0;
+    const unsigned free = input_count_ > rows ? input_count_ - rows : 0;
     std::vector<int> cols;
     if (free == 0) return cols;
-    Evaluator ev(m_, mech_, c_);
-    Eigen::VectorXd q = Eigen::VectorXd::Zero(n_);
-    for (unsigned i = 0; i < m_.seed.size(); ++i) q[i] = m_.seed[i];
-    const Evaluation e = ev.evaluate(q, Eigen::VectorXd::Zero(n_));
-    Eigen::MatrixXd d(rows, nu_);
+    Evaluator ev(model_, mechanics_, control_);
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(dof_);
+    for (unsigned i = 0; i < model_.seed.size(); ++i) q[i] = model_.seed[i];
+    const Evaluation e = ev.evaluate(q, Eigen::VectorXd::Zero(dof_));
+    Eigen::MatrixXd d(rows, input_count_);
     for (unsigned k = 0; k < rows; ++k)
-      d.row(k) = k < p_ - 1 ? Eigen::RowVectorXd(e.LgLf_lambda.row(k)) : e.LgLf_pi;
-    Eigen::MatrixXd projector = Eigen::MatrixXd::Identity(nu_, nu_);
+      d.row(k) = k < output_count_ - 1 ? Eigen::RowVectorXd(e.LgLf_lambda.row(k)) : e.LgLf_pi;
+    Eigen::MatrixXd projector = Eigen::MatrixXd::Identity(input_count_, input_count_);
     if (d.allFinite()) projector -= d.transpose() * (d * d.transpose()).ldlt().solve(d);
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(projector);
     for (unsigned c = 0; c < free; ++c) cols.push_back(qr.colsPermutation().indices()[c]);
@@ -633,7 +637,7 @@ class Emitter {
     body += pieces_code(pc, counts);
     // LgLf phi_k = grad_k' M^-1 B and the M^-1 r part of Lf^2 phi_k both come from
     // Z = M^-1 grad' (M is symmetric): one solve with `rows` right-hand sides.
-    body += solve_call("grad", rows, "u", static_cast<int>(nu_));
+    body += solve_call("grad", rows, "u", static_cast<int>(input_count_));
     body += fmt::format("  {0} D[{1} * kInputs];\n  {0} b[{1}];\n", scalar(), rows);
     body += decoupling_code(rows, "D");
     body += drift_code(rows, "b");
@@ -649,7 +653,7 @@ class Emitter {
           "  const Status status = linearizing_input<{}>(D, b, v, u, kKernelColumns);\n", rows);
     }
     body += "  if (status != Status::ok) {\n    set_zero(u, kInputs);\n    return status;\n  }\n";
-    body += finish("u", static_cast<int>(nu_));
+    body += finish("u", static_cast<int>(input_count_));
     add_function(name, "Status", "const Params& p, const Scalar* x, const Scalar* v, Scalar* u",
                  doc + (cols.empty() ? "" : fmt::format(" (kernel: projector columns {})", list)),
                  body, counts);
@@ -663,9 +667,9 @@ class Emitter {
         "// SPDX-License-Identifier: MIT (code emitted by pfgen may be used without restriction)\n"
         "// Operation counts of each function's expressions after common-subexpression\n"
         "// elimination (the numeric solves with M and D D' come on top):\n",
-        o_.generator_version, m_.file, m_.content_hash, m_.name,
-        m_.description.empty() ? "" : " -- " + one_line(m_.description), scalar(),
-        shell_word(m_.file), o_.use_float ? " --scalar float" : "");
+        options_.generator_version, model_.file, model_.content_hash, model_.name,
+        model_.description.empty() ? "" : " -- " + one_line(model_.description), scalar(),
+        shell_word(model_.file), options_.use_float ? " --scalar float" : "");
     for (const auto& f : functions_)
       b += fmt::format("//   {:<24} {}\n", f.name, counts_text(f.counts));
     return b;
@@ -673,14 +677,16 @@ class Emitter {
 
   GeneratedFiles files() const {
     std::string fields, from_array, to_array, names, declarations, definitions;
-    for (std::size_t i = 0; i < m_.parameters.size(); ++i) {
-      const auto& prm = m_.parameters[i];
+    std::size_t count = 0;  // independent parameters: the fields of Params
+    for (const auto& prm : model_.parameters) {
+      if (prm.is_derived()) continue;
       fields += fmt::format("  {} {} = {};\n", scalar(), prm.name, lit(prm.value));
-      from_array += fmt::format("  p.{} = values[{}];\n", prm.name, i);
-      to_array += fmt::format("  values[{}] = p.{};\n", i, prm.name);
-      names += fmt::format("{}\"{}\"", i ? ", " : "", prm.name);
+      from_array += fmt::format("  p.{} = values[{}];\n", prm.name, count);
+      to_array += fmt::format("  values[{}] = p.{};\n", count, prm.name);
+      names += fmt::format("{}\"{}\"", count ? ", " : "", prm.name);
+      ++count;
     }
-    if (m_.parameters.empty()) {
+    if (count == 0) {
       from_array = "  (void)values;\n";
       to_array = "  (void)p;\n  (void)values;\n";
       names = "nullptr";
@@ -691,29 +697,30 @@ class Emitter {
     }
     const TemplateValues values = {
         {"BANNER", banner()},
-        {"NAMESPACE", m_.name},
-        {"NAME", m_.name},
+        {"NAMESPACE", model_.name},
+        {"NAME", model_.name},
         {"SCALAR", scalar()},
-        {"DOF", std::to_string(n_)},
-        {"INPUTS", std::to_string(nu_)},
-        {"OUTPUTS", std::to_string(p_)},
-        {"STATES", std::to_string(2 * n_)},
-        {"TRANSVERSAL", std::to_string(2 * (p_ - 1))},
-        {"TANGENTIAL", m_.has_projection() ? "2" : "0"},
+        {"DOF", std::to_string(dof_)},
+        {"INPUTS", std::to_string(input_count_)},
+        {"OUTPUTS", std::to_string(output_count_)},
+        {"STATES", std::to_string(2 * dof_)},
+        {"TRANSVERSAL", std::to_string(2 * (output_count_ - 1))},
+        {"TANGENTIAL", model_.has_projection() ? "2" : "0"},
         {"DECOUPLING_ROWS", std::to_string(decoupling_rows_)},
         {"FEEDBACK_ROWS", std::to_string(feedback_rows_)},
-        {"PARAMETER_COUNT", std::to_string(m_.parameters.size())},
-        {"HAS_CURVE", m_.has_curve() ? "true" : "false"},
-        {"PATH_CLOSED", m_.closed ? "true" : "false"},
-        {"PARAMETER_ARRAY", std::to_string(std::max<std::size_t>(1, m_.parameters.size()))},
-        {"PARAMS_FIELDS", fields},
-        {"PARAMS_FROM_ARRAY", from_array},
-        {"PARAMS_TO_ARRAY", to_array},
+        {"PARAMETER_COUNT", std::to_string(count)},
+        {"HAS_CURVE", model_.has_curve() ? "true" : "false"},
+        {"PATH_CLOSED", model_.closed ? "true" : "false"},
+        {"PARAMETER_ARRAY", std::to_string(std::max<std::size_t>(1, count))},
+        // The templates put each of these on its own line.
+        {"PARAMS_FIELDS", without_final_newline(fields)},
+        {"PARAMS_FROM_ARRAY", without_final_newline(from_array)},
+        {"PARAMS_TO_ARRAY", without_final_newline(to_array)},
         {"PARAMETER_NAMES", names},
         {"DECLARATIONS", declarations},
         {"DEFINITIONS", definitions},
-        {"PIVOT_TOLERANCE", lit(o_.use_float ? 1e-6 : 1e-12)},
-        {"RANK_TOLERANCE", lit(o_.use_float ? 1e-6 : 1e-13)},
+        {"PIVOT_TOLERANCE", lit(options_.use_float ? 1e-6 : 1e-12)},
+        {"RANK_TOLERANCE", lit(options_.use_float ? 1e-6 : 1e-13)},
     };
     auto fill = [&](const std::string& t) { return fill_template(t, values); };
     return GeneratedFiles{fill(templates::kHeader), fill(templates::kSource), self_test()};
@@ -722,15 +729,15 @@ class Emitter {
   // NAME_test.cpp: the checks of templates/controller_test.cpp.in with the runner of the
   // chosen variant (the part of the runner template after its "runner" line).
   std::string self_test() const {
-    if (o_.tests == SelfTest::none) return "";
-    const bool gtest = o_.tests == SelfTest::gtest;
+    if (options_.tests == SelfTest::none) return "";
+    const bool gtest = options_.tests == SelfTest::gtest;
     const std::string runner = gtest ? templates::kRunnerGtest : templates::kRunnerPlain;
     const std::string split = "// ---- runner ----\n";
     const std::size_t at = runner.find(split);
     const std::string prelude = runner.substr(runner.find('\n') + 1, at - runner.find('\n') - 1);
     std::string seed;
-    for (unsigned i = 0; i < n_; ++i) {
-      seed += (i ? ", " : "") + format_literal(m_.seed.empty() ? 0.0 : m_.seed[i], false);
+    for (unsigned i = 0; i < dof_; ++i) {
+      seed += (i ? ", " : "") + format_literal(model_.seed.empty() ? 0.0 : model_.seed[i], false);
     }
     const std::string flags = "-std=c++17 -O2 -Wall -Wextra -Wpedantic -Werror";
     TemplateValues values = {
@@ -740,16 +747,16 @@ class Emitter {
         {"BUILD_HINT",
          fmt::format(gtest ? "c++ {0} {1}.cpp {1}_test.cpp -lgtest -lgtest_main -pthread"
                            : "c++ {0} {1}.cpp {1}_test.cpp && ./a.out",
-                     flags, m_.name)},
-        {"VERSION", o_.generator_version},
-        {"MODEL_FILE", m_.file},
-        {"HASH", m_.content_hash},
-        {"NAME", m_.name},
+                     flags, model_.name)},
+        {"VERSION", options_.generator_version},
+        {"MODEL_FILE", model_.file},
+        {"HASH", model_.content_hash},
+        {"NAME", model_.name},
         {"SCALAR", scalar()},
         {"SEED", seed},
-        {"HAS_SEED", m_.seed.empty() ? "false" : "true"},
+        {"HAS_SEED", model_.seed.empty() ? "false" : "true"},
         {"CHRISTOFFEL",
-         m_.form == ModelForm::kLagrangian || m_.coriolis.empty() ? "true" : "false"},
+         model_.form == ModelForm::kLagrangian || model_.coriolis.empty() ? "true" : "false"},
     };
     // The runner's own placeholders first; then it is a value like any other.
     values["RUNNER_PRELUDE"] = fill_template(prelude, values);
@@ -758,12 +765,12 @@ class Emitter {
     return t;
   }
 
-  const Model& m_;
-  const Mechanics& mech_;
-  const ControlQuantities& c_;
-  const EmitOptions& o_;
+  const Model& model_;
+  const Mechanics& mechanics_;
+  const ControlQuantities& control_;
+  const EmitOptions& options_;
   FunctionInputs inputs_;
-  unsigned n_, nu_, p_;
+  unsigned dof_, input_count_, output_count_;
   bool diagonal_;
   StateInputs state_;
   std::optional<bool> differentiate_rhs_, differentiate_outputs_;

@@ -282,7 +282,9 @@ int Graph::call(Op op, std::vector<int> args) {
 
 // ---- lowering ----------------------------------------------------------------------
 
-Lowering::Lowering(Graph& graph, const std::vector<std::pair<ex, int>>& inputs) : g_(graph) {
+Lowering::Lowering(Graph& graph, const std::vector<std::pair<ex, int>>& inputs,
+                   GiNaC::exmap substitutions)
+    : g_(graph), substitutions_(std::move(substitutions)) {
   for (const auto& [symbol, index] : inputs) inputs_[symbol] = index;
 }
 
@@ -415,6 +417,8 @@ Scaled Lowering::lower_scaled(const ex& e) {
     } catch (const std::domain_error& error) {
       throw std::domain_error(std::string("a constant of the model ") + error.what());
     }
+  } else if (GiNaC::is_a<GiNaC::symbol>(e) && substitutions_.count(e) != 0) {
+    s = lower_scaled(substitutions_.at(e));
   } else if (GiNaC::is_a<GiNaC::symbol>(e)) {
     auto it = inputs_.find(e);
     if (it == inputs_.end()) {

@@ -2,7 +2,13 @@
 
 #include <algorithm>
 
+#include "pfgen/model/exact_double.hpp"
+
 namespace pfgen {
+
+bool Parameter::is_derived() const {
+  return !symbol_free(definition);
+}
 
 SymbolList Model::parameter_symbols() const {
   SymbolList symbols;

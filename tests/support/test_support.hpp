@@ -65,5 +65,16 @@ class ScalarFunction {
 int run_pfgen(const std::vector<std::string>& args, std::string& out, std::string& err);
 
 std::string read_file(const std::string& path);
+void write_file(const std::string& path, const std::string& text);
+
+// Runs a shell command; its exit status (-1 when it did not exit), and what it printed on
+// stdout and stderr in `output` when given.
+int run_command(const std::string& command, std::string* output = nullptr);
+
+// `s` single-quoted for /bin/sh, whatever it holds.
+std::string shell_quote(const std::string& s);
+
+// A fresh, empty folder for one test under the test temp folder.
+std::string scratch_folder(const std::string& name);
 
 }  // namespace pfgen::testing

@@ -17,18 +17,30 @@
 
 namespace pfgen {
 
-// Names of a function's inputs: parameters, then q, dq and u.
+// Names of a function's inputs: parameters, then q, dq and u. A parameter defined by
+// others is no input: it is computed from them (its definition substituted), so a
+// changed Params field takes effect in every function at once.
 struct FunctionInputs {
   std::vector<std::pair<GiNaC::ex, int>> symbols;
   std::vector<std::string> names;
+  GiNaC::exmap derived;  // derived parameter -> its definition in independent ones
+  void add(const GiNaC::ex& symbol, const std::string& name) {
+    symbols.emplace_back(symbol, static_cast<int>(names.size()));
+    names.push_back(name);
+  }
 };
 
+// The parameters alone (the path's functions take theta next), and with q, dq and u.
+FunctionInputs parameter_inputs(const Model& m);
 FunctionInputs function_inputs(const Model& m);
 
 class CodeBlock {
  public:
   CodeBlock(const FunctionInputs& inputs, bool use_float, EmitStats* stats = nullptr)
-      : inputs_(inputs), use_float_(use_float), stats_(stats), lowering_(graph_, inputs.symbols) {}
+      : inputs_(inputs),
+        use_float_(use_float),
+        stats_(stats),
+        lowering_(graph_, inputs.symbols, inputs.derived) {}
 
   // A root computing e; returns its index among the roots.
   int add(const GiNaC::ex& e) { return add_node(node(e)); }

@@ -92,7 +92,10 @@ struct Scaled {
 // Lowers GiNaC expressions into a graph; symbols map to input indices.
 class Lowering {
  public:
-  Lowering(Graph& graph, const std::vector<std::pair<GiNaC::ex, int>>& inputs);
+  // `substitutions` replace symbols by expressions in the inputs (a parameter defined by
+  // others is lowered as its definition).
+  Lowering(Graph& graph, const std::vector<std::pair<GiNaC::ex, int>>& inputs,
+           GiNaC::exmap substitutions = {});
   int lower(const GiNaC::ex& e);  // a node whose value is e
   Scaled lower_scaled(const GiNaC::ex& e);
   int materialize(const Scaled& s);
@@ -105,6 +108,7 @@ class Lowering {
   Scaled normalize_sum(double c0, std::vector<std::pair<double, int>> terms);
 
   Graph& g_;
+  GiNaC::exmap substitutions_;
   std::map<GiNaC::ex, int, GiNaC::ex_is_less> inputs_;
   std::map<GiNaC::ex, Scaled, GiNaC::ex_is_less> memo_;
 };

@@ -28,6 +28,10 @@ struct Parameter {
   GiNaC::ex definition;  // a number, or an expression in earlier parameters
   GiNaC::numeric exact;  // its value, exact where the definition is rational
   double value = 0.0;    // the double nearest to `exact` (the default in emitted Params)
+
+  // Defined by other parameters (`I1 = "m1*l1^2/12"`): emitted code computes it from them
+  // instead of holding a field that could go stale.
+  bool is_derived() const;
 };
 
 enum class ModelForm { kLagrangian, kEquations };
