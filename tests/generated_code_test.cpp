@@ -119,7 +119,7 @@ TEST_P(GeneratedCodeTest, MatchesTheGeneratorsEvaluation) {
       d_expected.row(p - 1) = ev.LgLf_pi;
       b_expected[p - 1] = ev.Lf2_pi;
     }
-    EXPECT_TRUE(matrices_near(as_matrix(dm, rows, m), d_expected, rel, 1e-14)) << k;
+    EXPECT_TRUE(testing::rows_near(as_matrix(dm, rows, m), d_expected, rel, 1e-14)) << k;
     EXPECT_TRUE(matrices_near(as_matrix(b, rows, 1), b_expected, rel, 1e-13)) << k;
   }
 }

@@ -31,13 +31,11 @@ TEST(GeneratedFloatTest, MatchesTheGeneratorWithinFloatPrecision) {
       e.transversal_coordinates(pf.data(), xf.data(), xi.data());
       ASSERT_EQ(e.decoupling_matrix(pf.data(), xf.data(), dm.data()), 0);
       const Eigen::VectorXd xdot_expected = ev.f + ev.g * u;
+      // Entry by entry (testing::matrices_near): float's rounding relative to each entry.
       auto near = [](const std::vector<float>& a, const Eigen::VectorXd& b) {
-        const double scale = b.cwiseAbs().maxCoeff();
-        for (long i = 0; i < b.size(); ++i) {
-          if (!(std::abs(a[static_cast<std::size_t>(i)] - b[i]) <= 1e-4 * scale + 1e-6))
-            return false;
-        }
-        return true;
+        const Eigen::VectorXd ad =
+            Eigen::Map<const Eigen::VectorXf>(a.data(), b.size()).cast<double>();
+        return testing::matrices_near(ad, b, 1e-4, 1e-6);
       };
       EXPECT_TRUE(near(xdot, xdot_expected)) << k;
       EXPECT_TRUE(near(xi, ev.xi)) << k;

@@ -2,6 +2,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -62,16 +63,23 @@ double ScalarFunction::operator()(const Eigen::VectorXd& q, const Eigen::VectorX
   return f_(in)[0];
 }
 
-::testing::AssertionResult matrices_near(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                                         double rel, double abs) {
+namespace {
+
+::testing::AssertionResult entries_near(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                                        double rel, double abs, bool row_scale) {
   if (a.rows() != b.rows() || a.cols() != b.cols()) {
     return ::testing::AssertionFailure() << "shapes differ: " << a.rows() << "x" << a.cols()
                                          << " vs " << b.rows() << "x" << b.cols();
   }
-  const double scale = std::max(a.cwiseAbs().maxCoeff(), b.cwiseAbs().maxCoeff());
-  const double tol = abs + rel * scale;
+  // Entry by entry: a small entry beside large ones (w6^2 = 62500 beside O(1) entries of the
+  // flexible G) is held to its own size, not to the matrix's largest.
   for (long i = 0; i < a.rows(); ++i) {
     for (long j = 0; j < a.cols(); ++j) {
+      double scale = std::max(std::abs(a(i, j)), std::abs(b(i, j)));
+      if (row_scale) {
+        scale = std::max({scale, a.row(i).cwiseAbs().maxCoeff(), b.row(i).cwiseAbs().maxCoeff()});
+      }
+      const double tol = abs + rel * scale;
       if (!(std::abs(a(i, j) - b(i, j)) <= tol)) {
         std::ostringstream s;
         s.precision(17);
@@ -84,6 +92,18 @@ double ScalarFunction::operator()(const Eigen::VectorXd& q, const Eigen::VectorX
     }
   }
   return ::testing::AssertionSuccess();
+}
+
+}  // namespace
+
+::testing::AssertionResult matrices_near(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                                         double rel, double abs) {
+  return entries_near(a, b, rel, abs, false);
+}
+
+::testing::AssertionResult rows_near(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                                     double rel, double abs) {
+  return entries_near(a, b, rel, abs, true);
 }
 
 int run_pfgen(const std::vector<std::string>& args, std::string& out, std::string& err) {

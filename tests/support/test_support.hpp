@@ -57,9 +57,15 @@ class ScalarFunction {
   NumericFunction f_;
 };
 
-// EXPECT that a and b agree entrywise to abs + rel*max|.|, printing both on failure.
+// EXPECT that a and b agree entry by entry: |a_ij - b_ij| <= abs + rel*max(|a_ij|, |b_ij|),
+// printing both on failure.
 ::testing::AssertionResult matrices_near(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
                                          double rel, double abs = 0.0);
+// The same with each entry's scale at least its row's largest entry: for rows computed
+// through one solve with M (the decoupling matrix, grad' M^-1 B), whose rounding is relative
+// to the row, not to each entry.
+::testing::AssertionResult rows_near(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                                     double rel, double abs = 0.0);
 
 // Runs the CLI in-process; returns the exit status and fills stdout/stderr.
 int run_pfgen(const std::vector<std::string>& args, std::string& out, std::string& err);
