@@ -71,6 +71,9 @@ target_compile_options(pfgen_generated_build_time PRIVATE -Wall -Wextra -Wpedant
 
 pfgen_add_test(generated_code_test generated_code_test.cpp)
 target_include_directories(generated_code_test PRIVATE emitted)
+pfgen_add_test(oracle_test oracle_test.cpp)
+target_include_directories(oracle_test PRIVATE emitted)
+target_link_libraries(oracle_test PRIVATE pfgen_generated_double pfgen_generated_build_time)
 target_link_libraries(generated_code_test PRIVATE pfgen_generated_double pfgen_generated_build_time)
 
 # The allocation guard interposes malloc, which AddressSanitizer owns: only without it.

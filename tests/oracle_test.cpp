@@ -1,0 +1,154 @@
+// An oracle that shares nothing with pfgen's IR (issue 15.4): the emitted code of every
+// model against GiNaC's own `subs` + `evalf` of the symbolic M, C, G, dR/ddq, B, h, dh/dq, the
+// virtual outputs lambda and pi and their Lie derivatives, with f_v and g_v from an Eigen
+// solve with the evaluated M. The emitted code and pfgen's Evaluator both lower through
+// ir::Lowering, so a lowering error would cancel between them; it cannot cancel here. Every
+// model, several states, at the default parameters and at changed ones.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <vector>
+
+#include "emitted_build_time.hpp"
+#include "emitted_models.hpp"
+#include "test_support.hpp"
+
+namespace pfgen {
+namespace {
+
+using testing::Emitted;
+using testing::matrices_near;
+using testing::rows_near;
+
+// GiNaC's value of a symbolic matrix at `values`.
+Eigen::MatrixXd evaluated(const GiNaC::matrix& m, const GiNaC::exmap& values) {
+  Eigen::MatrixXd out(m.rows(), m.cols());
+  for (unsigned i = 0; i < m.rows(); ++i) {
+    for (unsigned j = 0; j < m.cols(); ++j) {
+      const GiNaC::ex v = GiNaC::evalf(m(i, j).subs(values));
+      out(i, j) = GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+    }
+  }
+  return out;
+}
+
+double evaluated(const GiNaC::ex& e, const GiNaC::exmap& values) {
+  return GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(e.subs(values))).to_double();
+}
+
+Eigen::MatrixXd as_matrix(const std::vector<double>& v, long rows, long cols) {
+  return Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(v.data(), rows, cols);
+}
+
+// The oracle's values of one model at one state.
+struct Expected {
+  Eigen::MatrixXd M, C, G, D, B, y, J, xi, decoupling, drift;
+};
+
+Expected oracle(const testing::Derived& d, const std::vector<double>& params,
+                const Eigen::VectorXd& q, const Eigen::VectorXd& dq) {
+  const Model& model = d.model;
+  GiNaC::exmap values;
+  for (std::size_t i = 0; i < model.parameters.size(); ++i) {
+    values[model.parameters[i].symbol] = params[i];
+  }
+  for (std::size_t i = 0; i < model.dof(); ++i) {
+    values[model.q[i]] = q[static_cast<long>(i)];
+    values[model.dq[i]] = dq[static_cast<long>(i)];
+  }
+  Expected e;
+  e.M = evaluated(d.mechanics.mass, values);
+  e.C = evaluated(d.mechanics.coriolis, values);
+  e.G = evaluated(d.mechanics.gravity, values);
+  e.D = evaluated(d.mechanics.dissipation, values);
+  e.B = evaluated(d.mechanics.input, values);
+  e.y = evaluated(d.control.output, values);
+  e.J = evaluated(d.control.output_jacobian, values);
+  // f_v = M^-1 (-C dq - dR/ddq - G), g_v = M^-1 B: numerically, as (3.10) defines them.
+  const Eigen::LDLT<Eigen::MatrixXd> solve(e.M);
+  const Eigen::VectorXd f_v = solve.solve(-e.C * dq - e.D - e.G);
+  const Eigen::MatrixXd g_v = solve.solve(e.B);
+  std::vector<const VirtualOutput*> outputs;
+  for (const auto& l : d.control.lambda) outputs.push_back(&l);
+  if (d.control.pi) outputs.push_back(&*d.control.pi);
+  const long rows = static_cast<long>(outputs.size());
+  e.xi.resize(2 * rows, 1);
+  e.decoupling.resize(rows, static_cast<long>(model.inputs()));
+  e.drift.resize(rows, 1);
+  for (long k = 0; k < rows; ++k) {
+    const VirtualOutput& v = *outputs[static_cast<std::size_t>(k)];
+    const Eigen::VectorXd gradient = evaluated(v.gradient, values);
+    e.xi(2 * k, 0) = evaluated(v.value, values);
+    e.xi(2 * k + 1, 0) = evaluated(v.lie_f, values);
+    // Lf^2 phi = dq' Hess(phi) dq + grad' f_v;  LgLf phi = grad' g_v.
+    e.drift(k, 0) = evaluated(v.velocity_term, values) + gradient.dot(f_v);
+    e.decoupling.row(k) = gradient.transpose() * g_v;
+  }
+  return e;
+}
+
+std::vector<Emitted<double>> every_model() {
+  std::vector<Emitted<double>> all = testing::emitted_models<double>();
+  for (auto& e : testing::emitted_build_time_models<double>()) all.push_back(std::move(e));
+  return all;
+}
+
+TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
+  int checked = 0;
+  for (const Emitted<double>& e : every_model()) {
+    SCOPED_TRACE(e.file);
+    const testing::Derived d = testing::derive(e.file);
+    ASSERT_EQ(static_cast<std::size_t>(e.parameters), d.model.parameters.size());
+    testing::RandomStates rng(1512);
+    const int n = e.dof, m = e.inputs, p = e.outputs, rows = e.decoupling_rows;
+    for (int set = 0; set < 2; ++set) {
+      // The defaults, then every parameter scaled by a factor in [0.8, 1.2].
+      std::vector<double> params = d.model.parameter_values();
+      if (set == 1) {
+        for (double& v : params) v *= rng.uniform(0.8, 1.2);
+      }
+      for (int k = 0; k < 3; ++k) {
+        SCOPED_TRACE("parameter set " + std::to_string(set) + ", state " + std::to_string(k));
+        const Eigen::VectorXd q = rng.configuration(d.model), dq = rng.vector(n, -1, 1);
+        Eigen::VectorXd x(2 * n);
+        x << q, dq;
+        const Expected want = oracle(d, params, q, dq);
+        std::vector<double> M(n * n), C(n * n), G(n), D(n), B(n * m), y(p), J(p * n),
+            xi(e.transversal), eta(2), dm(rows * m), b(rows);
+        const double* pr = params.data();
+        ASSERT_EQ(e.mass_matrix(pr, q.data(), M.data()), 0);
+        ASSERT_EQ(e.coriolis_matrix(pr, q.data(), dq.data(), C.data()), 0);
+        ASSERT_EQ(e.gravity_vector(pr, q.data(), G.data()), 0);
+        ASSERT_EQ(e.dissipation_vector(pr, q.data(), dq.data(), D.data()), 0);
+        ASSERT_EQ(e.input_matrix(pr, q.data(), B.data()), 0);
+        ASSERT_EQ(e.output(pr, q.data(), y.data()), 0);
+        ASSERT_EQ(e.output_jacobian(pr, q.data(), J.data()), 0);
+        ASSERT_EQ(e.transversal_coordinates(pr, x.data(), xi.data()), 0);
+        ASSERT_EQ(e.decoupling_matrix(pr, x.data(), dm.data()), 0);
+        ASSERT_EQ(e.drift_terms(pr, x.data(), b.data()), 0);
+        const double rel = 1e-11;
+        EXPECT_TRUE(matrices_near(as_matrix(M, n, n), want.M, rel, 1e-14));
+        EXPECT_TRUE(matrices_near(as_matrix(C, n, n), want.C, rel, 1e-13));
+        EXPECT_TRUE(matrices_near(as_matrix(G, n, 1), want.G, rel, 1e-13));
+        EXPECT_TRUE(matrices_near(as_matrix(D, n, 1), want.D, rel, 1e-14));
+        EXPECT_TRUE(matrices_near(as_matrix(B, n, m), want.B, rel, 1e-14));
+        EXPECT_TRUE(matrices_near(as_matrix(y, p, 1), want.y, rel, 1e-14));
+        EXPECT_TRUE(matrices_near(as_matrix(J, p, n), want.J, rel, 1e-14));
+        Eigen::VectorXd coordinates(e.transversal + e.tangential);
+        for (int i = 0; i < e.transversal; ++i) coordinates[i] = xi[static_cast<std::size_t>(i)];
+        if (e.tangential) {
+          ASSERT_EQ(e.tangential_coordinates(pr, x.data(), eta.data()), 0);
+          coordinates.tail(2) << eta[0], eta[1];
+        }
+        EXPECT_TRUE(matrices_near(coordinates, want.xi.topRows(coordinates.size()), rel, 1e-13));
+        EXPECT_TRUE(rows_near(as_matrix(dm, rows, m), want.decoupling.topRows(rows), 1e-10, 1e-13));
+        EXPECT_TRUE(rows_near(as_matrix(b, rows, 1), want.drift.topRows(rows), 1e-10, 1e-12));
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 6 * 12);  // 8 models of models/ and 4 built at test time
+}
+
+}  // namespace
+}  // namespace pfgen
