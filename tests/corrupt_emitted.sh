@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The emitted self-tests can fail: for each model, the plain self-test passes on the emitted
-# code and fails on a copy with one coefficient changed (M[0] of mass_matrix scaled by
-# 1.001, then J[0] of output_jacobian), naming the check that caught it.
+# code and fails on every copy in which one emitted function's first output is changed
+# (by 0.001 (1 + |value|), just before the function returns ok), one function at a time.
 # Usage: corrupt_emitted.sh PFGEN MODEL.toml...
 set -euo pipefail
 pfgen=$1
@@ -10,6 +10,18 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 flags="-std=c++17 -O1 -Wall -Wextra -Wpedantic -Werror"
 jobs_max=${PFGEN_TEST_JOBS:-2}
+
+# The source with FUNCTION's first output (the last pointer parameter) changed just before
+# its final `return Status::ok;` / `return true;`.
+corrupt() {
+  awk -v f="$2" '
+    $0 ~ "^(Status|bool) " f "\\(" { inside = 1; out = $0; sub(/\).*/, "", out); n = split(out, a, "*"); out = a[n]; gsub(/ /, "", out) }
+    inside && /^  return (Status::ok|true);$/ { last = NR }
+    { line[NR] = $0 }
+    inside && /^}$/ { inside = 0; if (last) { line[last] = "  " out "[0] += 0.001 * (1.0 + std::abs(" out "[0]));\n" line[last]; last = 0 } }
+    END { for (i = 1; i <= NR; ++i) print line[i] }
+  ' "$1"
+}
 
 check_model() {
   local model=$1 name dir status=0
@@ -22,22 +34,23 @@ check_model() {
   if ! "$dir/ok" > "$dir/ok.log"; then
     echo "FAIL $name: the self-test fails on the emitted code"; cat "$dir/ok.log"; status=1
   fi
-  # function, output array, the check expected to catch it
-  for corruption in "mass_matrix M dynamics" "output_jacobian J output_jacobian"; do
-    read -r function array check <<< "$corruption"
-    sed -e "/^Status $function(/,/^}/ s/^  $array\[0\] = \(.*\);\$/  $array[0] = 1.001 * (\1);/" \
-      "$dir/$name.cpp" > "$dir/corrupt.cpp"
+  # Every emitted function in turn: its first output nudged just before it returns ok.
+  local functions
+  functions=$(sed -n 's/^\(Status\|bool\) \([a-z_]*\)(const Params& p.*/\2/p' "$dir/$name.cpp")
+  for function in $functions; do
+    # Without a projection tangential_coordinates has no outputs (kTangential = 0).
+    if [[ $function == tangential_coordinates ]] && grep -q "kTangential = 0;" "$dir/$name.hpp"; then
+      continue
+    fi
+    corrupt "$dir/$name.cpp" "$function" > "$dir/corrupt.cpp"
     if cmp -s "$dir/$name.cpp" "$dir/corrupt.cpp"; then
-      echo "FAIL $name: found no $array[0] in $function to corrupt"; status=1; continue
+      echo "FAIL $name: found nothing to corrupt in $function"; status=1; continue
     fi
     c++ $flags -I"$dir" "$dir/corrupt.cpp" "$dir/test.o" -o "$dir/bad"
     if "$dir/bad" > "$dir/bad.log"; then
       echo "FAIL $name: the self-test passes with $function corrupted"; status=1
-    elif ! grep -q "^FAILED $check" "$dir/bad.log"; then
-      echo "FAIL $name: corrupted $function, but no 'FAILED $check' line:"; cat "$dir/bad.log"
-      status=1
     else
-      echo "ok   $name: corrupted $function caught: $(grep -m1 "^FAILED $check" "$dir/bad.log" | cut -c1-120)"
+      echo "ok   $name: corrupted $function caught: $(grep -m1 "^FAILED" "$dir/bad.log" | cut -c1-110)"
     fi
   done
   return $status
@@ -47,7 +60,10 @@ check_model() {
 for model in "$@"; do
   while (( $(jobs -rp | wc -l) >= jobs_max )); do wait -n || true; done
   name=$(basename "$model" .toml)
-  ( check_model "$model" > "$work/$name.out" 2>&1; echo $? > "$work/$name.status" ) &
+  (
+    if check_model "$model" > "$work/$name.out" 2>&1; then echo 0; else echo 1; fi \
+      > "$work/$name.status"
+  ) &
 done
 wait
 status=0

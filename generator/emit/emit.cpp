@@ -755,6 +755,7 @@ class Emitter {
         {"SCALAR", scalar()},
         {"SEED", seed},
         {"HAS_SEED", model_.seed.empty() ? "false" : "true"},
+        {"INTERVAL", interval_at_defaults()},
         {"CHRISTOFFEL",
          model_.form == ModelForm::kLagrangian || model_.coriolis.empty() ? "true" : "false"},
     };
@@ -763,6 +764,18 @@ class Emitter {
     values["RUNNER"] = fill_template(runner.substr(at + split.size()), values);
     const std::string t = fill_template(templates::kSelfTest, values);
     return t;
+  }
+
+  // The curve's [begin, end] at the default parameters, for the self-test ("0.0, 0.0"
+  // without a curve).
+  std::string interval_at_defaults() const {
+    if (!model_.has_curve()) return "0.0, 0.0";
+    GiNaC::exmap values;
+    for (const auto& prm : model_.parameters) values[prm.symbol] = prm.exact;
+    auto at = [&](const LocatedExpr& e) {
+      return format_literal(precise_to_double(e.value.subs(values)), false);
+    };
+    return at(*model_.interval_begin) + ", " + at(*model_.interval_end);
   }
 
   const Model& model_;
