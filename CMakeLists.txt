@@ -47,10 +47,15 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 
-# pfgen_set_warnings(TARGET): the warning set of every target of our own.
+# The warning set of every target of our own.
+set(PFGEN_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+# What the emitted code (and its self-test) is built with in the tests: ours, plus
+# -Wdouble-promotion (a float variant must not compute in double unseen), always -Werror.
+set(PFGEN_EMITTED_WARNINGS ${PFGEN_WARNINGS} -Wdouble-promotion -Werror)
+
+# pfgen_set_warnings(TARGET)
 function(pfgen_set_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-                                           -Wno-sign-conversion)
+  target_compile_options(${target} PRIVATE ${PFGEN_WARNINGS})
   if(PFGEN_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

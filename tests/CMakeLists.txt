@@ -45,7 +45,7 @@ endforeach()
 # The emitted code compiles with our strictest warnings as part of the test binaries.
 add_library(pfgen_generated_double STATIC ${pfgen_generated_sources})
 target_include_directories(pfgen_generated_double PUBLIC ${pfgen_generated_dirs})
-target_compile_options(pfgen_generated_double PRIVATE -Wall -Wextra -Wpedantic -Werror)
+target_compile_options(pfgen_generated_double PRIVATE ${PFGEN_EMITTED_WARNINGS})
 
 # Models outside models/, generated at build time and checked the same way: the benchmark's
 # chains at N = 3 and 6, the 4-link chain given by its equations of motion (no C), and an
@@ -67,7 +67,7 @@ foreach(file bench/models/chain3.toml bench/models/chain6.toml tests/models/chai
 endforeach()
 add_library(pfgen_generated_build_time STATIC ${pfgen_build_time_sources})
 target_include_directories(pfgen_generated_build_time PUBLIC ${pfgen_build_time_dirs})
-target_compile_options(pfgen_generated_build_time PRIVATE -Wall -Wextra -Wpedantic -Werror)
+target_compile_options(pfgen_generated_build_time PRIVATE ${PFGEN_EMITTED_WARNINGS})
 
 pfgen_add_test(generated_code_test generated_code_test.cpp)
 target_include_directories(generated_code_test PRIVATE emitted)
@@ -99,7 +99,7 @@ foreach(model ${PFGEN_MODELS})
 endforeach()
 add_library(pfgen_generated_float STATIC ${pfgen_float_sources})
 target_include_directories(pfgen_generated_float PUBLIC ${pfgen_float_dirs})
-target_compile_options(pfgen_generated_float PRIVATE -Wall -Wextra -Wpedantic -Werror)
+target_compile_options(pfgen_generated_float PRIVATE ${PFGEN_EMITTED_WARNINGS})
 pfgen_add_test(generated_float_test generated_float_test.cpp)
 target_include_directories(generated_float_test PRIVATE emitted)
 target_link_libraries(generated_float_test PRIVATE pfgen_generated_float)
@@ -114,8 +114,10 @@ pfgen_add_test(emission_test emission_test.cpp)
 
 # Every emitted model compiles for the host with -fno-exceptions -fno-rtti and for a
 # Cortex-M4 with the ARM toolchain, and references no allocation or exception symbols.
+string(JOIN " " pfgen_emitted_flags ${PFGEN_EMITTED_WARNINGS})
 add_test(NAME emitted_code_builds_for_host_and_cortex_m4
          COMMAND ${PROJECT_SOURCE_DIR}/tests/compile_emitted.sh ${CMAKE_CURRENT_BINARY_DIR}/compile_emitted
+                 ${pfgen_emitted_flags}
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 
 # ---- runtime and closed loop ---------------------------------------------------------------
@@ -134,8 +136,8 @@ foreach(model ${PFGEN_MODELS})
   foreach(variant gtest plain)
     pfgen_add_controller(self_${variant}_${model} ${PROJECT_SOURCE_DIR}/models/${model}.toml
                          TESTS ${variant})
-    target_compile_options(self_${variant}_${model} PRIVATE -Wall -Wextra -Wpedantic -Werror)
-    target_compile_options(self_${variant}_${model}_test PRIVATE -Wall -Wextra -Wpedantic -Werror)
+    target_compile_options(self_${variant}_${model} PRIVATE ${PFGEN_EMITTED_WARNINGS})
+    target_compile_options(self_${variant}_${model}_test PRIVATE ${PFGEN_EMITTED_WARNINGS})
   endforeach()
 endforeach()
 set(pfgen_model_files)

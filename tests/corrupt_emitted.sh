@@ -8,7 +8,7 @@ pfgen=$1
 shift
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-flags="-std=c++17 -O1 -Wall -Wextra -Wpedantic -Werror"
+flags="-std=c++17 -O1 -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wdouble-promotion -Werror"
 jobs_max=${PFGEN_TEST_JOBS:-2}
 
 # The source with FUNCTION's first output (the last pointer parameter) changed just before

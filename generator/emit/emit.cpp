@@ -769,11 +769,11 @@ class Emitter {
   // The curve's [begin, end] at the default parameters, for the self-test ("0.0, 0.0"
   // without a curve).
   std::string interval_at_defaults() const {
-    if (!model_.has_curve()) return "0.0, 0.0";
+    if (!model_.has_curve()) return lit(0.0) + ", " + lit(0.0);
     GiNaC::exmap values;
     for (const auto& prm : model_.parameters) values[prm.symbol] = prm.exact;
     auto at = [&](const LocatedExpr& e) {
-      return format_literal(precise_to_double(e.value.subs(values)), false);
+      return format_literal(precise_to_double(e.value.subs(values)), options_.use_float);
     };
     return at(*model_.interval_begin) + ", " + at(*model_.interval_end);
   }
