@@ -4,40 +4,28 @@ project(pfgen VERSION 0.1.0 LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
-  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
-endif()
-
-# Tests and warnings-as-errors are on by default only when pfgen is the top-level project.
+# Tests and warnings-as-errors are on by default only when pfgen is the top-level project;
+# a project that adds pfgen as a subdirectory keeps its own build type.
 set(pfgen_is_top_level OFF)
 if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
   set(pfgen_is_top_level ON)
 endif()
+if(pfgen_is_top_level AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
 option(PFGEN_BUILD_TESTS "Build pfgen's tests" ${pfgen_is_top_level})
 option(PFGEN_WERROR "Treat warnings as errors in pfgen's own targets" ${pfgen_is_top_level})
 
-option(PFGEN_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The sanitizer and fuzzer flags come from the `sanitize` preset (CMAKE_CXX_FLAGS and the
+# linker flags); these options only tell the build what it is: the suite leaves out the
+# tests that interpose malloc, and PFGEN_FUZZ adds the libFuzzer target model_fuzzer.
+option(PFGEN_SANITIZE "The build uses AddressSanitizer (set by the sanitize preset)" OFF)
 if(PFGEN_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
-                      -fno-omit-frame-pointer)
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-    # GCC 12 reports false maybe-uninitialized warnings inside libstdc++ (std::regex) under ASan.
-    add_compile_options(-Wno-maybe-uninitialized)
-  endif()
-  add_link_options(-fsanitize=address,undefined)
   add_compile_definitions(PFGEN_SANITIZE=1)
 endif()
-
-# The libFuzzer target model_fuzzer (tests/fuzz, scripts/fuzz.sh) needs clang. Everything is
-# then built with coverage instrumentation, so that the fuzzer and the sanitized test suite
-# share one build (the `sanitize` preset).
 option(PFGEN_FUZZ "Build the libFuzzer target (clang; see scripts/fuzz.sh)" OFF)
-if(PFGEN_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "PFGEN_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
-  endif()
-  add_compile_options(-fsanitize=fuzzer-no-link)
-  add_link_options(-fsanitize=fuzzer-no-link)
+if(PFGEN_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "PFGEN_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
 endif()
 
 find_package(PkgConfig REQUIRED)
@@ -90,7 +78,6 @@ install(TARGETS pfgen pfgen_runtime EXPORT pfgenTargets
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS pfsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY runtime/include/pfgen DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY templates/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pfgen/templates)
 set(pfgen_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/pfgen)
 install(EXPORT pfgenTargets NAMESPACE pfgen:: DESTINATION ${pfgen_cmake_dir})
 configure_package_config_file(cmake/pfgenConfig.cmake.in ${CMAKE_BINARY_DIR}/pfgenConfig.cmake

@@ -26,11 +26,7 @@ function(pfgen_add_simulator target)
   foreach(model ${ARG_MODELS})
     get_filename_component(name ${model} NAME_WE)
     get_filename_component(model_path ${model} ABSOLUTE BASE_DIR ${PROJECT_SOURCE_DIR})
-    add_custom_command(
-      OUTPUT ${dir}/${name}/${name}.cpp ${dir}/${name}/${name}.hpp
-      COMMAND $<TARGET_FILE:pfgen> generate ${model_path} -o ${dir}/${name}
-      DEPENDS pfgen ${model_path}
-      COMMENT "pfgen generate ${name} for ${target}")
+    pfgen_generate(${model_path} ${dir}/${name})
     list(APPEND sources ${dir}/${name}/${name}.cpp)
     string(APPEND includes "#include \"${name}/${name}.hpp\"\n")
     string(APPEND adapters "PFGEN_RUNTIME_MODEL(${name});\n")

@@ -56,12 +56,7 @@ foreach(file bench/models/chain3.toml bench/models/chain6.toml tests/models/chai
              tests/models/tip_force_arm.toml)
   get_filename_component(model ${file} NAME_WE)
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_build_time/${model})
-  add_custom_command(
-    OUTPUT ${dir}/${model}.cpp ${dir}/${model}.hpp
-    COMMAND $<TARGET_FILE:pfgen> generate ${file} -o ${dir} --quiet
-    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    DEPENDS pfgen ${PROJECT_SOURCE_DIR}/${file}
-    COMMENT "pfgen generate ${model}")
+  pfgen_generate(${PROJECT_SOURCE_DIR}/${file} ${dir})
   list(APPEND pfgen_build_time_sources ${dir}/${model}.cpp)
   list(APPEND pfgen_build_time_dirs ${dir})
 endforeach()
@@ -88,12 +83,7 @@ set(pfgen_float_sources)
 set(pfgen_float_dirs)
 foreach(model ${PFGEN_MODELS})
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_float/${model})
-  add_custom_command(
-    OUTPUT ${dir}/${model}.cpp ${dir}/${model}.hpp
-    COMMAND $<TARGET_FILE:pfgen> generate models/${model}.toml -o ${dir} --scalar float
-    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    DEPENDS pfgen ${PROJECT_SOURCE_DIR}/models/${model}.toml
-    COMMENT "pfgen generate ${model} --scalar float")
+  pfgen_generate(${PROJECT_SOURCE_DIR}/models/${model}.toml ${dir} SCALAR float)
   list(APPEND pfgen_float_sources ${dir}/${model}.cpp)
   list(APPEND pfgen_float_dirs ${dir})
 endforeach()

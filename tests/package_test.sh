@@ -12,7 +12,8 @@ trap 'rm -rf "$work"' EXIT
 cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
 test -x "$work/prefix/bin/pfgen" && test -x "$work/prefix/bin/pfsim"
 test -f "$work/prefix/include/pfgen/runtime/closed_loop.hpp"
-test -f "$work/prefix/share/pfgen/templates/controller.hpp.in"
+# The templates are embedded in pfgen: nothing reads them from the installed tree.
+test ! -e "$work/prefix/share/pfgen/templates"
 "$work/prefix/bin/pfgen" --version
 cmake -S tests/consumer -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" \
   -DPFGEN_CONSUMER_MODEL="$PWD/models/puck_circle.toml" > "$work/configure.log"
