@@ -71,7 +71,7 @@ TEST(EmissionTest, HeaderHasTheApiAndTheBanner) {
         "inline constexpr int kTransversal = 2;",
         "inline constexpr int kTangential = 2;",
         "double M11 = 0.32;",
-        "Status mass_matrix(const Params& p, const double* q, double* M);",
+        "Status mass_matrix(const Params& p, const double* q, double* M) noexcept;",
         "Status coriolis_matrix(",
         "Status gravity_vector(",
         "Status dissipation_vector(",
@@ -83,7 +83,7 @@ TEST(EmissionTest, HeaderHasTheApiAndTheBanner) {
         "Status tangential_coordinates(",
         "Status decoupling_matrix(",
         "Status drift_terms(",
-        "Status feedback(const Params& p, const double* x, const double* v, double* u);",
+        "Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;",
         "enum class Status"}) {
     EXPECT_NE(h.find(name), std::string::npos) << name;
   }

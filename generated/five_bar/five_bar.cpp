@@ -13,7 +13,7 @@
 //   output_jacobian          8 ops (0 add, 4 mul, 0 div, 4 call)
 //   path_point               5 ops (0 add, 2 mul, 1 div, 2 call)
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
-//   path_interval            1 ops (0 add, 1 mul, 0 div, 0 call)
+//   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 4 ops (2 add, 2 mul, 0 div, 0 call)
 //   transversal_coordinates  28 ops (9 add, 15 mul, 0 div, 4 call)
 //   tangential_coordinates   30 ops (8 add, 15 mul, 2 div, 5 call)
@@ -147,95 +147,92 @@ void params_to_array(const Params& p, Scalar* values) {
   values[6] = p.r;
 }
 
-Status mass_matrix(const Params& p, const double* q, double* M) {
+Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(M, 4);
+    set_zero(M, kDof * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   M[0] = p.M11;
   M[1] = 0.0;
   M[2] = 0.0;
   M[3] = p.M22;
-  if (!all_finite(M, 4)) {
-    set_zero(M, 4);
+  if (!all_finite(M, kDof * kDof)) {
+    set_zero(M, kDof * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) noexcept {
+  (void)p;
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
-    set_zero(C, 4);
+    set_zero(C, kDof * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   C[0] = 0.0;
   C[1] = 0.0;
   C[2] = 0.0;
   C[3] = 0.0;
-  if (!all_finite(C, 4)) {
-    set_zero(C, 4);
+  if (!all_finite(C, kDof * kDof)) {
+    set_zero(C, kDof * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status gravity_vector(const Params& p, const double* q, double* G) {
+Status gravity_vector(const Params& p, const double* q, double* G) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(G, 2);
+    set_zero(G, kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   G[0] = 0.0;
   G[1] = 0.0;
-  if (!all_finite(G, 2)) {
-    set_zero(G, 2);
+  if (!all_finite(G, kDof)) {
+    set_zero(G, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) noexcept {
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
-    set_zero(d, 2);
+    set_zero(d, kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = dq[0] * p.b1;
   const double t1 = dq[1] * p.b2;
   d[0] = t0;
   d[1] = t1;
-  if (!all_finite(d, 2)) {
-    set_zero(d, 2);
+  if (!all_finite(d, kDof)) {
+    set_zero(d, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status input_matrix(const Params& p, const double* q, double* B) {
+Status input_matrix(const Params& p, const double* q, double* B) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(B, 4);
+    set_zero(B, kDof * kInputs);
     return Status::non_finite_input;
   }
-  (void)p;
   B[0] = 1.0;
   B[1] = 0.0;
   B[2] = 0.0;
   B[3] = 1.0;
-  if (!all_finite(B, 4)) {
-    set_zero(B, 4);
+  if (!all_finite(B, kDof * kInputs)) {
+    set_zero(B, kDof * kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status output(const Params& p, const double* q, double* y) {
+Status output(const Params& p, const double* q, double* y) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(y, 2);
+    set_zero(y, kOutputs);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = std::cos(q[0]);
   const double t1 = t0 * p.l1;
   const double t2 = std::cos(q[1]);
@@ -248,19 +245,18 @@ Status output(const Params& p, const double* q, double* y) {
   const double t9 = t6 - p.l1 - t8;
   y[0] = t4;
   y[1] = t9;
-  if (!all_finite(y, 2)) {
-    set_zero(y, 2);
+  if (!all_finite(y, kOutputs)) {
+    set_zero(y, kOutputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status output_jacobian(const Params& p, const double* q, double* J) {
+Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(J, 4);
+    set_zero(J, kOutputs * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = std::sin(q[0]);
   const double t1 = -p.l1 * t0;
   const double t2 = std::sin(q[1]);
@@ -273,18 +269,16 @@ Status output_jacobian(const Params& p, const double* q, double* J) {
   J[1] = t3;
   J[2] = t5;
   J[3] = t7;
-  if (!all_finite(J, 4)) {
-    set_zero(J, 4);
+  if (!all_finite(J, kOutputs * kDof)) {
+    set_zero(J, kOutputs * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-bool path_point(const Params& p, double theta, double* y) {
-  (void)p;
-  (void)theta;
+bool path_point(const Params& p, double theta, double* y) noexcept {
   if (!std::isfinite(theta)) {
-    set_zero(y, 2);
+    set_zero(y, kOutputs);
     return false;
   }
   const double t0 = theta / p.r;
@@ -294,18 +288,16 @@ bool path_point(const Params& p, double theta, double* y) {
   const double t4 = t3 * p.r;
   y[0] = t2;
   y[1] = t4;
-  if (!all_finite(y, 2)) {
-    set_zero(y, 2);
+  if (!all_finite(y, kOutputs)) {
+    set_zero(y, kOutputs);
     return false;
   }
   return true;
 }
 
-bool path_tangent(const Params& p, double theta, double* dy) {
-  (void)p;
-  (void)theta;
+bool path_tangent(const Params& p, double theta, double* dy) noexcept {
   if (!std::isfinite(theta)) {
-    set_zero(dy, 2);
+    set_zero(dy, kOutputs);
     return false;
   }
   const double t0 = theta / p.r;
@@ -314,15 +306,14 @@ bool path_tangent(const Params& p, double theta, double* dy) {
   const double t3 = std::cos(t0);
   dy[0] = t2;
   dy[1] = t3;
-  if (!all_finite(dy, 2)) {
-    set_zero(dy, 2);
+  if (!all_finite(dy, kOutputs)) {
+    set_zero(dy, kOutputs);
     return false;
   }
   return true;
 }
 
-bool path_interval(const Params& p, double* interval) {
-  (void)p;
+bool path_interval(const Params& p, double* interval) noexcept {
   const double t0 = 6.283185307179586 * p.r;
   interval[0] = 0.0;
   interval[1] = t0;
@@ -333,16 +324,12 @@ bool path_interval(const Params& p, double* interval) {
   return true;
 }
 
-Status dynamics(const Params& p, const double* x, const double* u, double* xdot) {
+Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept {
   if (!all_finite(x, kStates) || !all_finite(u, kInputs)) {
-    set_zero(xdot, 4);
+    set_zero(xdot, kStates);
     return Status::non_finite_input;
   }
-  const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   const double t0 = dq[0] * p.b1;
@@ -355,37 +342,32 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   r[1] = t3;
   {  // r = M^-1 r, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, 4);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, kStates);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(xdot, 4);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(xdot, kStates);
     const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 1; ++c) {
-      r[0 * 1 + c] *= inv0;
-      r[1 * 1 + c] *= inv1;
-    }
+    r[0] *= inv0;
+    r[1] *= inv1;
   }
   for (int i = 0; i < kDof; ++i) {
     xdot[i] = dq[i];
     xdot[kDof + i] = r[i];
   }
-  if (!all_finite(xdot, 4)) {
-    set_zero(xdot, 4);
+  if (!all_finite(xdot, kStates)) {
+    set_zero(xdot, kStates);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status transversal_coordinates(const Params& p, const double* x, double* xi) {
+Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(xi, 2);
+    set_zero(xi, kTransversal);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = p.r * p.r;
   const double t1 = std::cos(q[0]);
   const double t2 = t1 * p.l1;
@@ -411,23 +393,20 @@ Status transversal_coordinates(const Params& p, const double* x, double* xi) {
   const double t22 = 2.0 * t17 - 2.0 * t21;
   xi[0] = t13;
   xi[1] = t22;
-  if (!all_finite(xi, 2)) {
-    set_zero(xi, 2);
+  if (!all_finite(xi, kTransversal)) {
+    set_zero(xi, kTransversal);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status tangential_coordinates(const Params& p, const double* x, double* eta) {
+Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(eta, 2);
+    set_zero(eta, kTangential);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = std::sin(q[0]);
   const double t1 = p.l1 * t0;
   const double t2 = std::sin(q[1]);
@@ -454,23 +433,19 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta) {
   const double t23 = -t18 + t22;
   eta[0] = t11;
   eta[1] = t23;
-  if (!all_finite(eta, 2)) {
-    set_zero(eta, 2);
+  if (!all_finite(eta, kTangential)) {
+    set_zero(eta, kTangential);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status decoupling_matrix(const Params& p, const double* x, double* D) {
+Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(D, 4);
+    set_zero(D, kDecouplingRows * kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
-  const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double grad[4];
   const double t0 = std::sin(q[0]);
@@ -522,10 +497,10 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
   grad[3] = t40;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, 4);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(D, 4);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv1 = 1.0 / d1;
     for (int c = 0; c < 2; ++c) {
       grad[0 * 2 + c] *= inv0;
@@ -536,23 +511,20 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
   D[1] = grad[2];
   D[2] = grad[1];
   D[3] = grad[3];
-  if (!all_finite(D, 4)) {
-    set_zero(D, 4);
+  if (!all_finite(D, kDecouplingRows * kInputs)) {
+    set_zero(D, kDecouplingRows * kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status drift_terms(const Params& p, const double* x, double* b) {
+Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(b, 2);
+    set_zero(b, kDecouplingRows);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[4];
@@ -657,38 +629,33 @@ Status drift_terms(const Params& p, const double* x, double* b) {
   vel[1] = t87;
   {  // r = M^-1 r, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, 2);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(b, 2);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 1; ++c) {
-      r[0 * 1 + c] *= inv0;
-      r[1 * 1 + c] *= inv1;
-    }
+    r[0] *= inv0;
+    r[1] *= inv1;
   }
   for (int k = 0; k < 2; ++k) {
     double sum = vel[k];
     for (int i = 0; i < kDof; ++i) sum += grad[i * 2 + k] * r[i];
     b[k] = sum;
   }
-  if (!all_finite(b, 2)) {
-    set_zero(b, 2);
+  if (!all_finite(b, kDecouplingRows)) {
+    set_zero(b, kDecouplingRows);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status feedback(const Params& p, const double* x, const double* v, double* u) {
+Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[4];
@@ -793,10 +760,10 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
   vel[1] = t87;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 2);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, 2);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
     const double inv1 = 1.0 / d1;
     for (int c = 0; c < 2; ++c) {
       grad[0 * 2 + c] *= inv0;
@@ -819,23 +786,20 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
     set_zero(u, kInputs);
     return status;
   }
-  if (!all_finite(u, 2)) {
-    set_zero(u, 2);
+  if (!all_finite(u, kInputs)) {
+    set_zero(u, kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) {
+Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[2];
@@ -906,15 +870,13 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
   vel[0] = t56;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 2);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, 2);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
     const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 1; ++c) {
-      grad[0 * 1 + c] *= inv0;
-      grad[1 * 1 + c] *= inv1;
-    }
+    grad[0] *= inv0;
+    grad[1] *= inv1;
   }
   double D[1 * kInputs];
   double b[1];
@@ -931,8 +893,8 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
     set_zero(u, kInputs);
     return status;
   }
-  if (!all_finite(u, 2)) {
-    set_zero(u, 2);
+  if (!all_finite(u, kInputs)) {
+    set_zero(u, kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;

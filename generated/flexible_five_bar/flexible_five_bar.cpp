@@ -175,12 +175,11 @@ void params_to_array(const Params& p, Scalar* values) {
   values[20] = p.Phi6a;
 }
 
-Status mass_matrix(const Params& p, const double* q, double* M) {
+Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(M, 36);
+    set_zero(M, kDof * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = std::cos(q[0]);
   const double t1 = t0 * t0;
   const double t2 = p.M11 * t1;
@@ -236,19 +235,18 @@ Status mass_matrix(const Params& p, const double* q, double* M) {
   M[33] = 0.0;
   M[34] = 0.0;
   M[35] = 1.0;
-  if (!all_finite(M, 36)) {
-    set_zero(M, 36);
+  if (!all_finite(M, kDof * kDof)) {
+    set_zero(M, kDof * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) noexcept {
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
-    set_zero(C, 36);
+    set_zero(C, kDof * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = std::sin(q[0]);
   const double t1 = -dq[2] * p.l1 * p.Phi4 * t0;
   const double t2 = std::sin(q[1]);
@@ -293,19 +291,18 @@ Status coriolis_matrix(const Params& p, const double* q, const double* dq, doubl
   C[33] = 0.0;
   C[34] = 0.0;
   C[35] = 0.0;
-  if (!all_finite(C, 36)) {
-    set_zero(C, 36);
+  if (!all_finite(C, kDof * kDof)) {
+    set_zero(C, kDof * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status gravity_vector(const Params& p, const double* q, double* G) {
+Status gravity_vector(const Params& p, const double* q, double* G) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(G, 6);
+    set_zero(G, kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = p.w4 * p.w4;
   const double t1 = t0 * q[3];
   const double t2 = p.w5 * p.w5;
@@ -318,38 +315,38 @@ Status gravity_vector(const Params& p, const double* q, double* G) {
   G[3] = t1;
   G[4] = t3;
   G[5] = t5;
-  if (!all_finite(G, 6)) {
-    set_zero(G, 6);
+  if (!all_finite(G, kDof)) {
+    set_zero(G, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) noexcept {
+  (void)p;
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
-    set_zero(d, 6);
+    set_zero(d, kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   d[0] = 0.0;
   d[1] = 0.0;
   d[2] = 0.0;
   d[3] = 0.0;
   d[4] = 0.0;
   d[5] = 0.0;
-  if (!all_finite(d, 6)) {
-    set_zero(d, 6);
+  if (!all_finite(d, kDof)) {
+    set_zero(d, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status input_matrix(const Params& p, const double* q, double* B) {
+Status input_matrix(const Params& p, const double* q, double* B) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(B, 18);
+    set_zero(B, kDof * kInputs);
     return Status::non_finite_input;
   }
-  (void)p;
   B[0] = 1.0;
   B[1] = 0.0;
   B[2] = 0.0;
@@ -368,19 +365,18 @@ Status input_matrix(const Params& p, const double* q, double* B) {
   B[15] = 0.0;
   B[16] = 0.0;
   B[17] = 0.0;
-  if (!all_finite(B, 18)) {
-    set_zero(B, 18);
+  if (!all_finite(B, kDof * kInputs)) {
+    set_zero(B, kDof * kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status output(const Params& p, const double* q, double* y) {
+Status output(const Params& p, const double* q, double* y) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(y, 3);
+    set_zero(y, kOutputs);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = std::cos(q[0]);
   const double t1 = p.l1 * t0;
   const double t2 = std::cos(q[1]);
@@ -406,19 +402,18 @@ Status output(const Params& p, const double* q, double* y) {
   y[0] = t13;
   y[1] = t16;
   y[2] = t21;
-  if (!all_finite(y, 3)) {
-    set_zero(y, 3);
+  if (!all_finite(y, kOutputs)) {
+    set_zero(y, kOutputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status output_jacobian(const Params& p, const double* q, double* J) {
+Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(J, 18);
+    set_zero(J, kOutputs * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = std::cos(q[2]);
   const double t1 = std::sin(q[0]);
   const double t2 = -p.l1 * t0 * t1;
@@ -467,18 +462,16 @@ Status output_jacobian(const Params& p, const double* q, double* J) {
   J[15] = 0.0;
   J[16] = 0.0;
   J[17] = 0.0;
-  if (!all_finite(J, 18)) {
-    set_zero(J, 18);
+  if (!all_finite(J, kOutputs * kDof)) {
+    set_zero(J, kOutputs * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-bool path_point(const Params& p, double theta, double* y) {
-  (void)p;
-  (void)theta;
+bool path_point(const Params& p, double theta, double* y) noexcept {
   if (!std::isfinite(theta)) {
-    set_zero(y, 3);
+    set_zero(y, kOutputs);
     return false;
   }
   const double t0 = std::cos(theta);
@@ -491,18 +484,16 @@ bool path_point(const Params& p, double theta, double* y) {
   y[0] = t3;
   y[1] = t1;
   y[2] = t6;
-  if (!all_finite(y, 3)) {
-    set_zero(y, 3);
+  if (!all_finite(y, kOutputs)) {
+    set_zero(y, kOutputs);
     return false;
   }
   return true;
 }
 
-bool path_tangent(const Params& p, double theta, double* dy) {
-  (void)p;
-  (void)theta;
+bool path_tangent(const Params& p, double theta, double* dy) noexcept {
   if (!std::isfinite(theta)) {
-    set_zero(dy, 3);
+    set_zero(dy, kOutputs);
     return false;
   }
   const double t0 = std::sin(theta);
@@ -513,14 +504,14 @@ bool path_tangent(const Params& p, double theta, double* dy) {
   dy[0] = t2;
   dy[1] = t1;
   dy[2] = t4;
-  if (!all_finite(dy, 3)) {
-    set_zero(dy, 3);
+  if (!all_finite(dy, kOutputs)) {
+    set_zero(dy, kOutputs);
     return false;
   }
   return true;
 }
 
-bool path_interval(const Params& p, double* interval) {
+bool path_interval(const Params& p, double* interval) noexcept {
   (void)p;
   interval[0] = 0.0;
   interval[1] = 6.283185307179586;
@@ -531,16 +522,13 @@ bool path_interval(const Params& p, double* interval) {
   return true;
 }
 
-Status dynamics(const Params& p, const double* x, const double* u, double* xdot) {
+Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept {
   if (!all_finite(x, kStates) || !all_finite(u, kInputs)) {
-    set_zero(xdot, 12);
+    set_zero(xdot, kStates);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   const double t0 = std::cos(q[0]);
@@ -596,13 +584,13 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   r[5] = t35;
   {  // r = M^-1 r, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, 12);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, kStates);
     const double inv0 = 1.0 / d0;
     const double d1 = M[7];
-    if (!pivot_ok(d1, M[7])) return singular_mass_matrix(xdot, 12);
+    if (!pivot_ok(d1, M[7])) return singular_mass_matrix(xdot, kStates);
     const double inv1 = 1.0 / d1;
     const double d2 = M[14];
-    if (!pivot_ok(d2, M[14])) return singular_mass_matrix(xdot, 12);
+    if (!pivot_ok(d2, M[14])) return singular_mass_matrix(xdot, kStates);
     const double inv2 = 1.0 / d2;
     const double e3_2 = M[20];
     const double l3_2 = e3_2 * inv2;
@@ -611,62 +599,57 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
     const double e5_2 = M[32];
     const double l5_2 = e5_2 * inv2;
     const double d3 = M[21] - e3_2 * l3_2;
-    if (!pivot_ok(d3, M[21])) return singular_mass_matrix(xdot, 12);
+    if (!pivot_ok(d3, M[21])) return singular_mass_matrix(xdot, kStates);
     const double inv3 = 1.0 / d3;
     const double e4_3 = 0.0 - e4_2 * l3_2;
     const double l4_3 = e4_3 * inv3;
     const double e5_3 = 0.0 - e5_2 * l3_2;
     const double l5_3 = e5_3 * inv3;
     const double d4 = M[28] - e4_2 * l4_2 - e4_3 * l4_3;
-    if (!pivot_ok(d4, M[28])) return singular_mass_matrix(xdot, 12);
+    if (!pivot_ok(d4, M[28])) return singular_mass_matrix(xdot, kStates);
     const double inv4 = 1.0 / d4;
     const double e5_4 = 0.0 - e5_2 * l4_2 - e5_3 * l4_3;
     const double l5_4 = e5_4 * inv4;
     const double d5 = M[35] - e5_2 * l5_2 - e5_3 * l5_3 - e5_4 * l5_4;
-    if (!pivot_ok(d5, M[35])) return singular_mass_matrix(xdot, 12);
+    if (!pivot_ok(d5, M[35])) return singular_mass_matrix(xdot, kStates);
     const double inv5 = 1.0 / d5;
-    for (int c = 0; c < 1; ++c) {
-      const double z0 = r[0 * 1 + c];
-      const double z1 = r[1 * 1 + c];
-      const double z2 = r[2 * 1 + c];
-      const double z3 = r[3 * 1 + c] - l3_2 * z2;
-      const double z4 = r[4 * 1 + c] - l4_2 * z2 - l4_3 * z3;
-      const double z5 = r[5 * 1 + c] - l5_2 * z2 - l5_3 * z3 - l5_4 * z4;
-      const double w5 = z5 * inv5;
-      const double w4 = z4 * inv4 - l5_4 * w5;
-      const double w3 = z3 * inv3 - l4_3 * w4 - l5_3 * w5;
-      const double w2 = z2 * inv2 - l3_2 * w3 - l4_2 * w4 - l5_2 * w5;
-      const double w1 = z1 * inv1;
-      const double w0 = z0 * inv0;
-      r[0 * 1 + c] = w0;
-      r[1 * 1 + c] = w1;
-      r[2 * 1 + c] = w2;
-      r[3 * 1 + c] = w3;
-      r[4 * 1 + c] = w4;
-      r[5 * 1 + c] = w5;
-    }
+    const double z0 = r[0];
+    const double z1 = r[1];
+    const double z2 = r[2];
+    const double z3 = r[3] - l3_2 * z2;
+    const double z4 = r[4] - l4_2 * z2 - l4_3 * z3;
+    const double z5 = r[5] - l5_2 * z2 - l5_3 * z3 - l5_4 * z4;
+    const double w5 = z5 * inv5;
+    const double w4 = z4 * inv4 - l5_4 * w5;
+    const double w3 = z3 * inv3 - l4_3 * w4 - l5_3 * w5;
+    const double w2 = z2 * inv2 - l3_2 * w3 - l4_2 * w4 - l5_2 * w5;
+    const double w1 = z1 * inv1;
+    const double w0 = z0 * inv0;
+    r[0] = w0;
+    r[1] = w1;
+    r[2] = w2;
+    r[3] = w3;
+    r[4] = w4;
+    r[5] = w5;
   }
   for (int i = 0; i < kDof; ++i) {
     xdot[i] = dq[i];
     xdot[kDof + i] = r[i];
   }
-  if (!all_finite(xdot, 12)) {
-    set_zero(xdot, 12);
+  if (!all_finite(xdot, kStates)) {
+    set_zero(xdot, kStates);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status transversal_coordinates(const Params& p, const double* x, double* xi) {
+Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(xi, 4);
+    set_zero(xi, kTransversal);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = std::sin(q[0]);
   const double t1 = p.l1 * t0;
   const double t2 = std::sin(q[1]);
@@ -736,23 +719,20 @@ Status transversal_coordinates(const Params& p, const double* x, double* xi) {
   xi[1] = t38;
   xi[2] = t40;
   xi[3] = t64;
-  if (!all_finite(xi, 4)) {
-    set_zero(xi, 4);
+  if (!all_finite(xi, kTransversal)) {
+    set_zero(xi, kTransversal);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status tangential_coordinates(const Params& p, const double* x, double* eta) {
+Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(eta, 2);
+    set_zero(eta, kTangential);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = std::sin(q[0]);
   const double t1 = p.l1 * t0;
   const double t2 = std::sin(q[1]);
@@ -795,23 +775,19 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta) {
   const double t39 = 0.5 * t24 + 0.5 * t28 - 0.25 * t32 + 0.5 * t33 + 0.25 * t37 + 0.5 * t38;
   eta[0] = t19;
   eta[1] = t39;
-  if (!all_finite(eta, 2)) {
-    set_zero(eta, 2);
+  if (!all_finite(eta, kTangential)) {
+    set_zero(eta, kTangential);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status decoupling_matrix(const Params& p, const double* x, double* D) {
+Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(D, 9);
+    set_zero(D, kDecouplingRows * kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
-  const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double grad[18];
   const double t0 = std::cos(q[0]);
@@ -952,13 +928,13 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
   grad[17] = t108;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, 9);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[7];
-    if (!pivot_ok(d1, M[7])) return singular_mass_matrix(D, 9);
+    if (!pivot_ok(d1, M[7])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv1 = 1.0 / d1;
     const double d2 = M[14];
-    if (!pivot_ok(d2, M[14])) return singular_mass_matrix(D, 9);
+    if (!pivot_ok(d2, M[14])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv2 = 1.0 / d2;
     const double e3_2 = M[20];
     const double l3_2 = e3_2 * inv2;
@@ -967,19 +943,19 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
     const double e5_2 = M[32];
     const double l5_2 = e5_2 * inv2;
     const double d3 = M[21] - e3_2 * l3_2;
-    if (!pivot_ok(d3, M[21])) return singular_mass_matrix(D, 9);
+    if (!pivot_ok(d3, M[21])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv3 = 1.0 / d3;
     const double e4_3 = 0.0 - e4_2 * l3_2;
     const double l4_3 = e4_3 * inv3;
     const double e5_3 = 0.0 - e5_2 * l3_2;
     const double l5_3 = e5_3 * inv3;
     const double d4 = M[28] - e4_2 * l4_2 - e4_3 * l4_3;
-    if (!pivot_ok(d4, M[28])) return singular_mass_matrix(D, 9);
+    if (!pivot_ok(d4, M[28])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv4 = 1.0 / d4;
     const double e5_4 = 0.0 - e5_2 * l4_2 - e5_3 * l4_3;
     const double l5_4 = e5_4 * inv4;
     const double d5 = M[35] - e5_2 * l5_2 - e5_3 * l5_3 - e5_4 * l5_4;
-    if (!pivot_ok(d5, M[35])) return singular_mass_matrix(D, 9);
+    if (!pivot_ok(d5, M[35])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv5 = 1.0 / d5;
     for (int c = 0; c < 3; ++c) {
       const double z0 = grad[0 * 3 + c];
@@ -1011,23 +987,20 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
   D[6] = grad[2];
   D[7] = grad[5];
   D[8] = grad[8];
-  if (!all_finite(D, 9)) {
-    set_zero(D, 9);
+  if (!all_finite(D, kDecouplingRows * kInputs)) {
+    set_zero(D, kDecouplingRows * kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status drift_terms(const Params& p, const double* x, double* b) {
+Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(b, 3);
+    set_zero(b, kDecouplingRows);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[18];
@@ -1276,13 +1249,13 @@ Status drift_terms(const Params& p, const double* x, double* b) {
   vel[2] = t205;
   {  // r = M^-1 r, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, 3);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv0 = 1.0 / d0;
     const double d1 = M[7];
-    if (!pivot_ok(d1, M[7])) return singular_mass_matrix(b, 3);
+    if (!pivot_ok(d1, M[7])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv1 = 1.0 / d1;
     const double d2 = M[14];
-    if (!pivot_ok(d2, M[14])) return singular_mass_matrix(b, 3);
+    if (!pivot_ok(d2, M[14])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv2 = 1.0 / d2;
     const double e3_2 = M[20];
     const double l3_2 = e3_2 * inv2;
@@ -1291,63 +1264,58 @@ Status drift_terms(const Params& p, const double* x, double* b) {
     const double e5_2 = M[32];
     const double l5_2 = e5_2 * inv2;
     const double d3 = M[21] - e3_2 * l3_2;
-    if (!pivot_ok(d3, M[21])) return singular_mass_matrix(b, 3);
+    if (!pivot_ok(d3, M[21])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv3 = 1.0 / d3;
     const double e4_3 = 0.0 - e4_2 * l3_2;
     const double l4_3 = e4_3 * inv3;
     const double e5_3 = 0.0 - e5_2 * l3_2;
     const double l5_3 = e5_3 * inv3;
     const double d4 = M[28] - e4_2 * l4_2 - e4_3 * l4_3;
-    if (!pivot_ok(d4, M[28])) return singular_mass_matrix(b, 3);
+    if (!pivot_ok(d4, M[28])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv4 = 1.0 / d4;
     const double e5_4 = 0.0 - e5_2 * l4_2 - e5_3 * l4_3;
     const double l5_4 = e5_4 * inv4;
     const double d5 = M[35] - e5_2 * l5_2 - e5_3 * l5_3 - e5_4 * l5_4;
-    if (!pivot_ok(d5, M[35])) return singular_mass_matrix(b, 3);
+    if (!pivot_ok(d5, M[35])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv5 = 1.0 / d5;
-    for (int c = 0; c < 1; ++c) {
-      const double z0 = r[0 * 1 + c];
-      const double z1 = r[1 * 1 + c];
-      const double z2 = r[2 * 1 + c];
-      const double z3 = r[3 * 1 + c] - l3_2 * z2;
-      const double z4 = r[4 * 1 + c] - l4_2 * z2 - l4_3 * z3;
-      const double z5 = r[5 * 1 + c] - l5_2 * z2 - l5_3 * z3 - l5_4 * z4;
-      const double w5 = z5 * inv5;
-      const double w4 = z4 * inv4 - l5_4 * w5;
-      const double w3 = z3 * inv3 - l4_3 * w4 - l5_3 * w5;
-      const double w2 = z2 * inv2 - l3_2 * w3 - l4_2 * w4 - l5_2 * w5;
-      const double w1 = z1 * inv1;
-      const double w0 = z0 * inv0;
-      r[0 * 1 + c] = w0;
-      r[1 * 1 + c] = w1;
-      r[2 * 1 + c] = w2;
-      r[3 * 1 + c] = w3;
-      r[4 * 1 + c] = w4;
-      r[5 * 1 + c] = w5;
-    }
+    const double z0 = r[0];
+    const double z1 = r[1];
+    const double z2 = r[2];
+    const double z3 = r[3] - l3_2 * z2;
+    const double z4 = r[4] - l4_2 * z2 - l4_3 * z3;
+    const double z5 = r[5] - l5_2 * z2 - l5_3 * z3 - l5_4 * z4;
+    const double w5 = z5 * inv5;
+    const double w4 = z4 * inv4 - l5_4 * w5;
+    const double w3 = z3 * inv3 - l4_3 * w4 - l5_3 * w5;
+    const double w2 = z2 * inv2 - l3_2 * w3 - l4_2 * w4 - l5_2 * w5;
+    const double w1 = z1 * inv1;
+    const double w0 = z0 * inv0;
+    r[0] = w0;
+    r[1] = w1;
+    r[2] = w2;
+    r[3] = w3;
+    r[4] = w4;
+    r[5] = w5;
   }
   for (int k = 0; k < 3; ++k) {
     double sum = vel[k];
     for (int i = 0; i < kDof; ++i) sum += grad[i * 3 + k] * r[i];
     b[k] = sum;
   }
-  if (!all_finite(b, 3)) {
-    set_zero(b, 3);
+  if (!all_finite(b, kDecouplingRows)) {
+    set_zero(b, kDecouplingRows);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status feedback(const Params& p, const double* x, const double* v, double* u) {
+Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[18];
@@ -1596,13 +1564,13 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
   vel[2] = t205;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[7];
-    if (!pivot_ok(d1, M[7])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d1, M[7])) return singular_mass_matrix(u, kInputs);
     const double inv1 = 1.0 / d1;
     const double d2 = M[14];
-    if (!pivot_ok(d2, M[14])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d2, M[14])) return singular_mass_matrix(u, kInputs);
     const double inv2 = 1.0 / d2;
     const double e3_2 = M[20];
     const double l3_2 = e3_2 * inv2;
@@ -1611,19 +1579,19 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
     const double e5_2 = M[32];
     const double l5_2 = e5_2 * inv2;
     const double d3 = M[21] - e3_2 * l3_2;
-    if (!pivot_ok(d3, M[21])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d3, M[21])) return singular_mass_matrix(u, kInputs);
     const double inv3 = 1.0 / d3;
     const double e4_3 = 0.0 - e4_2 * l3_2;
     const double l4_3 = e4_3 * inv3;
     const double e5_3 = 0.0 - e5_2 * l3_2;
     const double l5_3 = e5_3 * inv3;
     const double d4 = M[28] - e4_2 * l4_2 - e4_3 * l4_3;
-    if (!pivot_ok(d4, M[28])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d4, M[28])) return singular_mass_matrix(u, kInputs);
     const double inv4 = 1.0 / d4;
     const double e5_4 = 0.0 - e5_2 * l4_2 - e5_3 * l4_3;
     const double l5_4 = e5_4 * inv4;
     const double d5 = M[35] - e5_2 * l5_2 - e5_3 * l5_3 - e5_4 * l5_4;
-    if (!pivot_ok(d5, M[35])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d5, M[35])) return singular_mass_matrix(u, kInputs);
     const double inv5 = 1.0 / d5;
     for (int c = 0; c < 3; ++c) {
       const double z0 = grad[0 * 3 + c];
@@ -1667,23 +1635,20 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
     set_zero(u, kInputs);
     return status;
   }
-  if (!all_finite(u, 3)) {
-    set_zero(u, 3);
+  if (!all_finite(u, kInputs)) {
+    set_zero(u, kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) {
+Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[12];
@@ -1882,13 +1847,13 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
   vel[1] = t162;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[7];
-    if (!pivot_ok(d1, M[7])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d1, M[7])) return singular_mass_matrix(u, kInputs);
     const double inv1 = 1.0 / d1;
     const double d2 = M[14];
-    if (!pivot_ok(d2, M[14])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d2, M[14])) return singular_mass_matrix(u, kInputs);
     const double inv2 = 1.0 / d2;
     const double e3_2 = M[20];
     const double l3_2 = e3_2 * inv2;
@@ -1897,19 +1862,19 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
     const double e5_2 = M[32];
     const double l5_2 = e5_2 * inv2;
     const double d3 = M[21] - e3_2 * l3_2;
-    if (!pivot_ok(d3, M[21])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d3, M[21])) return singular_mass_matrix(u, kInputs);
     const double inv3 = 1.0 / d3;
     const double e4_3 = 0.0 - e4_2 * l3_2;
     const double l4_3 = e4_3 * inv3;
     const double e5_3 = 0.0 - e5_2 * l3_2;
     const double l5_3 = e5_3 * inv3;
     const double d4 = M[28] - e4_2 * l4_2 - e4_3 * l4_3;
-    if (!pivot_ok(d4, M[28])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d4, M[28])) return singular_mass_matrix(u, kInputs);
     const double inv4 = 1.0 / d4;
     const double e5_4 = 0.0 - e5_2 * l4_2 - e5_3 * l4_3;
     const double l5_4 = e5_4 * inv4;
     const double d5 = M[35] - e5_2 * l5_2 - e5_3 * l5_3 - e5_4 * l5_4;
-    if (!pivot_ok(d5, M[35])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d5, M[35])) return singular_mass_matrix(u, kInputs);
     const double inv5 = 1.0 / d5;
     for (int c = 0; c < 2; ++c) {
       const double z0 = grad[0 * 2 + c];
@@ -1951,8 +1916,8 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
     set_zero(u, kInputs);
     return status;
   }
-  if (!all_finite(u, 3)) {
-    set_zero(u, 3);
+  if (!all_finite(u, kInputs)) {
+    set_zero(u, kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;

@@ -135,142 +135,139 @@ void params_to_array(const Params& p, Scalar* values) {
   values[0] = p.M;
 }
 
-Status mass_matrix(const Params& p, const double* q, double* M) {
+Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(M, 4);
+    set_zero(M, kDof * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   M[0] = p.M;
   M[1] = 0.0;
   M[2] = 0.0;
   M[3] = p.M;
-  if (!all_finite(M, 4)) {
-    set_zero(M, 4);
+  if (!all_finite(M, kDof * kDof)) {
+    set_zero(M, kDof * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) noexcept {
+  (void)p;
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
-    set_zero(C, 4);
+    set_zero(C, kDof * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   C[0] = 0.0;
   C[1] = 0.0;
   C[2] = 0.0;
   C[3] = 0.0;
-  if (!all_finite(C, 4)) {
-    set_zero(C, 4);
+  if (!all_finite(C, kDof * kDof)) {
+    set_zero(C, kDof * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status gravity_vector(const Params& p, const double* q, double* G) {
+Status gravity_vector(const Params& p, const double* q, double* G) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(G, 2);
+    set_zero(G, kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   G[0] = 0.0;
   G[1] = 0.0;
-  if (!all_finite(G, 2)) {
-    set_zero(G, 2);
+  if (!all_finite(G, kDof)) {
+    set_zero(G, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) noexcept {
+  (void)p;
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
-    set_zero(d, 2);
+    set_zero(d, kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   d[0] = 0.0;
   d[1] = 0.0;
-  if (!all_finite(d, 2)) {
-    set_zero(d, 2);
+  if (!all_finite(d, kDof)) {
+    set_zero(d, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status input_matrix(const Params& p, const double* q, double* B) {
+Status input_matrix(const Params& p, const double* q, double* B) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(B, 4);
+    set_zero(B, kDof * kInputs);
     return Status::non_finite_input;
   }
-  (void)p;
   B[0] = 1.0;
   B[1] = 0.0;
   B[2] = 0.0;
   B[3] = 1.0;
-  if (!all_finite(B, 4)) {
-    set_zero(B, 4);
+  if (!all_finite(B, kDof * kInputs)) {
+    set_zero(B, kDof * kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status output(const Params& p, const double* q, double* y) {
+Status output(const Params& p, const double* q, double* y) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(y, 2);
+    set_zero(y, kOutputs);
     return Status::non_finite_input;
   }
-  (void)p;
   y[0] = q[0];
   y[1] = q[1];
-  if (!all_finite(y, 2)) {
-    set_zero(y, 2);
+  if (!all_finite(y, kOutputs)) {
+    set_zero(y, kOutputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status output_jacobian(const Params& p, const double* q, double* J) {
+Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(J, 4);
+    set_zero(J, kOutputs * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   J[0] = 1.0;
   J[1] = 0.0;
   J[2] = 0.0;
   J[3] = 1.0;
-  if (!all_finite(J, 4)) {
-    set_zero(J, 4);
+  if (!all_finite(J, kOutputs * kDof)) {
+    set_zero(J, kOutputs * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-bool path_point(const Params& p, double theta, double* y) {
+bool path_point(const Params& p, double theta, double* y) noexcept {
   (void)p;
-  (void)theta;
   if (!std::isfinite(theta)) {
-    set_zero(y, 2);
+    set_zero(y, kOutputs);
     return false;
   }
   const double t0 = std::cos(theta);
   const double t1 = std::sin(theta);
   y[0] = t0;
   y[1] = t1;
-  if (!all_finite(y, 2)) {
-    set_zero(y, 2);
+  if (!all_finite(y, kOutputs)) {
+    set_zero(y, kOutputs);
     return false;
   }
   return true;
 }
 
-bool path_tangent(const Params& p, double theta, double* dy) {
+bool path_tangent(const Params& p, double theta, double* dy) noexcept {
   (void)p;
-  (void)theta;
   if (!std::isfinite(theta)) {
-    set_zero(dy, 2);
+    set_zero(dy, kOutputs);
     return false;
   }
   const double t0 = std::sin(theta);
@@ -278,14 +275,14 @@ bool path_tangent(const Params& p, double theta, double* dy) {
   const double t2 = std::cos(theta);
   dy[0] = t1;
   dy[1] = t2;
-  if (!all_finite(dy, 2)) {
-    set_zero(dy, 2);
+  if (!all_finite(dy, kOutputs)) {
+    set_zero(dy, kOutputs);
     return false;
   }
   return true;
 }
 
-bool path_interval(const Params& p, double* interval) {
+bool path_interval(const Params& p, double* interval) noexcept {
   (void)p;
   interval[0] = 0.0;
   interval[1] = 6.283185307179586;
@@ -296,16 +293,12 @@ bool path_interval(const Params& p, double* interval) {
   return true;
 }
 
-Status dynamics(const Params& p, const double* x, const double* u, double* xdot) {
+Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept {
   if (!all_finite(x, kStates) || !all_finite(u, kInputs)) {
-    set_zero(xdot, 4);
+    set_zero(xdot, kStates);
     return Status::non_finite_input;
   }
-  const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   M[0] = p.M;
@@ -314,37 +307,33 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   r[1] = u[1];
   {  // r = M^-1 r, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, 4);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, kStates);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(xdot, 4);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(xdot, kStates);
     const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 1; ++c) {
-      r[0 * 1 + c] *= inv0;
-      r[1 * 1 + c] *= inv1;
-    }
+    r[0] *= inv0;
+    r[1] *= inv1;
   }
   for (int i = 0; i < kDof; ++i) {
     xdot[i] = dq[i];
     xdot[kDof + i] = r[i];
   }
-  if (!all_finite(xdot, 4)) {
-    set_zero(xdot, 4);
+  if (!all_finite(xdot, kStates)) {
+    set_zero(xdot, kStates);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status transversal_coordinates(const Params& p, const double* x, double* xi) {
+Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept {
+  (void)p;
   if (!all_finite(x, kStates)) {
-    set_zero(xi, 2);
+    set_zero(xi, kTransversal);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = q[1] * q[1];
   const double t1 = q[0] * q[0];
   const double t2 = t0 + t1 - 1.0;
@@ -353,23 +342,21 @@ Status transversal_coordinates(const Params& p, const double* x, double* xi) {
   const double t5 = 2.0 * t3 + 2.0 * t4;
   xi[0] = t2;
   xi[1] = t5;
-  if (!all_finite(xi, 2)) {
-    set_zero(xi, 2);
+  if (!all_finite(xi, kTransversal)) {
+    set_zero(xi, kTransversal);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status tangential_coordinates(const Params& p, const double* x, double* eta) {
+Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept {
+  (void)p;
   if (!all_finite(x, kStates)) {
-    set_zero(eta, 2);
+    set_zero(eta, kTangential);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = std::atan2(q[1], q[0]);
   const double t1 = q[1] * q[1];
   const double t2 = q[0] * q[0];
@@ -379,23 +366,19 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta) {
   const double t6 = -t4 + t5;
   eta[0] = t0;
   eta[1] = t6;
-  if (!all_finite(eta, 2)) {
-    set_zero(eta, 2);
+  if (!all_finite(eta, kTangential)) {
+    set_zero(eta, kTangential);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status decoupling_matrix(const Params& p, const double* x, double* D) {
+Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(D, 4);
+    set_zero(D, kDecouplingRows * kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
-  const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double grad[4];
   const double t0 = 2.0 * q[0];
@@ -413,10 +396,10 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
   grad[3] = t6;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, 4);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(D, 4);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv1 = 1.0 / d1;
     for (int c = 0; c < 2; ++c) {
       grad[0 * 2 + c] *= inv0;
@@ -427,23 +410,20 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
   D[1] = grad[2];
   D[2] = grad[1];
   D[3] = grad[3];
-  if (!all_finite(D, 4)) {
-    set_zero(D, 4);
+  if (!all_finite(D, kDecouplingRows * kInputs)) {
+    set_zero(D, kDecouplingRows * kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status drift_terms(const Params& p, const double* x, double* b) {
+Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(b, 2);
+    set_zero(b, kDecouplingRows);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[4];
@@ -483,38 +463,33 @@ Status drift_terms(const Params& p, const double* x, double* b) {
   vel[1] = t22;
   {  // r = M^-1 r, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, 2);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(b, 2);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 1; ++c) {
-      r[0 * 1 + c] *= inv0;
-      r[1 * 1 + c] *= inv1;
-    }
+    r[0] *= inv0;
+    r[1] *= inv1;
   }
   for (int k = 0; k < 2; ++k) {
     double sum = vel[k];
     for (int i = 0; i < kDof; ++i) sum += grad[i * 2 + k] * r[i];
     b[k] = sum;
   }
-  if (!all_finite(b, 2)) {
-    set_zero(b, 2);
+  if (!all_finite(b, kDecouplingRows)) {
+    set_zero(b, kDecouplingRows);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status feedback(const Params& p, const double* x, const double* v, double* u) {
+Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[4];
@@ -554,10 +529,10 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
   vel[1] = t22;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 2);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, 2);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
     const double inv1 = 1.0 / d1;
     for (int c = 0; c < 2; ++c) {
       grad[0 * 2 + c] *= inv0;
@@ -580,23 +555,20 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
     set_zero(u, kInputs);
     return status;
   }
-  if (!all_finite(u, 2)) {
-    set_zero(u, 2);
+  if (!all_finite(u, kInputs)) {
+    set_zero(u, kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) {
+Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[2];
@@ -617,15 +589,13 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
   vel[0] = t6;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 2);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, 2);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
     const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 1; ++c) {
-      grad[0 * 1 + c] *= inv0;
-      grad[1 * 1 + c] *= inv1;
-    }
+    grad[0] *= inv0;
+    grad[1] *= inv1;
   }
   double D[1 * kInputs];
   double b[1];
@@ -642,8 +612,8 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
     set_zero(u, kInputs);
     return status;
   }
-  if (!all_finite(u, 2)) {
-    set_zero(u, 2);
+  if (!all_finite(u, kInputs)) {
+    set_zero(u, kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;

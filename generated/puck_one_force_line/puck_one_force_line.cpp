@@ -135,150 +135,147 @@ void params_to_array(const Params& p, Scalar* values) {
   values[0] = p.M;
 }
 
-Status mass_matrix(const Params& p, const double* q, double* M) {
+Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(M, 4);
+    set_zero(M, kDof * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   M[0] = p.M;
   M[1] = 0.0;
   M[2] = 0.0;
   M[3] = p.M;
-  if (!all_finite(M, 4)) {
-    set_zero(M, 4);
+  if (!all_finite(M, kDof * kDof)) {
+    set_zero(M, kDof * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) noexcept {
+  (void)p;
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
-    set_zero(C, 4);
+    set_zero(C, kDof * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   C[0] = 0.0;
   C[1] = 0.0;
   C[2] = 0.0;
   C[3] = 0.0;
-  if (!all_finite(C, 4)) {
-    set_zero(C, 4);
+  if (!all_finite(C, kDof * kDof)) {
+    set_zero(C, kDof * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status gravity_vector(const Params& p, const double* q, double* G) {
+Status gravity_vector(const Params& p, const double* q, double* G) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(G, 2);
+    set_zero(G, kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   G[0] = 0.0;
   G[1] = 0.0;
-  if (!all_finite(G, 2)) {
-    set_zero(G, 2);
+  if (!all_finite(G, kDof)) {
+    set_zero(G, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) noexcept {
+  (void)p;
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
-    set_zero(d, 2);
+    set_zero(d, kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   d[0] = 0.0;
   d[1] = 0.0;
-  if (!all_finite(d, 2)) {
-    set_zero(d, 2);
+  if (!all_finite(d, kDof)) {
+    set_zero(d, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status input_matrix(const Params& p, const double* q, double* B) {
+Status input_matrix(const Params& p, const double* q, double* B) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(B, 2);
+    set_zero(B, kDof * kInputs);
     return Status::non_finite_input;
   }
-  (void)p;
   B[0] = 1.0;
   B[1] = 0.0;
-  if (!all_finite(B, 2)) {
-    set_zero(B, 2);
+  if (!all_finite(B, kDof * kInputs)) {
+    set_zero(B, kDof * kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status output(const Params& p, const double* q, double* y) {
+Status output(const Params& p, const double* q, double* y) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(y, 2);
+    set_zero(y, kOutputs);
     return Status::non_finite_input;
   }
-  (void)p;
   y[0] = q[0];
   y[1] = q[1];
-  if (!all_finite(y, 2)) {
-    set_zero(y, 2);
+  if (!all_finite(y, kOutputs)) {
+    set_zero(y, kOutputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status output_jacobian(const Params& p, const double* q, double* J) {
+Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(J, 4);
+    set_zero(J, kOutputs * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   J[0] = 1.0;
   J[1] = 0.0;
   J[2] = 0.0;
   J[3] = 1.0;
-  if (!all_finite(J, 4)) {
-    set_zero(J, 4);
+  if (!all_finite(J, kOutputs * kDof)) {
+    set_zero(J, kOutputs * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-bool path_point(const Params& p, double theta, double* y) {
+bool path_point(const Params& p, double theta, double* y) noexcept {
   (void)p;
-  (void)theta;
   if (!std::isfinite(theta)) {
-    set_zero(y, 2);
+    set_zero(y, kOutputs);
     return false;
   }
   y[0] = theta;
   y[1] = theta;
-  if (!all_finite(y, 2)) {
-    set_zero(y, 2);
+  if (!all_finite(y, kOutputs)) {
+    set_zero(y, kOutputs);
     return false;
   }
   return true;
 }
 
-bool path_tangent(const Params& p, double theta, double* dy) {
+bool path_tangent(const Params& p, double theta, double* dy) noexcept {
   (void)p;
-  (void)theta;
   if (!std::isfinite(theta)) {
-    set_zero(dy, 2);
+    set_zero(dy, kOutputs);
     return false;
   }
   dy[0] = 1.0;
   dy[1] = 1.0;
-  if (!all_finite(dy, 2)) {
-    set_zero(dy, 2);
+  if (!all_finite(dy, kOutputs)) {
+    set_zero(dy, kOutputs);
     return false;
   }
   return true;
 }
 
-bool path_interval(const Params& p, double* interval) {
+bool path_interval(const Params& p, double* interval) noexcept {
   (void)p;
   interval[0] = (-1.0);
   interval[1] = 1.0;
@@ -289,16 +286,12 @@ bool path_interval(const Params& p, double* interval) {
   return true;
 }
 
-Status dynamics(const Params& p, const double* x, const double* u, double* xdot) {
+Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept {
   if (!all_finite(x, kStates) || !all_finite(u, kInputs)) {
-    set_zero(xdot, 4);
+    set_zero(xdot, kStates);
     return Status::non_finite_input;
   }
-  const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   M[0] = p.M;
@@ -307,75 +300,62 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   r[1] = 0.0;
   {  // r = M^-1 r, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, 4);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, kStates);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(xdot, 4);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(xdot, kStates);
     const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 1; ++c) {
-      r[0 * 1 + c] *= inv0;
-      r[1 * 1 + c] *= inv1;
-    }
+    r[0] *= inv0;
+    r[1] *= inv1;
   }
   for (int i = 0; i < kDof; ++i) {
     xdot[i] = dq[i];
     xdot[kDof + i] = r[i];
   }
-  if (!all_finite(xdot, 4)) {
-    set_zero(xdot, 4);
+  if (!all_finite(xdot, kStates)) {
+    set_zero(xdot, kStates);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status transversal_coordinates(const Params& p, const double* x, double* xi) {
+Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept {
+  (void)p;
   if (!all_finite(x, kStates)) {
-    set_zero(xi, 2);
+    set_zero(xi, kTransversal);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = -q[1] + q[0];
   const double t1 = -dq[1] + dq[0];
   xi[0] = t0;
   xi[1] = t1;
-  if (!all_finite(xi, 2)) {
-    set_zero(xi, 2);
+  if (!all_finite(xi, kTransversal)) {
+    set_zero(xi, kTransversal);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status tangential_coordinates(const Params& p, const double* x, double* eta) {
+Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept {
+  (void)p;
   if (!all_finite(x, kStates)) {
-    set_zero(eta, 0);
+    set_zero(eta, kTangential);
     return Status::non_finite_input;
   }
-  const double* q = x;
-  const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
-  if (!all_finite(eta, 0)) {
-    set_zero(eta, 0);
+  if (!all_finite(eta, kTangential)) {
+    set_zero(eta, kTangential);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status decoupling_matrix(const Params& p, const double* x, double* D) {
+Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(D, 1);
+    set_zero(D, kDecouplingRows * kInputs);
     return Status::non_finite_input;
   }
-  const double* q = x;
-  const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double grad[2];
   M[0] = p.M;
@@ -384,34 +364,27 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
   grad[1] = (-1.0);
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, 1);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(D, 1);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 1; ++c) {
-      grad[0 * 1 + c] *= inv0;
-      grad[1 * 1 + c] *= inv1;
-    }
+    grad[0] *= inv0;
+    grad[1] *= inv1;
   }
   D[0] = grad[0];
-  if (!all_finite(D, 1)) {
-    set_zero(D, 1);
+  if (!all_finite(D, kDecouplingRows * kInputs)) {
+    set_zero(D, kDecouplingRows * kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status drift_terms(const Params& p, const double* x, double* b) {
+Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(b, 1);
+    set_zero(b, kDecouplingRows);
     return Status::non_finite_input;
   }
-  const double* q = x;
-  const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[2];
@@ -425,38 +398,31 @@ Status drift_terms(const Params& p, const double* x, double* b) {
   vel[0] = 0.0;
   {  // r = M^-1 r, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, 1);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(b, 1);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 1; ++c) {
-      r[0 * 1 + c] *= inv0;
-      r[1 * 1 + c] *= inv1;
-    }
+    r[0] *= inv0;
+    r[1] *= inv1;
   }
   for (int k = 0; k < 1; ++k) {
     double sum = vel[k];
     for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
     b[k] = sum;
   }
-  if (!all_finite(b, 1)) {
-    set_zero(b, 1);
+  if (!all_finite(b, kDecouplingRows)) {
+    set_zero(b, kDecouplingRows);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status feedback(const Params& p, const double* x, const double* v, double* u) {
+Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
-  const double* q = x;
-  const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[2];
@@ -470,15 +436,13 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
   vel[0] = 0.0;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 1);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, 1);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
     const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 1; ++c) {
-      grad[0 * 1 + c] *= inv0;
-      grad[1 * 1 + c] *= inv1;
-    }
+    grad[0] *= inv0;
+    grad[1] *= inv1;
   }
   double D[1 * kInputs];
   double b[1];
@@ -493,23 +457,18 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
     set_zero(u, kInputs);
     return status;
   }
-  if (!all_finite(u, 1)) {
-    set_zero(u, 1);
+  if (!all_finite(u, kInputs)) {
+    set_zero(u, kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) {
+Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
-  const double* q = x;
-  const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[2];
@@ -523,15 +482,13 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
   vel[0] = 0.0;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 1);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
     const double inv0 = 1.0 / d0;
     const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, 1);
+    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
     const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 1; ++c) {
-      grad[0 * 1 + c] *= inv0;
-      grad[1 * 1 + c] *= inv1;
-    }
+    grad[0] *= inv0;
+    grad[1] *= inv1;
   }
   double D[1 * kInputs];
   double b[1];
@@ -546,8 +503,8 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
     set_zero(u, kInputs);
     return status;
   }
-  if (!all_finite(u, 1)) {
-    set_zero(u, 1);
+  if (!all_finite(u, kInputs)) {
+    set_zero(u, kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;

@@ -13,7 +13,7 @@
 //   output_jacobian          19 ops (6 add, 7 mul, 0 div, 6 call)
 //   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
-//   path_interval            1 ops (0 add, 1 mul, 0 div, 0 call)
+//   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 160 ops (58 add, 96 mul, 0 div, 6 call)
 //   transversal_coordinates  42 ops (15 add, 21 mul, 0 div, 6 call)
 //   tangential_coordinates   45 ops (14 add, 21 mul, 3 div, 7 call)
@@ -159,12 +159,11 @@ void params_to_array(const Params& p, Scalar* values) {
   values[12] = p.r;
 }
 
-Status mass_matrix(const Params& p, const double* q, double* M) {
+Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(M, 9);
+    set_zero(M, kDof * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = std::sin(q[0]);
   const double t1 = p.l1 * t0;
   const double t2 = q[1] + q[0];
@@ -241,19 +240,18 @@ Status mass_matrix(const Params& p, const double* q, double* M) {
   M[6] = t43;
   M[7] = t59;
   M[8] = t66;
-  if (!all_finite(M, 9)) {
-    set_zero(M, 9);
+  if (!all_finite(M, kDof * kDof)) {
+    set_zero(M, kDof * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) {
+Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) noexcept {
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
-    set_zero(C, 9);
+    set_zero(C, kDof * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = q[1] + q[0];
   const double t1 = t0 + q[2];
   const double t2 = std::sin(t1);
@@ -323,19 +321,18 @@ Status coriolis_matrix(const Params& p, const double* q, const double* dq, doubl
   C[6] = t59;
   C[7] = t56;
   C[8] = 0.0;
-  if (!all_finite(C, 9)) {
-    set_zero(C, 9);
+  if (!all_finite(C, kDof * kDof)) {
+    set_zero(C, kDof * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status gravity_vector(const Params& p, const double* q, double* G) {
+Status gravity_vector(const Params& p, const double* q, double* G) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(G, 3);
+    set_zero(G, kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = q[1] + q[0];
   const double t1 = std::cos(t0);
   const double t2 = t1 * p.l2;
@@ -360,38 +357,37 @@ Status gravity_vector(const Params& p, const double* q, double* G) {
   G[0] = t14;
   G[1] = t19;
   G[2] = t20;
-  if (!all_finite(G, 3)) {
-    set_zero(G, 3);
+  if (!all_finite(G, kDof)) {
+    set_zero(G, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) {
+Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) noexcept {
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
-    set_zero(d, 3);
+    set_zero(d, kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = dq[0] * p.b1;
   const double t1 = dq[1] * p.b2;
   const double t2 = dq[2] * p.b3;
   d[0] = t0;
   d[1] = t1;
   d[2] = t2;
-  if (!all_finite(d, 3)) {
-    set_zero(d, 3);
+  if (!all_finite(d, kDof)) {
+    set_zero(d, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status input_matrix(const Params& p, const double* q, double* B) {
+Status input_matrix(const Params& p, const double* q, double* B) noexcept {
+  (void)p;
   if (!all_finite(q, kDof)) {
-    set_zero(B, 9);
+    set_zero(B, kDof * kInputs);
     return Status::non_finite_input;
   }
-  (void)p;
   B[0] = 1.0;
   B[1] = 0.0;
   B[2] = 0.0;
@@ -401,19 +397,18 @@ Status input_matrix(const Params& p, const double* q, double* B) {
   B[6] = 0.0;
   B[7] = 0.0;
   B[8] = 1.0;
-  if (!all_finite(B, 9)) {
-    set_zero(B, 9);
+  if (!all_finite(B, kDof * kInputs)) {
+    set_zero(B, kDof * kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status output(const Params& p, const double* q, double* y) {
+Status output(const Params& p, const double* q, double* y) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(y, 2);
+    set_zero(y, kOutputs);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = q[1] + q[0];
   const double t1 = std::cos(t0);
   const double t2 = t1 * p.l2;
@@ -432,19 +427,18 @@ Status output(const Params& p, const double* q, double* y) {
   const double t15 = t10 + t12 + t14;
   y[0] = t8;
   y[1] = t15;
-  if (!all_finite(y, 2)) {
-    set_zero(y, 2);
+  if (!all_finite(y, kOutputs)) {
+    set_zero(y, kOutputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status output_jacobian(const Params& p, const double* q, double* J) {
+Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   if (!all_finite(q, kDof)) {
-    set_zero(J, 6);
+    set_zero(J, kOutputs * kDof);
     return Status::non_finite_input;
   }
-  (void)p;
   const double t0 = std::sin(q[0]);
   const double t1 = p.l1 * t0;
   const double t2 = q[1] + q[0];
@@ -470,18 +464,16 @@ Status output_jacobian(const Params& p, const double* q, double* J) {
   J[3] = t18;
   J[4] = t15;
   J[5] = t14;
-  if (!all_finite(J, 6)) {
-    set_zero(J, 6);
+  if (!all_finite(J, kOutputs * kDof)) {
+    set_zero(J, kOutputs * kDof);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-bool path_point(const Params& p, double theta, double* y) {
-  (void)p;
-  (void)theta;
+bool path_point(const Params& p, double theta, double* y) noexcept {
   if (!std::isfinite(theta)) {
-    set_zero(y, 2);
+    set_zero(y, kOutputs);
     return false;
   }
   const double t0 = theta / p.r;
@@ -493,18 +485,16 @@ bool path_point(const Params& p, double theta, double* y) {
   const double t6 = p.cy + t5;
   y[0] = t3;
   y[1] = t6;
-  if (!all_finite(y, 2)) {
-    set_zero(y, 2);
+  if (!all_finite(y, kOutputs)) {
+    set_zero(y, kOutputs);
     return false;
   }
   return true;
 }
 
-bool path_tangent(const Params& p, double theta, double* dy) {
-  (void)p;
-  (void)theta;
+bool path_tangent(const Params& p, double theta, double* dy) noexcept {
   if (!std::isfinite(theta)) {
-    set_zero(dy, 2);
+    set_zero(dy, kOutputs);
     return false;
   }
   const double t0 = theta / p.r;
@@ -513,15 +503,14 @@ bool path_tangent(const Params& p, double theta, double* dy) {
   const double t3 = std::cos(t0);
   dy[0] = t2;
   dy[1] = t3;
-  if (!all_finite(dy, 2)) {
-    set_zero(dy, 2);
+  if (!all_finite(dy, kOutputs)) {
+    set_zero(dy, kOutputs);
     return false;
   }
   return true;
 }
 
-bool path_interval(const Params& p, double* interval) {
-  (void)p;
+bool path_interval(const Params& p, double* interval) noexcept {
   const double t0 = 6.283185307179586 * p.r;
   interval[0] = 0.0;
   interval[1] = t0;
@@ -532,16 +521,13 @@ bool path_interval(const Params& p, double* interval) {
   return true;
 }
 
-Status dynamics(const Params& p, const double* x, const double* u, double* xdot) {
+Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept {
   if (!all_finite(x, kStates) || !all_finite(u, kInputs)) {
-    set_zero(xdot, 6);
+    set_zero(xdot, kStates);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   const double t0 = std::sin(q[0]);
@@ -688,53 +674,48 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   r[2] = t132;
   {  // r = M^-1 r, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, 6);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(xdot, kStates);
     const double inv0 = 1.0 / d0;
     const double e1_0 = M[3];
     const double l1_0 = e1_0 * inv0;
     const double e2_0 = M[6];
     const double l2_0 = e2_0 * inv0;
     const double d1 = M[4] - e1_0 * l1_0;
-    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(xdot, 6);
+    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(xdot, kStates);
     const double inv1 = 1.0 / d1;
     const double e2_1 = M[7] - e2_0 * l1_0;
     const double l2_1 = e2_1 * inv1;
     const double d2 = M[8] - e2_0 * l2_0 - e2_1 * l2_1;
-    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(xdot, 6);
+    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(xdot, kStates);
     const double inv2 = 1.0 / d2;
-    for (int c = 0; c < 1; ++c) {
-      const double z0 = r[0 * 1 + c];
-      const double z1 = r[1 * 1 + c] - l1_0 * z0;
-      const double z2 = r[2 * 1 + c] - l2_0 * z0 - l2_1 * z1;
-      const double w2 = z2 * inv2;
-      const double w1 = z1 * inv1 - l2_1 * w2;
-      const double w0 = z0 * inv0 - l1_0 * w1 - l2_0 * w2;
-      r[0 * 1 + c] = w0;
-      r[1 * 1 + c] = w1;
-      r[2 * 1 + c] = w2;
-    }
+    const double z0 = r[0];
+    const double z1 = r[1] - l1_0 * z0;
+    const double z2 = r[2] - l2_0 * z0 - l2_1 * z1;
+    const double w2 = z2 * inv2;
+    const double w1 = z1 * inv1 - l2_1 * w2;
+    const double w0 = z0 * inv0 - l1_0 * w1 - l2_0 * w2;
+    r[0] = w0;
+    r[1] = w1;
+    r[2] = w2;
   }
   for (int i = 0; i < kDof; ++i) {
     xdot[i] = dq[i];
     xdot[kDof + i] = r[i];
   }
-  if (!all_finite(xdot, 6)) {
-    set_zero(xdot, 6);
+  if (!all_finite(xdot, kStates)) {
+    set_zero(xdot, kStates);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status transversal_coordinates(const Params& p, const double* x, double* xi) {
+Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(xi, 2);
+    set_zero(xi, kTransversal);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = std::sin(q[0]);
   const double t1 = p.l1 * t0;
   const double t2 = q[1] + q[0];
@@ -774,23 +755,20 @@ Status transversal_coordinates(const Params& p, const double* x, double* xi) {
   const double t36 = -2.0 * t27 + 2.0 * t31 + 2.0 * t35;
   xi[0] = t23;
   xi[1] = t36;
-  if (!all_finite(xi, 2)) {
-    set_zero(xi, 2);
+  if (!all_finite(xi, kTransversal)) {
+    set_zero(xi, kTransversal);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status tangential_coordinates(const Params& p, const double* x, double* eta) {
+Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(eta, 2);
+    set_zero(eta, kTangential);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   const double t0 = std::sin(q[0]);
   const double t1 = p.l1 * t0;
   const double t2 = q[1] + q[0];
@@ -831,23 +809,19 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta) {
   const double t37 = t28 + t32 + t36;
   eta[0] = t21;
   eta[1] = t37;
-  if (!all_finite(eta, 2)) {
-    set_zero(eta, 2);
+  if (!all_finite(eta, kTangential)) {
+    set_zero(eta, kTangential);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status decoupling_matrix(const Params& p, const double* x, double* D) {
+Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(D, 6);
+    set_zero(D, kDecouplingRows * kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
-  const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double grad[6];
   const double t0 = std::sin(q[0]);
@@ -970,19 +944,19 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
   grad[5] = t99;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, 6);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv0 = 1.0 / d0;
     const double e1_0 = M[3];
     const double l1_0 = e1_0 * inv0;
     const double e2_0 = M[6];
     const double l2_0 = e2_0 * inv0;
     const double d1 = M[4] - e1_0 * l1_0;
-    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(D, 6);
+    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv1 = 1.0 / d1;
     const double e2_1 = M[7] - e2_0 * l1_0;
     const double l2_1 = e2_1 * inv1;
     const double d2 = M[8] - e2_0 * l2_0 - e2_1 * l2_1;
-    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(D, 6);
+    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(D, kDecouplingRows * kInputs);
     const double inv2 = 1.0 / d2;
     for (int c = 0; c < 2; ++c) {
       const double z0 = grad[0 * 2 + c];
@@ -1002,23 +976,20 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) {
   D[3] = grad[1];
   D[4] = grad[3];
   D[5] = grad[5];
-  if (!all_finite(D, 6)) {
-    set_zero(D, 6);
+  if (!all_finite(D, kDecouplingRows * kInputs)) {
+    set_zero(D, kDecouplingRows * kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status drift_terms(const Params& p, const double* x, double* b) {
+Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   if (!all_finite(x, kStates)) {
-    set_zero(b, 2);
+    set_zero(b, kDecouplingRows);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[6];
@@ -1264,54 +1235,49 @@ Status drift_terms(const Params& p, const double* x, double* b) {
   vel[1] = t221;
   {  // r = M^-1 r, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, 2);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv0 = 1.0 / d0;
     const double e1_0 = M[3];
     const double l1_0 = e1_0 * inv0;
     const double e2_0 = M[6];
     const double l2_0 = e2_0 * inv0;
     const double d1 = M[4] - e1_0 * l1_0;
-    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(b, 2);
+    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv1 = 1.0 / d1;
     const double e2_1 = M[7] - e2_0 * l1_0;
     const double l2_1 = e2_1 * inv1;
     const double d2 = M[8] - e2_0 * l2_0 - e2_1 * l2_1;
-    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(b, 2);
+    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(b, kDecouplingRows);
     const double inv2 = 1.0 / d2;
-    for (int c = 0; c < 1; ++c) {
-      const double z0 = r[0 * 1 + c];
-      const double z1 = r[1 * 1 + c] - l1_0 * z0;
-      const double z2 = r[2 * 1 + c] - l2_0 * z0 - l2_1 * z1;
-      const double w2 = z2 * inv2;
-      const double w1 = z1 * inv1 - l2_1 * w2;
-      const double w0 = z0 * inv0 - l1_0 * w1 - l2_0 * w2;
-      r[0 * 1 + c] = w0;
-      r[1 * 1 + c] = w1;
-      r[2 * 1 + c] = w2;
-    }
+    const double z0 = r[0];
+    const double z1 = r[1] - l1_0 * z0;
+    const double z2 = r[2] - l2_0 * z0 - l2_1 * z1;
+    const double w2 = z2 * inv2;
+    const double w1 = z1 * inv1 - l2_1 * w2;
+    const double w0 = z0 * inv0 - l1_0 * w1 - l2_0 * w2;
+    r[0] = w0;
+    r[1] = w1;
+    r[2] = w2;
   }
   for (int k = 0; k < 2; ++k) {
     double sum = vel[k];
     for (int i = 0; i < kDof; ++i) sum += grad[i * 2 + k] * r[i];
     b[k] = sum;
   }
-  if (!all_finite(b, 2)) {
-    set_zero(b, 2);
+  if (!all_finite(b, kDecouplingRows)) {
+    set_zero(b, kDecouplingRows);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status feedback(const Params& p, const double* x, const double* v, double* u) {
+Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[6];
@@ -1557,19 +1523,19 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
   vel[1] = t221;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
     const double inv0 = 1.0 / d0;
     const double e1_0 = M[3];
     const double l1_0 = e1_0 * inv0;
     const double e2_0 = M[6];
     const double l2_0 = e2_0 * inv0;
     const double d1 = M[4] - e1_0 * l1_0;
-    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(u, kInputs);
     const double inv1 = 1.0 / d1;
     const double e2_1 = M[7] - e2_0 * l1_0;
     const double l2_1 = e2_1 * inv1;
     const double d2 = M[8] - e2_0 * l2_0 - e2_1 * l2_1;
-    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(u, kInputs);
     const double inv2 = 1.0 / d2;
     for (int c = 0; c < 2; ++c) {
       const double z0 = grad[0 * 2 + c];
@@ -1602,23 +1568,20 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) {
     set_zero(u, kInputs);
     return status;
   }
-  if (!all_finite(u, 3)) {
-    set_zero(u, 3);
+  if (!all_finite(u, kInputs)) {
+    set_zero(u, kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;
 }
 
-Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) {
+Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
   const double* q = x;
   const double* dq = x + kDof;
-  (void)p;
-  (void)q;
-  (void)dq;
   double M[kDof * kDof];
   double r[kDof];
   double grad[3];
@@ -1825,31 +1788,29 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
   vel[0] = t186;
   {  // grad = M^-1 grad, by LDL' of M
     const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
     const double inv0 = 1.0 / d0;
     const double e1_0 = M[3];
     const double l1_0 = e1_0 * inv0;
     const double e2_0 = M[6];
     const double l2_0 = e2_0 * inv0;
     const double d1 = M[4] - e1_0 * l1_0;
-    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(u, kInputs);
     const double inv1 = 1.0 / d1;
     const double e2_1 = M[7] - e2_0 * l1_0;
     const double l2_1 = e2_1 * inv1;
     const double d2 = M[8] - e2_0 * l2_0 - e2_1 * l2_1;
-    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(u, 3);
+    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(u, kInputs);
     const double inv2 = 1.0 / d2;
-    for (int c = 0; c < 1; ++c) {
-      const double z0 = grad[0 * 1 + c];
-      const double z1 = grad[1 * 1 + c] - l1_0 * z0;
-      const double z2 = grad[2 * 1 + c] - l2_0 * z0 - l2_1 * z1;
-      const double w2 = z2 * inv2;
-      const double w1 = z1 * inv1 - l2_1 * w2;
-      const double w0 = z0 * inv0 - l1_0 * w1 - l2_0 * w2;
-      grad[0 * 1 + c] = w0;
-      grad[1 * 1 + c] = w1;
-      grad[2 * 1 + c] = w2;
-    }
+    const double z0 = grad[0];
+    const double z1 = grad[1] - l1_0 * z0;
+    const double z2 = grad[2] - l2_0 * z0 - l2_1 * z1;
+    const double w2 = z2 * inv2;
+    const double w1 = z1 * inv1 - l2_1 * w2;
+    const double w0 = z0 * inv0 - l1_0 * w1 - l2_0 * w2;
+    grad[0] = w0;
+    grad[1] = w1;
+    grad[2] = w2;
   }
   double D[1 * kInputs];
   double b[1];
@@ -1867,8 +1828,8 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
     set_zero(u, kInputs);
     return status;
   }
-  if (!all_finite(u, 3)) {
-    set_zero(u, 3);
+  if (!all_finite(u, kInputs)) {
+    set_zero(u, kInputs);
     return Status::non_finite_result;
   }
   return Status::ok;

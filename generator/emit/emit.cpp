@@ -13,6 +13,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <regex>
 #include <sstream>
 #include <string_view>
 
@@ -111,8 +112,8 @@ constexpr long kSymbolicGiveUp = 2;
 using Stop = std::function<bool(const std::vector<int>&)>;
 
 std::string counts_text(const ir::OpCounts& c) {
-  return fmt::format("{} ops ({} add, {} mul, {} div, {} call)", c.total(), c.adds, c.muls, c.divs,
-                     c.calls);
+  return fmt::format("{} op{} ({} add, {} mul, {} div, {} call)", c.total(),
+                     c.total() == 1 ? "" : "s", c.adds, c.muls, c.divs, c.calls);
 }
 
 class Emitter {
@@ -174,6 +175,80 @@ class Emitter {
   using Matrix = GiNaC::matrix;
 
   std::string scalar() const { return options_.use_float ? "float" : "double"; }
+
+  // The size of an output array as the header's constants spell it (kDof * kDof for M),
+  // checked against the number of entries written.
+  std::string sized(const std::string& out, int count) const {
+    static const std::map<std::string, std::string> kSizes = {{"M", "kDof * kDof"},
+                                                              {"C", "kDof * kDof"},
+                                                              {"G", "kDof"},
+                                                              {"d", "kDof"},
+                                                              {"B", "kDof * kInputs"},
+                                                              {"y", "kOutputs"},
+                                                              {"J", "kOutputs * kDof"},
+                                                              {"dy", "kOutputs"},
+                                                              {"xdot", "kStates"},
+                                                              {"xi", "kTransversal"},
+                                                              {"eta", "kTangential"},
+                                                              {"D", "kDecouplingRows * kInputs"},
+                                                              {"b", "kDecouplingRows"},
+                                                              {"u", "kInputs"},
+                                                              {"interval", "2"}};
+    const auto it = kSizes.find(out);
+    if (it == kSizes.end()) throw InternalError("no named size for output " + out);
+    const std::map<std::string, long> values = {{"kDof", dof_},
+                                                {"kInputs", input_count_},
+                                                {"kOutputs", output_count_},
+                                                {"kStates", 2 * dof_},
+                                                {"kTransversal", 2 * (output_count_ - 1)},
+                                                {"kTangential", model_.has_projection() ? 2 : 0},
+                                                {"kDecouplingRows", decoupling_rows_},
+                                                {"2", 2}};
+    long value = 1;
+    std::string rest = it->second;
+    for (std::size_t at = 0; at != std::string::npos;) {
+      const std::size_t star = rest.find(" * ", at);
+      value *= values.at(rest.substr(at, star == std::string::npos ? star : star - at));
+      at = star == std::string::npos ? star : star + 3;
+    }
+    if (value != count)
+      throw InternalError("output " + out + " has " + std::to_string(count) + " entries, not " +
+                          it->second);
+    return it->second;
+  }
+
+  // The body without `(void)x;` for what it uses, and without the unused locals q and dq:
+  // nothing is silenced that is not actually unused.
+  static std::string without_unused(std::string body) {
+    auto uses = [&](const std::string& name) {
+      const std::regex use("\\b" + name + "\\b");
+      std::size_t count = 0;
+      for (auto it = std::sregex_iterator(body.begin(), body.end(), use);
+           it != std::sregex_iterator(); ++it) {
+        ++count;
+      }
+      return count;
+    };
+    for (const std::string name : {"p", "q", "dq", "theta", "values"}) {
+      const std::string silence = "  (void)" + name + ";\n";
+      if (body.find(silence) == std::string::npos) continue;
+      std::smatch match;
+      const std::regex local("  const (double|float)\\* " + name + " = [^\\n]*\\n");
+      const bool is_local = std::regex_search(body, match, local);
+      const std::size_t declared =
+          is_local ? static_cast<std::size_t>(match.position(0)) : std::string::npos;
+      // Uses besides the silencing line (and the local's own declaration).
+      const std::size_t others = uses(name) - 1 - (declared != std::string::npos ? 1 : 0);
+      body = replace_all(body, silence, "");
+      if (others > 0) continue;
+      if (declared != std::string::npos) {
+        body.erase(declared, body.find('\n', declared) + 1 - declared);
+      } else {
+        body = silence + body;  // an unused parameter: silenced at the top
+      }
+    }
+    return body;
+  }
   std::string lit(double v) const { return format_literal(v, options_.use_float); }
   std::string sig(const std::string& s) const { return replace_all(s, "Scalar", scalar()); }
 
@@ -182,9 +257,10 @@ class Emitter {
     Function f;
     f.name = name;
     f.counts = counts;
-    f.declaration = fmt::format("// {}.\n// Expressions after CSE: {}.\n{} {}({});\n", doc,
+    f.declaration = fmt::format("// {}.\n// Expressions after CSE: {}.\n{} {}({}) noexcept;\n", doc,
                                 counts_text(counts), ret, name, sig(args));
-    f.definition = fmt::format("{} {}({}) {{\n{}}}\n", ret, name, sig(args), body);
+    f.definition =
+        fmt::format("{} {}({}) noexcept {{\n{}}}\n", ret, name, sig(args), without_unused(body));
     functions_.push_back(std::move(f));
   }
 
@@ -202,11 +278,11 @@ class Emitter {
     std::string body = fmt::format(
         "  if (!all_finite(q, kDof){}) {{\n    set_zero({}, {});\n    return "
         "Status::non_finite_input;\n  }}\n  (void)p;\n",
-        with_dq ? " || !all_finite(dq, kDof)" : "", out, count);
+        with_dq ? " || !all_finite(dq, kDof)" : "", out, sized(out, count));
     body += block.code(roots, counts);
     for (std::size_t k = 0; k < roots.size(); ++k)
       body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
-    body += finish(out, count);
+    body += finish(out, sized(out, count));
     add_function(name, "Status", args, doc, body, counts);
   }
 
@@ -390,17 +466,17 @@ class Emitter {
     std::string s = fmt::format("  if (!all_finite(x, kStates){}) {{\n",
                                 with_u ? " || !all_finite(u, kInputs)" : "");
     s += fmt::format("    set_zero({}, {});\n    return Status::non_finite_input;\n  }}\n", out,
-                     out_count);
+                     sized(out, out_count));
     s += "  const Scalar* q = x;\n  const Scalar* dq = x + kDof;\n  (void)p;\n  (void)q;\n  "
          "(void)dq;\n";
     return replace_all(s, "Scalar", scalar());
   }
 
-  static std::string finish(const std::string& out, int count) {
+  static std::string finish(const std::string& out, const std::string& size) {
     return fmt::format(
         "  if (!all_finite({0}, {1})) {{\n    set_zero({0}, {1});\n    return "
         "Status::non_finite_result;\n  }}\n  return Status::ok;\n",
-        out, count);
+        out, size);
   }
 
   std::string solve_call(const std::string& rhs, unsigned cols, const std::string& out,
@@ -409,7 +485,8 @@ class Emitter {
     solve.mass = &mechanics_.mass;
     solve.rhs = rhs;
     solve.cols = cols;
-    solve.on_failure = fmt::format("return singular_mass_matrix({}, {});", out, out_count);
+    solve.on_failure =
+        fmt::format("return singular_mass_matrix({}, {});", out, sized(out, out_count));
     solve.use_float = options_.use_float;
     return mass_solve_code(solve);
   }
@@ -432,13 +509,14 @@ class Emitter {
       const bool has_theta = args.find("theta") != std::string::npos;
       std::string body = has_theta ? "  (void)p;\n  (void)theta;\n" : "  (void)p;\n";
       if (exprs.empty()) {
-        body += fmt::format("  set_zero({}, {});\n  return false;\n", out, size);
+        body += fmt::format("  set_zero({}, {});\n  return false;\n", out,
+                            sized(out, static_cast<int>(size)));
       } else {
         if (has_theta) {
           body += fmt::format(
               "  if (!std::isfinite(theta)) {{\n    set_zero({}, {});\n"
               "    return false;\n  }}\n",
-              out, size);
+              out, sized(out, static_cast<int>(size)));
         }
         body += block.code(roots, counts);
         for (std::size_t k = 0; k < roots.size(); ++k)
@@ -446,7 +524,7 @@ class Emitter {
         body += fmt::format(
             "  if (!all_finite({0}, {1})) {{\n    set_zero({0}, {1});\n"
             "    return false;\n  }}\n  return true;\n",
-            out, size);
+            out, sized(out, static_cast<int>(size)));
       }
       add_function(name, "bool", args, doc, body, counts);
     };
@@ -482,7 +560,7 @@ class Emitter {
     body +=
         "  for (int i = 0; i < kDof; ++i) {\n    xdot[i] = dq[i];\n    xdot[kDof + i] = r[i];\n  "
         "}\n";
-    body += finish("xdot", static_cast<int>(2 * dof_));
+    body += finish("xdot", sized("xdot", static_cast<int>(2 * dof_)));
     add_function("dynamics", "Status",
                  "const Params& p, const Scalar* x, const Scalar* u, Scalar* xdot",
                  "xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with "
@@ -505,7 +583,7 @@ class Emitter {
       body += block.code(roots, counts);
       for (std::size_t k = 0; k < roots.size(); ++k)
         body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
-      body += finish(out, count);
+      body += finish(out, sized(out, count));
       add_function(name, "Status", "const Params& p, const Scalar* x, Scalar* " + out, doc, body,
                    counts);
     };
@@ -580,7 +658,7 @@ class Emitter {
     body += pieces_code(pc, counts);
     body += solve_call("grad", decoupling_rows_, "D", count);
     body += decoupling_code(decoupling_rows_, "D");
-    body += finish("D", count);
+    body += finish("D", sized("D", count));
     add_function(
         "decoupling_matrix", "Status", "const Params& p, const Scalar* x, Scalar* D",
         "Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi",
@@ -597,7 +675,7 @@ class Emitter {
     body += pieces_code(pc, counts);
     body += solve_call("r", 1, "b", count);
     body += drift_code(decoupling_rows_, "b");
-    body += finish("b", count);
+    body += finish("b", sized("b", count));
     add_function("drift_terms", "Status", "const Params& p, const Scalar* x, Scalar* b",
                  "Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi", body, counts);
   }
@@ -653,7 +731,7 @@ class Emitter {
           "  const Status status = linearizing_input<{}>(D, b, v, u, kKernelColumns);\n", rows);
     }
     body += "  if (status != Status::ok) {\n    set_zero(u, kInputs);\n    return status;\n  }\n";
-    body += finish("u", static_cast<int>(input_count_));
+    body += finish("u", sized("u", static_cast<int>(input_count_)));
     add_function(name, "Status", "const Params& p, const Scalar* x, const Scalar* v, Scalar* u",
                  doc + (cols.empty() ? "" : fmt::format(" (kernel: projector columns {})", list)),
                  body, counts);

@@ -22,13 +22,21 @@ std::string mass_solve_code(const MassSolve& solve) {
         "    const {0} inv{1} = {5} / d{1};\n",
         s, j, value, j * n + j, solve.on_failure, one);
   };
+  // Entry (i, c) of the right-hand sides; with one column there is no loop over c.
+  const bool one_column = solve.cols == 1;
+  const std::string indent = one_column ? "    " : "      ";
+  auto entry = [&](unsigned i) {
+    return one_column ? fmt::format("{}[{}]", x, i) : fmt::format("{}[{} * {} + c]", x, i, cols);
+  };
+  const std::string loop =
+      one_column ? "" : fmt::format("    for (int c = 0; c < {}; ++c) {{\n", cols);
+  const std::string end_loop = one_column ? "" : "    }\n";
   std::string out = fmt::format("  {{  // {0} = M^-1 {0}, by LDL' of M\n", x);
   if (is_diagonal(mass)) {
     for (unsigned i = 0; i < n; ++i) out += pivot(i, fmt::format("M[{}]", i * n + i));
-    out += fmt::format("    for (int c = 0; c < {}; ++c) {{\n", cols);
-    for (unsigned i = 0; i < n; ++i)
-      out += fmt::format("      {}[{} * {} + c] *= inv{};\n", x, i, cols, i);
-    return out + "    }\n  }\n";
+    out += loop;
+    for (unsigned i = 0; i < n; ++i) out += fmt::format("{}{} *= inv{};\n", indent, entry(i), i);
+    return out + end_loop + "  }\n";
   }
   // Structure of L: non-zero where M is, plus fill-in.
   std::vector<std::vector<bool>> nz(n, std::vector<bool>(n, false));
@@ -60,24 +68,23 @@ std::string mass_solve_code(const MassSolve& solve) {
           e);
     }
   }
-  out += fmt::format("    for (int c = 0; c < {}; ++c) {{\n", cols);
+  out += loop;
   for (unsigned i = 0; i < n; ++i) {
-    std::string z = fmt::format("{}[{} * {} + c]", x, i, cols);
+    std::string z = entry(i);
     for (unsigned k = 0; k < i; ++k) {
       if (nz[i][k]) z += fmt::format(" - l{}_{} * z{}", i, k, k);
     }
-    out += fmt::format("      const {} z{} = {};\n", s, i, z);
+    out += fmt::format("{}const {} z{} = {};\n", indent, s, i, z);
   }
   for (unsigned i = n; i-- > 0;) {
     std::string w = fmt::format("z{} * inv{}", i, i);
     for (unsigned k = i + 1; k < n; ++k) {
       if (nz[k][i]) w += fmt::format(" - l{}_{} * w{}", k, i, k);
     }
-    out += fmt::format("      const {} w{} = {};\n", s, i, w);
+    out += fmt::format("{}const {} w{} = {};\n", indent, s, i, w);
   }
-  for (unsigned i = 0; i < n; ++i)
-    out += fmt::format("      {}[{} * {} + c] = w{};\n", x, i, cols, i);
-  return out + "    }\n  }\n";
+  for (unsigned i = 0; i < n; ++i) out += fmt::format("{}{} = w{};\n", indent, entry(i), i);
+  return out + end_loop + "  }\n";
 }
 
 }  // namespace pfgen
