@@ -123,10 +123,19 @@ TEST(EmissionTest, ChainFeedbackStaysWithinHalfOfSympysOperations) {
   EXPECT_LT(banner_ops(h, "dynamics") - banner_ops(h, "mass_matrix"),
             banner_ops(h, "coriolis_matrix"));
   const std::string c = read_file(dir + "/chain6.cpp");
-  const std::size_t body = c.find("Status feedback(");
+  // One copy of the expressions, which feedback and transversal_feedback both call.
+  const std::size_t body = c.find("static Status feedback_terms(");
+  ASSERT_NE(body, std::string::npos);
   const std::string feedback_code = c.substr(body, c.find("\n}\n", body) - body);
   EXPECT_NE(feedback_code.find("grad = M^-1 grad, by LDL' of M"), std::string::npos);
   EXPECT_NE(feedback_code.find("for (int c = 0; c < 2; ++c)"), std::string::npos);
+  for (const char* caller : {"Status feedback(", "Status transversal_feedback("}) {
+    const std::size_t at = c.find(caller);
+    ASSERT_NE(at, std::string::npos) << caller;
+    EXPECT_NE(c.substr(at, c.find("\n}\n", at) - at).find("feedback_terms(p, x, D, b)"),
+              std::string::npos)
+        << caller;
+  }
 }
 
 // A parameter defined by others (issue 15.8) is no field of Params: every function computes

@@ -20,7 +20,7 @@
 //   decoupling_matrix        43 ops (9 add, 28 mul, 2 div, 4 call)
 //   drift_terms              102 ops (22 add, 68 mul, 8 div, 4 call)
 //   feedback                 102 ops (22 add, 68 mul, 8 div, 4 call)
-//   transversal_feedback     59 ops (13 add, 42 mul, 0 div, 4 call)
+//   transversal_feedback     102 ops (22 add, 68 mul, 8 div, 4 call)
 
 #include "five_bar.hpp"
 
@@ -145,6 +145,136 @@ void params_to_array(const Params& p, Scalar* values) {
   values[4] = p.l1;
   values[5] = p.l4;
   values[6] = p.r;
+}
+
+// D (kFeedbackRows x kInputs) and b (kFeedbackRows) for feedback and transversal_feedback.
+static Status feedback_terms(const Params& p, const double* x, double* D, double* b) noexcept {
+  const double* q = x;
+  const double* dq = x + kDof;
+  double M[kDof * kDof];
+  double r[kDof];
+  double grad[4];
+  double vel[2];
+  const double t0 = dq[0] * p.b1;
+  const double t1 = -t0;
+  const double t2 = dq[1] * p.b2;
+  const double t3 = -t2;
+  const double t4 = std::sin(q[0]);
+  const double t5 = p.l1 * t4;
+  const double t6 = std::sin(q[1]);
+  const double t7 = p.l4 * t6;
+  const double t8 = t5 - p.l1 - t7;
+  const double t9 = 2.0 * p.l1 * t8;
+  const double t10 = std::cos(q[0]);
+  const double t11 = t9 * t10;
+  const double t12 = t10 * p.l1;
+  const double t13 = std::cos(q[1]);
+  const double t14 = t13 * p.l4;
+  const double t15 = t12 - p.l4 - t14;
+  const double t16 = 2.0 * t15 * p.l1;
+  const double t17 = -t4 * t16;
+  const double t18 = t11 + t17;
+  const double t19 = 2.0 * t8;
+  const double t20 = -t19;
+  const double t21 = p.l4 * t20;
+  const double t22 = t13 * t21;
+  const double t23 = 2.0 * t15;
+  const double t24 = -t23;
+  const double t25 = p.l4 * t24;
+  const double t26 = -t25 * t6;
+  const double t27 = t22 + t26;
+  const double t28 = -dq[1] * t6;
+  const double t29 = t28 * p.l4;
+  const double t30 = -dq[0] * t4;
+  const double t31 = p.l1 * t30;
+  const double t32 = -t29 + t31;
+  const double t33 = t32 * t32;
+  const double t34 = 2.0 * t33;
+  const double t35 = t13 * dq[1];
+  const double t36 = -dq[1] * t35;
+  const double t37 = p.l4 * t36;
+  const double t38 = dq[0] * t10;
+  const double t39 = -dq[0] * t38;
+  const double t40 = p.l1 * t39;
+  const double t41 = -t37 + t40;
+  const double t42 = 2.0 * t41 * t15;
+  const double t43 = t34 + t42;
+  const double t44 = dq[1] * t28;
+  const double t45 = t44 * p.l4;
+  const double t46 = dq[0] * t30;
+  const double t47 = p.l1 * t46;
+  const double t48 = -t45 + t47;
+  const double t49 = 2.0 * t48 * t8;
+  const double t50 = t35 * p.l4;
+  const double t51 = p.l1 * t38;
+  const double t52 = -t50 + t51;
+  const double t53 = t52 * t52;
+  const double t54 = 2.0 * t53;
+  const double t55 = t49 + t54;
+  const double t56 = t43 + t55;
+  const double t57 = t15 * t15;
+  const double t58 = t8 * t8;
+  const double t59 = t57 + t58;
+  const double t60 = t15 * p.r / t59;
+  const double t61 = t60 * p.l1;
+  const double t62 = t10 * t61;
+  const double t63 = -t8 * p.r / t59;
+  const double t64 = t63 * p.l1;
+  const double t65 = -t64 * t4;
+  const double t66 = t62 + t65;
+  const double t67 = -t63;
+  const double t68 = p.l4 * t67;
+  const double t69 = -t68 * t6;
+  const double t70 = -t60;
+  const double t71 = t70 * p.l4;
+  const double t72 = t13 * t71;
+  const double t73 = t69 + t72;
+  const double t74 = t32 * t52 / t59;
+  const double t75 = 2.0 * t15 * t32;
+  const double t76 = 2.0 * t52 * t8;
+  const double t77 = t75 + t76;
+  const double t78 = t59 * t59;
+  const double t79 = -t15 * t77 * t52 / t78;
+  const double t80 = t15 * t48 / t59;
+  const double t81 = t74 + t79 + t80;
+  const double t82 = t77 * t32 * t8 / t78;
+  const double t83 = -t41 * t8 / t59;
+  const double t84 = -t32 * t52 / t59;
+  const double t85 = t82 + t83 + t84;
+  const double t86 = t81 + t85;
+  const double t87 = p.r * t86;
+  M[0] = p.M11;
+  M[3] = p.M22;
+  r[0] = t1;
+  r[1] = t3;
+  grad[0] = t18;
+  grad[2] = t27;
+  vel[0] = t56;
+  grad[1] = t66;
+  grad[3] = t73;
+  vel[1] = t87;
+  {  // grad = M^-1 grad, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return Status::singular_mass_matrix;
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return Status::singular_mass_matrix;
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 2; ++c) {
+      grad[0 * 2 + c] *= inv0;
+      grad[1 * 2 + c] *= inv1;
+    }
+  }
+  D[0] = grad[0];
+  D[1] = grad[2];
+  D[2] = grad[1];
+  D[3] = grad[3];
+  for (int k = 0; k < 2; ++k) {
+    double sum = vel[k];
+    for (int i = 0; i < kDof; ++i) sum += grad[i * 2 + k] * r[i];
+    b[k] = sum;
+  }
+  return Status::ok;
 }
 
 Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
@@ -654,134 +784,10 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) no
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
-  const double* q = x;
-  const double* dq = x + kDof;
-  double M[kDof * kDof];
-  double r[kDof];
-  double grad[4];
-  double vel[2];
-  const double t0 = dq[0] * p.b1;
-  const double t1 = -t0;
-  const double t2 = dq[1] * p.b2;
-  const double t3 = -t2;
-  const double t4 = std::sin(q[0]);
-  const double t5 = p.l1 * t4;
-  const double t6 = std::sin(q[1]);
-  const double t7 = p.l4 * t6;
-  const double t8 = t5 - p.l1 - t7;
-  const double t9 = 2.0 * p.l1 * t8;
-  const double t10 = std::cos(q[0]);
-  const double t11 = t9 * t10;
-  const double t12 = t10 * p.l1;
-  const double t13 = std::cos(q[1]);
-  const double t14 = t13 * p.l4;
-  const double t15 = t12 - p.l4 - t14;
-  const double t16 = 2.0 * t15 * p.l1;
-  const double t17 = -t4 * t16;
-  const double t18 = t11 + t17;
-  const double t19 = 2.0 * t8;
-  const double t20 = -t19;
-  const double t21 = p.l4 * t20;
-  const double t22 = t13 * t21;
-  const double t23 = 2.0 * t15;
-  const double t24 = -t23;
-  const double t25 = p.l4 * t24;
-  const double t26 = -t25 * t6;
-  const double t27 = t22 + t26;
-  const double t28 = -dq[1] * t6;
-  const double t29 = t28 * p.l4;
-  const double t30 = -dq[0] * t4;
-  const double t31 = p.l1 * t30;
-  const double t32 = -t29 + t31;
-  const double t33 = t32 * t32;
-  const double t34 = 2.0 * t33;
-  const double t35 = t13 * dq[1];
-  const double t36 = -dq[1] * t35;
-  const double t37 = p.l4 * t36;
-  const double t38 = dq[0] * t10;
-  const double t39 = -dq[0] * t38;
-  const double t40 = p.l1 * t39;
-  const double t41 = -t37 + t40;
-  const double t42 = 2.0 * t41 * t15;
-  const double t43 = t34 + t42;
-  const double t44 = dq[1] * t28;
-  const double t45 = t44 * p.l4;
-  const double t46 = dq[0] * t30;
-  const double t47 = p.l1 * t46;
-  const double t48 = -t45 + t47;
-  const double t49 = 2.0 * t48 * t8;
-  const double t50 = t35 * p.l4;
-  const double t51 = p.l1 * t38;
-  const double t52 = -t50 + t51;
-  const double t53 = t52 * t52;
-  const double t54 = 2.0 * t53;
-  const double t55 = t49 + t54;
-  const double t56 = t43 + t55;
-  const double t57 = t15 * t15;
-  const double t58 = t8 * t8;
-  const double t59 = t57 + t58;
-  const double t60 = t15 * p.r / t59;
-  const double t61 = t60 * p.l1;
-  const double t62 = t10 * t61;
-  const double t63 = -t8 * p.r / t59;
-  const double t64 = t63 * p.l1;
-  const double t65 = -t64 * t4;
-  const double t66 = t62 + t65;
-  const double t67 = -t63;
-  const double t68 = p.l4 * t67;
-  const double t69 = -t68 * t6;
-  const double t70 = -t60;
-  const double t71 = t70 * p.l4;
-  const double t72 = t13 * t71;
-  const double t73 = t69 + t72;
-  const double t74 = t32 * t52 / t59;
-  const double t75 = 2.0 * t15 * t32;
-  const double t76 = 2.0 * t52 * t8;
-  const double t77 = t75 + t76;
-  const double t78 = t59 * t59;
-  const double t79 = -t15 * t77 * t52 / t78;
-  const double t80 = t15 * t48 / t59;
-  const double t81 = t74 + t79 + t80;
-  const double t82 = t77 * t32 * t8 / t78;
-  const double t83 = -t41 * t8 / t59;
-  const double t84 = -t32 * t52 / t59;
-  const double t85 = t82 + t83 + t84;
-  const double t86 = t81 + t85;
-  const double t87 = p.r * t86;
-  M[0] = p.M11;
-  M[3] = p.M22;
-  r[0] = t1;
-  r[1] = t3;
-  grad[0] = t18;
-  grad[2] = t27;
-  vel[0] = t56;
-  grad[1] = t66;
-  grad[3] = t73;
-  vel[1] = t87;
-  {  // grad = M^-1 grad, by LDL' of M
-    const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
-    const double inv0 = 1.0 / d0;
-    const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
-    const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 2; ++c) {
-      grad[0 * 2 + c] *= inv0;
-      grad[1 * 2 + c] *= inv1;
-    }
-  }
-  double D[2 * kInputs];
-  double b[2];
-  D[0] = grad[0];
-  D[1] = grad[2];
-  D[2] = grad[1];
-  D[3] = grad[3];
-  for (int k = 0; k < 2; ++k) {
-    double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[i * 2 + k] * r[i];
-    b[k] = sum;
-  }
-  const Status status = linearizing_input<2>(D, b, v, u, nullptr);
+  double D[kFeedbackRows * kInputs];
+  double b[kFeedbackRows];
+  Status status = feedback_terms(p, x, D, b);
+  if (status == Status::ok) status = linearizing_input<2>(D, b, v, u, nullptr);
   if (status != Status::ok) {
     set_zero(u, kInputs);
     return status;
@@ -798,97 +804,11 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
-  const double* q = x;
-  const double* dq = x + kDof;
-  double M[kDof * kDof];
-  double r[kDof];
-  double grad[2];
-  double vel[1];
-  const double t0 = dq[0] * p.b1;
-  const double t1 = -t0;
-  const double t2 = dq[1] * p.b2;
-  const double t3 = -t2;
-  const double t4 = std::sin(q[0]);
-  const double t5 = p.l1 * t4;
-  const double t6 = std::sin(q[1]);
-  const double t7 = p.l4 * t6;
-  const double t8 = t5 - p.l1 - t7;
-  const double t9 = 2.0 * p.l1 * t8;
-  const double t10 = std::cos(q[0]);
-  const double t11 = t9 * t10;
-  const double t12 = t10 * p.l1;
-  const double t13 = std::cos(q[1]);
-  const double t14 = t13 * p.l4;
-  const double t15 = t12 - p.l4 - t14;
-  const double t16 = 2.0 * t15 * p.l1;
-  const double t17 = -t4 * t16;
-  const double t18 = t11 + t17;
-  const double t19 = 2.0 * t8;
-  const double t20 = -t19;
-  const double t21 = p.l4 * t20;
-  const double t22 = t13 * t21;
-  const double t23 = 2.0 * t15;
-  const double t24 = -t23;
-  const double t25 = p.l4 * t24;
-  const double t26 = -t25 * t6;
-  const double t27 = t22 + t26;
-  const double t28 = -dq[1] * t6;
-  const double t29 = t28 * p.l4;
-  const double t30 = -dq[0] * t4;
-  const double t31 = p.l1 * t30;
-  const double t32 = -t29 + t31;
-  const double t33 = t32 * t32;
-  const double t34 = 2.0 * t33;
-  const double t35 = t13 * dq[1];
-  const double t36 = -dq[1] * t35;
-  const double t37 = p.l4 * t36;
-  const double t38 = dq[0] * t10;
-  const double t39 = -dq[0] * t38;
-  const double t40 = p.l1 * t39;
-  const double t41 = -t37 + t40;
-  const double t42 = 2.0 * t41 * t15;
-  const double t43 = t34 + t42;
-  const double t44 = dq[1] * t28;
-  const double t45 = t44 * p.l4;
-  const double t46 = dq[0] * t30;
-  const double t47 = p.l1 * t46;
-  const double t48 = -t45 + t47;
-  const double t49 = 2.0 * t48 * t8;
-  const double t50 = t35 * p.l4;
-  const double t51 = p.l1 * t38;
-  const double t52 = -t50 + t51;
-  const double t53 = t52 * t52;
-  const double t54 = 2.0 * t53;
-  const double t55 = t49 + t54;
-  const double t56 = t43 + t55;
-  M[0] = p.M11;
-  M[3] = p.M22;
-  r[0] = t1;
-  r[1] = t3;
-  grad[0] = t18;
-  grad[1] = t27;
-  vel[0] = t56;
-  {  // grad = M^-1 grad, by LDL' of M
-    const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
-    const double inv0 = 1.0 / d0;
-    const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
-    const double inv1 = 1.0 / d1;
-    grad[0] *= inv0;
-    grad[1] *= inv1;
-  }
-  double D[1 * kInputs];
-  double b[1];
-  D[0] = grad[0];
-  D[1] = grad[1];
-  for (int k = 0; k < 1; ++k) {
-    double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
-    b[k] = sum;
-  }
+  double D[kFeedbackRows * kInputs];
+  double b[kFeedbackRows];
+  Status status = feedback_terms(p, x, D, b);
   static constexpr int kKernelColumns[] = {0};
-  const Status status = linearizing_input<1>(D, b, v, u, kKernelColumns);
+  if (status == Status::ok) status = linearizing_input<1>(D, b, v, u, kKernelColumns);
   if (status != Status::ok) {
     set_zero(u, kInputs);
     return status;

@@ -20,7 +20,7 @@
 //   decoupling_matrix        43 ops (9 add, 28 mul, 2 div, 4 call)
 //   drift_terms              102 ops (22 add, 68 mul, 8 div, 4 call)
 //   feedback                 102 ops (22 add, 68 mul, 8 div, 4 call)
-//   transversal_feedback     59 ops (13 add, 42 mul, 0 div, 4 call)
+//   transversal_feedback     102 ops (22 add, 68 mul, 8 div, 4 call)
 
 #pragma once
 
@@ -133,7 +133,7 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 0).
-// Expressions after CSE: 59 ops (13 add, 42 mul, 0 div, 4 call).
+// Expressions after CSE: 102 ops (22 add, 68 mul, 8 div, 4 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 

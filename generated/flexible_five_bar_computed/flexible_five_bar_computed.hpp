@@ -20,7 +20,7 @@
 //   decoupling_matrix        114 ops (25 add, 81 mul, 2 div, 6 call)
 //   drift_terms              242 ops (64 add, 166 mul, 6 div, 6 call)
 //   feedback                 242 ops (64 add, 166 mul, 6 div, 6 call)
-//   transversal_feedback     189 ops (50 add, 133 mul, 0 div, 6 call)
+//   transversal_feedback     242 ops (64 add, 166 mul, 6 div, 6 call)
 
 #pragma once
 
@@ -147,7 +147,7 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 0).
-// Expressions after CSE: 189 ops (50 add, 133 mul, 0 div, 6 call).
+// Expressions after CSE: 242 ops (64 add, 166 mul, 6 div, 6 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 

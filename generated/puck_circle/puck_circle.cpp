@@ -20,7 +20,7 @@
 //   decoupling_matrix        7 ops (1 add, 4 mul, 2 div, 0 call)
 //   drift_terms              31 ops (6 add, 19 mul, 6 div, 0 call)
 //   feedback                 31 ops (6 add, 19 mul, 6 div, 0 call)
-//   transversal_feedback     7 ops (1 add, 6 mul, 0 div, 0 call)
+//   transversal_feedback     31 ops (6 add, 19 mul, 6 div, 0 call)
 
 #include "puck_circle.hpp"
 
@@ -133,6 +133,71 @@ Params params_from_array(const Scalar* values) {
 
 void params_to_array(const Params& p, Scalar* values) {
   values[0] = p.M;
+}
+
+// D (kFeedbackRows x kInputs) and b (kFeedbackRows) for feedback and transversal_feedback.
+static Status feedback_terms(const Params& p, const double* x, double* D, double* b) noexcept {
+  const double* q = x;
+  const double* dq = x + kDof;
+  double M[kDof * kDof];
+  double r[kDof];
+  double grad[4];
+  double vel[2];
+  const double t0 = 2.0 * q[0];
+  const double t1 = 2.0 * q[1];
+  const double t2 = dq[0] * dq[0];
+  const double t3 = 2.0 * t2;
+  const double t4 = dq[1] * dq[1];
+  const double t5 = 2.0 * t4;
+  const double t6 = t3 + t5;
+  const double t7 = q[1] * q[1];
+  const double t8 = q[0] * q[0];
+  const double t9 = t7 + t8;
+  const double t10 = -q[1] / t9;
+  const double t11 = q[0] / t9;
+  const double t12 = t9 * t9;
+  const double t13 = 2.0 * dq[0] * q[0];
+  const double t14 = 2.0 * q[1] * dq[1];
+  const double t15 = t13 + t14;
+  const double t16 = -dq[1] * q[0] * t15 / t12;
+  const double t17 = dq[1] * dq[0] / t9;
+  const double t18 = t16 + t17;
+  const double t19 = q[1] * dq[0] * t15 / t12;
+  const double t20 = -dq[1] * dq[0] / t9;
+  const double t21 = t19 + t20;
+  const double t22 = t18 + t21;
+  M[0] = p.M;
+  M[3] = p.M;
+  r[0] = 0.0;
+  r[1] = 0.0;
+  grad[0] = t0;
+  grad[2] = t1;
+  vel[0] = t6;
+  grad[1] = t10;
+  grad[3] = t11;
+  vel[1] = t22;
+  {  // grad = M^-1 grad, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return Status::singular_mass_matrix;
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return Status::singular_mass_matrix;
+    const double inv1 = 1.0 / d1;
+    for (int c = 0; c < 2; ++c) {
+      grad[0 * 2 + c] *= inv0;
+      grad[1 * 2 + c] *= inv1;
+    }
+  }
+  D[0] = grad[0];
+  D[1] = grad[2];
+  D[2] = grad[1];
+  D[3] = grad[3];
+  for (int k = 0; k < 2; ++k) {
+    double sum = vel[k];
+    for (int i = 0; i < kDof; ++i) sum += grad[i * 2 + k] * r[i];
+    b[k] = sum;
+  }
+  return Status::ok;
 }
 
 Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
@@ -488,69 +553,10 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) no
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
-  const double* q = x;
-  const double* dq = x + kDof;
-  double M[kDof * kDof];
-  double r[kDof];
-  double grad[4];
-  double vel[2];
-  const double t0 = 2.0 * q[0];
-  const double t1 = 2.0 * q[1];
-  const double t2 = dq[0] * dq[0];
-  const double t3 = 2.0 * t2;
-  const double t4 = dq[1] * dq[1];
-  const double t5 = 2.0 * t4;
-  const double t6 = t3 + t5;
-  const double t7 = q[1] * q[1];
-  const double t8 = q[0] * q[0];
-  const double t9 = t7 + t8;
-  const double t10 = -q[1] / t9;
-  const double t11 = q[0] / t9;
-  const double t12 = t9 * t9;
-  const double t13 = 2.0 * dq[0] * q[0];
-  const double t14 = 2.0 * q[1] * dq[1];
-  const double t15 = t13 + t14;
-  const double t16 = -dq[1] * q[0] * t15 / t12;
-  const double t17 = dq[1] * dq[0] / t9;
-  const double t18 = t16 + t17;
-  const double t19 = q[1] * dq[0] * t15 / t12;
-  const double t20 = -dq[1] * dq[0] / t9;
-  const double t21 = t19 + t20;
-  const double t22 = t18 + t21;
-  M[0] = p.M;
-  M[3] = p.M;
-  r[0] = 0.0;
-  r[1] = 0.0;
-  grad[0] = t0;
-  grad[2] = t1;
-  vel[0] = t6;
-  grad[1] = t10;
-  grad[3] = t11;
-  vel[1] = t22;
-  {  // grad = M^-1 grad, by LDL' of M
-    const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
-    const double inv0 = 1.0 / d0;
-    const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
-    const double inv1 = 1.0 / d1;
-    for (int c = 0; c < 2; ++c) {
-      grad[0 * 2 + c] *= inv0;
-      grad[1 * 2 + c] *= inv1;
-    }
-  }
-  double D[2 * kInputs];
-  double b[2];
-  D[0] = grad[0];
-  D[1] = grad[2];
-  D[2] = grad[1];
-  D[3] = grad[3];
-  for (int k = 0; k < 2; ++k) {
-    double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[i * 2 + k] * r[i];
-    b[k] = sum;
-  }
-  const Status status = linearizing_input<2>(D, b, v, u, nullptr);
+  double D[kFeedbackRows * kInputs];
+  double b[kFeedbackRows];
+  Status status = feedback_terms(p, x, D, b);
+  if (status == Status::ok) status = linearizing_input<2>(D, b, v, u, nullptr);
   if (status != Status::ok) {
     set_zero(u, kInputs);
     return status;
@@ -567,47 +573,11 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
-  const double* q = x;
-  const double* dq = x + kDof;
-  double M[kDof * kDof];
-  double r[kDof];
-  double grad[2];
-  double vel[1];
-  const double t0 = 2.0 * q[0];
-  const double t1 = 2.0 * q[1];
-  const double t2 = dq[0] * dq[0];
-  const double t3 = 2.0 * t2;
-  const double t4 = dq[1] * dq[1];
-  const double t5 = 2.0 * t4;
-  const double t6 = t3 + t5;
-  M[0] = p.M;
-  M[3] = p.M;
-  r[0] = 0.0;
-  r[1] = 0.0;
-  grad[0] = t0;
-  grad[1] = t1;
-  vel[0] = t6;
-  {  // grad = M^-1 grad, by LDL' of M
-    const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
-    const double inv0 = 1.0 / d0;
-    const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
-    const double inv1 = 1.0 / d1;
-    grad[0] *= inv0;
-    grad[1] *= inv1;
-  }
-  double D[1 * kInputs];
-  double b[1];
-  D[0] = grad[0];
-  D[1] = grad[1];
-  for (int k = 0; k < 1; ++k) {
-    double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
-    b[k] = sum;
-  }
+  double D[kFeedbackRows * kInputs];
+  double b[kFeedbackRows];
+  Status status = feedback_terms(p, x, D, b);
   static constexpr int kKernelColumns[] = {1};
-  const Status status = linearizing_input<1>(D, b, v, u, kKernelColumns);
+  if (status == Status::ok) status = linearizing_input<1>(D, b, v, u, kKernelColumns);
   if (status != Status::ok) {
     set_zero(u, kInputs);
     return status;

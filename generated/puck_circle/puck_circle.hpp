@@ -20,7 +20,7 @@
 //   decoupling_matrix        7 ops (1 add, 4 mul, 2 div, 0 call)
 //   drift_terms              31 ops (6 add, 19 mul, 6 div, 0 call)
 //   feedback                 31 ops (6 add, 19 mul, 6 div, 0 call)
-//   transversal_feedback     7 ops (1 add, 6 mul, 0 div, 0 call)
+//   transversal_feedback     31 ops (6 add, 19 mul, 6 div, 0 call)
 
 #pragma once
 
@@ -127,7 +127,7 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 1).
-// Expressions after CSE: 7 ops (1 add, 6 mul, 0 div, 0 call).
+// Expressions after CSE: 31 ops (6 add, 19 mul, 6 div, 0 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 

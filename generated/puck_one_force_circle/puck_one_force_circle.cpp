@@ -135,6 +135,47 @@ void params_to_array(const Params& p, Scalar* values) {
   values[0] = p.M;
 }
 
+// D (kFeedbackRows x kInputs) and b (kFeedbackRows) for feedback and transversal_feedback.
+static Status feedback_terms(const Params& p, const double* x, double* D, double* b) noexcept {
+  const double* q = x;
+  const double* dq = x + kDof;
+  double M[kDof * kDof];
+  double r[kDof];
+  double grad[2];
+  double vel[1];
+  const double t0 = 2.0 * q[0];
+  const double t1 = 2.0 * q[1];
+  const double t2 = dq[0] * dq[0];
+  const double t3 = 2.0 * t2;
+  const double t4 = dq[1] * dq[1];
+  const double t5 = 2.0 * t4;
+  const double t6 = t3 + t5;
+  M[0] = p.M;
+  M[3] = p.M;
+  r[0] = 0.0;
+  r[1] = 0.0;
+  grad[0] = t0;
+  grad[1] = t1;
+  vel[0] = t6;
+  {  // grad = M^-1 grad, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return Status::singular_mass_matrix;
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[3];
+    if (!pivot_ok(d1, M[3])) return Status::singular_mass_matrix;
+    const double inv1 = 1.0 / d1;
+    grad[0] *= inv0;
+    grad[1] *= inv1;
+  }
+  D[0] = grad[0];
+  for (int k = 0; k < 1; ++k) {
+    double sum = vel[k];
+    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
+    b[k] = sum;
+  }
+  return Status::ok;
+}
+
 Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   if (!all_finite(q, kDof)) {
     set_zero(M, kDof * kDof);
@@ -444,45 +485,10 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) no
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
-  const double* q = x;
-  const double* dq = x + kDof;
-  double M[kDof * kDof];
-  double r[kDof];
-  double grad[2];
-  double vel[1];
-  const double t0 = 2.0 * q[0];
-  const double t1 = 2.0 * q[1];
-  const double t2 = dq[0] * dq[0];
-  const double t3 = 2.0 * t2;
-  const double t4 = dq[1] * dq[1];
-  const double t5 = 2.0 * t4;
-  const double t6 = t3 + t5;
-  M[0] = p.M;
-  M[3] = p.M;
-  r[0] = 0.0;
-  r[1] = 0.0;
-  grad[0] = t0;
-  grad[1] = t1;
-  vel[0] = t6;
-  {  // grad = M^-1 grad, by LDL' of M
-    const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
-    const double inv0 = 1.0 / d0;
-    const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
-    const double inv1 = 1.0 / d1;
-    grad[0] *= inv0;
-    grad[1] *= inv1;
-  }
-  double D[1 * kInputs];
-  double b[1];
-  D[0] = grad[0];
-  for (int k = 0; k < 1; ++k) {
-    double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
-    b[k] = sum;
-  }
-  const Status status = linearizing_input<1>(D, b, v, u, nullptr);
+  double D[kFeedbackRows * kInputs];
+  double b[kFeedbackRows];
+  Status status = feedback_terms(p, x, D, b);
+  if (status == Status::ok) status = linearizing_input<1>(D, b, v, u, nullptr);
   if (status != Status::ok) {
     set_zero(u, kInputs);
     return status;
@@ -499,45 +505,10 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
-  const double* q = x;
-  const double* dq = x + kDof;
-  double M[kDof * kDof];
-  double r[kDof];
-  double grad[2];
-  double vel[1];
-  const double t0 = 2.0 * q[0];
-  const double t1 = 2.0 * q[1];
-  const double t2 = dq[0] * dq[0];
-  const double t3 = 2.0 * t2;
-  const double t4 = dq[1] * dq[1];
-  const double t5 = 2.0 * t4;
-  const double t6 = t3 + t5;
-  M[0] = p.M;
-  M[3] = p.M;
-  r[0] = 0.0;
-  r[1] = 0.0;
-  grad[0] = t0;
-  grad[1] = t1;
-  vel[0] = t6;
-  {  // grad = M^-1 grad, by LDL' of M
-    const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
-    const double inv0 = 1.0 / d0;
-    const double d1 = M[3];
-    if (!pivot_ok(d1, M[3])) return singular_mass_matrix(u, kInputs);
-    const double inv1 = 1.0 / d1;
-    grad[0] *= inv0;
-    grad[1] *= inv1;
-  }
-  double D[1 * kInputs];
-  double b[1];
-  D[0] = grad[0];
-  for (int k = 0; k < 1; ++k) {
-    double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
-    b[k] = sum;
-  }
-  const Status status = linearizing_input<1>(D, b, v, u, nullptr);
+  double D[kFeedbackRows * kInputs];
+  double b[kFeedbackRows];
+  Status status = feedback_terms(p, x, D, b);
+  if (status == Status::ok) status = linearizing_input<1>(D, b, v, u, nullptr);
   if (status != Status::ok) {
     set_zero(u, kInputs);
     return status;

@@ -137,6 +137,47 @@ void params_to_array(const Params& p, Scalar* values) {
   values[1] = p.J;
 }
 
+// D (kFeedbackRows x kInputs) and b (kFeedbackRows) for feedback and transversal_feedback.
+static Status feedback_terms(const Params& p, const double* x, double* D, double* b) noexcept {
+  (void)x;
+  double M[kDof * kDof];
+  double r[kDof];
+  double grad[3];
+  double vel[1];
+  M[0] = p.M;
+  M[4] = p.M;
+  M[8] = p.J;
+  r[0] = 0.0;
+  r[1] = 0.0;
+  r[2] = 0.0;
+  grad[0] = 1.0;
+  grad[1] = (-1.0);
+  grad[2] = 0.0;
+  vel[0] = 0.0;
+  {  // grad = M^-1 grad, by LDL' of M
+    const double d0 = M[0];
+    if (!pivot_ok(d0, M[0])) return Status::singular_mass_matrix;
+    const double inv0 = 1.0 / d0;
+    const double d1 = M[4];
+    if (!pivot_ok(d1, M[4])) return Status::singular_mass_matrix;
+    const double inv1 = 1.0 / d1;
+    const double d2 = M[8];
+    if (!pivot_ok(d2, M[8])) return Status::singular_mass_matrix;
+    const double inv2 = 1.0 / d2;
+    grad[0] *= inv0;
+    grad[1] *= inv1;
+    grad[2] *= inv2;
+  }
+  D[0] = grad[0];
+  D[1] = grad[2];
+  for (int k = 0; k < 1; ++k) {
+    double sum = vel[k];
+    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
+    b[k] = sum;
+  }
+  return Status::ok;
+}
+
 Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   if (!all_finite(q, kDof)) {
     set_zero(M, kDof * kDof);
@@ -463,45 +504,11 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) no
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
-  double M[kDof * kDof];
-  double r[kDof];
-  double grad[3];
-  double vel[1];
-  M[0] = p.M;
-  M[4] = p.M;
-  M[8] = p.J;
-  r[0] = 0.0;
-  r[1] = 0.0;
-  r[2] = 0.0;
-  grad[0] = 1.0;
-  grad[1] = (-1.0);
-  grad[2] = 0.0;
-  vel[0] = 0.0;
-  {  // grad = M^-1 grad, by LDL' of M
-    const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
-    const double inv0 = 1.0 / d0;
-    const double d1 = M[4];
-    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(u, kInputs);
-    const double inv1 = 1.0 / d1;
-    const double d2 = M[8];
-    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(u, kInputs);
-    const double inv2 = 1.0 / d2;
-    grad[0] *= inv0;
-    grad[1] *= inv1;
-    grad[2] *= inv2;
-  }
-  double D[1 * kInputs];
-  double b[1];
-  D[0] = grad[0];
-  D[1] = grad[2];
-  for (int k = 0; k < 1; ++k) {
-    double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
-    b[k] = sum;
-  }
+  double D[kFeedbackRows * kInputs];
+  double b[kFeedbackRows];
+  Status status = feedback_terms(p, x, D, b);
   static constexpr int kKernelColumns[] = {1};
-  const Status status = linearizing_input<1>(D, b, v, u, kKernelColumns);
+  if (status == Status::ok) status = linearizing_input<1>(D, b, v, u, kKernelColumns);
   if (status != Status::ok) {
     set_zero(u, kInputs);
     return status;
@@ -518,45 +525,11 @@ Status transversal_feedback(const Params& p, const double* x, const double* v, d
     set_zero(u, kInputs);
     return Status::non_finite_input;
   }
-  double M[kDof * kDof];
-  double r[kDof];
-  double grad[3];
-  double vel[1];
-  M[0] = p.M;
-  M[4] = p.M;
-  M[8] = p.J;
-  r[0] = 0.0;
-  r[1] = 0.0;
-  r[2] = 0.0;
-  grad[0] = 1.0;
-  grad[1] = (-1.0);
-  grad[2] = 0.0;
-  vel[0] = 0.0;
-  {  // grad = M^-1 grad, by LDL' of M
-    const double d0 = M[0];
-    if (!pivot_ok(d0, M[0])) return singular_mass_matrix(u, kInputs);
-    const double inv0 = 1.0 / d0;
-    const double d1 = M[4];
-    if (!pivot_ok(d1, M[4])) return singular_mass_matrix(u, kInputs);
-    const double inv1 = 1.0 / d1;
-    const double d2 = M[8];
-    if (!pivot_ok(d2, M[8])) return singular_mass_matrix(u, kInputs);
-    const double inv2 = 1.0 / d2;
-    grad[0] *= inv0;
-    grad[1] *= inv1;
-    grad[2] *= inv2;
-  }
-  double D[1 * kInputs];
-  double b[1];
-  D[0] = grad[0];
-  D[1] = grad[2];
-  for (int k = 0; k < 1; ++k) {
-    double sum = vel[k];
-    for (int i = 0; i < kDof; ++i) sum += grad[i * 1 + k] * r[i];
-    b[k] = sum;
-  }
+  double D[kFeedbackRows * kInputs];
+  double b[kFeedbackRows];
+  Status status = feedback_terms(p, x, D, b);
   static constexpr int kKernelColumns[] = {1};
-  const Status status = linearizing_input<1>(D, b, v, u, kKernelColumns);
+  if (status == Status::ok) status = linearizing_input<1>(D, b, v, u, kKernelColumns);
   if (status != Status::ok) {
     set_zero(u, kInputs);
     return status;

@@ -20,7 +20,7 @@
 //   decoupling_matrix        117 ops (34 add, 75 mul, 2 div, 6 call)
 //   drift_terms              277 ops (87 add, 176 mul, 8 div, 6 call)
 //   feedback                 277 ops (87 add, 176 mul, 8 div, 6 call)
-//   transversal_feedback     227 ops (75 add, 146 mul, 0 div, 6 call)
+//   transversal_feedback     277 ops (87 add, 176 mul, 8 div, 6 call)
 
 #pragma once
 
@@ -139,7 +139,7 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 0, 1).
-// Expressions after CSE: 227 ops (75 add, 146 mul, 0 div, 6 call).
+// Expressions after CSE: 277 ops (87 add, 176 mul, 8 div, 6 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 

@@ -156,6 +156,7 @@ class Emitter {
     add_coordinates();
     add_decoupling();
     add_drift();
+    add_feedback_terms();
     add_feedback(
         "feedback", feedback_rows_,
         feedback_rows_ == output_count_
@@ -229,7 +230,8 @@ class Emitter {
       }
       return count;
     };
-    for (const std::string name : {"p", "q", "dq", "theta", "values"}) {
+    // q and dq first: dropping an unused local can leave x unused.
+    for (const std::string name : {"q", "dq", "x", "p", "theta", "values"}) {
       const std::string silence = "  (void)" + name + ";\n";
       if (body.find(silence) == std::string::npos) continue;
       std::smatch match;
@@ -481,12 +483,17 @@ class Emitter {
 
   std::string solve_call(const std::string& rhs, unsigned cols, const std::string& out,
                          int out_count) const {
+    return solve_code(
+        rhs, cols, fmt::format("return singular_mass_matrix({}, {});", out, sized(out, out_count)));
+  }
+
+  std::string solve_code(const std::string& rhs, unsigned cols,
+                         const std::string& on_failure) const {
     MassSolve solve;
     solve.mass = &mechanics_.mass;
     solve.rhs = rhs;
     solve.cols = cols;
-    solve.on_failure =
-        fmt::format("return singular_mass_matrix({}, {});", out, sized(out, out_count));
+    solve.on_failure = on_failure;
     solve.use_float = options_.use_float;
     return mass_solve_code(solve);
   }
@@ -700,41 +707,59 @@ class Emitter {
     return cols;
   }
 
-  void add_feedback(const std::string& name, unsigned rows, const std::string& doc) {
+  // D and b of the first kFeedbackRows virtual outputs, one internal function that feedback
+  // and transversal_feedback both call (the expressions exist once in the firmware's flash).
+  // x is finite (the callers check); a singular M is its only failure.
+  void add_feedback_terms() {
+    const unsigned rows = feedback_rows_;
     Pieces pc;
     pc.mass = pc.input = pc.rhs_free = pc.grads = pc.velocity = true;
     pc.rows = rows;
-    ir::OpCounts counts;
+    std::string body = replace_all(
+        "  const Scalar* q = x;\n  const Scalar* dq = x + kDof;\n  (void)p;\n  (void)x;\n  "
+        "(void)q;\n  (void)dq;\n",
+        "Scalar", scalar());
+    body += pieces_code(pc, feedback_counts_);
+    // LgLf phi_k = grad_k' M^-1 B and the M^-1 r part of Lf^2 phi_k both come from
+    // Z = M^-1 grad' (M is symmetric): one solve with `rows` right-hand sides.
+    body += solve_code("grad", rows, "return Status::singular_mass_matrix;");
+    body += decoupling_code(rows, "D");
+    body += drift_code(rows, "b");
+    body += "  return Status::ok;\n";
+    internal_definitions_ += fmt::format(
+        "// D (kFeedbackRows x kInputs) and b (kFeedbackRows) for feedback and "
+        "transversal_feedback.\n"
+        "static Status feedback_terms(const Params& p, const {0}* x, {0}* D, {0}* b) noexcept {{\n"
+        "{1}}}\n\n",
+        scalar(), without_unused(body));
+  }
+
+  void add_feedback(const std::string& name, unsigned rows, const std::string& doc) {
     std::string body = fmt::format(
         "  if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {{\n    set_zero(u, kInputs);\n "
         "   return Status::non_finite_input;\n  }}\n");
-    body += replace_all(
-        "  const Scalar* q = x;\n  const Scalar* dq = x + kDof;\n  (void)p;\n  (void)q;\n  "
-        "(void)dq;\n",
-        "Scalar", scalar());
-    body += pieces_code(pc, counts);
-    // LgLf phi_k = grad_k' M^-1 B and the M^-1 r part of Lf^2 phi_k both come from
-    // Z = M^-1 grad' (M is symmetric): one solve with `rows` right-hand sides.
-    body += solve_call("grad", rows, "u", static_cast<int>(input_count_));
-    body += fmt::format("  {0} D[{1} * kInputs];\n  {0} b[{1}];\n", scalar(), rows);
-    body += decoupling_code(rows, "D");
-    body += drift_code(rows, "b");
+    body += fmt::format("  {0} D[kFeedbackRows * kInputs];\n  {0} b[kFeedbackRows];\n", scalar());
+    body += "  Status status = feedback_terms(p, x, D, b);\n";
     const std::vector<int> cols = kernel_columns(rows);
     std::string list;
     for (std::size_t i = 0; i < cols.size(); ++i) list += (i ? ", " : "") + std::to_string(cols[i]);
+    // The first `rows` rows of D and b (row-major: they come first).
     if (cols.empty()) {
-      body += fmt::format("  const Status status = linearizing_input<{}>(D, b, v, u, nullptr);\n",
-                          rows);
+      body += fmt::format(
+          "  if (status == Status::ok) status = linearizing_input<{}>(D, b, v, u, nullptr);\n",
+          rows);
     } else {
       body += fmt::format("  static constexpr int kKernelColumns[] = {{{}}};\n", list);
       body += fmt::format(
-          "  const Status status = linearizing_input<{}>(D, b, v, u, kKernelColumns);\n", rows);
+          "  if (status == Status::ok) status = linearizing_input<{}>(D, b, v, u, "
+          "kKernelColumns);\n",
+          rows);
     }
     body += "  if (status != Status::ok) {\n    set_zero(u, kInputs);\n    return status;\n  }\n";
     body += finish("u", sized("u", static_cast<int>(input_count_)));
     add_function(name, "Status", "const Params& p, const Scalar* x, const Scalar* v, Scalar* u",
                  doc + (cols.empty() ? "" : fmt::format(" (kernel: projector columns {})", list)),
-                 body, counts);
+                 body, feedback_counts_);
   }
 
   std::string banner() const {
@@ -773,6 +798,7 @@ class Emitter {
       declarations += f.declaration + "\n";
       definitions += f.definition + "\n";
     }
+    definitions = internal_definitions_ + definitions;
     const TemplateValues values = {
         {"BANNER", banner()},
         {"NAMESPACE", model_.name},
@@ -867,6 +893,8 @@ class Emitter {
   std::optional<bool> differentiate_rhs_, differentiate_outputs_;
   unsigned decoupling_rows_ = 0, feedback_rows_ = 0;
   std::vector<Function> functions_;
+  std::string internal_definitions_;  // functions of the .cpp only, before the API's
+  ir::OpCounts feedback_counts_;      // of feedback_terms, which both feedbacks call
 };
 
 }  // namespace
