@@ -81,9 +81,17 @@ endif()
 # The float variants are generated at build time (pfgen generate --scalar float).
 set(pfgen_float_sources)
 set(pfgen_float_dirs)
+# The models of models/ and the build-time models above.
+set(pfgen_float_files)
 foreach(model ${PFGEN_MODELS})
+  list(APPEND pfgen_float_files models/${model}.toml)
+endforeach()
+list(APPEND pfgen_float_files bench/models/chain3.toml bench/models/chain6.toml
+            tests/models/chain4_equations.toml tests/models/tip_force_arm.toml)
+foreach(file ${pfgen_float_files})
+  get_filename_component(model ${file} NAME_WE)
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_float/${model})
-  pfgen_generate(${PROJECT_SOURCE_DIR}/models/${model}.toml ${dir} SCALAR float)
+  pfgen_generate(${PROJECT_SOURCE_DIR}/${file} ${dir} SCALAR float)
   list(APPEND pfgen_float_sources ${dir}/${model}.cpp)
   list(APPEND pfgen_float_dirs ${dir})
 endforeach()

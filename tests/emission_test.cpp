@@ -148,8 +148,7 @@ TEST(EmissionTest, DerivedParametersFollowTheirBaseParameters) {
   testing::write_file(dir + "/m.toml", model);
   generate(dir + "/m.toml", dir + "/out");
   const std::string header = read_file(dir + "/out/puck_circle.hpp");
-  EXPECT_NE(header.find("  double m1 = 2.0;\n  double l1 = 0.5;\n};"), std::string::npos)
-      << header;
+  EXPECT_NE(header.find("  double m1 = 2.0;\n  double l1 = 0.5;\n};"), std::string::npos) << header;
   EXPECT_NE(header.find("kParameters = 2;"), std::string::npos);
   testing::write_file(dir + "/main.cpp", R"(#include <cstdio>
 #include "puck_circle.hpp"

@@ -190,6 +190,50 @@ TEST_P(GeneratedCodeTest, NonFiniteInputsGiveAStatusAndZeros) {
   }
 }
 
+// The kernel directions of feedback (v[rows..m) moves u along N_c = (I - P) e_{s_c}, columns
+// s_c of the projector onto ker D chosen once, at the seed with the default parameters) stay
+// a basis of ker D away from the seed and with other parameters: D N_c = 0, and the N_c
+// are independent.
+TEST_P(GeneratedCodeTest, KernelDirectionsStayABasisOfTheKernel) {
+  RandomStates rng(31);
+  SCOPED_TRACE(e_.file + ", seed 31");
+  const int m = e_.inputs;
+  for (auto [function, rows] : {std::pair{&e_.feedback, e_.feedback_rows},
+                                std::pair{&e_.transversal_feedback, e_.outputs - 1}}) {
+    const int free = m - rows;
+    if (free <= 0) continue;
+    for (int k = 0; k < kStates; ++k) {
+      std::vector<double> params = params_;
+      if (k % 2 == 1) {
+        for (double& p : params) p *= rng.uniform(0.8, 1.2);
+      }
+      // Wider than the other tests' states: q up to 0.6 rad from the seed's neighbourhood.
+      Eigen::VectorXd x = random_state(rng);
+      x.head(e_.dof) += rng.vector(e_.dof, -0.4, 0.4);
+      std::vector<double> dm(e_.decoupling_rows * m);
+      if (e_.decoupling_matrix(params.data(), x.data(), dm.data()) != 0) continue;
+      const Eigen::MatrixXd d = as_matrix(dm, e_.decoupling_rows, m).topRows(rows);
+      Eigen::VectorXd v0 = Eigen::VectorXd::Zero(m), u0(m), u1(m);
+      if ((*function)(params.data(), x.data(), v0.data(), u0.data()) != 0) continue;
+      Eigen::MatrixXd directions(m, free);
+      for (int c = 0; c < free; ++c) {
+        Eigen::VectorXd v = v0;
+        v[rows + c] = 1.0;
+        ASSERT_EQ((*function)(params.data(), x.data(), v.data(), u1.data()), 0);
+        directions.col(c) = u1 - u0;  // N_c: u is affine in v
+      }
+      // N_c is a difference of two feedbacks: its rounding is relative to u itself.
+      const double rounding = 1e-12 * d.norm() * (1 + u0.norm() + u1.norm());
+      EXPECT_TRUE(matrices_near(d * directions, Eigen::MatrixXd::Zero(rows, free), 0,
+                                1e-9 * (1 + d.norm()) + rounding))
+          << k;
+      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(directions);
+      const Eigen::VectorXd sigma = svd.singularValues();
+      EXPECT_GT(sigma[free - 1], 1e-3 * sigma[0]) << "kernel directions nearly dependent at " << k;
+    }
+  }
+}
+
 std::string model_name(const ::testing::TestParamInfo<int>& param_info) {
   const std::string f = models_and_chains()[static_cast<std::size_t>(param_info.param)].file;
   const std::size_t slash = f.rfind('/') + 1;

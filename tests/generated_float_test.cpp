@@ -2,8 +2,10 @@
 // evaluation: within 1e-4 relative, and safe on non-finite input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "emitted_build_time.hpp"
 #include "emitted_models.hpp"
 #include "test_support.hpp"
 
@@ -13,7 +15,9 @@ namespace {
 using testing::RandomStates;
 
 TEST(GeneratedFloatTest, MatchesTheGeneratorWithinFloatPrecision) {
-  for (const auto& e : testing::emitted_models<float>()) {
+  std::vector<testing::Emitted<float>> all = testing::emitted_models<float>();
+  for (auto& e : testing::emitted_build_time_models<float>()) all.push_back(std::move(e));
+  for (const auto& e : all) {
     SCOPED_TRACE(e.file);
     testing::Derived d = testing::derive(e.file);
     const std::vector<double> pd = d.model.parameter_values();
@@ -31,20 +35,24 @@ TEST(GeneratedFloatTest, MatchesTheGeneratorWithinFloatPrecision) {
       e.transversal_coordinates(pf.data(), xf.data(), xi.data());
       ASSERT_EQ(e.decoupling_matrix(pf.data(), xf.data(), dm.data()), 0);
       const Eigen::VectorXd xdot_expected = ev.f + ev.g * u;
-      // Entry by entry (testing::matrices_near): float's rounding relative to each entry.
-      auto near = [](const std::vector<float>& a, const Eigen::VectorXd& b) {
+      // Entry by entry (testing::matrices_near): float's rounding relative to each entry;
+      // what goes through a solve with M (the accelerations), times M's condition number.
+      auto near = [](const std::vector<float>& a, const Eigen::VectorXd& b, double rel) {
         const Eigen::VectorXd ad =
             Eigen::Map<const Eigen::VectorXf>(a.data(), b.size()).cast<double>();
-        return testing::matrices_near(ad, b, 1e-4, 1e-6);
+        return testing::matrices_near(ad, b, rel, 1e-6);
       };
-      EXPECT_TRUE(near(xdot, xdot_expected)) << k;
-      EXPECT_TRUE(near(xi, ev.xi)) << k;
+      const Eigen::VectorXd sigma = Eigen::JacobiSVD<Eigen::MatrixXd>(ev.M).singularValues();
+      const double condition = sigma[0] / sigma[sigma.size() - 1];
+      const double solved = std::max(1e-4, 100 * 1.2e-7 * condition);
+      EXPECT_TRUE(near(xdot, xdot_expected, solved)) << k << ", cond(M) = " << condition;
+      EXPECT_TRUE(near(xi, ev.xi, 1e-4)) << k;
       Eigen::VectorXd lglf(e.outputs - 1);
       for (int i = 0; i < e.outputs - 1; ++i) lglf[i] = ev.LgLf_lambda(i, 0);
       std::vector<float> first_column;
       for (int i = 0; i < e.outputs - 1; ++i)
         first_column.push_back(dm[static_cast<std::size_t>(i * m)]);
-      EXPECT_TRUE(near(first_column, lglf)) << k;
+      EXPECT_TRUE(near(first_column, lglf, solved)) << k;
     }
     std::vector<float> x(2 * n, 0.1f), v(m, 1.0f), uo(m, 3.0f);
     x[0] = NAN;
