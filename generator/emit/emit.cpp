@@ -221,12 +221,15 @@ class Emitter {
   // The body without `(void)x;` for what it uses, and without the unused locals q and dq:
   // nothing is silenced that is not actually unused.
   static std::string without_unused(std::string body) {
+    // Occurrences of `name` as a whole word (no regex: bodies run to thousands of lines).
     auto uses = [&](const std::string& name) {
-      const std::regex use("\\b" + name + "\\b");
+      auto word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
       std::size_t count = 0;
-      for (auto it = std::sregex_iterator(body.begin(), body.end(), use);
-           it != std::sregex_iterator(); ++it) {
-        ++count;
+      for (std::size_t at = body.find(name); at != std::string::npos;
+           at = body.find(name, at + name.size())) {
+        const bool starts = at == 0 || !word(body[at - 1]);
+        const bool ends = at + name.size() >= body.size() || !word(body[at + name.size()]);
+        count += starts && ends;
       }
       return count;
     };
@@ -234,16 +237,18 @@ class Emitter {
     for (const std::string name : {"q", "dq", "x", "p", "theta", "values"}) {
       const std::string silence = "  (void)" + name + ";\n";
       if (body.find(silence) == std::string::npos) continue;
-      std::smatch match;
-      const std::regex local("  const (double|float)\\* " + name + " = [^\\n]*\\n");
-      const bool is_local = std::regex_search(body, match, local);
-      const std::size_t declared =
-          is_local ? static_cast<std::size_t>(match.position(0)) : std::string::npos;
+      std::size_t declared = std::string::npos;
+      std::string declaration;
+      for (const char* type : {"double", "float"}) {
+        const std::string text = std::string("  const ") + type + "* " + name + " = ";
+        if (body.find(text) != std::string::npos) declared = body.find(text), declaration = text;
+      }
       // Uses besides the silencing line (and the local's own declaration).
       const std::size_t others = uses(name) - 1 - (declared != std::string::npos ? 1 : 0);
       body = replace_all(body, silence, "");
       if (others > 0) continue;
       if (declared != std::string::npos) {
+        declared = body.find(declaration);  // again: the removal above may have moved it
         body.erase(declared, body.find('\n', declared) + 1 - declared);
       } else {
         body = silence + body;  // an unused parameter: silenced at the top
@@ -251,6 +256,7 @@ class Emitter {
     }
     return body;
   }
+
   std::string lit(double v) const { return format_literal(v, options_.use_float); }
   std::string sig(const std::string& s) const { return replace_all(s, "Scalar", scalar()); }
 

@@ -811,10 +811,12 @@ Model load_model(const std::string& path) {
     throw InputError(diagnostics);
   }
   // Read at most one byte past the limit: /dev/zero or a huge file stops here, not after
-  // filling memory.
-  std::string text(kMaxModelFileSize + 1, '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  text.resize(static_cast<std::size_t>(in.gcount()));
+  // filling memory. In chunks, so that a small model does not pay for the limit.
+  std::string text;
+  char chunk[1 << 16];
+  while (text.size() <= kMaxModelFileSize && in.read(chunk, sizeof chunk).gcount() > 0) {
+    text.append(chunk, static_cast<std::size_t>(in.gcount()));
+  }
   if (in.bad()) {
     diagnostics.error("cannot read file");
     throw InputError(diagnostics);
