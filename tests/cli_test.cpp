@@ -200,5 +200,20 @@ TEST(CliTest, RealBinaryExitStatuses) {
   EXPECT_EQ(status_of("eval models/five_bar.toml --q 1"), 2);
 }
 
+// GiNaC's term order follows memory addresses, which address-space randomization moves from
+// run to run: `check` must print the same bytes in separate processes of the real binary
+// (not only in forks of one process, which share the parent's addresses).
+TEST(CliTest, CheckIsByteIdenticalAcrossSeparateRuns) {
+  for (const char* model : {"models/flexible_five_bar.toml", "models/five_bar.toml"}) {
+    SCOPED_TRACE(model);
+    std::string first, second;
+    const std::string command = std::string(PFGEN_BINARY) + " check " + model + " --json";
+    ASSERT_EQ(testing::run_command(command, &first), 0) << first;
+    ASSERT_EQ(testing::run_command(command, &second), 0) << second;
+    EXPECT_EQ(first, second);
+    EXPECT_NE(first.find("\"expression\": \""), std::string::npos);  // the symbolic form is there
+  }
+}
+
 }  // namespace
 }  // namespace pfgen

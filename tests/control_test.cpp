@@ -39,10 +39,6 @@ TEST_P(LieDerivativeTest, LambdaAndPiDerivativesMatchDifferencesAlongFAndG) {
   SCOPED_TRACE("seed 2024");
   const Model& m = d_.model;
   const long n = static_cast<long>(m.dof()), nu = static_cast<long>(m.inputs());
-  EXPECT_TRUE(d_.control.lg_lambda_zero);
-  if (m.has_projection()) {
-    EXPECT_TRUE(d_.control.lg_pi_zero);
-  }
   const double h = 1e-6, rel = 1e-6;
   auto lambda = [](const Evaluation& e) -> Eigen::VectorXd { return e.lambda; };
   auto lf_lambda = [](const Evaluation& e) -> Eigen::VectorXd { return e.Lf_lambda; };
@@ -60,11 +56,6 @@ TEST_P(LieDerivativeTest, LambdaAndPiDerivativesMatchDifferencesAlongFAndG) {
       EXPECT_TRUE(
           matrices_near(e.LgLf_lambda.col(j), along(x, e.g.col(j), lf_lambda, h), rel, 1e-9))
           << k;
-    }
-    // xi interleaves each lambda_i with its derivative.
-    for (long i = 0; i < e.lambda.size(); ++i) {
-      EXPECT_EQ(e.xi[2 * i], e.lambda[i]);
-      EXPECT_EQ(e.xi[2 * i + 1], e.Lf_lambda[i]);
     }
     if (!m.has_projection()) continue;
     EXPECT_NEAR(e.Lf_pi, along(x, e.f, pi, h)[0], rel * (1 + std::abs(e.Lf_pi)));

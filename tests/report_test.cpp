@@ -7,9 +7,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <vector>
 
+#include "pfgen/model/model_loader.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {
@@ -56,6 +58,27 @@ TEST(ReportTest, EveryModelGetsAReportAndASingularityMap) {
     }
     EXPECT_GT(fs::file_size(dir + "/singularity_map.png"), 5000u);
     EXPECT_GT(map_counts(md)[0], 100);  // a region around the path is reached
+    // The content, not only the headings: the along-path verdict and margin are check's,
+    // and every parameter is listed with its value.
+    std::string json, check_err;
+    ASSERT_EQ(
+        run_pfgen({"check", std::string("models/") + name + ".toml", "--json"}, json, check_err),
+        0);
+    std::smatch margin;
+    ASSERT_TRUE(std::regex_search(json, margin, std::regex("\"min_margin_3_15\": ([-0-9.e+]+)")));
+    char expected[64];
+    std::snprintf(expected, sizeof expected, "smallest margin %.6g", std::stod(margin[1]));
+    const bool holds = json.find("\"transversal_ok\": true") != std::string::npos;
+    EXPECT_NE(md.find(std::string("- (3.15) transversal: **") + (holds ? "holds" : "fails") +
+                      "**, " + expected),
+              std::string::npos)
+        << expected;
+    const Model m = load_model(std::string("models/") + name + ".toml");
+    for (const auto& p : m.parameters) {
+      char row[128];
+      std::snprintf(row, sizeof row, "| %s | %.9g |", p.name.c_str(), p.value);
+      EXPECT_NE(md.find(row), std::string::npos) << row;
+    }
   }
 }
 
