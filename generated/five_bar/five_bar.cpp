@@ -277,6 +277,7 @@ static Status feedback_terms(const Params& p, const double* x, double* D, double
   return Status::ok;
 }
 
+// M(q), the mass matrix (kDof x kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   if (!all_finite(q, kDof)) {
     set_zero(M, kDof * kDof);
@@ -293,6 +294,8 @@ Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   return Status::ok;
 }
 
+// C(q, dq), Coriolis matrix (kDof x kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0
+// call).
 Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) noexcept {
   (void)p;
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
@@ -310,6 +313,7 @@ Status coriolis_matrix(const Params& p, const double* q, const double* dq, doubl
   return Status::ok;
 }
 
+// G(q) = dV/dq (kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status gravity_vector(const Params& p, const double* q, double* G) noexcept {
   (void)p;
   if (!all_finite(q, kDof)) {
@@ -325,6 +329,7 @@ Status gravity_vector(const Params& p, const double* q, double* G) noexcept {
   return Status::ok;
 }
 
+// dR/d dq (kDof). Expressions after CSE: 2 ops (0 add, 2 mul, 0 div, 0 call).
 Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) noexcept {
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
     set_zero(d, kDof);
@@ -341,6 +346,8 @@ Status dissipation_vector(const Params& p, const double* q, const double* dq, do
   return Status::ok;
 }
 
+// B(q) = d forces / du (kDof x kInputs). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0
+// call).
 Status input_matrix(const Params& p, const double* q, double* B) noexcept {
   (void)p;
   if (!all_finite(q, kDof)) {
@@ -358,6 +365,7 @@ Status input_matrix(const Params& p, const double* q, double* B) noexcept {
   return Status::ok;
 }
 
+// y = h(q) (kOutputs). Expressions after CSE: 12 ops (4 add, 4 mul, 0 div, 4 call).
 Status output(const Params& p, const double* q, double* y) noexcept {
   if (!all_finite(q, kDof)) {
     set_zero(y, kOutputs);
@@ -382,6 +390,7 @@ Status output(const Params& p, const double* q, double* y) noexcept {
   return Status::ok;
 }
 
+// dh/dq (kOutputs x kDof). Expressions after CSE: 8 ops (0 add, 4 mul, 0 div, 4 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   if (!all_finite(q, kDof)) {
     set_zero(J, kOutputs * kDof);
@@ -406,6 +415,8 @@ Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   return Status::ok;
 }
 
+// y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
+// Expressions after CSE: 5 ops (0 add, 2 mul, 1 div, 2 call).
 bool path_point(const Params& p, double theta, double* y) noexcept {
   if (!std::isfinite(theta)) {
     set_zero(y, kOutputs);
@@ -425,6 +436,8 @@ bool path_point(const Params& p, double theta, double* y) noexcept {
   return true;
 }
 
+// d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite result. Expressions
+// after CSE: 3 ops (0 add, 0 mul, 1 div, 2 call).
 bool path_tangent(const Params& p, double theta, double* dy) noexcept {
   if (!std::isfinite(theta)) {
     set_zero(dy, kOutputs);
@@ -443,6 +456,8 @@ bool path_tangent(const Params& p, double theta, double* dy) noexcept {
   return true;
 }
 
+// [begin, end] of the curve parameter (2); false (and zeros) without a curve or a finite result.
+// Expressions after CSE: 1 op (0 add, 1 mul, 0 div, 0 call).
 bool path_interval(const Params& p, double* interval) noexcept {
   const double t0 = 6.283185307179586 * p.r;
   interval[0] = 0.0;
@@ -454,6 +469,8 @@ bool path_interval(const Params& p, double* interval) noexcept {
   return true;
 }
 
+// xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
+// Expressions after CSE: 4 ops (2 add, 2 mul, 0 div, 0 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept {
   if (!all_finite(x, kStates) || !all_finite(u, kInputs)) {
     set_zero(xdot, kStates);
@@ -491,6 +508,8 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   return Status::ok;
 }
 
+// xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
+// s(h(q)). Expressions after CSE: 28 ops (9 add, 15 mul, 0 div, 4 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(xi, kTransversal);
@@ -530,6 +549,8 @@ Status transversal_coordinates(const Params& p, const double* x, double* xi) noe
   return Status::ok;
 }
 
+// eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)). Expressions after CSE: 30 ops (8 add, 15 mul,
+// 2 div, 5 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(eta, kTangential);
@@ -570,6 +591,8 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta) noe
   return Status::ok;
 }
 
+// Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi. Expressions
+// after CSE: 43 ops (9 add, 28 mul, 2 div, 4 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(D, kDecouplingRows * kInputs);
@@ -648,6 +671,8 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   return Status::ok;
 }
 
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 102 ops
+// (22 add, 68 mul, 8 div, 4 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(b, kDecouplingRows);
@@ -779,6 +804,9 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   return Status::ok;
 }
 
+// u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
+// lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D. Expressions after CSE:
+// 102 ops (22 add, 68 mul, 8 div, 4 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
@@ -799,6 +827,10 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) no
   return Status::ok;
 }
 
+// the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
+// transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
+// rows (kernel: projector columns 0). Expressions after CSE: 102 ops (22 add, 68 mul, 8 div, 4
+// call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);

@@ -82,40 +82,36 @@ Params params_from_array(const double* values);
 void params_to_array(const Params& p, double* values);
 
 // No function allocates, throws, locks or keeps mutable static state.
-// M(q), the mass matrix (kDof x kDof).
-// Expressions after CSE: 23 ops (5 add, 16 mul, 0 div, 2 call).
+// M(q), the mass matrix (kDof x kDof). Expressions after CSE: 23 ops (5 add, 16 mul, 0 div, 2
+// call).
 Status mass_matrix(const Params& p, const double* q, double* M) noexcept;
 
-// C(q, dq), Coriolis matrix (kDof x kDof).
-// Expressions after CSE: 17 ops (0 add, 15 mul, 0 div, 2 call).
+// C(q, dq), Coriolis matrix (kDof x kDof). Expressions after CSE: 17 ops (0 add, 15 mul, 0 div, 2
+// call).
 Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) noexcept;
 
-// G(q) = dV/dq (kDof).
-// Expressions after CSE: 6 ops (0 add, 6 mul, 0 div, 0 call).
+// G(q) = dV/dq (kDof). Expressions after CSE: 6 ops (0 add, 6 mul, 0 div, 0 call).
 Status gravity_vector(const Params& p, const double* q, double* G) noexcept;
 
-// dR/d dq (kDof).
-// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+// dR/d dq (kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) noexcept;
 
-// B(q) = d forces / du (kDof x kInputs).
-// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+// B(q) = d forces / du (kDof x kInputs). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0
+// call).
 Status input_matrix(const Params& p, const double* q, double* B) noexcept;
 
-// y = h(q) (kOutputs).
-// Expressions after CSE: 24 ops (7 add, 11 mul, 0 div, 6 call).
+// y = h(q) (kOutputs). Expressions after CSE: 24 ops (7 add, 11 mul, 0 div, 6 call).
 Status output(const Params& p, const double* q, double* y) noexcept;
 
-// dh/dq (kOutputs x kDof).
-// Expressions after CSE: 35 ops (5 add, 24 mul, 0 div, 6 call).
+// dh/dq (kOutputs x kDof). Expressions after CSE: 35 ops (5 add, 24 mul, 0 div, 6 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
 
 // y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
 // Expressions after CSE: 7 ops (2 add, 3 mul, 0 div, 2 call).
 bool path_point(const Params& p, double theta, double* y) noexcept;
 
-// d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite result.
-// Expressions after CSE: 5 ops (0 add, 3 mul, 0 div, 2 call).
+// d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite result. Expressions
+// after CSE: 5 ops (0 add, 3 mul, 0 div, 2 call).
 bool path_tangent(const Params& p, double theta, double* dy) noexcept;
 
 // [begin, end] of the curve parameter (2); false (and zeros) without a curve or a finite result.
@@ -126,28 +122,31 @@ bool path_interval(const Params& p, double* interval) noexcept;
 // Expressions after CSE: 58 ops (11 add, 43 mul, 0 div, 4 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept;
 
-// xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda = s(h(q)).
-// Expressions after CSE: 102 ops (29 add, 67 mul, 0 div, 6 call).
+// xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
+// s(h(q)). Expressions after CSE: 102 ops (29 add, 67 mul, 0 div, 6 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept;
 
-// eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)).
-// Expressions after CSE: 74 ops (17 add, 44 mul, 6 div, 7 call).
+// eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)). Expressions after CSE: 74 ops (17 add, 44 mul,
+// 6 div, 7 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept;
 
-// Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi.
-// Expressions after CSE: 114 ops (25 add, 81 mul, 2 div, 6 call).
+// Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi. Expressions
+// after CSE: 114 ops (25 add, 81 mul, 2 div, 6 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept;
 
-// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi.
-// Expressions after CSE: 242 ops (64 add, 166 mul, 6 div, 6 call).
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 242 ops
+// (64 add, 166 mul, 6 div, 6 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 
-// u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D.
-// Expressions after CSE: 242 ops (64 add, 166 mul, 6 div, 6 call).
+// u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
+// lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D. Expressions after CSE:
+// 242 ops (64 add, 166 mul, 6 div, 6 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
-// the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows (kernel: projector columns 0).
-// Expressions after CSE: 242 ops (64 add, 166 mul, 6 div, 6 call).
+// the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
+// transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
+// rows (kernel: projector columns 0). Expressions after CSE: 242 ops (64 add, 166 mul, 6 div, 6
+// call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 

@@ -176,6 +176,7 @@ static Status feedback_terms(const Params& p, const double* x, double* D, double
   return Status::ok;
 }
 
+// M(q), the mass matrix (kDof x kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   if (!all_finite(q, kDof)) {
     set_zero(M, kDof * kDof);
@@ -192,6 +193,8 @@ Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   return Status::ok;
 }
 
+// C(q, dq), Coriolis matrix (kDof x kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0
+// call).
 Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) noexcept {
   (void)p;
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
@@ -209,6 +212,7 @@ Status coriolis_matrix(const Params& p, const double* q, const double* dq, doubl
   return Status::ok;
 }
 
+// G(q) = dV/dq (kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status gravity_vector(const Params& p, const double* q, double* G) noexcept {
   (void)p;
   if (!all_finite(q, kDof)) {
@@ -224,6 +228,7 @@ Status gravity_vector(const Params& p, const double* q, double* G) noexcept {
   return Status::ok;
 }
 
+// dR/d dq (kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) noexcept {
   (void)p;
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
@@ -239,6 +244,8 @@ Status dissipation_vector(const Params& p, const double* q, const double* dq, do
   return Status::ok;
 }
 
+// B(q) = d forces / du (kDof x kInputs). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0
+// call).
 Status input_matrix(const Params& p, const double* q, double* B) noexcept {
   (void)p;
   if (!all_finite(q, kDof)) {
@@ -254,6 +261,7 @@ Status input_matrix(const Params& p, const double* q, double* B) noexcept {
   return Status::ok;
 }
 
+// y = h(q) (kOutputs). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status output(const Params& p, const double* q, double* y) noexcept {
   (void)p;
   if (!all_finite(q, kDof)) {
@@ -269,6 +277,7 @@ Status output(const Params& p, const double* q, double* y) noexcept {
   return Status::ok;
 }
 
+// dh/dq (kOutputs x kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   (void)p;
   if (!all_finite(q, kDof)) {
@@ -286,6 +295,8 @@ Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   return Status::ok;
 }
 
+// y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
+// Expressions after CSE: 2 ops (0 add, 0 mul, 0 div, 2 call).
 bool path_point(const Params& p, double theta, double* y) noexcept {
   (void)p;
   if (!std::isfinite(theta)) {
@@ -303,6 +314,8 @@ bool path_point(const Params& p, double theta, double* y) noexcept {
   return true;
 }
 
+// d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite result. Expressions
+// after CSE: 2 ops (0 add, 0 mul, 0 div, 2 call).
 bool path_tangent(const Params& p, double theta, double* dy) noexcept {
   (void)p;
   if (!std::isfinite(theta)) {
@@ -321,6 +334,8 @@ bool path_tangent(const Params& p, double theta, double* dy) noexcept {
   return true;
 }
 
+// [begin, end] of the curve parameter (2); false (and zeros) without a curve or a finite result.
+// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 bool path_interval(const Params& p, double* interval) noexcept {
   (void)p;
   interval[0] = 0.0;
@@ -332,6 +347,8 @@ bool path_interval(const Params& p, double* interval) noexcept {
   return true;
 }
 
+// xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
+// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept {
   if (!all_finite(x, kStates) || !all_finite(u, kInputs)) {
     set_zero(xdot, kStates);
@@ -365,6 +382,8 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   return Status::ok;
 }
 
+// xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
+// s(h(q)). Expressions after CSE: 9 ops (3 add, 6 mul, 0 div, 0 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept {
   (void)p;
   if (!all_finite(x, kStates)) {
@@ -388,6 +407,8 @@ Status transversal_coordinates(const Params& p, const double* x, double* xi) noe
   return Status::ok;
 }
 
+// eta: the model has no projection (kTangential = 0), nothing is written. Expressions after CSE: 0
+// ops (0 add, 0 mul, 0 div, 0 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept {
   (void)p;
   if (!all_finite(x, kStates)) {
@@ -401,6 +422,8 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta) noe
   return Status::ok;
 }
 
+// Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi. Expressions
+// after CSE: 2 ops (0 add, 2 mul, 0 div, 0 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(D, kDecouplingRows * kInputs);
@@ -433,6 +456,8 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   return Status::ok;
 }
 
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 7 ops (1
+// add, 6 mul, 0 div, 0 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(b, kDecouplingRows);
@@ -480,6 +505,9 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   return Status::ok;
 }
 
+// u = alpha(x) + beta(x) v, the feedback (3.5) for lambda: the closed loop has d2/dt2 lambda_i =
+// v_i; v[kFeedbackRows..m) moves along ker D. Expressions after CSE: 7 ops (1 add, 6 mul, 0 div, 0
+// call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
@@ -500,6 +528,9 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) no
   return Status::ok;
 }
 
+// the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
+// transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
+// rows. Expressions after CSE: 7 ops (1 add, 6 mul, 0 div, 0 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);

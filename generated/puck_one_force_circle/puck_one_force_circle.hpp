@@ -62,40 +62,35 @@ Params params_from_array(const double* values);
 void params_to_array(const Params& p, double* values);
 
 // No function allocates, throws, locks or keeps mutable static state.
-// M(q), the mass matrix (kDof x kDof).
-// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+// M(q), the mass matrix (kDof x kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status mass_matrix(const Params& p, const double* q, double* M) noexcept;
 
-// C(q, dq), Coriolis matrix (kDof x kDof).
-// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+// C(q, dq), Coriolis matrix (kDof x kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0
+// call).
 Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) noexcept;
 
-// G(q) = dV/dq (kDof).
-// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+// G(q) = dV/dq (kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status gravity_vector(const Params& p, const double* q, double* G) noexcept;
 
-// dR/d dq (kDof).
-// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+// dR/d dq (kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) noexcept;
 
-// B(q) = d forces / du (kDof x kInputs).
-// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+// B(q) = d forces / du (kDof x kInputs). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0
+// call).
 Status input_matrix(const Params& p, const double* q, double* B) noexcept;
 
-// y = h(q) (kOutputs).
-// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+// y = h(q) (kOutputs). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status output(const Params& p, const double* q, double* y) noexcept;
 
-// dh/dq (kOutputs x kDof).
-// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+// dh/dq (kOutputs x kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
 
 // y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
 // Expressions after CSE: 2 ops (0 add, 0 mul, 0 div, 2 call).
 bool path_point(const Params& p, double theta, double* y) noexcept;
 
-// d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite result.
-// Expressions after CSE: 2 ops (0 add, 0 mul, 0 div, 2 call).
+// d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite result. Expressions
+// after CSE: 2 ops (0 add, 0 mul, 0 div, 2 call).
 bool path_tangent(const Params& p, double theta, double* dy) noexcept;
 
 // [begin, end] of the curve parameter (2); false (and zeros) without a curve or a finite result.
@@ -106,28 +101,30 @@ bool path_interval(const Params& p, double* interval) noexcept;
 // Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept;
 
-// xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda = s(h(q)).
-// Expressions after CSE: 9 ops (3 add, 6 mul, 0 div, 0 call).
+// xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
+// s(h(q)). Expressions after CSE: 9 ops (3 add, 6 mul, 0 div, 0 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept;
 
-// eta: the model has no projection (kTangential = 0), nothing is written.
-// Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+// eta: the model has no projection (kTangential = 0), nothing is written. Expressions after CSE: 0
+// ops (0 add, 0 mul, 0 div, 0 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept;
 
-// Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi.
-// Expressions after CSE: 2 ops (0 add, 2 mul, 0 div, 0 call).
+// Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi. Expressions
+// after CSE: 2 ops (0 add, 2 mul, 0 div, 0 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept;
 
-// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi.
-// Expressions after CSE: 7 ops (1 add, 6 mul, 0 div, 0 call).
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 7 ops (1
+// add, 6 mul, 0 div, 0 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 
-// u = alpha(x) + beta(x) v, the feedback (3.5) for lambda: the closed loop has d2/dt2 lambda_i = v_i; v[kFeedbackRows..m) moves along ker D.
-// Expressions after CSE: 7 ops (1 add, 6 mul, 0 div, 0 call).
+// u = alpha(x) + beta(x) v, the feedback (3.5) for lambda: the closed loop has d2/dt2 lambda_i =
+// v_i; v[kFeedbackRows..m) moves along ker D. Expressions after CSE: 7 ops (1 add, 6 mul, 0 div, 0
+// call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
-// the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda rows.
-// Expressions after CSE: 7 ops (1 add, 6 mul, 0 div, 0 call).
+// the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
+// transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
+// rows. Expressions after CSE: 7 ops (1 add, 6 mul, 0 div, 0 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 

@@ -448,6 +448,8 @@ static Status feedback_terms(const Params& p, const double* x, double* D, double
   return Status::ok;
 }
 
+// M(q), the mass matrix (kDof x kDof). Expressions after CSE: 68 ops (21 add, 41 mul, 0 div, 6
+// call).
 Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   if (!all_finite(q, kDof)) {
     set_zero(M, kDof * kDof);
@@ -536,6 +538,8 @@ Status mass_matrix(const Params& p, const double* q, double* M) noexcept {
   return Status::ok;
 }
 
+// C(q, dq), Coriolis matrix (kDof x kDof). Expressions after CSE: 74 ops (28 add, 40 mul, 0 div, 6
+// call).
 Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) noexcept {
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
     set_zero(C, kDof * kDof);
@@ -617,6 +621,7 @@ Status coriolis_matrix(const Params& p, const double* q, const double* dq, doubl
   return Status::ok;
 }
 
+// G(q) = dV/dq (kDof). Expressions after CSE: 23 ops (8 add, 12 mul, 0 div, 3 call).
 Status gravity_vector(const Params& p, const double* q, double* G) noexcept {
   if (!all_finite(q, kDof)) {
     set_zero(G, kDof);
@@ -653,6 +658,7 @@ Status gravity_vector(const Params& p, const double* q, double* G) noexcept {
   return Status::ok;
 }
 
+// dR/d dq (kDof). Expressions after CSE: 3 ops (0 add, 3 mul, 0 div, 0 call).
 Status dissipation_vector(const Params& p, const double* q, const double* dq, double* d) noexcept {
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
     set_zero(d, kDof);
@@ -671,6 +677,8 @@ Status dissipation_vector(const Params& p, const double* q, const double* dq, do
   return Status::ok;
 }
 
+// B(q) = d forces / du (kDof x kInputs). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0
+// call).
 Status input_matrix(const Params& p, const double* q, double* B) noexcept {
   (void)p;
   if (!all_finite(q, kDof)) {
@@ -693,6 +701,7 @@ Status input_matrix(const Params& p, const double* q, double* B) noexcept {
   return Status::ok;
 }
 
+// y = h(q) (kOutputs). Expressions after CSE: 18 ops (6 add, 6 mul, 0 div, 6 call).
 Status output(const Params& p, const double* q, double* y) noexcept {
   if (!all_finite(q, kDof)) {
     set_zero(y, kOutputs);
@@ -723,6 +732,7 @@ Status output(const Params& p, const double* q, double* y) noexcept {
   return Status::ok;
 }
 
+// dh/dq (kOutputs x kDof). Expressions after CSE: 19 ops (6 add, 7 mul, 0 div, 6 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   if (!all_finite(q, kDof)) {
     set_zero(J, kOutputs * kDof);
@@ -760,6 +770,8 @@ Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   return Status::ok;
 }
 
+// y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
+// Expressions after CSE: 7 ops (2 add, 2 mul, 1 div, 2 call).
 bool path_point(const Params& p, double theta, double* y) noexcept {
   if (!std::isfinite(theta)) {
     set_zero(y, kOutputs);
@@ -781,6 +793,8 @@ bool path_point(const Params& p, double theta, double* y) noexcept {
   return true;
 }
 
+// d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite result. Expressions
+// after CSE: 3 ops (0 add, 0 mul, 1 div, 2 call).
 bool path_tangent(const Params& p, double theta, double* dy) noexcept {
   if (!std::isfinite(theta)) {
     set_zero(dy, kOutputs);
@@ -799,6 +813,8 @@ bool path_tangent(const Params& p, double theta, double* dy) noexcept {
   return true;
 }
 
+// [begin, end] of the curve parameter (2); false (and zeros) without a curve or a finite result.
+// Expressions after CSE: 1 op (0 add, 1 mul, 0 div, 0 call).
 bool path_interval(const Params& p, double* interval) noexcept {
   const double t0 = 6.283185307179586 * p.r;
   interval[0] = 0.0;
@@ -810,6 +826,8 @@ bool path_interval(const Params& p, double* interval) noexcept {
   return true;
 }
 
+// xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
+// Expressions after CSE: 160 ops (58 add, 96 mul, 0 div, 6 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept {
   if (!all_finite(x, kStates) || !all_finite(u, kInputs)) {
     set_zero(xdot, kStates);
@@ -998,6 +1016,8 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   return Status::ok;
 }
 
+// xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
+// s(h(q)). Expressions after CSE: 42 ops (15 add, 21 mul, 0 div, 6 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(xi, kTransversal);
@@ -1051,6 +1071,8 @@ Status transversal_coordinates(const Params& p, const double* x, double* xi) noe
   return Status::ok;
 }
 
+// eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)). Expressions after CSE: 45 ops (14 add, 21 mul,
+// 3 div, 7 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(eta, kTangential);
@@ -1105,6 +1127,8 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta) noe
   return Status::ok;
 }
 
+// Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi. Expressions
+// after CSE: 117 ops (34 add, 75 mul, 2 div, 6 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(D, kDecouplingRows * kInputs);
@@ -1272,6 +1296,8 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   return Status::ok;
 }
 
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 277 ops
+// (87 add, 176 mul, 8 div, 6 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(b, kDecouplingRows);
@@ -1560,6 +1586,9 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   return Status::ok;
 }
 
+// u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
+// lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector
+// columns 1). Expressions after CSE: 277 ops (87 add, 176 mul, 8 div, 6 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
@@ -1581,6 +1610,10 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) no
   return Status::ok;
 }
 
+// the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
+// transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
+// rows (kernel: projector columns 0, 1). Expressions after CSE: 277 ops (87 add, 176 mul, 8 div, 6
+// call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);

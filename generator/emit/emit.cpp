@@ -116,6 +116,22 @@ std::string counts_text(const ir::OpCounts& c) {
                      c.total() == 1 ? "" : "s", c.adds, c.muls, c.divs, c.calls);
 }
 
+// `text` as // comment lines of at most 100 characters, broken at spaces.
+std::string wrapped_comment(const std::string& text) {
+  constexpr std::size_t kWidth = 100 - 3;  // after "// "
+  std::string out, line;
+  std::istringstream words(text);
+  for (std::string word; words >> word;) {
+    if (!line.empty() && line.size() + 1 + word.size() > kWidth) {
+      out += "// " + line + "\n";
+      line.clear();
+    }
+    line += (line.empty() ? "" : " ") + word;
+  }
+  if (!line.empty()) out += "// " + line + "\n";
+  return out;
+}
+
 class Emitter {
  public:
   Emitter(const Model& m, const Mechanics& mech, const ControlQuantities& c, const EmitOptions& o)
@@ -265,10 +281,13 @@ class Emitter {
     Function f;
     f.name = name;
     f.counts = counts;
-    f.declaration = fmt::format("// {}.\n// Expressions after CSE: {}.\n{} {}({}) noexcept;\n", doc,
-                                counts_text(counts), ret, name, sig(args));
-    f.definition =
-        fmt::format("{} {}({}) noexcept {{\n{}}}\n", ret, name, sig(args), without_unused(body));
+    // The same comment at the declaration and at the definition, wrapped to lines of at
+    // most 100 characters.
+    const std::string comment =
+        wrapped_comment(doc + ". Expressions after CSE: " + counts_text(counts) + ".");
+    f.declaration = fmt::format("{}{} {}({}) noexcept;\n", comment, ret, name, sig(args));
+    f.definition = fmt::format("{}{} {}({}) noexcept {{\n{}}}\n", comment, ret, name, sig(args),
+                               without_unused(body));
     functions_.push_back(std::move(f));
   }
 
