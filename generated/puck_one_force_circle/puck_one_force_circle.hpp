@@ -29,17 +29,17 @@
 namespace puck_one_force_circle {
 
 // Sizes: x = (q, dq) has kStates = 2 kDof entries; arrays are row-major.
-inline constexpr int kDof = 2;           // N, generalized coordinates
-inline constexpr int kInputs = 1;        // m
-inline constexpr int kOutputs = 2;       // p
-inline constexpr int kStates = 4;        // 2N
-inline constexpr int kTransversal = 2;   // 2(p - 1): xi = (lambda_1, Lf lambda_1, ...)
-inline constexpr int kTangential = 0;    // 2 with a projection: eta = (pi, Lf pi)
+inline constexpr int kDof = 2;             // N, generalized coordinates
+inline constexpr int kInputs = 1;          // m
+inline constexpr int kOutputs = 2;         // p
+inline constexpr int kStates = 4;          // 2N
+inline constexpr int kTransversal = 2;     // 2(p - 1): xi = (lambda_1, Lf lambda_1, ...)
+inline constexpr int kTangential = 0;      // 2 with a projection: eta = (pi, Lf pi)
 inline constexpr int kDecouplingRows = 1;  // rows of decoupling_matrix / drift_terms
 inline constexpr int kFeedbackRows = 1;    // rows that feedback linearizes
-inline constexpr int kParameters = 1;
-inline constexpr bool kHasCurve = true;     // the model gives sigma(theta)
-inline constexpr bool kPathClosed = true;
+inline constexpr int kParameters = 1;      // fields of Params
+inline constexpr bool kHasCurve = true;    // the model gives sigma(theta)
+inline constexpr bool kPathClosed = true;  // the curve is closed
 
 // Result of every function of q, dq, x, u or v. On any value but ok, the outputs are set to
 // zero: nothing is ever NaN. (Callers that ignore it still get finite outputs.)

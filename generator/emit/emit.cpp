@@ -4,6 +4,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -826,6 +827,7 @@ class Emitter {
     definitions = internal_definitions_ + definitions;
     const TemplateValues values = {
         {"BANNER", banner()},
+        {"CONSTANTS", constants()},
         {"NAMESPACE", model_.name},
         {"NAME", model_.name},
         {"SCALAR", scalar()},
@@ -893,6 +895,44 @@ class Emitter {
     values["RUNNER"] = fill_template(runner.substr(at + split.size()), values);
     const std::string t = fill_template(templates::kSelfTest, values);
     return t;
+  }
+
+  // The header's constants, their comments aligned in one column.
+  std::string constants() const {
+    const std::vector<std::array<std::string, 4>> rows = {
+        {"int", "kDof", std::to_string(dof_), "N, generalized coordinates"},
+        {"int", "kInputs", std::to_string(input_count_), "m"},
+        {"int", "kOutputs", std::to_string(output_count_), "p"},
+        {"int", "kStates", std::to_string(2 * dof_), "2N"},
+        {"int", "kTransversal", std::to_string(2 * (output_count_ - 1)),
+         "2(p - 1): xi = (lambda_1, Lf lambda_1, ...)"},
+        {"int", "kTangential", model_.has_projection() ? "2" : "0",
+         "2 with a projection: eta = (pi, Lf pi)"},
+        {"int", "kDecouplingRows", std::to_string(decoupling_rows_),
+         "rows of decoupling_matrix / drift_terms"},
+        {"int", "kFeedbackRows", std::to_string(feedback_rows_), "rows that feedback linearizes"},
+        {"int", "kParameters", std::to_string(independent_parameter_count()), "fields of Params"},
+        {"bool", "kHasCurve", model_.has_curve() ? "true" : "false",
+         "the model gives sigma(theta)"},
+        {"bool", "kPathClosed", model_.closed ? "true" : "false", "the curve is closed"}};
+    std::vector<std::string> code;
+    std::size_t width = 0;
+    for (const auto& r : rows) {
+      code.push_back(fmt::format("inline constexpr {} {} = {};", r[0], r[1], r[2]));
+      width = std::max(width, code.back().size());
+    }
+    std::string out;
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      out += fmt::format("{:<{}}  // {}\n", code[k], width, rows[k][3]);
+    }
+    out.pop_back();  // the template ends the line
+    return out;
+  }
+
+  std::size_t independent_parameter_count() const {
+    return static_cast<std::size_t>(
+        std::count_if(model_.parameters.begin(), model_.parameters.end(),
+                      [](const Parameter& p) { return !p.is_derived(); }));
   }
 
   // The curve's [begin, end] at the default parameters, for the self-test ("0.0, 0.0"
