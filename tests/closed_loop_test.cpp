@@ -164,6 +164,15 @@ TEST(FallbackTest, TransversalFeedbackTakesOverWithoutTheProjection) {
   sim.control(0.0, x, z, u, &fallback);
   EXPECT_TRUE(fallback);
   EXPECT_TRUE(std::isfinite(u[0]) && std::isfinite(u[1]));
+  // And u is transversal_feedback's for the transversal law's v (the kernel input 0).
+  double xi[2], expected[2];
+  ASSERT_EQ(five_bar::transversal_coordinates(five_bar::Params{}, x, xi), five_bar::Status::ok);
+  const double v[2] = {pid_output(s.transversal[0], xi[0], xi[1], z[0]), 0.0};
+  ASSERT_EQ(five_bar::transversal_feedback(five_bar::Params{}, x, v, expected),
+            five_bar::Status::ok);
+  EXPECT_EQ(u[0], expected[0]);
+  EXPECT_EQ(u[1], expected[1]);
+  EXPECT_NE(expected[0] * expected[0] + expected[1] * expected[1], 0.0);  // the law acts
 }
 
 int run(const std::string& command) {
