@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
 
 #include "pfgen/emit/emit.hpp"
 
@@ -41,7 +42,13 @@ TEST_F(IrTest, CseResultDoesNotDependOnTheOrderOfOutputs) {
     for (int i : order)
       roots[static_cast<std::size_t>(i)] = low.lower(outputs[static_cast<std::size_t>(i)]);
     const std::vector<int> scheduled = ir::schedule(g, roots);
-    return std::pair{ir::count_ops(g, scheduled).total(), scheduled.size()};
+    // The roots' values too, bit for bit: the same expressions, not only as many operations.
+    std::vector<double> values(g.size());
+    const double in[3] = {0.3, -1.7, 2.9};
+    ir::evaluate_nodes(g, scheduled, in, values.data());
+    std::vector<double> results;
+    for (int r : roots) results.push_back(values[static_cast<std::size_t>(r)]);
+    return std::tuple{ir::count_ops(g, scheduled).total(), scheduled.size(), results};
   };
   const auto forward = build({0, 1, 2, 3});
   EXPECT_EQ(build({3, 2, 1, 0}), forward);
