@@ -3,6 +3,7 @@
 // closed loop it linearizes, and its behaviour on singular and non-finite inputs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -186,7 +187,8 @@ TEST_P(GeneratedCodeTest, NonFiniteInputsGiveAStatusAndZeros) {
     EXPECT_TRUE(u.isZero(0.0));
     std::vector<double> dm(e_.decoupling_rows * m, 7.0);
     EXPECT_EQ(e_.decoupling_matrix(params_.data(), xb.data(), dm.data()), 1);
-    EXPECT_EQ(*std::max_element(dm.begin(), dm.end()), 0.0);
+    // Every entry zero (a max would let negative entries through).
+    EXPECT_TRUE(std::all_of(dm.begin(), dm.end(), [](double entry) { return entry == 0.0; }));
   }
 }
 
