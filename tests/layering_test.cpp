@@ -4,6 +4,7 @@
 // the latter too: a stage's headers are visible only to the stages that link it).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -103,6 +104,48 @@ TEST(LayeringTest, TheStageIncludeGraphIsAcyclicAndFollowsTheLinks) {
   EXPECT_TRUE(rest.empty()) << "stages on a cycle: " << cycle;
   // No stage reaches the one that runs everything.
   for (const auto& [stage, deps] : graph) EXPECT_FALSE(deps.count("app")) << stage;
+}
+
+// No function of generator/ or runtime/ is longer than 120 lines (issue 15): a function
+// starts where a line ending in ") {" (or "const {", "noexcept {") opens a block outside any
+// other function, and ends at its closing brace (the heuristic of scripts/function_lengths.py).
+TEST(LayeringTest, NoFunctionIsLongerThan120Lines) {
+  const std::regex start(
+      R"(^\s*[\w:<>,&*~ ]+\([^;]*\)\s*(const\s*)?(noexcept\s*)?(override\s*)?\{\s*$)");
+  const std::regex control(R"(^\s*(if|for|while|switch|else|do|catch|try)\b)");
+  std::vector<std::string> long_functions;
+  int functions = 0;
+  for (const char* folder : {"generator", "runtime"}) {
+    for (const auto& entry : fs::recursive_directory_iterator(testing::source_path(folder))) {
+      const std::string ext = entry.path().extension().string();
+      if (ext != ".cpp" && ext != ".hpp") continue;
+      std::ifstream in(entry.path());
+      int depth = 0, begin = 0, function_depth = 0, number = 0;
+      bool inside = false;
+      std::string name;
+      for (std::string line; std::getline(in, line);) {
+        ++number;
+        std::string code = std::regex_replace(line, std::regex(R"("(\\.|[^"\\])*")"), "\"\"");
+        code = code.substr(0, code.find("//"));
+        if (!inside && std::regex_match(code, start) && !std::regex_search(code, control) &&
+            code.find("namespace") == std::string::npos) {
+          inside = true, begin = number, name = line, function_depth = depth;
+        }
+        depth += static_cast<int>(std::count(code.begin(), code.end(), '{')) -
+                 static_cast<int>(std::count(code.begin(), code.end(), '}'));
+        if (inside && depth <= function_depth) {
+          inside = false;
+          ++functions;
+          if (number - begin + 1 > 120) {
+            long_functions.push_back(entry.path().string() + ":" + std::to_string(begin) + " (" +
+                                     std::to_string(number - begin + 1) + " lines) " + name);
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(functions, 300);
+  for (const auto& f : long_functions) ADD_FAILURE() << f;
 }
 
 }  // namespace
