@@ -4,7 +4,7 @@
 // SPDX-License-Identifier: MIT (code emitted by pfgen may be used without restriction)
 // Operation counts of each function's expressions after common-subexpression
 // elimination (the numeric solves with M and D D' come on top):
-//   mass_matrix              68 ops (21 add, 41 mul, 0 div, 6 call)
+//   mass_matrix              58 ops (19 add, 33 mul, 0 div, 6 call)
 //   coriolis_matrix          74 ops (28 add, 40 mul, 0 div, 6 call)
 //   gravity_vector           23 ops (8 add, 12 mul, 0 div, 3 call)
 //   dissipation_vector       3 ops (0 add, 3 mul, 0 div, 0 call)
@@ -14,13 +14,13 @@
 //   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
-//   dynamics                 160 ops (58 add, 96 mul, 0 div, 6 call)
+//   dynamics                 150 ops (56 add, 88 mul, 0 div, 6 call)
 //   transversal_coordinates  42 ops (15 add, 21 mul, 0 div, 6 call)
 //   tangential_coordinates   45 ops (14 add, 21 mul, 3 div, 7 call)
-//   decoupling_matrix        117 ops (34 add, 75 mul, 2 div, 6 call)
-//   drift_terms              277 ops (87 add, 176 mul, 8 div, 6 call)
-//   feedback                 277 ops (87 add, 176 mul, 8 div, 6 call)
-//   transversal_feedback     277 ops (87 add, 176 mul, 8 div, 6 call)
+//   decoupling_matrix        107 ops (32 add, 67 mul, 2 div, 6 call)
+//   drift_terms              267 ops (85 add, 168 mul, 8 div, 6 call)
+//   feedback                 267 ops (85 add, 168 mul, 8 div, 6 call)
+//   transversal_feedback     267 ops (85 add, 168 mul, 8 div, 6 call)
 
 #pragma once
 
@@ -74,7 +74,7 @@ Params params_from_array(const double* values);
 void params_to_array(const Params& p, double* values);
 
 // No function allocates, throws, locks or keeps mutable static state.
-// M(q), the mass matrix (kDof x kDof). Expressions after CSE: 68 ops (21 add, 41 mul, 0 div, 6
+// M(q), the mass matrix (kDof x kDof). Expressions after CSE: 58 ops (19 add, 33 mul, 0 div, 6
 // call).
 Status mass_matrix(const Params& p, const double* q, double* M) noexcept;
 
@@ -111,7 +111,7 @@ bool path_tangent(const Params& p, double theta, double* dy) noexcept;
 bool path_interval(const Params& p, double* interval) noexcept;
 
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
-// Expressions after CSE: 160 ops (58 add, 96 mul, 0 div, 6 call).
+// Expressions after CSE: 150 ops (56 add, 88 mul, 0 div, 6 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
@@ -123,21 +123,21 @@ Status transversal_coordinates(const Params& p, const double* x, double* xi) noe
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept;
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi. Expressions
-// after CSE: 117 ops (34 add, 75 mul, 2 div, 6 call).
+// after CSE: 107 ops (32 add, 67 mul, 2 div, 6 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept;
 
-// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 277 ops
-// (87 add, 176 mul, 8 div, 6 call).
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 267 ops
+// (85 add, 168 mul, 8 div, 6 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector
-// columns 1). Expressions after CSE: 277 ops (87 add, 176 mul, 8 div, 6 call).
+// columns 1). Expressions after CSE: 267 ops (85 add, 168 mul, 8 div, 6 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
-// rows (kernel: projector columns 0, 1). Expressions after CSE: 277 ops (87 add, 176 mul, 8 div, 6
+// rows (kernel: projector columns 0, 1). Expressions after CSE: 267 ops (85 add, 168 mul, 8 div, 6
 // call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 

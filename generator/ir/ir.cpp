@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <map>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -315,7 +316,67 @@ Scaled Lowering::normalize_sum(double c0, std::vector<std::pair<double, int>> te
   return Scaled{lead, g_.add(c, scaled)};
 }
 
+namespace {
+
+bool is_square_of(const ex& f, const char* function) {
+  return GiNaC::is_a<GiNaC::power>(f) && f.op(1).is_equal(2) &&
+         GiNaC::is_a<GiNaC::function>(f.op(0)) &&
+         GiNaC::ex_to<GiNaC::function>(f.op(0)).get_name() == function;
+}
+
+// r sin(u)^2 + r cos(u)^2 -> r for every such pair of terms of a sum (a kinetic energy
+// written in Cartesian velocities has them: m3 (l3^2 sin^2 + l3^2 cos^2) cost 6 operations).
+// Exact: GiNaC's canonical products make the partner term compare equal.
+bool has_sine_square(const ex& term) {
+  if (!GiNaC::is_a<GiNaC::mul>(term)) return is_square_of(term, "sin");
+  for (std::size_t k = 0; k < term.nops(); ++k) {
+    if (is_square_of(term.op(k), "sin")) return true;
+  }
+  return false;
+}
+
+ex pythagorean(const ex& sum) {
+  // Most sums have no sin^2 at all: nothing to build for them.
+  if (std::none_of(sum.begin(), sum.end(), has_sine_square)) return sum;
+  std::vector<ex> terms(sum.begin(), sum.end());
+  std::map<ex, std::size_t, GiNaC::ex_is_less> where;
+  for (std::size_t i = 0; i < terms.size(); ++i) where.emplace(terms[i], i);
+  std::vector<bool> used(terms.size(), false);
+  std::vector<ex> out;
+  bool combined = false;
+  for (std::size_t i = 0; i < terms.size(); ++i) {
+    if (used[i]) continue;
+    const ex& t = terms[i];
+    std::vector<ex> factors;
+    if (GiNaC::is_a<GiNaC::mul>(t)) {
+      for (std::size_t k = 0; k < t.nops(); ++k) factors.push_back(t.op(k));
+    } else {
+      factors.push_back(t);
+    }
+    for (const ex& f : factors) {
+      if (!is_square_of(f, "sin")) continue;
+      const ex rest = t / f;
+      const auto partner = where.find(rest * GiNaC::pow(GiNaC::cos(f.op(0).op(0)), 2));
+      if (partner == where.end() || partner->second == i || used[partner->second]) continue;
+      used[i] = used[partner->second] = true;
+      out.push_back(rest);
+      combined = true;
+      break;
+    }
+  }
+  if (!combined) return sum;
+  for (std::size_t i = 0; i < terms.size(); ++i) {
+    if (!used[i]) out.push_back(terms[i]);
+  }
+  GiNaC::exvector all(out.begin(), out.end());
+  return GiNaC::add(all);
+}
+
+}  // namespace
+
 Scaled Lowering::lower_add(const ex& e) {
+  const ex simplified = pythagorean(e);
+  if (!simplified.is_equal(e)) return lower_scaled(simplified);
   std::vector<std::pair<double, int>> terms;
   double c0 = 0.0;
   for (std::size_t i = 0; i < e.nops(); ++i) {
