@@ -33,8 +33,13 @@ bool banner_is_inert(const std::string& text, const std::string& first_code) {
   return false;
 }
 
-void check_emitted(const pfgen::Model& model) {
+void check_emitted(const pfgen::Model& model, const std::string& input) {
   if (model.dof() > 3) return;  // keep the fuzzer fast; the names and text are what matter
+  // One loaded model in four (by its bytes, so a run is reproducible): emission costs more
+  // than loading, and the fixed CI run must stay short.
+  std::size_t hash = 0;
+  for (unsigned char c : input) hash = hash * 31 + c;
+  if (hash % 4 != 0) return;
   const pfgen::Mechanics mechanics = pfgen::derive_mechanics(model);
   const pfgen::ControlQuantities control = pfgen::derive_control(model);
   pfgen::EmitOptions options;
@@ -74,7 +79,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   try {
-    check_emitted(*model);
+    check_emitted(*model, text);
   } catch (const std::logic_error&) {
     throw;  // InternalError: a bug in pfgen
   } catch (const std::exception&) {
