@@ -266,11 +266,13 @@ TEST(HardeningTest, AModelWithEdgeNamesCompilesStrictlyAndPassesItsSelfTest) {
   // The self-test's own helpers live in a namespace of their own: a model named like one of
   // them builds.
   replace("name = \"puck_circle\"", "name = \"mass_matrix_test\"");
-  replace("M = 1.0", "M = 1.0\ntm = 2\nprintf = 3\nsin_x = 4\ninf = 5\nmodel = 6");
+  // q, dq and x are also the emitted code's own locals: p.q must not count as a use of q.
+  replace("M = 1.0",
+          "M = 1.0\ntm = 2\nprintf = 3\nsin_x = 4\ninf = 5\nmodel = 6\nq = 7\ndq = 8\nx = 9");
   replace("q = [\"x1\", \"x2\"]", "q = [\"linux\", \"unix\"]");
   replace("dq = [\"v1\", \"v2\"]", "dq = [\"errno\", \"stdout\"]");
   replace("kinetic = \"1/2*M*(v1^2 + v2^2)\"",
-          "kinetic = \"1/2*M*(errno^2 + stdout^2)*tm*printf*sin_x*inf*model/120\"");
+          "kinetic = \"1/2*M*(errno^2 + stdout^2)*tm*printf*sin_x*inf*model*q*dq*x/362880\"");
   replace("u = [\"tau1\", \"tau2\"]", "u = [\"NULL\", \"EOF\"]");
   replace("y = [\"x1\", \"x2\"]", "y = [\"linux\", \"unix\"]");
   write(dir / "mass_matrix_test.toml", model);

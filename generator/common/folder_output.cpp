@@ -235,7 +235,12 @@ std::string replace_folder(const fs::path& target, const NamedTexts& files,
       slot.emplace(parent, prefix, false);
       earlier = slot->folder();
       fs::rename(target, earlier);
-      fs::rename(temp, target);
+      try {
+        fs::rename(temp, target);
+      } catch (...) {
+        fs::rename(earlier, target, ignored);  // the earlier output back where it was
+        throw;
+      }
     }
     // The new output is in place: failing to delete the old one is not a failed run.
     if (fs::remove_all(earlier, ignored) == static_cast<std::uintmax_t>(-1) || ignored) {

@@ -244,7 +244,9 @@ class Emitter {
       std::size_t count = 0;
       for (std::size_t at = body.find(name); at != std::string::npos;
            at = body.find(name, at + name.size())) {
-        const bool starts = at == 0 || !word(body[at - 1]);
+        // A member (p.q, v->x) is not the name itself.
+        const bool starts =
+            at == 0 || (!word(body[at - 1]) && body[at - 1] != '.' && body[at - 1] != '>');
         const bool ends = at + name.size() >= body.size() || !word(body[at + name.size()]);
         count += starts && ends;
       }
