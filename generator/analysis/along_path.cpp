@@ -17,15 +17,6 @@ namespace {
 // A singular value below this fraction of the largest one counts as zero (rank loss).
 constexpr double kRankTolerance = 1e-8;
 
-double constant_value(const ex& e, const Model& model, const std::vector<double>& params) {
-  GiNaC::exmap values;
-  for (std::size_t i = 0; i < model.parameters.size(); ++i)
-    values[model.parameters[i].symbol] = params[i];
-  const ex v = GiNaC::evalf(e.subs(values));
-  if (!GiNaC::is_a<GiNaC::numeric>(v)) return std::numeric_limits<double>::quiet_NaN();
-  return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
-}
-
 std::vector<double> sample_points(double a, double b, int samples, bool closed) {
   std::vector<double> t;
   for (int k = 0; k < samples; ++k) {
@@ -83,12 +74,12 @@ class AlongPathCheck {
   AlongPathCheck(const Model& model, const Evaluator& ev)
       : model_(model),
         ev_(ev),
-        begin_(constant_value(model.interval_begin->value, model, ev.parameters())),
-        end_(constant_value(model.interval_end->value, model, ev.parameters())),
+        begin_(value_at_parameters(model, model.interval_begin->value, ev.parameters())),
+        end_(value_at_parameters(model, model.interval_end->value, ev.parameters())),
         thetas_(sample_points(begin_, end_, model.samples, model.closed)),
         ik_([&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y,
                   Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
-            free_coordinates(model)),
+            free_coordinates(model.dof(), model.hold)),
         step_(1e-6 * std::max(1.0, end_ - begin_)) {
     result_.samples = model.samples;
     result_.min_margin_3_15 = std::numeric_limits<double>::infinity();
@@ -107,16 +98,6 @@ class AlongPathCheck {
     PointMargins margins;
     bool failed_3_15, failed_3_26;
   };
-
-  static std::vector<int> free_coordinates(const Model& model) {
-    std::vector<int> free;
-    for (int i = 0; i < static_cast<int>(model.dof()); ++i) {
-      if (std::find(model.hold.begin(), model.hold.end(), i) == model.hold.end()) {
-        free.push_back(i);
-      }
-    }
-    return free;
-  }
 
   Eigen::VectorXd curve(double t) const { return ev_.curve(t); }
   Eigen::VectorXd tangent(double t) const {

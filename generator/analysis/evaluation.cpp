@@ -218,4 +218,15 @@ Eigen::VectorXd Evaluator::curve(double theta) const {
   return Eigen::Map<const Eigen::VectorXd>(out.data(), static_cast<long>(out.size()));
 }
 
+double value_at_parameters(const Model& model, const GiNaC::ex& e,
+                           const std::vector<double>& params) {
+  GiNaC::exmap values;
+  for (std::size_t i = 0; i < model.parameters.size(); ++i) {
+    values[model.parameters[i].symbol] = params[i];
+  }
+  const GiNaC::ex v = GiNaC::evalf(e.subs(values));
+  if (!GiNaC::is_a<GiNaC::numeric>(v)) return std::numeric_limits<double>::quiet_NaN();
+  return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+}
+
 }  // namespace pfgen

@@ -1,8 +1,17 @@
 #include "pfgen/analysis/inverse_kinematics.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace pfgen {
+
+std::vector<int> free_coordinates(std::size_t dof, const std::vector<int>& held) {
+  std::vector<int> free;
+  for (int i = 0; i < static_cast<int>(dof); ++i) {
+    if (std::find(held.begin(), held.end(), i) == held.end()) free.push_back(i);
+  }
+  return free;
+}
 
 namespace {
 constexpr int kMaxIterations = 200;

@@ -26,13 +26,6 @@ std::string axis_label(const Eigen::VectorXd& axis, const char* fallback) {
   return s + ")·y";
 }
 
-double constant(const GiNaC::ex& e, const Model& model, const std::vector<double>& params) {
-  GiNaC::exmap values;
-  for (std::size_t i = 0; i < model.parameters.size(); ++i)
-    values[model.parameters[i].symbol] = params[i];
-  return GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(e.subs(values))).to_double();
-}
-
 }  // namespace
 
 namespace {
@@ -137,7 +130,7 @@ class GridSweep {
         grid_(static_cast<std::size_t>(map.grid)),
         ik_([&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y,
                   Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
-            free_coordinates(model)),
+            free_coordinates(model.dof(), model.hold)),
         solutions_(grid_ * grid_),
         det_sign_(grid_ * grid_, 0) {}
 
@@ -157,15 +150,6 @@ class GridSweep {
   }
 
  private:
-  static std::vector<int> free_coordinates(const Model& model) {
-    std::vector<int> free;
-    for (std::size_t i = 0; i < model.dof(); ++i) {
-      if (std::find(model.hold.begin(), model.hold.end(), static_cast<int>(i)) == model.hold.end())
-        free.push_back(static_cast<int>(i));
-    }
-    return free;
-  }
-
   Eigen::VectorXd target_of(std::size_t k) const {
     const auto i = static_cast<double>(k % grid_), j = static_cast<double>(k / grid_);
     const double steps = static_cast<double>(grid_ - 1);
@@ -241,8 +225,8 @@ SingularityMap compute_singularity_map(const Model& model, const Evaluator& ev, 
   SingularityMap map;
   map.grid = grid;
   map.applies_3_26 = model.inputs() >= model.outputs();
-  const double a = constant(model.interval_begin->value, model, ev.parameters());
-  const double b = constant(model.interval_end->value, model, ev.parameters());
+  const double a = value_at_parameters(model, model.interval_begin->value, ev.parameters());
+  const double b = value_at_parameters(model, model.interval_end->value, ev.parameters());
   Eigen::MatrixXd points(static_cast<long>(model.outputs()), kCurvePoints);
   for (int k = 0; k < kCurvePoints; ++k)
     points.col(k) = ev.curve(a + (b - a) * k / (kCurvePoints - 1));

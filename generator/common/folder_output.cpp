@@ -16,6 +16,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "pfgen/common/fnv1a.hpp"
+
 namespace pfgen {
 
 namespace fs = std::filesystem;
@@ -28,15 +30,6 @@ constexpr std::size_t kRandomLength = 6;  // the XXXXXX of mkstemps
 // A lock file that nobody holds is taken as a killed run's only after this long: a run
 // creates its lock file an instant before it locks it.
 constexpr auto kStaleAfter = std::chrono::seconds(10);
-
-std::uint64_t fnv1a(const std::string& bytes) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 
 // What every temporary sibling of a target named `name` starts with: `.NAME.pfgen-`, or
 // `.pfgen-HASH-` when that would make the lock file's name longer than a file name may be.

@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "pfgen/common/fnv1a.hpp"
 #include "pfgen/common/text_safety.hpp"
 #include "pfgen/model/cpp_names.hpp"
 #include "pfgen/model/exact_double.hpp"
@@ -21,15 +22,6 @@ namespace pfgen {
 namespace {
 
 using GiNaC::ex;
-
-std::uint64_t fnv1a(const std::string& bytes) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 
 SourcePos pos_of(const toml::source_region& r) {
   return SourcePos{static_cast<int>(r.begin.line), static_cast<int>(r.begin.column)};

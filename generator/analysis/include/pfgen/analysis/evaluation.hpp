@@ -69,4 +69,9 @@ class Evaluator {
 // Solves M X = R for X; nullopt when M is numerically singular.
 std::optional<Eigen::MatrixXd> solve_mass(const Eigen::MatrixXd& M, const Eigen::MatrixXd& R);
 
+// The value of an expression in the parameters alone (an interval end) at `params`, NaN
+// when it is not a number there.
+double value_at_parameters(const Model& model, const GiNaC::ex& e,
+                           const std::vector<double>& params);
+
 }  // namespace pfgen

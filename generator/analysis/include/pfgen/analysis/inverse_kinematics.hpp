@@ -14,6 +14,9 @@ struct IkResult {
   double residual = 0.0;  // |h(q) - target|
 };
 
+// The coordinates 0..dof-1 not in `held` (the ones inverse kinematics may move).
+std::vector<int> free_coordinates(std::size_t dof, const std::vector<int>& held);
+
 // kinematics(q, y, dh) evaluates the forward kinematics and its Jacobian.
 using KinematicsFn =
     std::function<void(const Eigen::VectorXd&, Eigen::VectorXd&, Eigen::MatrixXd&)>;
