@@ -199,10 +199,10 @@ CLI::Validator positive_up_to(double max) {
         } catch (const std::exception&) {
           return "not a number: " + text;
         }
-        if (!(v > 0.0 && v <= max)) return fmt::format("{} is not in (0, {:g}]", text, max);
+        if (!(v > 0.0 && v <= max)) return fmt::format("{} is not in (0, {:.0f}]", text, max);
         return "";
       },
-      fmt::format("POSITIVE <= {:g}", max));
+      fmt::format("POSITIVE <= {:.0f}", max));
 }
 
 // Everything the command line says; one subcommand is given.
