@@ -120,6 +120,107 @@ TEST(ConditionsTest, FailuresBetweenSamplesAreLocatedByBisection) {
   EXPECT_LT(a.min_margin_3_15, 1e-8);
 }
 
+// m = p = 2: the first input pushes radially, the second tangentially with gain x1. On the
+// unit circle det(dh g) = x1/M^2 changes sign at the poles, which 7 samples miss, while
+// (3.15) holds everywhere through the radial input. This exercises the (3.26) branch of the
+// bisection, which once dereferenced an empty optional.
+constexpr const char* kSecondForceThroughX1 = R"toml(name = "second_force_through_x1"
+[parameters]
+M = 2.0
+[coordinates]
+q = ["x1", "x2"]
+dq = ["v1", "v2"]
+[lagrangian]
+kinetic = "1/2*M*(v1^2 + v2^2)"
+[inputs]
+u = ["tau1", "tau2"]
+forces = ["x1*tau1 - x1*x2*tau2", "x2*tau1 + x1^2*tau2"]
+[output]
+y = ["x1", "x2"]
+[path]
+constraint = ["y1^2 + y2^2 - 1"]
+curve = ["cos(theta)", "sin(theta)"]
+interval = [0, "2*Pi"]
+closed = true
+[check]
+seed = [1.0, 0.0]
+samples = 7
+)toml";
+
+TEST(ConditionsTest, TangentialFailuresBetweenSamplesAreLocatedByBisection) {
+  const Model model = load_model_from_string(kSecondForceThroughX1, "second_force.toml");
+  const Mechanics mech = derive_mechanics(model);
+  const ControlQuantities control = derive_control(model);
+  const Evaluator ev(model, mech, control);
+  const AlongPathResult a = check_along_path(model, ev);
+  EXPECT_TRUE(a.transversal_ok);
+  EXPECT_FALSE(a.tangential_ok);
+  EXPECT_TRUE(a.ik_failures.empty());
+  ASSERT_EQ(a.failures.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(a.failures[k].condition, "3.26");
+    EXPECT_EQ(a.failures[k].sample, -1);  // located between samples
+    EXPECT_NEAR(a.failures[k].y[0], 0.0, 1e-9);
+    EXPECT_NEAR(std::abs(a.failures[k].y[1]), 1.0, 1e-9);
+  }
+  EXPECT_NEAR(a.failures[0].theta, M_PI / 2, 1e-9);
+  EXPECT_NEAR(a.failures[1].theta, 3 * M_PI / 2, 1e-9);
+  ASSERT_TRUE(a.min_margin_3_26.has_value());
+  EXPECT_LT(*a.min_margin_3_26, 1e-8);
+  // In the (radial, tangent) frame [dh g | kappa] = [[1/M, 0, 0], [0, x1/M, 1]]: its
+  // singular values are 1/M and sqrt(1 + x1^2/M^2), so the (3.15) margin is 1/M everywhere.
+  EXPECT_NEAR(a.min_margin_3_15, 0.5, 1e-9);
+}
+
+TEST(ConditionsTest, AnIrregularPointBetweenSamplesEndsTheTangentialBisection) {
+  // s = y2^3 - y1^3 vanishes on the diagonal, but its gradient also vanishes at the origin,
+  // where det(dh g) = x1/M^2 changes sign. The bisection of (3.26) between the samples -1/3
+  // and 1/3 closes in on the origin, where the path is not a regular level set and
+  // point_margins has no (3.26) margin to give.
+  std::string text = kSecondForceThroughX1;
+  const auto replace = [&text](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  replace(R"x(forces = ["x1*tau1 - x1*x2*tau2", "x2*tau1 + x1^2*tau2"])x",
+          R"x(forces = ["tau1", "x1*tau2"])x");
+  replace(R"x(constraint = ["y1^2 + y2^2 - 1"])x", R"x(constraint = ["y2^3 - y1^3"])x");
+  replace(R"x(curve = ["cos(theta)", "sin(theta)"])x", R"x(curve = ["theta", "theta"])x");
+  replace(R"x(interval = [0, "2*Pi"])x", "interval = [-1, 1]");
+  replace("closed = true", "closed = false");
+  replace("seed = [1.0, 0.0]", "seed = [-1.0, -1.0]");
+  replace("samples = 7", "samples = 4");
+  const Model model = load_model_from_string(text, "irregular.toml");
+  const Mechanics mech = derive_mechanics(model);
+  const ControlQuantities control = derive_control(model);
+  const Evaluator ev(model, mech, control);
+  const AlongPathResult a = check_along_path(model, ev);
+  EXPECT_FALSE(a.transversal_ok);
+  ASSERT_EQ(a.failures.size(), 1u);
+  EXPECT_EQ(a.failures[0].condition, "path_regularity");
+  EXPECT_EQ(a.failures[0].sample, -1);
+  EXPECT_NEAR(a.failures[0].theta, 0.0, 1e-6);
+  EXPECT_NEAR(a.failures[0].y.norm(), 0.0, 1e-6);
+}
+
+TEST(ConditionsTest, ASquaredConstraintIsNotARegularLevelSet) {
+  // s = (y1^2 + y2^2 - 1)^2 has the unit circle as its zero set, but grad s = 0 there: lambda
+  // carries no transversal information, and each sample must say so, although grad s is
+  // only rounded to zero (about 1e-16), not zero.
+  std::string text = testing::read_file(testing::source_path("models/puck_circle.toml"));
+  const std::string circle = R"x(constraint = ["y1^2 + y2^2 - 1"])x";
+  text.replace(text.find(circle), circle.size(), R"x(constraint = ["(y1^2 + y2^2 - 1)^2"])x");
+  const Model model = load_model_from_string(text, "squared.toml");
+  const Mechanics mech = derive_mechanics(model);
+  const ControlQuantities control = derive_control(model);
+  const Evaluator ev(model, mech, control);
+  const AlongPathResult a = check_along_path(model, ev);
+  EXPECT_FALSE(a.transversal_ok);
+  ASSERT_EQ(static_cast<int>(a.failures.size()), a.samples);
+  for (const PathFailure& f : a.failures) EXPECT_EQ(f.condition, "path_regularity");
+}
+
 TEST(ConditionsTest, Example3_3_3HoldsAlongTheWholeLine) {
   Derived d = testing::derive("models/puck_one_force_line.toml");
   const AlongPathResult a = check_along_path(d.model, *d.evaluator);

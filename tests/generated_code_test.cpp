@@ -397,7 +397,23 @@ TEST(GeneratedCodeFaultTest, ModelsWithoutASingularPoseAreRegularAtRandomStates)
   }
 }
 
-TEST(GeneratedCodeFaultTest, OutsideTheProjectionsDomainTheStatusIsNotOkAndNothingIsNaN) {
+TEST(GeneratedCodeFaultTest, AtTheProjectionsCentreTheStatusIsNonFiniteResult) {
+  // puck_circle's output is q itself, so q = 0 is exactly the centre, where
+  // grad varpi = 0/0: tangential_coordinates says non_finite_result (4) instead of NaN.
+  for (const auto& e : testing::emitted_models<double>()) {
+    if (e.file != "models/puck_circle.toml") continue;
+    const Eigen::VectorXd x = (Eigen::VectorXd(4) << 0.0, 0.0, 0.1, 0.1).finished();
+    const auto status = call_everything(e, e.parameter_defaults, x);
+    EXPECT_EQ(status.at("tangential_coordinates"), 4);
+    EXPECT_EQ(status.at("feedback"), 3);  // grad lambda = 0: rank_deficient
+    return;
+  }
+  FAIL() << "models/puck_circle.toml is not among the emitted models";
+}
+
+TEST(GeneratedCodeFaultTest, BesideTheProjectionsCentreEverythingIsFinite) {
+  // A micrometre from the centre varpi is defined, its gradient is about 1/|y - centre|:
+  // large but finite, and the status is ok (call_everything checks that nothing is NaN).
   for (const auto& e : testing::emitted_models<double>()) {
     const std::vector<double> params = e.parameter_defaults;
     const auto centre = projection_singularity(e, params);
@@ -406,17 +422,15 @@ TEST(GeneratedCodeFaultTest, OutsideTheProjectionsDomainTheStatusIsNotOkAndNothi
     Derived d = testing::derive(e.file);
     Eigen::VectorXd seed(e.dof);
     for (int i = 0; i < e.dof; ++i) seed[i] = d.model.seed[static_cast<std::size_t>(i)];
+    Eigen::VectorXd target = *centre;
+    target[e.outputs - 1] += 1e-6;  // off the singular set of every projection here
     Eigen::VectorXd x(e.states);
-    x << solve_output(e, params, *centre, seed), Eigen::VectorXd::Constant(e.dof, 0.1);
+    x << solve_output(e, params, target, seed), Eigen::VectorXd::Constant(e.dof, 0.1);
     Eigen::VectorXd y(e.outputs);
     e.output(params.data(), x.data(), y.data());
-    ASSERT_LT((y - *centre).norm(), 1e-10) << "not at the centre: " << y.transpose();
+    ASSERT_LT((y - target).norm(), 1e-10) << "not beside the centre: " << y.transpose();
     const auto status = call_everything(e, params, x);
-    // Exactly at the centre grad varpi = 0/0 (non_finite_result); a rounding error away
-    // from it, huge but finite (call_everything has checked that nothing is NaN).
-    const int tangential = status.at("tangential_coordinates");
-    EXPECT_TRUE(tangential == 4 || (tangential == 0 && y != *centre)) << tangential;
-    EXPECT_EQ(status.at("feedback"), 3);                 // grad lambda = 0: rank_deficient
+    EXPECT_EQ(status.at("tangential_coordinates"), 0);
     EXPECT_EQ(status.at("transversal_coordinates"), 0);  // lambda is defined there
     EXPECT_EQ(status.at("dynamics"), 0);
   }

@@ -27,8 +27,28 @@ std::vector<double> sample_points(double a, double b, int samples, bool closed) 
 
 }  // namespace
 
+bool regular_level_set(const Evaluator& ev, const Eigen::VectorXd& y, const Eigen::MatrixXd& s,
+                       double length_scale) {
+  const long p = y.size();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(s);
+  const Eigen::VectorXd sv = svd.singularValues();
+  if (!(sv.size() == p - 1 && sv[p - 2] > 1e-10 * std::max(sv[0], 1e-300))) return false;
+  // How fast ds changes over the path's length: a gradient that is small beside it is a
+  // rounding error of zero (s = y2^3 - y1^3 at the origin, s = f^2 all along f = 0), which
+  // the ratio of ds's own singular values cannot tell for p = 2.
+  const double h = 1e-4 * length_scale;
+  double change = 0.0;
+  for (long i = 0; i < p; ++i) {
+    const Eigen::VectorXd e = Eigen::VectorXd::Unit(p, i) * h;
+    change =
+        std::max(change, (ev.constraint_jacobian(y + e) - ev.constraint_jacobian(y - e)).norm() /
+                             (2 * h) * length_scale);
+  }
+  return sv[p - 2] > kRankTolerance * (sv[0] + change);
+}
+
 PointMargins point_margins(const Model& model, const Evaluator& ev, const Eigen::VectorXd& q,
-                           const Eigen::VectorXd& tangent) {
+                           const Eigen::VectorXd& tangent, double length_scale) {
   const long m = static_cast<long>(model.inputs()), p = static_cast<long>(model.outputs());
   PointMargins pm;
   Eigen::VectorXd y;
@@ -41,12 +61,11 @@ PointMargins point_margins(const Model& model, const Evaluator& ev, const Eigen:
   }
   const Eigen::MatrixXd a = dh * *gv;
   const Eigen::MatrixXd s = ev.constraint_jacobian(y);
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd_s(s, Eigen::ComputeFullV);
-  const Eigen::VectorXd sv_s = svd_s.singularValues();
-  if (!(sv_s.size() == p - 1 && sv_s[p - 2] > 1e-10 * std::max(sv_s[0], 1e-300))) {
+  if (!regular_level_set(ev, y, s, length_scale)) {
     pm.regular_path = false;
     return pm;
   }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd_s(s, Eigen::ComputeFullV);
   Eigen::VectorXd kappa = svd_s.matrixV().col(p - 1);
   if (kappa.dot(tangent) < 0) kappa = -kappa;
   Eigen::MatrixXd ak(p, m + 1);
@@ -80,7 +99,8 @@ class AlongPathCheck {
         ik_([&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y,
                   Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
             free_coordinates(model.dof(), model.hold)),
-        step_(1e-6 * std::max(1.0, end_ - begin_)) {
+        step_(1e-6 * std::max(1.0, end_ - begin_)),
+        length_(path_extent()) {
     result_.samples = model.samples;
     result_.min_margin_3_15 = std::numeric_limits<double>::infinity();
   }
@@ -100,6 +120,18 @@ class AlongPathCheck {
   };
 
   Eigen::VectorXd curve(double t) const { return ev_.curve(t); }
+  // The diameter of the sampled curve's bounding box: the length that makes ds comparable
+  // with its change (regular_level_set). A path of one point borrows the unit.
+  double path_extent() const {
+    Eigen::VectorXd lo = curve(thetas_.front()), hi = lo;
+    for (const double t : thetas_) {
+      const Eigen::VectorXd y = curve(t);
+      lo = lo.cwiseMin(y);
+      hi = hi.cwiseMax(y);
+    }
+    const double d = (hi - lo).norm();
+    return std::isfinite(d) && d > 0 ? d : 1.0;
+  }
   Eigen::VectorXd tangent(double t) const {
     return (curve(t + step_) - curve(t - step_)) / (2 * step_);
   }
@@ -147,7 +179,7 @@ class AlongPathCheck {
       q_prev = r.q;
       theta_prev = theta;
       have_prev = true;
-      const PointMargins pm = point_margins(model_, ev_, r.q, tangent(theta));
+      const PointMargins pm = point_margins(model_, ev_, r.q, tangent(theta), length_);
       if (add_degenerate(theta, r.q, pm, index)) continue;
       Sample s{theta, r.q, pm, failed(pm.margin_3_15, pm.scale_3_15), false};
       result_.min_margin_3_15 = std::min(result_.min_margin_3_15, pm.margin_3_15);
@@ -179,7 +211,7 @@ class AlongPathCheck {
       IkResult r = ik_.follow(q0, t0, t_mid, follow);
       if (!r.converged) return;
       q_mid = r.q;
-      mid = point_margins(model_, ev_, q_mid, tangent(t_mid));
+      mid = point_margins(model_, ev_, q_mid, tangent(t_mid), length_);
       // A singular M or an irregular path between the samples has no determinant to follow:
       // it is the failure found there.
       if (!mid.mass_invertible || !mid.regular_path) break;
@@ -241,7 +273,8 @@ class AlongPathCheck {
   const double begin_, end_;
   const std::vector<double> thetas_;
   const InverseKinematics ik_;
-  const double step_;  // of the central difference for the curve's tangent
+  const double step_;    // of the central difference for the curve's tangent
+  const double length_;  // path_extent()
   std::vector<Sample> samples_;
   AlongPathResult result_;
 };

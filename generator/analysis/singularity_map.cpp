@@ -175,7 +175,8 @@ class GridSweep {
     if (!map_.reachable[k]) return;
     ++map_.reachable_count;
     const Eigen::VectorXd tangent = map_.axis_u;  // only its sign matters to kappa
-    const PointMargins pm = point_margins(model_, ev_, solutions_[k], tangent);
+    const PointMargins pm =
+        point_margins(model_, ev_, solutions_[k], tangent, map_.u_max - map_.u_min);
     if (!pm.mass_invertible) return;
     if (pm.margin_3_26) {
       map_.ratio_3_26[k] = *pm.margin_3_26 / std::max(pm.scale_3_26, 1e-300);

@@ -44,7 +44,9 @@ struct PointMargins {
   double det_3_15 = 0.0;  // signed determinant when [dh*g_v | kappa] is square
   double det_3_26 = 0.0;  // signed determinant when dh*g_v is square
 };
+// length_scale: the size of the region looked at (the path's extent), against which the
+// gradient of s is judged regular (grad s small beside its change over that length is zero).
 PointMargins point_margins(const Model& model, const Evaluator& evaluator, const Eigen::VectorXd& q,
-                           const Eigen::VectorXd& tangent);
+                           const Eigen::VectorXd& tangent, double length_scale);
 
 }  // namespace pfgen
