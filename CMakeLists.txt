@@ -30,6 +30,7 @@ endif()
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(GINAC REQUIRED IMPORTED_TARGET ginac cln)
+pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)

@@ -31,6 +31,11 @@ pfgen_add_test(exact_double_test exact_double_test.cpp)
 pfgen_add_test(text_safety_test text_safety_test.cpp)
 pfgen_add_test(layering_test layering_test.cpp)
 
+# Robots from URDF against Orocos KDL (a test-only dependency, as is urdfdom's use here).
+pkg_check_modules(KDL REQUIRED IMPORTED_TARGET orocos-kdl)
+pfgen_add_test(robot_kdl_test robot_kdl_test.cpp)
+target_link_libraries(robot_kdl_test PRIVATE PkgConfig::KDL PkgConfig::URDFDOM)
+
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.
 set(PFGEN_MODELS five_bar flexible_five_bar flexible_five_bar_computed puck_circle puck_one_force_circle

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <regex>
 #include <string>
@@ -213,6 +214,33 @@ TEST(CliTest, CheckIsByteIdenticalAcrossSeparateRuns) {
     EXPECT_EQ(first, second);
     EXPECT_NE(first.find("\"expression\": \""), std::string::npos);  // the symbolic form is there
   }
+}
+
+}  // namespace
+}  // namespace pfgen
+
+namespace pfgen {
+namespace {
+
+TEST(CliTest, ARobotModelFromItsUrdfPassesCheckAndGenerates) {
+  // The UR5 from its URDF (tests/models/ur5_circle.toml): the along-path check holds at every
+  // sample, and the emitted controller is written.
+  std::string out, err;
+  ASSERT_EQ(
+      run_pfgen({"check", "tests/models/ur5_circle.toml", "--require", "tangential"}, out, err), 0)
+      << err;
+  EXPECT_NE(out.find("N = 6 coordinates, m = 6 inputs, p = 3 outputs"), std::string::npos) << out;
+  EXPECT_NE(out.find("(3.15) transversal: holds"), std::string::npos) << out;
+  EXPECT_NE(out.find("(3.26) tangential: holds"), std::string::npos) << out;
+  const std::string dir = ::testing::TempDir() + "pfgen_ur5_generate";
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(run_pfgen({"generate", "tests/models/ur5_circle.toml", "-o", dir, "--quiet"}, out, err),
+            0)
+      << err;
+  const std::string header = testing::read_file(dir + "/ur5_circle.hpp");
+  EXPECT_NE(header.find("double wrist_3_link_m = 0.1879;"), std::string::npos);
+  EXPECT_NE(header.find("double shoulder_pan_joint_damping = 0.0;"), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -91,11 +91,12 @@ constraint = ["y1 - y2"]
 }
 
 // tests/bad_models: broken models; tests/hostile_models: the reproductions of issue 14
-// (injection, names, numbers), each with a comment saying which item it is.
+// (injection, names, numbers), each with a comment saying which item it is;
+// tests/hostile_urdfs: [robot] models whose URDF (in urdf/) cannot be used.
 TEST(ModelLoaderTest, BadModelsGetTheirExactDiagnosticsAndExitStatus2) {
   int count = 0;
   std::vector<std::filesystem::directory_entry> entries;
-  for (const char* folder : {"tests/bad_models", "tests/hostile_models"}) {
+  for (const char* folder : {"tests/bad_models", "tests/hostile_models", "tests/hostile_urdfs"}) {
     for (const auto& e : std::filesystem::directory_iterator(source_path(folder))) {
       entries.push_back(e);
     }

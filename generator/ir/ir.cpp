@@ -173,26 +173,50 @@ int Graph::linear(double c0, std::vector<std::pair<double, int>> terms) {
   return make_sum(c0, std::move(terms), false);
 }
 
-int Graph::make_sum(double c0, std::vector<std::pair<double, int>> terms, bool flatten) {
+namespace {
+
+// Floating-point sums and products depend on their order, and the order in which GiNaC
+// hands over the terms changes from run to run: folded coefficients are combined in
+// sorted order so that the emitted code is the same in every run.
+double ordered_sum(std::vector<double>& parts) {
+  std::sort(parts.begin(), parts.end());
+  double s = 0.0;
+  for (const double v : parts) s += v;
+  return s;
+}
+
+double ordered_product(std::vector<double>& factors) {
+  std::sort(factors.begin(), factors.end());
+  double p = 1.0;
+  for (const double v : factors) p = checked_product(p, v);
+  return p;
+}
+
+}  // namespace
+
+int Graph::make_sum(double c0_in, std::vector<std::pair<double, int>> terms, bool flatten) {
   // Collect equal nodes (and, when flattening, the terms of nested sums).
-  std::map<int, double> collected;
+  std::map<int, std::vector<double>> collected;
+  std::vector<double> constant_parts{c0_in};
   std::function<void(double, int)> take = [&](double c, int id) {
     const Node& n = node(id);
     if (n.op == Op::kConst) {
-      c0 += checked_product(c, n.value);
+      constant_parts.push_back(checked_product(c, n.value));
     } else if (n.op == Op::kAdd && (flatten || (n.args.size() == 1 && n.value == 0.0))) {
       // c x is always folded: that costs no repeated work.
-      c0 += checked_product(c, n.value);
+      constant_parts.push_back(checked_product(c, n.value));
       for (std::size_t i = 0; i < n.args.size(); ++i) {
         take(checked_product(c, n.coeffs[i]), n.args[i]);
       }
     } else {
-      collected[id] += c;
+      collected[id].push_back(c);
     }
   };
   for (const auto& [c, id] : terms) take(c, id);
+  const double c0 = ordered_sum(constant_parts);
   std::vector<std::pair<double, int>> kept;
-  for (const auto& [id, c] : collected) {
+  for (auto& [id, parts] : collected) {
+    const double c = ordered_sum(parts);
     if (c != 0.0) kept.emplace_back(c, id);
   }
   if (kept.empty()) return constant(c0);
@@ -227,15 +251,16 @@ int Graph::product(double coefficient, const std::vector<std::pair<int, int>>& f
   return make_product(coefficient, factors, false);
 }
 
-int Graph::make_product(double coefficient, const std::vector<std::pair<int, int>>& factors,
+int Graph::make_product(double coefficient_in, const std::vector<std::pair<int, int>>& factors,
                         bool flatten) {
   std::map<int, int> exponents;
+  std::vector<double> coefficient_factors{coefficient_in};
   std::function<void(int, int)> take = [&](int id, int e) {
     const Node& n = node(id);
     if (n.op == Op::kConst) {
-      coefficient = checked_product(coefficient, folded_power(n.value, e));
+      coefficient_factors.push_back(folded_power(n.value, e));
     } else if (n.op == Op::kMul && (flatten || n.args.size() == 1)) {
-      coefficient = checked_product(coefficient, folded_power(n.value, e));
+      coefficient_factors.push_back(folded_power(n.value, e));
       for (std::size_t i = 0; i < n.args.size(); ++i) {
         take(n.args[i], e * static_cast<int>(n.coeffs[i]));
       }
@@ -246,6 +271,7 @@ int Graph::make_product(double coefficient, const std::vector<std::pair<int, int
     }
   };
   for (const auto& [id, e] : factors) take(id, e);
+  const double coefficient = ordered_product(coefficient_factors);
   std::vector<std::pair<int, int>> kept;  // (node with |exponent| folded in, sign)
   for (const auto& [id, e] : exponents) {
     if (e == 0) continue;

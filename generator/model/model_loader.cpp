@@ -17,18 +17,13 @@
 #include "pfgen/model/cpp_names.hpp"
 #include "pfgen/model/exact_double.hpp"
 #include "pfgen/model/expression_parser.hpp"
+#include "robot_section.hpp"
+#include "toml_position.hpp"
 
 namespace pfgen {
 namespace {
 
 using GiNaC::ex;
-
-SourcePos pos_of(const toml::source_region& r) {
-  return SourcePos{static_cast<int>(r.begin.line), static_cast<int>(r.begin.column)};
-}
-SourcePos pos_of(const toml::node& n) {
-  return pos_of(n.source());
-}
 
 // Table entries in file order (toml++ keeps tables sorted by key).
 std::vector<std::pair<const toml::key*, const toml::node*>> in_file_order(const toml::table& t) {
@@ -58,21 +53,29 @@ struct DeclaredName {
 
 class Loader {
  public:
-  Loader(Model& model, Diagnostics& diagnostics) : m_(model), diag_(diagnostics) {}
+  Loader(Model& model, Diagnostics& diagnostics, std::string path)
+      : m_(model), diag_(diagnostics), path_(std::move(path)) {}
 
   void load(const toml::table& root) {
     check_keys(root, "the top level",
                {"name", "description", "parameters", "coordinates", "lagrangian", "equations",
-                "inputs", "output", "path", "check", "report"});
+                "inputs", "output", "path", "check", "report", "robot"});
     load_name(root);
     load_description(root);
     load_parameters(root);
-    load_coordinates(root);
-    load_inputs_names(root);
+    const bool robot = root.get("robot") != nullptr;
+    if (robot) {
+      load_robot(root);
+    } else {
+      load_coordinates(root);
+      load_inputs_names(root);
+    }
     check_declared_names();
     build_scope();
-    load_dynamics(root);
-    load_forces(root);
+    if (!robot) {
+      load_dynamics(root);
+      load_forces(root);
+    }
     load_output(root);
     load_path(root);
     load_check(root);
@@ -367,6 +370,67 @@ class Loader {
     }
   }
 
+  // [robot] in place of [coordinates], [inputs] and [lagrangian]/[equations]: all of them
+  // come from the URDF chain (robot_section.hpp).
+  void load_robot(const toml::table& root) {
+    const toml::node& node = *root.get("robot");
+    for (const char* derived : {"coordinates", "inputs", "lagrangian", "equations"}) {
+      if (const toml::node* n = root.get(derived)) {
+        diag_.error(pos_of(*n), fmt::format("a model with [robot] has no [{}]: the URDF chain "
+                                            "gives it",
+                                            derived));
+      }
+    }
+    auto section = load_robot_section(node, path_, diag_);
+    if (!section) {
+      incomplete_ = true;
+      robot_failed_ = true;  // its link-frame names are unknown: [output] is not read
+      return;
+    }
+    const SourcePos at = pos_of(node);
+    const ChainLagrangian& lag = section->lagrangian;
+    for (const RobotParameter& rp : lag.parameters) {
+      declared_.push_back({rp.name, at, "[robot] (a URDF number)", NameUse::kField});
+      Parameter param{rp.name, rp.symbol, decimal_value(rp.value), 0.0};
+      evaluate_parameter(param, at);
+      m_.parameters.push_back(param);
+    }
+    for (std::size_t i = 0; i < section->q.size(); ++i) {
+      const ChainJoint& j = section->chain.joints[i];
+      const std::string where = fmt::format("[robot] (joint \"{}\")", display_text(j.name));
+      declared_.push_back({section->q[i].get_name(), at, where});
+      declared_.push_back({section->dq[i].get_name(), at, "the velocity of " + where});
+      m_.q.push_back(section->q[i]);
+      m_.dq.push_back(section->dq[i]);
+    }
+    for (std::size_t i = 0; i < section->q.size(); ++i) {
+      const ChainJoint& j = section->chain.joints[i];
+      if (!j.actuated) {
+        m_.forces.push_back({ex(0), at, fmt::format("[robot] (joint \"{}\")", j.name)});
+        continue;
+      }
+      const std::string name = "tau_" + identifier_of(j.name);
+      declared_.push_back(
+          {name, at, fmt::format("the input of [robot] (joint \"{}\")", display_text(j.name))});
+      m_.u.emplace_back(name);
+      m_.forces.push_back({m_.u.back(), at, "[robot] (input " + name + ")"});
+    }
+    for (const FramePosition& f : lag.frames) {
+      const std::string id = identifier_of(f.link);
+      for (std::size_t axis = 0; axis < 3; ++axis) {
+        const std::string name = id + "_" + "xyz"[axis];
+        declared_.push_back({name, at, fmt::format("[robot] (link \"{}\")", display_text(f.link))});
+        frames_.emplace_back(name, f.value[axis]);
+      }
+    }
+    m_.form = ModelForm::kLagrangian;
+    m_.kinetic = {lag.kinetic, at, "[robot] (kinetic energy)"};
+    m_.potential = {lag.potential, at, "[robot] (potential energy)"};
+    m_.dissipation = {lag.dissipation, at, "[robot] (joint damping)"};
+    m_.robot_urdf = section->urdf;
+    m_.robot_joints = section->chain.joints;
+  }
+
   void load_coordinates(const toml::table& root) {
     const toml::table* t = table_at(root, "coordinates", true);
     if (t == nullptr) return;
@@ -467,6 +531,8 @@ class Loader {
     for (const auto& s : m_.q) scope_.add(s.get_name(), s, NameKind::kCoordinate);
     for (const auto& s : m_.dq) scope_.add(s.get_name(), s, NameKind::kVelocity);
     for (const auto& s : m_.u) scope_.add(s.get_name(), s, NameKind::kInput);
+    // A link frame's position is a function of the coordinates.
+    for (const auto& [name, value] : frames_) scope_.add(name, value, NameKind::kCoordinate);
   }
 
   void load_dynamics(const toml::table& root) {
@@ -556,6 +622,7 @@ class Loader {
     check_keys(*t, "[output]", {"y"});
     const toml::node* raw = t->get("y");
     if (raw != nullptr && raw->is_array()) output_count_ = raw->as_array()->size();
+    if (robot_failed_) return;
     auto y = expression_list(*t, "y", "[output].y", NameKind::kParameter | NameKind::kCoordinate,
                              "coordinates and parameters", true, -1, "");
     if (output_count_ > kMaxDimension) {
@@ -759,11 +826,14 @@ class Loader {
 
   Model& m_;
   Diagnostics& diag_;
+  const std::string path_;  // of the model file, as given
   Scope scope_;
+  std::vector<std::pair<std::string, ex>> frames_;  // [robot] link-frame positions
   GiNaC::exmap exact_values_;  // parameter symbol -> exact value, in file order
   std::vector<DeclaredName> declared_;
   const toml::table* inputs_ = nullptr;
   bool incomplete_ = false;       // a name list had non-string entries
+  bool robot_failed_ = false;     // [robot] was reported
   std::size_t output_count_ = 0;  // entries of [output].y
 };
 
@@ -785,7 +855,7 @@ Model load_model_from_string(const std::string& text, const std::string& path) {
     diagnostics.error(pos_of(e.source()), std::string(e.description()));
     throw InputError(diagnostics);
   }
-  Loader(model, diagnostics).load(root);
+  Loader(model, diagnostics, path).load(root);
   if (diagnostics.has_errors()) throw InputError(diagnostics);
   return model;
 }

@@ -9,6 +9,7 @@
 
 #include "pfgen/common/diagnostics.hpp"
 #include "pfgen/model/expression_parser.hpp"
+#include "pfgen/robot/urdf_chain.hpp"
 
 namespace pfgen {
 
@@ -57,6 +58,11 @@ struct Model {
   std::vector<std::vector<LocatedExpr>> coriolis;
   std::vector<LocatedExpr> gravity;
   std::vector<LocatedExpr> damping;
+
+  // [robot] (docs/robots.md): the URDF as the file names it, and the chain's joints (one
+  // per coordinate) with their limits; empty for a model without [robot].
+  std::string robot_urdf;
+  std::vector<ChainJoint> robot_joints;
 
   std::vector<LocatedExpr> forces;  // N generalized forces, linear in u
   std::vector<LocatedExpr> output;  // h(q), p entries

@@ -1,0 +1,2 @@
+<robot name='arm'><link name='base'>
+<<< not xml at all
