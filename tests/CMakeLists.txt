@@ -34,7 +34,7 @@ pfgen_add_test(layering_test layering_test.cpp)
 # Robots from URDF against Orocos KDL (a test-only dependency, as is urdfdom's use here).
 pkg_check_modules(KDL REQUIRED IMPORTED_TARGET orocos-kdl)
 pfgen_add_test(robot_kdl_test robot_kdl_test.cpp)
-target_link_libraries(robot_kdl_test PRIVATE PkgConfig::KDL PkgConfig::URDFDOM)
+target_link_libraries(robot_kdl_test PRIVATE PkgConfig::KDL PkgConfig::URDFDOM pfgen_generated_build_time)
 
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.
@@ -58,7 +58,7 @@ target_compile_options(pfgen_generated_double PRIVATE ${PFGEN_EMITTED_WARNINGS})
 set(pfgen_build_time_sources)
 set(pfgen_build_time_dirs)
 foreach(file bench/models/chain3.toml bench/models/chain6.toml tests/models/chain4_equations.toml
-             tests/models/tip_force_arm.toml)
+             tests/models/tip_force_arm.toml tests/models/ur5_circle.toml)
   get_filename_component(model ${file} NAME_WE)
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_build_time/${model})
   pfgen_generate(${PROJECT_SOURCE_DIR}/${file} ${dir})
@@ -92,7 +92,8 @@ foreach(model ${PFGEN_MODELS})
   list(APPEND pfgen_float_files models/${model}.toml)
 endforeach()
 list(APPEND pfgen_float_files bench/models/chain3.toml bench/models/chain6.toml
-            tests/models/chain4_equations.toml tests/models/tip_force_arm.toml)
+            tests/models/chain4_equations.toml tests/models/tip_force_arm.toml
+            tests/models/ur5_circle.toml)
 foreach(file ${pfgen_float_files})
   get_filename_component(model ${file} NAME_WE)
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_float/${model})

@@ -276,6 +276,10 @@ std::map<std::string, int> call_everything(const Emitted<double>& e,
   out = sized(e.outputs), check("output", e.output(params.data(), q, out.data()), out);
   out = sized(e.outputs * n),
   check("output_jacobian", e.output_jacobian(params.data(), q, out.data()), out);
+  out = sized(n), check("bias_forces", e.bias_forces(params.data(), q, dq, out.data()), out);
+  const Eigen::VectorXd ddq = Eigen::VectorXd::LinSpaced(n, -1.0, 1.0);
+  out = sized(n),
+  check("inverse_dynamics", e.inverse_dynamics(params.data(), q, dq, ddq.data(), out.data()), out);
   out = sized(2 * n),
   check("dynamics", e.dynamics(params.data(), x.data(), v.data(), out.data()), out);
   out = sized(e.transversal),

@@ -15,6 +15,7 @@
 
 #include "pfgen/model/model_loader.hpp"
 #include "test_support.hpp"
+#include "ur5_circle.hpp"  // emitted at build time from tests/models/ur5_circle.toml
 
 namespace pfgen {
 namespace {
@@ -185,6 +186,53 @@ void compare_with_kdl(const RobotCase& c) {
 
 TEST(RobotKdlTest, Ur5AgreesWithKdl) {
   compare_with_kdl({"robots/ur5_robot.urdf", "base_link", "tool0", {}});
+}
+
+TEST(RobotKdlTest, EmittedUr5CodeAgreesWithKdl) {
+  // The controller code pfgen emits for tests/models/ur5_circle.toml: M, the bias forces
+  // C dq + G (the URDF's damping is 0), G, inverse dynamics (by the emitted sweeps, not
+  // M ddq + C dq + G) and the tool position, against KDL on the same URDF.
+  const KDL::Chain chain = kdl_chain("models/robots/ur5_robot.urdf", "base_link", "tool0", {});
+  constexpr int n = ur5_circle::kDof;
+  ASSERT_EQ(chain.getNrOfJoints(), static_cast<unsigned>(n));
+  KDL::ChainDynParam dyn(chain, KDL::Vector(0, 0, -9.81));
+  KDL::ChainIdSolver_RNE rne(chain, KDL::Vector(0, 0, -9.81));
+  KDL::ChainFkSolverPos_recursive fk(chain);
+  const ur5_circle::Params params;
+  testing::RandomStates rng(15);
+  for (int k = 0; k < 100; ++k) {
+    SCOPED_TRACE(k);
+    const Eigen::VectorXd q = rng.vector(n, -M_PI, M_PI), dq = rng.vector(n, -2, 2),
+                          ddq = rng.vector(n, -5, 5);
+    KDL::JntArray kq(n), kdq(n), kddq(n), coriolis(n), gravity(n), tau(n);
+    kq.data = q;
+    kdq.data = dq;
+    kddq.data = ddq;
+    KDL::JntSpaceInertiaMatrix mass(n);
+    ASSERT_GE(dyn.JntToMass(kq, mass), 0);
+    ASSERT_GE(dyn.JntToCoriolis(kq, kdq, coriolis), 0);
+    ASSERT_GE(dyn.JntToGravity(kq, gravity), 0);
+    KDL::Wrenches no_wrenches(chain.getNrOfSegments(), KDL::Wrench::Zero());
+    ASSERT_GE(rne.CartToJnt(kq, kdq, kddq, no_wrenches, tau), 0);
+    KDL::Frame tip;
+    ASSERT_GE(fk.JntToCart(kq, tip), 0);
+
+    Eigen::Matrix<double, n, n, Eigen::RowMajor> m;
+    Eigen::Matrix<double, n, 1> h, g, t;
+    Eigen::Vector3d y;
+    ASSERT_EQ(ur5_circle::mass_matrix(params, q.data(), m.data()), ur5_circle::Status::ok);
+    ASSERT_EQ(ur5_circle::bias_forces(params, q.data(), dq.data(), h.data()),
+              ur5_circle::Status::ok);
+    ASSERT_EQ(ur5_circle::gravity_vector(params, q.data(), g.data()), ur5_circle::Status::ok);
+    ASSERT_EQ(ur5_circle::inverse_dynamics(params, q.data(), dq.data(), ddq.data(), t.data()),
+              ur5_circle::Status::ok);
+    ASSERT_EQ(ur5_circle::output(params, q.data(), y.data()), ur5_circle::Status::ok);
+    expect_entries_near(m, mass.data, "emitted M");
+    expect_entries_near(h, coriolis.data + gravity.data, "emitted bias_forces");
+    expect_entries_near(g, gravity.data, "emitted G");
+    expect_entries_near(t, tau.data, "emitted inverse_dynamics");
+    expect_entries_near(y, Eigen::Vector3d(tip.p.x(), tip.p.y(), tip.p.z()), "emitted tip");
+  }
 }
 
 TEST(RobotKdlTest, PandaAgreesWithKdl) {

@@ -15,6 +15,8 @@
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 4 ops (2 add, 2 mul, 0 div, 0 call)
+//   bias_forces              2 ops (0 add, 2 mul, 0 div, 0 call)
+//   inverse_dynamics         6 ops (2 add, 4 mul, 0 div, 0 call)
 //   transversal_coordinates  28 ops (9 add, 15 mul, 0 div, 4 call)
 //   tangential_coordinates   30 ops (8 add, 15 mul, 2 div, 5 call)
 //   decoupling_matrix        43 ops (9 add, 28 mul, 2 div, 4 call)
@@ -503,6 +505,46 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   }
   if (!all_finite(xdot, kStates)) {
     set_zero(xdot, kStates);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
+// term M ddq. Expressions after CSE: 2 ops (0 add, 2 mul, 0 div, 0 call).
+Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(h, kDof);
+    return Status::non_finite_input;
+  }
+  const double t0 = dq[0] * p.b1;
+  const double t1 = dq[1] * p.b2;
+  h[0] = t0;
+  h[1] = t1;
+  if (!all_finite(h, kDof)) {
+    set_zero(h, kDof);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
+// acceleration ddq. Expressions after CSE: 6 ops (2 add, 4 mul, 0 div, 0 call).
+Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof) || !all_finite(ddq, kDof)) {
+    set_zero(tau, kDof);
+    return Status::non_finite_input;
+  }
+  const double t0 = p.M11 * ddq[0];
+  const double t1 = dq[0] * p.b1;
+  const double t2 = t0 + t1;
+  const double t3 = ddq[1] * p.M22;
+  const double t4 = dq[1] * p.b2;
+  const double t5 = t3 + t4;
+  tau[0] = t2;
+  tau[1] = t5;
+  if (!all_finite(tau, kDof)) {
+    set_zero(tau, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;

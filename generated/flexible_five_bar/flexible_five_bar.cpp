@@ -15,6 +15,8 @@
 //   path_tangent             5 ops (0 add, 3 mul, 0 div, 2 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 58 ops (11 add, 43 mul, 0 div, 4 call)
+//   bias_forces              35 ops (6 add, 27 mul, 0 div, 2 call)
+//   inverse_dynamics         79 ops (20 add, 55 mul, 0 div, 4 call)
 //   transversal_coordinates  102 ops (29 add, 67 mul, 0 div, 6 call)
 //   tangential_coordinates   74 ops (17 add, 44 mul, 6 div, 7 call)
 //   decoupling_matrix        114 ops (25 add, 81 mul, 2 div, 6 call)
@@ -975,6 +977,115 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   }
   if (!all_finite(xdot, kStates)) {
     set_zero(xdot, kStates);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
+// term M ddq. Expressions after CSE: 35 ops (6 add, 27 mul, 0 div, 2 call).
+Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(h, kDof);
+    return Status::non_finite_input;
+  }
+  const double t0 = p.w4 * p.w4;
+  const double t1 = t0 * q[3];
+  const double t2 = std::sin(q[1]);
+  const double t3 = dq[2] * dq[1] * t2 * p.Phi4a;
+  const double t4 = std::sin(q[0]);
+  const double t5 = dq[2] * p.l1 * p.Phi4 * dq[0] * t4;
+  const double t6 = -t1 - t3 + t5;
+  const double t7 = -t6;
+  const double t8 = dq[2] * p.Phi5 * p.l1 * dq[0] * t4;
+  const double t9 = p.w5 * p.w5;
+  const double t10 = t9 * q[4];
+  const double t11 = dq[2] * dq[1] * t2 * p.Phi5a;
+  const double t12 = t8 - t10 - t11;
+  const double t13 = -t12;
+  const double t14 = dq[2] * dq[1] * p.Phi6a * t2;
+  const double t15 = dq[2] * p.Phi6 * p.l1 * dq[0] * t4;
+  const double t16 = p.w6 * p.w6;
+  const double t17 = t16 * q[5];
+  const double t18 = -t14 + t15 - t17;
+  const double t19 = -t18;
+  h[0] = 0.0;
+  h[1] = 0.0;
+  h[2] = 0.0;
+  h[3] = t7;
+  h[4] = t13;
+  h[5] = t19;
+  if (!all_finite(h, kDof)) {
+    set_zero(h, kDof);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
+// acceleration ddq. Expressions after CSE: 79 ops (20 add, 55 mul, 0 div, 4 call).
+Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof) || !all_finite(ddq, kDof)) {
+    set_zero(tau, kDof);
+    return Status::non_finite_input;
+  }
+  const double t0 = p.M11 * ddq[0];
+  const double t1 = ddq[1] * p.M22;
+  const double t2 = std::cos(q[0]);
+  const double t3 = p.l1 * p.Phi4 * t2;
+  const double t4 = std::cos(q[1]);
+  const double t5 = t4 * p.Phi4a;
+  const double t6 = t3 - t5;
+  const double t7 = p.rho * t6 * ddq[3];
+  const double t8 = p.Phi6 * p.l1 * t2;
+  const double t9 = t4 * p.Phi6a;
+  const double t10 = t8 - t9;
+  const double t11 = t10 * ddq[5] * p.rho;
+  const double t12 = t2 * t2;
+  const double t13 = p.M11 * t12;
+  const double t14 = t4 * t4;
+  const double t15 = t14 * p.M22;
+  const double t16 = t13 + p.I0 + t15;
+  const double t17 = t16 * ddq[2];
+  const double t18 = t4 * p.Phi5a;
+  const double t19 = p.Phi5 * p.l1 * t2;
+  const double t20 = t18 - t19;
+  const double t21 = -t20 * ddq[4] * p.rho;
+  const double t22 = t7 + t11 + t17 + t21;
+  const double t23 = p.rho * t6 * ddq[2];
+  const double t24 = t23 + ddq[3];
+  const double t25 = p.w4 * p.w4;
+  const double t26 = t25 * q[3];
+  const double t27 = std::sin(q[1]);
+  const double t28 = dq[2] * dq[1] * t27 * p.Phi4a;
+  const double t29 = std::sin(q[0]);
+  const double t30 = dq[2] * p.l1 * p.Phi4 * dq[0] * t29;
+  const double t31 = -t26 - t28 + t30;
+  const double t32 = t24 - t31;
+  const double t33 = -t20 * p.rho * ddq[2];
+  const double t34 = t33 + ddq[4];
+  const double t35 = dq[2] * p.Phi5 * p.l1 * dq[0] * t29;
+  const double t36 = p.w5 * p.w5;
+  const double t37 = t36 * q[4];
+  const double t38 = dq[2] * dq[1] * t27 * p.Phi5a;
+  const double t39 = t35 - t37 - t38;
+  const double t40 = t34 - t39;
+  const double t41 = t10 * p.rho * ddq[2];
+  const double t42 = t41 + ddq[5];
+  const double t43 = dq[2] * dq[1] * p.Phi6a * t27;
+  const double t44 = dq[2] * p.Phi6 * p.l1 * dq[0] * t29;
+  const double t45 = p.w6 * p.w6;
+  const double t46 = t45 * q[5];
+  const double t47 = -t43 + t44 - t46;
+  const double t48 = t42 - t47;
+  tau[0] = t0;
+  tau[1] = t1;
+  tau[2] = t22;
+  tau[3] = t32;
+  tau[4] = t40;
+  tau[5] = t48;
+  if (!all_finite(tau, kDof)) {
+    set_zero(tau, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;

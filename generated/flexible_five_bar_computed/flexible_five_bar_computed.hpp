@@ -15,6 +15,8 @@
 //   path_tangent             5 ops (0 add, 3 mul, 0 div, 2 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 58 ops (11 add, 43 mul, 0 div, 4 call)
+//   bias_forces              35 ops (6 add, 27 mul, 0 div, 2 call)
+//   inverse_dynamics         79 ops (20 add, 55 mul, 0 div, 4 call)
 //   transversal_coordinates  102 ops (29 add, 67 mul, 0 div, 6 call)
 //   tangential_coordinates   74 ops (17 add, 44 mul, 6 div, 7 call)
 //   decoupling_matrix        114 ops (25 add, 81 mul, 2 div, 6 call)
@@ -121,6 +123,14 @@ bool path_interval(const Params& p, double* interval) noexcept;
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
 // Expressions after CSE: 58 ops (11 add, 43 mul, 0 div, 4 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept;
+
+// h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
+// term M ddq. Expressions after CSE: 35 ops (6 add, 27 mul, 0 div, 2 call).
+Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept;
+
+// tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
+// acceleration ddq. Expressions after CSE: 79 ops (20 add, 55 mul, 0 div, 4 call).
+Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
 // s(h(q)). Expressions after CSE: 102 ops (29 add, 67 mul, 0 div, 6 call).

@@ -15,6 +15,8 @@
 //   path_tangent             2 ops (0 add, 0 mul, 0 div, 2 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 0 ops (0 add, 0 mul, 0 div, 0 call)
+//   bias_forces              0 ops (0 add, 0 mul, 0 div, 0 call)
+//   inverse_dynamics         2 ops (0 add, 2 mul, 0 div, 0 call)
 //   transversal_coordinates  9 ops (3 add, 6 mul, 0 div, 0 call)
 //   tangential_coordinates   0 ops (0 add, 0 mul, 0 div, 0 call)
 //   decoupling_matrix        2 ops (0 add, 2 mul, 0 div, 0 call)
@@ -377,6 +379,41 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   }
   if (!all_finite(xdot, kStates)) {
     set_zero(xdot, kStates);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
+// term M ddq. Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept {
+  (void)p;
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(h, kDof);
+    return Status::non_finite_input;
+  }
+  h[0] = 0.0;
+  h[1] = 0.0;
+  if (!all_finite(h, kDof)) {
+    set_zero(h, kDof);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
+// acceleration ddq. Expressions after CSE: 2 ops (0 add, 2 mul, 0 div, 0 call).
+Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof) || !all_finite(ddq, kDof)) {
+    set_zero(tau, kDof);
+    return Status::non_finite_input;
+  }
+  const double t0 = p.M * ddq[0];
+  const double t1 = p.M * ddq[1];
+  tau[0] = t0;
+  tau[1] = t1;
+  if (!all_finite(tau, kDof)) {
+    set_zero(tau, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;

@@ -15,6 +15,8 @@
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 0 ops (0 add, 0 mul, 0 div, 0 call)
+//   bias_forces              0 ops (0 add, 0 mul, 0 div, 0 call)
+//   inverse_dynamics         3 ops (0 add, 3 mul, 0 div, 0 call)
 //   transversal_coordinates  2 ops (2 add, 0 mul, 0 div, 0 call)
 //   tangential_coordinates   0 ops (0 add, 0 mul, 0 div, 0 call)
 //   decoupling_matrix        0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -101,6 +103,14 @@ bool path_interval(const Params& p, double* interval) noexcept;
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
 // Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept;
+
+// h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
+// term M ddq. Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept;
+
+// tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
+// acceleration ddq. Expressions after CSE: 3 ops (0 add, 3 mul, 0 div, 0 call).
+Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
 // s(h(q)). Expressions after CSE: 2 ops (2 add, 0 mul, 0 div, 0 call).

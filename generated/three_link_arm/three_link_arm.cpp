@@ -15,6 +15,8 @@
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 150 ops (56 add, 88 mul, 0 div, 6 call)
+//   bias_forces              109 ops (42 add, 61 mul, 0 div, 6 call)
+//   inverse_dynamics         147 ops (59 add, 82 mul, 0 div, 6 call)
 //   transversal_coordinates  42 ops (15 add, 21 mul, 0 div, 6 call)
 //   tangential_coordinates   45 ops (14 add, 21 mul, 3 div, 7 call)
 //   decoupling_matrix        107 ops (32 add, 67 mul, 2 div, 6 call)
@@ -981,6 +983,243 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   }
   if (!all_finite(xdot, kStates)) {
     set_zero(xdot, kStates);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
+// term M ddq. Expressions after CSE: 109 ops (42 add, 61 mul, 0 div, 6 call).
+Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
+    set_zero(h, kDof);
+    return Status::non_finite_input;
+  }
+  const double t0 = dq[0] * p.b1;
+  const double t1 = q[1] + q[0];
+  const double t2 = t1 + q[2];
+  const double t3 = std::sin(t2);
+  const double t4 = p.l3 * t3;
+  const double t5 = std::cos(t1);
+  const double t6 = t5 * p.l2;
+  const double t7 = std::cos(q[0]);
+  const double t8 = t7 * p.l1;
+  const double t9 = t6 + t8;
+  const double t10 = std::cos(t2);
+  const double t11 = t10 * p.l3;
+  const double t12 = t9 + t11;
+  const double t13 = t4 * t12;
+  const double t14 = std::sin(q[0]);
+  const double t15 = p.l1 * t14;
+  const double t16 = std::sin(t1);
+  const double t17 = p.l2 * t16;
+  const double t18 = t17 + t4;
+  const double t19 = t15 + t18;
+  const double t20 = t11 * t19;
+  const double t21 = -t13 + t20;
+  const double t22 = p.m3 * dq[2] * t21;
+  const double t23 = t9 * t17;
+  const double t24 = t15 + t17;
+  const double t25 = t6 * t24;
+  const double t26 = t23 - t25;
+  const double t27 = t26 * p.m2;
+  const double t28 = t6 + t11;
+  const double t29 = t28 * t19;
+  const double t30 = t12 * t18;
+  const double t31 = t29 - t30;
+  const double t32 = p.m3 * t31;
+  const double t33 = t27 - t32;
+  const double t34 = dq[1] * t33;
+  const double t35 = -t22 + t34;
+  const double t36 = dq[0] * t35;
+  const double t37 = t28 * t4;
+  const double t38 = t11 * t18;
+  const double t39 = t37 - t38;
+  const double t40 = t39 - t13 + t20;
+  const double t41 = p.m3 * t40;
+  const double t42 = -t39 - t13 + t20;
+  const double t43 = p.m3 * t42;
+  const double t44 = t41 + t43;
+  const double t45 = dq[1] * t44;
+  const double t46 = p.m3 * dq[0] * t21;
+  const double t47 = t45 + 2.0 * t22 + 2.0 * t46;
+  const double t48 = dq[2] * t47;
+  const double t49 = p.m3 * t12;
+  const double t50 = t9 * p.m2;
+  const double t51 = p.m1 * t8;
+  const double t52 = t49 + t50 + t51;
+  const double t53 = p.g0 * t52;
+  const double t54 = dq[0] * t33;
+  const double t55 = t44 * dq[2];
+  const double t56 = t34 + t54 - 0.5 * t55;
+  const double t57 = dq[1] * t56;
+  const double t58 = -t0 + t36 - 0.5 * t48 - t53 + t57;
+  const double t59 = -t58;
+  const double t60 = p.m3 * t39 * dq[2];
+  const double t61 = dq[1] * p.m3 * t39;
+  const double t62 = t41 - t43;
+  const double t63 = dq[0] * t62;
+  const double t64 = t61 + 0.5 * t63;
+  const double t65 = t60 + t64;
+  const double t66 = t65 * dq[2];
+  const double t67 = dq[1] * p.b2;
+  const double t68 = t61 * dq[2];
+  const double t69 = t6 * p.m2;
+  const double t70 = p.m3 * t28;
+  const double t71 = t69 + t70;
+  const double t72 = p.g0 * t71;
+  const double t73 = t62 * dq[2];
+  const double t74 = t54 - 0.5 * t73;
+  const double t75 = dq[0] * t74;
+  const double t76 = t66 - t67 + t68 - t72 - t75;
+  const double t77 = -t76;
+  const double t78 = p.g0 * p.m3 * t11;
+  const double t79 = dq[1] * t64;
+  const double t80 = dq[1] * t62;
+  const double t81 = t80 - 2.0 * t46;
+  const double t82 = dq[0] * t81;
+  const double t83 = dq[2] * p.b3;
+  const double t84 = -t78 - t79 - 0.5 * t82 - t83;
+  const double t85 = -t84;
+  h[0] = t59;
+  h[1] = t77;
+  h[2] = t85;
+  if (!all_finite(h, kDof)) {
+    set_zero(h, kDof);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
+// acceleration ddq. Expressions after CSE: 147 ops (59 add, 82 mul, 0 div, 6 call).
+Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept {
+  if (!all_finite(q, kDof) || !all_finite(dq, kDof) || !all_finite(ddq, kDof)) {
+    set_zero(tau, kDof);
+    return Status::non_finite_input;
+  }
+  const double t0 = dq[0] * p.b1;
+  const double t1 = q[1] + q[0];
+  const double t2 = t1 + q[2];
+  const double t3 = std::sin(t2);
+  const double t4 = p.l3 * t3;
+  const double t5 = std::cos(t1);
+  const double t6 = t5 * p.l2;
+  const double t7 = std::cos(q[0]);
+  const double t8 = t7 * p.l1;
+  const double t9 = t6 + t8;
+  const double t10 = std::cos(t2);
+  const double t11 = t10 * p.l3;
+  const double t12 = t9 + t11;
+  const double t13 = t4 * t12;
+  const double t14 = std::sin(q[0]);
+  const double t15 = p.l1 * t14;
+  const double t16 = std::sin(t1);
+  const double t17 = p.l2 * t16;
+  const double t18 = t17 + t4;
+  const double t19 = t15 + t18;
+  const double t20 = t11 * t19;
+  const double t21 = -t13 + t20;
+  const double t22 = p.m3 * dq[2] * t21;
+  const double t23 = t9 * t17;
+  const double t24 = t15 + t17;
+  const double t25 = t6 * t24;
+  const double t26 = t23 - t25;
+  const double t27 = t26 * p.m2;
+  const double t28 = t6 + t11;
+  const double t29 = t28 * t19;
+  const double t30 = t12 * t18;
+  const double t31 = t29 - t30;
+  const double t32 = p.m3 * t31;
+  const double t33 = t27 - t32;
+  const double t34 = dq[1] * t33;
+  const double t35 = -t22 + t34;
+  const double t36 = dq[0] * t35;
+  const double t37 = t28 * t4;
+  const double t38 = t11 * t18;
+  const double t39 = t37 - t38;
+  const double t40 = t39 - t13 + t20;
+  const double t41 = p.m3 * t40;
+  const double t42 = -t39 - t13 + t20;
+  const double t43 = p.m3 * t42;
+  const double t44 = t41 + t43;
+  const double t45 = dq[1] * t44;
+  const double t46 = p.m3 * dq[0] * t21;
+  const double t47 = t45 + 2.0 * t22 + 2.0 * t46;
+  const double t48 = dq[2] * t47;
+  const double t49 = p.m3 * t12;
+  const double t50 = t9 * p.m2;
+  const double t51 = p.m1 * t8;
+  const double t52 = t49 + t50 + t51;
+  const double t53 = p.g0 * t52;
+  const double t54 = dq[0] * t33;
+  const double t55 = t44 * dq[2];
+  const double t56 = t34 + t54 - 0.5 * t55;
+  const double t57 = dq[1] * t56;
+  const double t58 = -t0 + t36 - 0.5 * t48 - t53 + t57;
+  const double t59 = t15 * ddq[0];
+  const double t60 = ddq[0] + ddq[1];
+  const double t61 = t60 * t17;
+  const double t62 = t59 + t61;
+  const double t63 = t62 * p.m2;
+  const double t64 = ddq[2] + t60;
+  const double t65 = t64 * t4;
+  const double t66 = t62 + t65;
+  const double t67 = p.m3 * t66;
+  const double t68 = t63 + t67;
+  const double t69 = t68 * t15;
+  const double t70 = p.l1 * p.l1;
+  const double t71 = 0.5 * t70 * p.m1;
+  const double t72 = 2.0 * ddq[0] * t71;
+  const double t73 = t6 * t60;
+  const double t74 = ddq[0] * t8;
+  const double t75 = t73 + t74;
+  const double t76 = t75 * p.m2;
+  const double t77 = t64 * t11;
+  const double t78 = t75 + t77;
+  const double t79 = p.m3 * t78;
+  const double t80 = t76 + t79;
+  const double t81 = t6 * t80;
+  const double t82 = t68 * t17;
+  const double t83 = t81 + t82;
+  const double t84 = t11 * t79;
+  const double t85 = t67 * t4;
+  const double t86 = t84 + t85;
+  const double t87 = t83 + t86;
+  const double t88 = t80 * t8;
+  const double t89 = t69 + t72 + t87 + t88;
+  const double t90 = -t58 + t89;
+  const double t91 = p.m3 * t39 * dq[2];
+  const double t92 = dq[1] * p.m3 * t39;
+  const double t93 = t41 - t43;
+  const double t94 = dq[0] * t93;
+  const double t95 = t92 + 0.5 * t94;
+  const double t96 = t91 + t95;
+  const double t97 = t96 * dq[2];
+  const double t98 = dq[1] * p.b2;
+  const double t99 = t92 * dq[2];
+  const double t100 = t6 * p.m2;
+  const double t101 = p.m3 * t28;
+  const double t102 = t100 + t101;
+  const double t103 = p.g0 * t102;
+  const double t104 = t93 * dq[2];
+  const double t105 = t54 - 0.5 * t104;
+  const double t106 = dq[0] * t105;
+  const double t107 = t97 - t98 + t99 - t103 - t106;
+  const double t108 = t87 - t107;
+  const double t109 = p.g0 * p.m3 * t11;
+  const double t110 = dq[1] * t95;
+  const double t111 = dq[1] * t93;
+  const double t112 = t111 - 2.0 * t46;
+  const double t113 = dq[0] * t112;
+  const double t114 = dq[2] * p.b3;
+  const double t115 = -t109 - t110 - 0.5 * t113 - t114;
+  const double t116 = t86 - t115;
+  tau[0] = t90;
+  tau[1] = t108;
+  tau[2] = t116;
+  if (!all_finite(tau, kDof)) {
+    set_zero(tau, kDof);
     return Status::non_finite_result;
   }
   return Status::ok;

@@ -15,6 +15,8 @@
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 150 ops (56 add, 88 mul, 0 div, 6 call)
+//   bias_forces              109 ops (42 add, 61 mul, 0 div, 6 call)
+//   inverse_dynamics         147 ops (59 add, 82 mul, 0 div, 6 call)
 //   transversal_coordinates  42 ops (15 add, 21 mul, 0 div, 6 call)
 //   tangential_coordinates   45 ops (14 add, 21 mul, 3 div, 7 call)
 //   decoupling_matrix        107 ops (32 add, 67 mul, 2 div, 6 call)
@@ -113,6 +115,14 @@ bool path_interval(const Params& p, double* interval) noexcept;
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
 // Expressions after CSE: 150 ops (56 add, 88 mul, 0 div, 6 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept;
+
+// h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
+// term M ddq. Expressions after CSE: 109 ops (42 add, 61 mul, 0 div, 6 call).
+Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept;
+
+// tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
+// acceleration ddq. Expressions after CSE: 147 ops (59 add, 82 mul, 0 div, 6 call).
+Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
 // s(h(q)). Expressions after CSE: 42 ops (15 add, 21 mul, 0 div, 6 call).

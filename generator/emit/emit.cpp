@@ -170,6 +170,7 @@ class Emitter {
                         control_.output_jacobian);
     add_path();
     add_dynamics();
+    add_inverse_dynamics();
     add_coordinates();
     add_decoupling();
     add_drift();
@@ -201,6 +202,8 @@ class Emitter {
                                                               {"C", "kDof * kDof"},
                                                               {"G", "kDof"},
                                                               {"d", "kDof"},
+                                                              {"h", "kDof"},
+                                                              {"tau", "kDof"},
                                                               {"B", "kDof * kInputs"},
                                                               {"y", "kOutputs"},
                                                               {"J", "kOutputs * kDof"},
@@ -601,6 +604,59 @@ class Emitter {
                  "xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with "
                  "M numerically",
                  body, counts);
+  }
+
+  // bias_forces h = C dq + dR/ddq + G and inverse_dynamics tau = M ddq + h: the right-hand
+  // side's own sweeps (free_rhs), and M ddq as a Hessian-vector product of K, so that
+  // neither forms the Christoffel matrix or M.
+  void add_inverse_dynamics() {
+    const std::string prelude =
+        "  if (!all_finite(q, kDof) || !all_finite(dq, kDof){0}) {{\n    set_zero({1}, kDof);\n"
+        "    return Status::non_finite_input;\n  }}\n  (void)p;\n";
+    for (const bool with_acceleration : {false, true}) {
+      FunctionInputs inputs = inputs_;
+      const int acceleration = static_cast<int>(inputs.names.size());
+      for (unsigned i = 0; i < dof_; ++i)
+        inputs.add(GiNaC::realsymbol(fmt::format("ddq{}", i)), fmt::format("ddq[{}]", i));
+      CodeBlock block(inputs, options_.use_float, options_.stats);
+      const std::vector<int> free = free_rhs(block, differentiate_rhs());
+      std::vector<int> inertial;
+      if (with_acceleration) {
+        inertial = block.timed([&] {
+          const ex kinetic = model_.form == ModelForm::kLagrangian
+                                 ? model_.kinetic.value
+                                 : kinetic_energy(mechanics_.mass, model_.dq);
+          return inertial_forces(block.graph(), block.lowering().lower(kinetic), state_,
+                                 acceleration);
+        });
+      }
+      const std::string out = with_acceleration ? "tau" : "h";
+      for (unsigned i = 0; i < dof_; ++i) {
+        std::vector<std::pair<double, int>> terms = {{-1.0, free[i]}};
+        if (with_acceleration) terms.emplace_back(1.0, inertial[i]);
+        block.add_node(block.graph().linear(0.0, terms));
+      }
+      std::vector<std::string> roots;
+      ir::OpCounts counts;
+      std::string body =
+          fmt::format(prelude, with_acceleration ? " || !all_finite(ddq, kDof)" : "", out);
+      body += block.code(roots, counts);
+      for (std::size_t k = 0; k < roots.size(); ++k)
+        body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
+      body += finish(out, sized(out, static_cast<int>(dof_)));
+      const std::string q_args = "const Params& p, const Scalar* q, const Scalar* dq, ";
+      if (with_acceleration) {
+        add_function("inverse_dynamics", "Status", q_args + "const Scalar* ddq, Scalar* tau",
+                     "tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces "
+                     "that give the acceleration ddq",
+                     body, counts);
+      } else {
+        add_function("bias_forces", "Status", q_args + "Scalar* h",
+                     "h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of "
+                     "motion but the inertial term M ddq",
+                     body, counts);
+      }
+    }
   }
 
   void add_coordinates() {

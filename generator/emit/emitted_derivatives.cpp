@@ -32,6 +32,15 @@ std::vector<int> coriolis_forces(ir::Graph& graph, int kinetic, const StateInput
   return out;
 }
 
+std::vector<int> inertial_forces(ir::Graph& graph, int kinetic, const StateInputs& in,
+                                 int a_first) {
+  std::vector<int> seeds(static_cast<std::size_t>(in.dq + in.dof), -1);
+  for (int i = 0; i < in.dof; ++i)
+    seeds[static_cast<std::size_t>(in.dq + i)] = graph.input(a_first + i);
+  const int w = ir::tangent(graph, {kinetic}, seeds)[0];  // dq' M a
+  return ir::gradient(graph, w, indices(in.dq, in.dof));
+}
+
 std::vector<int> lagrangian_rhs(ir::Graph& graph, ir::Lowering& lowering, const Model& model,
                                 const StateInputs& in) {
   const std::vector<int> coriolis = coriolis_forces(graph, lowering.lower(model.kinetic.value), in);

@@ -25,13 +25,16 @@ struct Emitted {
   using XFn = std::function<int(const S* params, const S* x, S* out)>;
   using XStatusFn = std::function<int(const S* params, const S* x, S* out)>;
   using XuFn = std::function<int(const S* params, const S* x, const S* u, S* out)>;
+  using QdqddqFn =
+      std::function<int(const S* params, const S* q, const S* dq, const S* ddq, S* out)>;
   std::string file;
   int dof, inputs, outputs, states, transversal, tangential, decoupling_rows, feedback_rows,
       parameters;
   std::vector<std::string> parameter_names;
   std::vector<S> parameter_defaults;  // Params{} through params_to_array
   QFn mass_matrix, gravity_vector, input_matrix, output, output_jacobian;
-  QdqFn coriolis_matrix, dissipation_vector;
+  QdqFn coriolis_matrix, dissipation_vector, bias_forces;
+  QdqddqFn inverse_dynamics;
   XuFn dynamics, feedback, transversal_feedback;
   XFn transversal_coordinates, tangential_coordinates;
   XStatusFn decoupling_matrix, drift_terms;
@@ -75,6 +78,12 @@ struct Emitted {
     };                                                                                             \
     e.dissipation_vector = [P](const S* v, const S* q, const S* dq, S* o) {                        \
       return static_cast<int>(NS::dissipation_vector(P(v), q, dq, o));                             \
+    };                                                                                             \
+    e.bias_forces = [P](const S* v, const S* q, const S* dq, S* o) {                               \
+      return static_cast<int>(NS::bias_forces(P(v), q, dq, o));                                    \
+    };                                                                                             \
+    e.inverse_dynamics = [P](const S* v, const S* q, const S* dq, const S* a, S* o) {              \
+      return static_cast<int>(NS::inverse_dynamics(P(v), q, dq, a, o));                            \
     };                                                                                             \
     e.dynamics = [P](const S* v, const S* x, const S* u, S* o) {                                   \
       return static_cast<int>(NS::dynamics(P(v), x, u, o));                                        \

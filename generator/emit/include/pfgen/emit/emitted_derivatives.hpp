@@ -29,6 +29,11 @@ struct StateInputs {
 // its equations of motion without C): 2 grad_q K - grad_dq W.
 std::vector<int> coriolis_forces(ir::Graph& graph, int kinetic, const StateInputs& in);
 
+// M(q) a for the kinetic energy node K and the accelerations a (inputs a_first ..): the
+// gradient over dq of the directional derivative of K along a, a Hessian-vector product by
+// two sweeps, without forming M.
+std::vector<int> inertial_forces(ir::Graph& graph, int kinetic, const StateInputs& in, int a_first);
+
 // -(C dq + damping + G) for a model given by its equations of motion without C: C dq from
 // K = 1/2 dq' M dq, damping and G as given.
 std::vector<int> equations_rhs(ir::Graph& graph, ir::Lowering& lowering, const Model& model,
