@@ -232,6 +232,7 @@ TEST(CliTest, ARobotModelFromItsUrdfPassesCheckAndGenerates) {
   EXPECT_NE(out.find("N = 6 coordinates, m = 6 inputs, p = 3 outputs"), std::string::npos) << out;
   EXPECT_NE(out.find("(3.15) transversal: holds"), std::string::npos) << out;
   EXPECT_NE(out.find("(3.26) tangential: holds"), std::string::npos) << out;
+  EXPECT_NE(out.find("joint limits: respected"), std::string::npos) << out;
   const std::string dir = ::testing::TempDir() + "pfgen_ur5_generate";
   std::filesystem::remove_all(dir);
   ASSERT_EQ(run_pfgen({"generate", "tests/models/ur5_circle.toml", "-o", dir, "--quiet"}, out, err),
@@ -241,6 +242,29 @@ TEST(CliTest, ARobotModelFromItsUrdfPassesCheckAndGenerates) {
   EXPECT_NE(header.find("double wrist_3_link_m = 0.1879;"), std::string::npos);
   EXPECT_NE(header.find("double shoulder_pan_joint_damping = 0.0;"), std::string::npos);
   std::filesystem::remove_all(dir);
+}
+
+TEST(CliTest, ConfigurationsBeyondTheUrdfsJointLimitsFailCheck) {
+  // tests/models/limited_arm.toml: the circle needs an elbow angle of 2 acos(0.75) = 1.4455
+  // rad at every sample; the URDF allows 0.5.
+  std::string out, err;
+  ASSERT_EQ(run_pfgen({"check", "tests/models/limited_arm.toml"}, out, err), 0) << err;
+  EXPECT_NE(out.find("joint limits: EXCEEDED"), std::string::npos) << out;
+  EXPECT_NE(out.find("fails (joint_limit: elbow beyond its limit by 0.945)"), std::string::npos)
+      << out;
+  EXPECT_EQ(
+      run_pfgen({"check", "tests/models/limited_arm.toml", "--require", "transversal"}, out, err),
+      1);
+  ASSERT_EQ(run_pfgen({"check", "tests/models/limited_arm.toml", "--json"}, out, err), 0) << err;
+  EXPECT_NE(out.find("\"joint_limits_ok\": false"), std::string::npos) << out;
+  const std::regex failure(
+      R"re("condition": "joint_limit",\s*"margin": ([0-9.e-]+),\s*"joint": "elbow")re");
+  int failures = 0;
+  for (auto it = std::sregex_iterator(out.begin(), out.end(), failure);
+       it != std::sregex_iterator(); ++it, ++failures) {
+    EXPECT_NEAR(std::stod((*it)[1]), 2 * std::acos(0.75) - 0.5, 1e-9);
+  }
+  EXPECT_EQ(failures, 21);  // every sample
 }
 
 }  // namespace

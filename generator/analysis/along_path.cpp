@@ -142,7 +142,21 @@ class AlongPathCheck {
     Eigen::VectorXd y;
     Eigen::MatrixXd dh;
     ev_.kinematics(q, y, dh);
-    result_.failures.push_back(PathFailure{theta, y, q, condition, margin, sample});
+    result_.failures.push_back(PathFailure{theta, y, q, condition, margin, "", sample});
+  }
+
+  // A configuration the robot cannot take: a joint beyond the URDF's position limits.
+  void add_joint_limit_failures(double theta, const Eigen::VectorXd& q, int sample) {
+    for (std::size_t i = 0; i < model_.robot_joints.size(); ++i) {
+      const ChainJoint& j = model_.robot_joints[i];
+      if (!j.lower || !j.upper) continue;
+      const double v = q[static_cast<long>(i)];
+      const double beyond = std::max(*j.lower - v, v - *j.upper);
+      if (!(beyond > 0)) continue;
+      add_failure(theta, q, "joint_limit", beyond, sample);
+      result_.failures.back().joint = j.name;
+      result_.joint_limits_ok = false;
+    }
   }
 
   // A configuration where M is singular or the path is not a regular level set: its own
@@ -179,6 +193,7 @@ class AlongPathCheck {
       q_prev = r.q;
       theta_prev = theta;
       have_prev = true;
+      add_joint_limit_failures(theta, r.q, index);
       const PointMargins pm = point_margins(model_, ev_, r.q, tangent(theta), length_);
       if (add_degenerate(theta, r.q, pm, index)) continue;
       Sample s{theta, r.q, pm, failed(pm.margin_3_15, pm.scale_3_15), false};
@@ -260,6 +275,7 @@ class AlongPathCheck {
     bool transversal_fail = !result_.ik_failures.empty();
     bool tangential_fail = model_.inputs() < model_.outputs();
     for (const auto& f : result_.failures) {
+      if (f.condition == "joint_limit") continue;  // its own verdict, joint_limits_ok
       if (f.condition != "3.26") transversal_fail = true;
       if (f.condition == "3.26") tangential_fail = true;
     }

@@ -448,7 +448,8 @@ bool required_property_holds(const Options& o, const CheckReport& report, std::o
                            : report.transversal_feasible);
   const SymbolicCondition& c = tangential ? report.condition_3_26 : report.condition_3_15;
   if (report.along_path) {
-    return holds &&
+    // A path the robot can only follow beyond its joint limits is not followed.
+    return holds && report.along_path->joint_limits_ok &&
            (tangential ? report.along_path->tangential_ok : report.along_path->transversal_ok);
   }
   if (!o.quiet) {

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "pfgen/common/json_writer.hpp"
+#include "pfgen/common/text_safety.hpp"
 
 namespace pfgen {
 
@@ -114,6 +115,7 @@ std::string check_json(const CheckReport& r) {
         "located by bisection)");
     w.key("transversal_ok").boolean(a.transversal_ok);
     w.key("tangential_ok").boolean(a.tangential_ok);
+    w.key("joint_limits_ok").boolean(a.joint_limits_ok);
     w.key("min_margin_3_15").number(a.min_margin_3_15);
     w.key("min_margin_3_26");
     if (a.min_margin_3_26) {
@@ -129,6 +131,7 @@ std::string check_json(const CheckReport& r) {
       w.key("q").vector(f.q);
       w.key("condition").string(f.condition);
       w.key("margin").number(f.margin);
+      if (!f.joint.empty()) w.key("joint").string(f.joint);
       w.key("sample");
       if (f.sample >= 0) {
         w.integer(f.sample);
@@ -170,6 +173,9 @@ std::string check_text(const Model& model, const CheckReport& r) {
     s += fmt::format("  (3.26) tangential: {}, smallest margin {:.6g}\n",
                      a.tangential_ok ? "holds" : "FAILS", *a.min_margin_3_26);
   }
+  if (!model.robot_joints.empty()) {
+    s += fmt::format("  joint limits: {}\n", a.joint_limits_ok ? "respected" : "EXCEEDED");
+  }
   constexpr std::size_t kMaxListed = 10;
   for (std::size_t k = 0; k < a.failures.size(); ++k) {
     const PathFailure& f = a.failures[k];
@@ -181,8 +187,12 @@ std::string check_text(const Model& model, const CheckReport& r) {
     std::string y, q;
     for (long i = 0; i < f.y.size(); ++i) y += fmt::format("{}{:.6g}", i ? ", " : "", f.y[i]);
     for (long i = 0; i < f.q.size(); ++i) q += fmt::format("{}{:.6g}", i ? ", " : "", f.q[i]);
-    s += fmt::format("  fails ({}) at {} = {:.9g}: y = ({}), q = ({})\n", f.condition,
-                     model.theta_name, f.theta, y, q);
+    const std::string what = f.joint.empty()
+                                 ? f.condition
+                                 : fmt::format("{}: {} beyond its limit by {:.3g}", f.condition,
+                                               display_text(f.joint), f.margin);
+    s += fmt::format("  fails ({}) at {} = {:.9g}: y = ({}), q = ({})\n", what, model.theta_name,
+                     f.theta, y, q);
   }
   if (!a.ik_failures.empty()) {
     s += fmt::format(

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <optional>
 #include <regex>
@@ -983,8 +984,37 @@ class Emitter {
     for (std::size_t k = 0; k < rows.size(); ++k) {
       out += fmt::format("{:<{}}  // {}\n", code[k], width, rows[k][3]);
     }
+    out += joint_limits();
     out.pop_back();  // the template ends the line
     return out;
+  }
+
+  // A [robot] model's URDF limits, one entry per coordinate, for the runtime (or firmware) to
+  // saturate positions, velocities and efforts with; a joint without a limit has the largest
+  // finite Scalar.
+  std::string joint_limits() const {
+    if (model_.robot_joints.empty()) return "";
+    const double none = options_.use_float ? double(std::numeric_limits<float>::max())
+                                           : std::numeric_limits<double>::max();
+    std::string lower, upper, velocity, effort;
+    for (const ChainJoint& j : model_.robot_joints) {
+      const auto item = [&](std::string& list, double v) {
+        list += (list.empty() ? "" : ", ") + lit(v);
+      };
+      item(lower, j.lower ? *j.lower : -none);
+      item(upper, j.upper ? *j.upper : none);
+      item(velocity, j.velocity > 0 ? j.velocity : none);
+      item(effort, j.effort > 0 ? j.effort : none);
+    }
+    const auto array = [&](const char* name, const std::string& values, const char* what) {
+      return fmt::format("// {}\ninline constexpr {} {}[kDof] = {{{}}};\n", what, scalar(), name,
+                         values);
+    };
+    return "\n// The URDF's joint limits (no limit: the largest finite value).\n" +
+           array("kPositionLower", lower, "lower position limits (rad or m)") +
+           array("kPositionUpper", upper, "upper position limits (rad or m)") +
+           array("kVelocityLimit", velocity, "velocity limits (rad/s or m/s)") +
+           array("kEffortLimit", effort, "effort limits (N m or N)");
   }
 
   std::size_t independent_parameter_count() const {

@@ -16,15 +16,19 @@ namespace pfgen {
 struct PathFailure {
   double theta = 0.0;
   Eigen::VectorXd y, q;
-  std::string condition;  // "3.15", "3.26", "path_regularity", "mass_matrix"
-  double margin = 0.0;
-  int sample = -1;  // index of the failing sample; -1 for a zero located between samples
+  std::string condition;  // "3.15", "3.26", "path_regularity", "mass_matrix", "joint_limit"
+  double margin = 0.0;    // for joint_limit: how far (rad or m) the joint is beyond its limit
+  std::string joint;      // for joint_limit: the URDF joint
+  int sample = -1;        // index of the failing sample; -1 for a zero located between samples
 };
 
 struct AlongPathResult {
   int samples = 0;
   bool transversal_ok = true;
   bool tangential_ok = true;
+  // Every configuration of the inverse kinematics inside the URDF's position limits (true
+  // for a model without [robot]).
+  bool joint_limits_ok = true;
   double min_margin_3_15 = 0.0;
   std::optional<double> min_margin_3_26;
   std::vector<PathFailure> failures;
