@@ -267,5 +267,27 @@ TEST(CliTest, ConfigurationsBeyondTheUrdfsJointLimitsFailCheck) {
   EXPECT_EQ(failures, 21);  // every sample
 }
 
+TEST(CliTest, ThePendubotFromItsUrdfFailsTransversalityWhereItsOneInputIsTangent) {
+  std::string out, err;
+  ASSERT_EQ(run_pfgen({"check", "tests/models/pendubot_line.toml", "--json"}, out, err), 0) << err;
+  EXPECT_NE(out.find("\"transversal_ok\": false"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"inverse_kinematics_failures\": []"), std::string::npos) << out;
+  const std::regex failure(
+      R"re("theta": ([0-9.e-]+),\s*"y": \[[^\]]*\],\s*"q": \[[^\]]*\],\s*"condition": "3.15")re");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, failure)) << out;
+  EXPECT_NEAR(std::stod(m[1]), 0.1125024, 1e-6);
+}
+
+TEST(CliTest, TheRedundantPandaFromItsUrdfHoldsBothConditionsOnItsLine) {
+  // Seven joints, p = 3: a kernel of dimension 4 for the tangential inputs.
+  std::string out, err;
+  ASSERT_EQ(
+      run_pfgen({"check", "tests/models/panda_line.toml", "--require", "tangential"}, out, err), 0)
+      << err << out;
+  EXPECT_NE(out.find("N = 7 coordinates, m = 7 inputs, p = 3 outputs"), std::string::npos) << out;
+  EXPECT_NE(out.find("joint limits: respected"), std::string::npos) << out;
+}
+
 }  // namespace
 }  // namespace pfgen

@@ -415,8 +415,12 @@ class Loader {
       m_.u.emplace_back(name);
       m_.forces.push_back({m_.u.back(), at, "[robot] (input " + name + ")"});
     }
-    for (const FramePosition& f : lag.frames) {
-      const std::string id = identifier_of(f.link);
+    std::vector<std::pair<std::string, const FramePosition*>> points;
+    for (const FramePosition& f : lag.frames) points.emplace_back(identifier_of(f.link), &f);
+    for (const FramePosition& f : lag.centres)
+      points.emplace_back(identifier_of(f.link) + "_com", &f);
+    for (const auto& [id, point] : points) {
+      const FramePosition& f = *point;
       for (std::size_t axis = 0; axis < 3; ++axis) {
         const std::string name = id + "_" + "xyz"[axis];
         declared_.push_back({name, at, fmt::format("[robot] (link \"{}\")", display_text(f.link))});

@@ -169,7 +169,9 @@ class LagrangianBuilder {
     }
     const ExVec vc = add(s.velocity, cross(s.omega, c));
     result_.kinetic += m * dot(vc, vc) / 2 + dot(s.omega, rotate(inertia, s.omega)) / 2;
-    result_.potential -= m * dot(gravity_, add(s.position, rotate(s.rotation, c)));
+    const ExVec centre = add(s.position, rotate(s.rotation, c));
+    result_.potential -= m * dot(gravity_, centre);
+    result_.centres.push_back(FramePosition{f.link, centre});
   }
 
   const RobotChain& chain_;

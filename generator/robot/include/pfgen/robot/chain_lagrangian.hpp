@@ -30,6 +30,9 @@ struct ChainLagrangian {
   GiNaC::ex kinetic, potential, dissipation;
   std::vector<RobotParameter> parameters;
   std::vector<FramePosition> frames;
+  // The centre of mass of every moving link with an inertial, in the base frame:
+  // LINK_com_x, LINK_com_y, LINK_com_z in [output].y.
+  std::vector<FramePosition> centres;
 };
 
 // q and dq: one symbol per chain joint, base to tip. gravity in the base frame.
