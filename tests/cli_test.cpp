@@ -289,5 +289,56 @@ TEST(CliTest, TheRedundantPandaFromItsUrdfHoldsBothConditionsOnItsLine) {
   EXPECT_NE(out.find("joint limits: respected"), std::string::npos) << out;
 }
 
+// pfgen init: for each robot of models/robots, a starter model that passes check as written.
+TEST(CliTest, InitWritesAStarterModelThatPassesCheckForEachRobot) {
+  const std::string dir = ::testing::TempDir() + "pfgen_init";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  struct Robot {
+    const char *urdf, *tip, *base, *output;
+  };
+  for (const Robot& r : {Robot{"ur5_robot.urdf", "tool0", "", "y = [\"tool0_x\""},
+                         Robot{"panda.urdf", "panda_hand", "panda_link0", "y = [\"panda_hand_x\""},
+                         Robot{"double_pendulum.urdf", "link2", "", "y = [\"link2_com_y\""}}) {
+    SCOPED_TRACE(r.urdf);
+    const std::string model = dir + "/" + std::string(r.tip) + ".toml";
+    std::vector<std::string> args = {
+        "init", "--urdf", std::string("models/robots/") + r.urdf, "--tip", r.tip, "-o", model};
+    if (*r.base) args.insert(args.end(), {"--base", r.base});
+    std::string out, err;
+    ASSERT_EQ(run_pfgen(args, out, err), 0) << err;
+    const std::string text = testing::read_file(model);
+    EXPECT_NE(text.find(r.output), std::string::npos) << text;
+    EXPECT_NE(text.find("[check]\nseed = ["), std::string::npos) << text;
+    // Fully actuated, so both conditions; and within the joint limits.
+    ASSERT_EQ(run_pfgen({"check", model, "--require", "tangential"}, out, err), 0) << err << out;
+    EXPECT_NE(out.find("joint limits: respected"), std::string::npos) << out;
+    // An existing file is kept unless --force is given.
+    EXPECT_EQ(run_pfgen(args, out, err), 2);
+    EXPECT_NE(err.find("exists; give --force to replace it"), std::string::npos) << err;
+    EXPECT_EQ(testing::read_file(model), text);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliTest, InitRefusesAnUnusableUrdfAndWritesNothing) {
+  const std::string dir = ::testing::TempDir() + "pfgen_init_bad";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"init", "--urdf", "tests/hostile_urdfs/urdf/negative_mass.urdf", "--tip",
+                       "l1", "-o", dir + "/m.toml"},
+                      out, err),
+            2);
+  EXPECT_NE(err.find("link \"l1\": mass -2 is not positive"), std::string::npos) << err;
+  EXPECT_EQ(run_pfgen({"init", "--urdf", "models/robots/ur5_robot.urdf", "--tip", "hand", "-o",
+                       dir + "/m.toml"},
+                      out, err),
+            2);
+  EXPECT_NE(err.find("has no link \"hand\""), std::string::npos) << err;
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace pfgen

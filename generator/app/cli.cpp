@@ -14,6 +14,7 @@
 #include "pfgen/analysis/evaluation.hpp"
 #include "pfgen/analysis/singularity_map.hpp"
 #include "pfgen/app/cli_output.hpp"
+#include "pfgen/app/init_model.hpp"
 #include "pfgen/app/pipeline.hpp"
 #include "pfgen/common/child_process.hpp"
 #include "pfgen/common/json_writer.hpp"
@@ -207,7 +208,8 @@ CLI::Validator positive_up_to(double max) {
 
 // Everything the command line says; one subcommand is given.
 struct Options {
-  enum class Command { eval, check, generate, report, beam } command = Command::eval;
+  enum class Command { eval, check, generate, report, beam, init } command = Command::eval;
+  InitRequest init;
   std::string model_path, output_dir, scalar = "double", tests, require, beam_length;
   std::vector<std::string> q_text, dq_text, params;
   bool json = false, force = false, quiet = false, tests_given = false;
@@ -326,6 +328,20 @@ CLI::App* add_beam(CLI::App& app, Options& o) {
   return beam;
 }
 
+CLI::App* add_init(CLI::App& app, Options& o) {
+  CLI::App* init = app.add_subcommand(
+      "init",
+      "Write a starter model for a robot from its URDF: the tip on a circle, from a "
+      "configuration inside the joint limits, that passes `pfgen check` as written");
+  init->add_option("--urdf", o.init.urdf, "The robot's URDF file")->required();
+  init->add_option("--tip", o.init.tip, "The chain's last link (its origin is the output)")
+      ->required();
+  init->add_option("--base", o.init.base, "The chain's first link (default: the URDF's root)");
+  init->add_option("-o,--output", o.init.output, "The model file to write")->required();
+  init->add_flag("--force", o.init.force, "Replace the model file if it exists");
+  return init;
+}
+
 // Parses the command line into `o`; an exit status when that is all (help, version, an
 // option error), otherwise nullopt.
 std::optional<int> parse_command_line(int argc, const char* const* argv, Options& o,
@@ -340,9 +356,11 @@ std::optional<int> parse_command_line(int argc, const char* const* argv, Options
       {Options::Command::check, add_check(app, o)},
       {Options::Command::generate, add_generate(app, o)},
       {Options::Command::report, add_report(app, o)},
-      {Options::Command::beam, add_beam(app, o)}};
+      {Options::Command::beam, add_beam(app, o)},
+      {Options::Command::init, add_init(app, o)}};
   for (const auto& [command, sub] : commands) {
-    if (command != Options::Command::beam) add_budget_options(sub, o.budget);
+    if (command != Options::Command::beam && command != Options::Command::init)
+      add_budget_options(sub, o.budget);
     // One meaning everywhere: stdout keeps the command's result; errors are always printed.
     sub->add_flag("-q,--quiet", o.quiet,
                   "No progress, notes, warnings or closing summary on stderr (errors still "
@@ -589,6 +607,10 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   Options o;
   if (const auto status = parse_command_line(argc, argv, o, out, err)) return *status;
   if (o.command == Options::Command::beam) return run_beam(o, out, err);
+  if (o.command == Options::Command::init) {
+    o.init.quiet = o.quiet;
+    return run_init(o.init, out, err);
+  }
 
   // The child keeps a hostile model from hanging pfgen or taking the machine's memory, and
   // keeps an interrupted generation from writing anything: the parent writes the files.

@@ -413,7 +413,9 @@ RobotChain parse_robot_chain(const std::string& urdf_text, const RobotRequest& r
   return ChainBuilder(*urdf, request).build();
 }
 
-RobotChain read_robot_chain(const std::string& urdf_path, const RobotRequest& request) {
+namespace {
+
+std::string read_urdf_file(const std::string& urdf_path) {
   std::ifstream in(urdf_path, std::ios::binary);
   if (!in) throw RobotError("urdf", fmt::format("cannot open the URDF file \"{}\"", urdf_path));
   std::string text;
@@ -427,7 +429,47 @@ RobotChain read_robot_chain(const std::string& urdf_path, const RobotRequest& re
     throw RobotError("urdf", fmt::format("the URDF file \"{}\" is larger than {} bytes", urdf_path,
                                          kMaxUrdfSize));
   }
-  return parse_robot_chain(text, request);
+  return text;
+}
+
+}  // namespace
+
+RobotChain read_robot_chain(const std::string& urdf_path, const RobotRequest& request) {
+  return parse_robot_chain(read_urdf_file(urdf_path), request);
+}
+
+std::vector<std::pair<std::string, double>> joints_to_lock(const std::string& urdf_path,
+                                                           const std::string& base,
+                                                           const std::string& tip) {
+  const urdf::ModelInterfaceSharedPtr urdf = parse_urdf(read_urdf_file(urdf_path));
+  const std::string base_name = base.empty() ? urdf->getRoot()->name : base;
+  std::set<std::string> on_path;
+  for (urdf::LinkConstSharedPtr l = urdf->getLink(tip); l && l->name != base_name;
+       l = l->getParent()) {
+    on_path.insert(l->name);
+  }
+  std::vector<std::pair<std::string, double>> locked;
+  for (const auto& [name, joint] : urdf->joints_) {
+    const bool movable = joint->type == urdf::Joint::REVOLUTE ||
+                         joint->type == urdf::Joint::CONTINUOUS ||
+                         joint->type == urdf::Joint::PRISMATIC;
+    if (!movable || on_path.count(joint->child_link_name) || joint->mimic) continue;
+    // Only joints below a link of the chain matter (other mechanisms on the base are left out).
+    bool below_chain = false;
+    for (urdf::LinkConstSharedPtr l = urdf->getLink(joint->parent_link_name); l;
+         l = l->getParent()) {
+      if (on_path.count(l->name)) below_chain = true;
+      if (l->name == base_name) break;
+    }
+    if (!below_chain) continue;
+    double value = 0.0;
+    if (joint->limits && joint->type != urdf::Joint::CONTINUOUS &&
+        joint->limits->lower < joint->limits->upper) {
+      value = std::min(std::max(0.0, joint->limits->lower), joint->limits->upper);
+    }
+    locked.emplace_back(name, value);
+  }
+  return locked;
 }
 
 std::string identifier_of(const std::string& urdf_name) {

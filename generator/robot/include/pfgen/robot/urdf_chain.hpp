@@ -80,6 +80,13 @@ RobotChain read_robot_chain(const std::string& urdf_path, const RobotRequest& re
 // The same from the URDF's text.
 RobotChain parse_robot_chain(const std::string& urdf_text, const RobotRequest& request);
 
+// The movable joints a chain base -> tip of the URDF at urdf_path would have to lock (off the
+// chain, not mimicking another one), each with a value inside its limits (0 where allowed):
+// what `pfgen init` writes as [robot].locked.
+std::vector<std::pair<std::string, double>> joints_to_lock(const std::string& urdf_path,
+                                                           const std::string& base,
+                                                           const std::string& tip);
+
 // A URDF name as a C++ identifier: characters outside [A-Za-z0-9_] become '_'.
 std::string identifier_of(const std::string& urdf_name);
 
