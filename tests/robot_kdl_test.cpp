@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "kdl_reference.hpp"
 #include "pfgen/model/model_loader.hpp"
 #include "test_support.hpp"
 #include "ur5_circle.hpp"  // emitted at build time from tests/models/ur5_circle.toml
@@ -20,75 +21,7 @@
 namespace pfgen {
 namespace {
 
-// ---- urdfdom -> KDL, as kdl_parser builds its tree ----------------------------------------
-KDL::Vector to_kdl(const urdf::Vector3& v) {
-  return KDL::Vector(v.x, v.y, v.z);
-}
-KDL::Rotation to_kdl(const urdf::Rotation& r) {
-  return KDL::Rotation::Quaternion(r.x, r.y, r.z, r.w);
-}
-KDL::Frame to_kdl(const urdf::Pose& p) {
-  return KDL::Frame(to_kdl(p.rotation), to_kdl(p.position));
-}
-
-KDL::Joint to_kdl(const urdf::Joint& j) {
-  const KDL::Frame origin = to_kdl(j.parent_to_joint_origin_transform);
-  switch (j.type) {
-    case urdf::Joint::REVOLUTE:
-    case urdf::Joint::CONTINUOUS:
-      return KDL::Joint(j.name, origin.p, origin.M * to_kdl(j.axis), KDL::Joint::RotAxis);
-    case urdf::Joint::PRISMATIC:
-      return KDL::Joint(j.name, origin.p, origin.M * to_kdl(j.axis), KDL::Joint::TransAxis);
-    default:
-      return KDL::Joint(j.name, KDL::Joint::None);
-  }
-}
-
-KDL::RigidBodyInertia to_kdl(const urdf::Inertial& i) {
-  const KDL::Frame origin = to_kdl(i.origin);
-  const KDL::RotationalInertia tensor(i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz);
-  const KDL::RotationalInertia about_com =
-      (origin.M * KDL::RigidBodyInertia(0, KDL::Vector::Zero(), tensor)).getRotationalInertia();
-  return KDL::RigidBodyInertia(i.mass, origin.p, about_com);
-}
-
-// pfgen lumps the links fixed (or locked) to a chain link into its body; KDL's chain holds
-// only the path base -> tip. So the reference adds, with KDL's own inertia algebra, every
-// such off-path link to its parent segment (at the locked value for a locked joint).
-KDL::RigidBodyInertia lumped_inertia(const urdf::Link& link, const std::set<std::string>& path,
-                                     const std::map<std::string, double>& locked) {
-  KDL::RigidBodyInertia inertia = link.inertial ? to_kdl(*link.inertial) : KDL::RigidBodyInertia();
-  for (const urdf::LinkSharedPtr& child : link.child_links) {
-    if (path.count(child->name)) continue;
-    const urdf::Joint& j = *child->parent_joint;
-    const auto it = locked.find(j.name);
-    if (j.type != urdf::Joint::FIXED && it == locked.end()) continue;
-    const KDL::Segment segment(child->name, to_kdl(j), to_kdl(j.parent_to_joint_origin_transform));
-    inertia = inertia + segment.pose(it == locked.end() ? 0.0 : it->second) *
-                            lumped_inertia(*child, path, locked);
-  }
-  return inertia;
-}
-
-KDL::Chain kdl_chain_of(const std::string& text, const std::string& base, const std::string& tip,
-                        const std::map<std::string, double>& locked) {
-  const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDF(text);
-  EXPECT_TRUE(urdf);
-  std::vector<urdf::LinkConstSharedPtr> path;  // tip up to, without, base
-  for (urdf::LinkConstSharedPtr l = urdf->getLink(tip); l && l->name != base; l = l->getParent()) {
-    path.push_back(l);
-  }
-  std::set<std::string> names;
-  for (const auto& l : path) names.insert(l->name);
-  KDL::Chain chain;
-  for (auto it = path.rbegin(); it != path.rend(); ++it) {
-    const urdf::Joint& j = *(*it)->parent_joint;
-    chain.addSegment(KDL::Segment((*it)->name, to_kdl(j),
-                                  to_kdl(j.parent_to_joint_origin_transform),
-                                  lumped_inertia(**it, names, locked)));
-  }
-  return chain;
-}
+using kdl_reference::kdl_chain_of;
 
 KDL::Chain kdl_chain(const std::string& urdf_file, const std::string& base, const std::string& tip,
                      const std::map<std::string, double>& locked) {
