@@ -21,7 +21,8 @@
 #include MODEL_HEADER
 
 #ifndef LOCKED
-#define LOCKED {}
+#define LOCKED \
+  {}
 #endif
 
 namespace {
