@@ -38,7 +38,7 @@ target_link_libraries(robot_kdl_test PRIVATE PkgConfig::KDL PkgConfig::URDFDOM p
 
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.
-set(PFGEN_MODELS five_bar flexible_five_bar flexible_five_bar_computed puck_circle puck_one_force_circle
+set(PFGEN_MODELS five_bar flexible_five_bar flexible_five_bar_computed pendubot_line puck_circle puck_one_force_circle
                  puck_one_force_line puck_rotation_line three_link_arm)
 
 set(pfgen_generated_sources)

@@ -269,7 +269,7 @@ TEST(CliTest, ConfigurationsBeyondTheUrdfsJointLimitsFailCheck) {
 
 TEST(CliTest, ThePendubotFromItsUrdfFailsTransversalityWhereItsOneInputIsTangent) {
   std::string out, err;
-  ASSERT_EQ(run_pfgen({"check", "tests/models/pendubot_line.toml", "--json"}, out, err), 0) << err;
+  ASSERT_EQ(run_pfgen({"check", "models/pendubot_line.toml", "--json"}, out, err), 0) << err;
   EXPECT_NE(out.find("\"transversal_ok\": false"), std::string::npos) << out;
   EXPECT_NE(out.find("\"inverse_kinematics_failures\": []"), std::string::npos) << out;
   const std::regex failure(

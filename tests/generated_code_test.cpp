@@ -331,6 +331,11 @@ const std::map<std::string, SingularPose>& singular_poses() {
       {"models/puck_one_force_circle.toml",
        {{0.0, 1.0}, 3, "y1 = 0: LgLf lambda = 2 y1 / M vanishes (Example 3.3.2)"}},
       {"models/puck_one_force_line.toml", {{}, 0, "none: LgLf lambda = 1/M is constant"}},
+      {"models/pendubot_line.toml",
+       {{},
+        0,
+        "none exactly: D = LgLf lambda is 1 x 1 and vanishes on a curve of states (check's "
+        "(3.15) failure), which no state with double coordinates lands on"}},
       {"models/puck_rotation_line.toml", {{}, 0, "none: LgLf lambda = (1/M, 0) is constant"}},
       {"models/three_link_arm.toml", {{0.3, 0.0, 0.0}, 3, "the stretched arm: dh has rank 1"}},
   };
@@ -367,7 +372,9 @@ TEST(GeneratedCodeFaultTest, EveryModelHasItsFaultsListed) {
     SCOPED_TRACE(e.file);
     EXPECT_EQ(singular_poses().count(e.file), 1u) << "list the model's singular pose";
     const std::vector<double> params = e.parameter_defaults;
-    EXPECT_EQ(projection_singularity(e, params).has_value(), e.tangential > 0)
+    // pendubot_line's projection, varpi = y1, is defined everywhere.
+    const bool defined_everywhere = e.file == "models/pendubot_line.toml";
+    EXPECT_EQ(projection_singularity(e, params).has_value() || defined_everywhere, e.tangential > 0)
         << "list where the model's projection is undefined";
   }
 }

@@ -35,6 +35,7 @@ TEST(ModelLoaderTest, ThesisModelsLoadWithTheirCounts) {
       {"models/puck_one_force_line.toml", 2, 1, 2, false},
       {"models/puck_rotation_line.toml", 3, 2, 2, false},
       {"models/three_link_arm.toml", 3, 3, 2, true},
+      {"models/pendubot_line.toml", 2, 1, 2, true},
   };
   for (const auto& c : expected) {
     SCOPED_TRACE(c.file);

@@ -147,7 +147,7 @@ TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
       }
     }
   }
-  EXPECT_EQ(checked, 6 * 13);  // 8 models of models/ and 5 built at test time
+  EXPECT_EQ(checked, 6 * 14);  // 9 models of models/ and 5 built at test time
 }
 
 }  // namespace

@@ -24,7 +24,7 @@ using testing::run_pfgen;
 const char* const kModels[] = {
     "five_bar",           "flexible_five_bar",     "flexible_five_bar_computed",
     "puck_circle",        "puck_one_force_circle", "puck_one_force_line",
-    "puck_rotation_line", "three_link_arm"};
+    "puck_rotation_line", "three_link_arm",        "pendubot_line"};
 
 // The counts the report states for its map: reached, (3.26) failing, (3.15) failing.
 std::array<int, 3> map_counts(const std::string& md) {

@@ -9,6 +9,7 @@
 #include "five_bar.hpp"
 #include "flexible_five_bar.hpp"
 #include "flexible_five_bar_computed.hpp"
+#include "pendubot_line.hpp"
 #include "puck_circle.hpp"
 #include "puck_one_force_circle.hpp"
 #include "puck_one_force_line.hpp"
@@ -114,6 +115,7 @@ std::vector<Emitted<S>> emitted_models() {
   return {PFGEN_EMITTED(five_bar, S),
           PFGEN_EMITTED(flexible_five_bar, S),
           PFGEN_EMITTED(flexible_five_bar_computed, S),
+          PFGEN_EMITTED(pendubot_line, S),
           PFGEN_EMITTED(puck_circle, S),
           PFGEN_EMITTED(puck_one_force_circle, S),
           PFGEN_EMITTED(puck_one_force_line, S),
