@@ -336,7 +336,59 @@ TEST(CliTest, InitRefusesAnUnusableUrdfAndWritesNothing) {
                       out, err),
             2);
   EXPECT_NE(err.find("has no link \"hand\""), std::string::npos) << err;
+  EXPECT_EQ(run_pfgen({"init", "--urdf", "models/robots/ur5_robot.urdf", "--tip", "tool0", "-o",
+                       dir + "/no/such/folder/m.toml"},
+                      out, err),
+            2);
+  EXPECT_NE(err.find("its folder does not exist"), std::string::npos) << err;
   EXPECT_TRUE(std::filesystem::is_empty(dir));
+  // -o naming the URDF itself is refused even with --force: the robot file is kept.
+  const std::string urdf = dir + "/arm.urdf";
+  std::filesystem::copy_file(testing::source_path("tests/models/limited_arm.urdf"), urdf);
+  EXPECT_EQ(run_pfgen({"init", "--urdf", urdf, "--tip", "tool", "-o", urdf, "--force"}, out, err),
+            2);
+  EXPECT_NE(err.find("is the URDF itself"), std::string::npos) << err;
+  EXPECT_EQ(testing::read_file(urdf),
+            testing::read_file(testing::source_path("tests/models/limited_arm.urdf")));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliTest, InitQuotesUrdfNamesAndLeavesMechanismsOnTheBaseOut) {
+  // An off-chain joint named "grip.x" (not a bare TOML key) below the tool, and a camera's
+  // pan joint on a mount fixed to the base (it does not move the chain: left out unlocked).
+  std::string urdf = testing::read_file(testing::source_path("tests/models/limited_arm.urdf"));
+  const std::string extra = R"x(  <link name="finger"><inertial><mass value="0.1"/>
+    <inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+  <joint name="grip.x" type="prismatic"><parent link="tool"/><child link="finger"/>
+    <axis xyz="1 0 0"/><limit lower="0" upper="0.04" effort="5" velocity="1"/></joint>
+  <link name="mount"/>
+  <link name="camera"><inertial><mass value="0.3"/>
+    <inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link>
+  <joint name="mount_joint" type="fixed"><parent link="base"/><child link="mount"/></joint>
+  <joint name="pan" type="revolute"><parent link="mount"/><child link="camera"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>)x";
+  urdf.replace(urdf.rfind("</robot>"), 8, extra);
+  // An elbow free enough for a circle (the file's own limit of 0.5 rad is the point of
+  // limited_arm.toml).
+  const std::string limit = R"(lower="-0.5" upper="0.5")";
+  ASSERT_NE(urdf.find(limit), std::string::npos);
+  urdf.replace(urdf.find(limit), limit.size(), R"(lower="-2.5" upper="2.5")");
+  const std::string dir = ::testing::TempDir() + "pfgen_init_names";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  { std::ofstream(dir + "/arm.urdf") << urdf; }
+  std::string out, err;
+  ASSERT_EQ(
+      run_pfgen({"init", "--urdf", dir + "/arm.urdf", "--tip", "tool", "-o", dir + "/arm.toml"},
+                out, err),
+      0)
+      << err;
+  const std::string model = testing::read_file(dir + "/arm.toml");
+  EXPECT_NE(model.find(R"(locked = { "grip.x" = 0 })"), std::string::npos) << model;
+  EXPECT_EQ(model.find("pan"), std::string::npos) << model;
+  EXPECT_EQ(run_pfgen({"check", dir + "/arm.toml", "--require", "tangential"}, out, err), 0)
+      << err << out;
   std::filesystem::remove_all(dir);
 }
 

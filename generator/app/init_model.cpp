@@ -56,8 +56,22 @@ std::string number(double v) {
   return fmt::format("{:.6g}", std::abs(v) < 5e-7 ? 0.0 : v);
 }
 
+// A TOML basic string: backslash, quote and control characters escaped (URDF names and paths
+// may hold any of them).
 std::string quoted(const std::string& s) {
-  return "\"" + s + "\"";
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (u < 0x20 || u == 0x7F) {
+      out += fmt::format("\\u{:04X}", u);
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
 }
 
 // The model file's text for a proposal.
@@ -92,7 +106,8 @@ std::string model_text(const InitRequest& req, const RobotChain& chain,
   if (!locked.empty()) {
     s += "# Movable joints off the chain, held still:\nlocked = {";
     for (std::size_t i = 0; i < locked.size(); ++i) {
-      s += fmt::format("{} {} = {}", i ? "," : "", locked[i].first, number(locked[i].second));
+      s += fmt::format("{} {} = {}", i ? "," : "", quoted(locked[i].first),
+                       number(locked[i].second));
     }
     s += " }\n";
   }
@@ -289,6 +304,16 @@ int run_init(const InitRequest& req, std::ostream& out, std::ostream& err) {
     return kExitBadInput;
   }
   const fs::path output = fs::absolute(req.output);
+  std::error_code ec;
+  if (!fs::is_directory(output.parent_path(), ec)) {
+    err << display_text(req.output) << ": error: its folder does not exist\n";
+    return kExitBadInput;
+  }
+  if (fs::exists(output, ec) && fs::equivalent(output, fs::absolute(req.urdf), ec)) {
+    err << display_text(req.output) << ": error: is the URDF itself; the model needs a file of "
+        << "its own\n";
+    return kExitBadInput;
+  }
   const std::string urdf_relative =
       fs::relative(fs::absolute(req.urdf), output.parent_path()).generic_string();
   try {

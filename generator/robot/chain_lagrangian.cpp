@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <stdexcept>
 
 namespace pfgen {
 
@@ -185,6 +186,8 @@ class LagrangianBuilder {
 }  // namespace
 
 GiNaC::numeric decimal_value(double v) {
+  // The chain reader refuses every number that is not finite before it gets here.
+  if (!std::isfinite(v)) throw std::domain_error("a URDF number is not finite");
   if (v == 0) return 0;
   char buffer[64];
   const char* end =

@@ -5,6 +5,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <mutex>
@@ -151,6 +152,7 @@ class ChainBuilder {
     const urdf::LinkConstSharedPtr base =
         find_link(request_.base.empty() ? urdf_.getRoot()->name : request_.base, "base");
     const urdf::LinkConstSharedPtr tip = find_link(request_.tip, "tip");
+    check_single_parents();
     mark_path(base, tip);
     check_locked_names();
     ChainFrame frame;
@@ -211,23 +213,51 @@ class ChainBuilder {
     }
   }
 
-  std::optional<double> locked_value(const urdf::Joint& j) const {
+  std::optional<double> locked_value(const urdf::Joint& j, std::size_t depth = 0) const {
     for (const auto& [name, value] : request_.locked) {
       if (name == j.name) return value;
     }
     // A joint that mimics a locked one is locked with it.
     if (j.mimic) {
+      if (depth > urdf_.joints_.size()) {
+        throw RobotError("urdf",
+                         fmt::format("joint \"{}\": its <mimic> joints form a loop", j.name));
+      }
       const urdf::JointConstSharedPtr leader = urdf_.getJoint(j.mimic->joint_name);
       if (leader) {
-        if (const auto v = locked_value(*leader)) return j.mimic->multiplier * *v + j.mimic->offset;
+        if (const auto v = locked_value(*leader, depth + 1)) {
+          const double value = j.mimic->multiplier * *v + j.mimic->offset;
+          if (!std::isfinite(value)) {
+            throw RobotError("urdf", fmt::format("joint \"{}\" mimics joint \"{}\" at a value "
+                                                 "that is not finite",
+                                                 j.name, leader->name));
+          }
+          return value;
+        }
       }
     }
     return std::nullopt;
   }
 
+  // Every link has at most one parent joint: two would close a loop, which a tree (and the
+  // chain's recursion) cannot hold.
+  void check_single_parents() const {
+    std::set<std::string> children;
+    for (const auto& [name, joint] : urdf_.joints_) {
+      if (joint->child_link_name == joint->parent_link_name ||
+          !children.insert(joint->child_link_name).second) {
+        throw RobotError("urdf", fmt::format("link \"{}\" is the child of more than one joint "
+                                             "(joint \"{}\" closes a loop); a URDF is a tree",
+                                             joint->child_link_name, name));
+      }
+    }
+  }
+
   void add_children(const urdf::Link& link, int parent, int depth) {
     if (depth > 10000) throw RobotError("urdf", "the URDF's tree is deeper than 10000 links");
-    const bool parent_is_base = parent == 0;
+    // A frame fixed to the base does not move: mechanisms mounted on it (a camera's pan
+    // joint on a table) do not move the chain and are left out.
+    const bool parent_is_static = !chain_.frames[static_cast<std::size_t>(parent)].moving;
     for (const urdf::JointSharedPtr& j : link.child_joints) {
       const urdf::LinkConstSharedPtr child = urdf_.getLink(j->child_link_name);
       if (!child) continue;  // urdfdom refuses such files; kept safe anyway
@@ -236,10 +266,10 @@ class ChainBuilder {
                            j->type == urdf::Joint::PRISMATIC;
       const std::optional<double> locked = movable ? locked_value(*j) : std::nullopt;
       // Other mechanisms on the fixed base do not move the chain: they are left out.
-      if (parent_is_base && !on_path && movable && !locked) continue;
+      if (parent_is_static && !on_path && movable && !locked) continue;
       if (j->type == urdf::Joint::FLOATING || j->type == urdf::Joint::PLANAR ||
           j->type == urdf::Joint::UNKNOWN) {
-        if (parent_is_base && !on_path) continue;
+        if (parent_is_static && !on_path) continue;
         throw RobotError("urdf", fmt::format("joint \"{}\" is {}; the chain takes revolute, "
                                              "continuous, prismatic and fixed joints",
                                              j->name,
@@ -251,7 +281,7 @@ class ChainBuilder {
         throw RobotError(
             "locked",
             fmt::format("joint \"{}\" moves link \"{}\", which is not on the chain "
-                        "\"{}\" -> \"{}\": lock it (locked = {{ {} = 0.0 }})",
+                        "\"{}\" -> \"{}\": lock it (locked = {{ \"{}\" = 0.0 }})",
                         j->name, child->name, chain_.frames.front().link, request_.tip, j->name));
       }
       if (movable && !locked && j->mimic) {
@@ -288,6 +318,13 @@ class ChainBuilder {
       }
       const Vec3 axis = {snapped(j.axis.x / n), snapped(j.axis.y / n), snapped(j.axis.z / n)};
       const bool prismatic = j.type == urdf::Joint::PRISMATIC;
+      if (locked && j.limits && j.type != urdf::Joint::CONTINUOUS &&
+          j.limits->lower < j.limits->upper &&
+          (*locked < j.limits->lower || *locked > j.limits->upper)) {
+        throw RobotError("locked", fmt::format("joint \"{}\" is locked at {}, outside its limits "
+                                               "[{}, {}]",
+                                               j.name, *locked, j.limits->lower, j.limits->upper));
+      }
       if (locked) {
         // Held: part of the fixed transform, at the locked value.
         if (prismatic) {
@@ -304,6 +341,13 @@ class ChainBuilder {
         f.moving = true;
         chain_.joints.push_back(joint_of(j, prismatic));
       }
+    }
+    if (!finite({f.xyz[0], f.xyz[1], f.xyz[2]}) ||
+        !std::all_of(f.rotation.begin(), f.rotation.end(),
+                     [](double v) { return std::isfinite(v); })) {
+      throw RobotError("urdf", fmt::format("joint \"{}\": the pose of link \"{}\" (at its locked "
+                                           "value) is not finite",
+                                           j.name, child.name));
     }
     if (child.inertial) f.inertial = inertial_of(*child.inertial, child.name);
     chain_.frames.push_back(f);
@@ -351,7 +395,11 @@ class ChainBuilder {
   void mark_actuated() {
     if (!request_.actuated) return;
     for (auto& j : chain_.joints) j.actuated = false;
+    std::set<std::string> seen;
     for (const auto& name : *request_.actuated) {
+      if (!seen.insert(name).second) {
+        throw RobotError("actuated", fmt::format("joint \"{}\" is listed twice", name));
+      }
       bool found = false;
       for (auto& j : chain_.joints) {
         if (j.name == name) {
