@@ -23,7 +23,7 @@ target_include_directories(pfgen_json PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common/
 target_link_libraries(pfgen_json PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
 pfgen_set_warnings(pfgen_json)
 
-pfgen_stage(common SOURCES common/diagnostics.cpp common/text_safety.cpp
+pfgen_stage(common SOURCES common/diagnostics.cpp common/text_safety.cpp common/nearest_name.cpp
                            common/child_process.cpp common/folder_output.cpp)
 target_link_libraries(pfgen_common PUBLIC pfgen_json)
 pfgen_stage(robot SOURCES robot/urdf_chain.cpp robot/chain_lagrangian.cpp

@@ -57,8 +57,14 @@ target_compile_options(pfgen_generated_double PRIVATE ${PFGEN_EMITTED_WARNINGS})
 # arm whose input matrix depends on q.
 set(pfgen_build_time_sources)
 set(pfgen_build_time_dirs)
+# The UR5 (half a megabyte of straight-line code) only in the Release suite: the sanitized
+# build would spend minutes compiling arithmetic that ASan has nothing to say about.
+set(pfgen_robot_build_time)
+if(NOT PFGEN_SANITIZE)
+  set(pfgen_robot_build_time tests/models/ur5_circle.toml)
+endif()
 foreach(file bench/models/chain3.toml bench/models/chain6.toml tests/models/chain4_equations.toml
-             tests/models/tip_force_arm.toml tests/models/ur5_circle.toml)
+             tests/models/tip_force_arm.toml ${pfgen_robot_build_time})
   get_filename_component(model ${file} NAME_WE)
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_build_time/${model})
   pfgen_generate(${PROJECT_SOURCE_DIR}/${file} ${dir})
@@ -93,7 +99,7 @@ foreach(model ${PFGEN_MODELS})
 endforeach()
 list(APPEND pfgen_float_files bench/models/chain3.toml bench/models/chain6.toml
             tests/models/chain4_equations.toml tests/models/tip_force_arm.toml
-            tests/models/ur5_circle.toml)
+            ${pfgen_robot_build_time})
 foreach(file ${pfgen_float_files})
   get_filename_component(model ${file} NAME_WE)
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_float/${model})

@@ -392,5 +392,38 @@ TEST(CliTest, InitQuotesUrdfNamesAndLeavesMechanismsOnTheBaseOut) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(CliTest, SubcommandHelpShowsTheCommandAsTypedAndPlainOptionNames) {
+  std::string out, err;
+  ASSERT_EQ(run_pfgen({"generate", "--help"}, out, err), 0) << err;
+  EXPECT_NE(out.find("Usage: pfgen generate [OPTIONS] MODEL"), std::string::npos) << out;
+  EXPECT_NE(out.find("--tests [=gtest|plain]"), std::string::npos) << out;
+  EXPECT_EQ(out.find("{gtest}"), std::string::npos) << out;
+  ASSERT_EQ(run_pfgen({"--help"}, out, err), 0) << err;
+  EXPECT_NE(out.find("Usage: pfgen [OPTIONS] SUBCOMMAND"), std::string::npos) << out;
+}
+
+TEST(CliTest, AnUnreachablePathHasNoMarginAndSaysWhy) {
+  // limited_arm reaches 0.4 m; a circle of radius 1 m is out of reach everywhere.
+  std::string text = testing::read_file(testing::source_path("tests/models/limited_arm.toml"));
+  text.replace(text.find("r = 0.3"), 7, "r = 1.0");
+  const std::string urdf = R"(urdf = "limited_arm.urdf")";
+  text.replace(text.find(urdf), urdf.size(),
+               "urdf = \"" + testing::source_path("tests/models/limited_arm.urdf") + "\"");
+  const std::string model = ::testing::TempDir() + "pfgen_unreachable_arm.toml";
+  { std::ofstream(model) << text; }
+  std::string out, err;
+  const int text_status = run_pfgen({"check", model}, out, err);
+  const std::string text_out = out;
+  const int json_status = run_pfgen({"check", model, "--json"}, out, err);
+  std::filesystem::remove(model);
+  ASSERT_EQ(text_status, 0) << err;
+  EXPECT_NE(text_out.find("no configuration on the path was reached"), std::string::npos)
+      << text_out;
+  ASSERT_EQ(json_status, 0) << err;
+  EXPECT_NE(out.find("\"min_margin_3_15\": null"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"transversal_ok\": false"), std::string::npos) << out;
+  EXPECT_EQ(out.find("\"inverse_kinematics_failures\": []"), std::string::npos) << out;
+}
+
 }  // namespace
 }  // namespace pfgen

@@ -147,7 +147,13 @@ TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
       }
     }
   }
-  EXPECT_EQ(checked, 6 * 14);  // 9 models of models/ and 5 built at test time
+  // 9 models of models/ and 5 built at test time (4 in the sanitized build, without the UR5)
+#if PFGEN_SANITIZE
+  constexpr int kModels = 13;
+#else
+  constexpr int kModels = 14;
+#endif
+  EXPECT_EQ(checked, 6 * kModels);
 }
 
 }  // namespace

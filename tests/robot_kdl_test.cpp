@@ -16,7 +16,9 @@
 #include "kdl_reference.hpp"
 #include "pfgen/model/model_loader.hpp"
 #include "test_support.hpp"
+#if !PFGEN_SANITIZE
 #include "ur5_circle.hpp"  // emitted at build time from tests/models/ur5_circle.toml
+#endif
 
 namespace pfgen {
 namespace {
@@ -121,6 +123,7 @@ TEST(RobotKdlTest, Ur5AgreesWithKdl) {
   compare_with_kdl({"robots/ur5_robot.urdf", "base_link", "tool0", {}});
 }
 
+#if !PFGEN_SANITIZE  // the UR5's emitted code is built in the Release suite only
 TEST(RobotKdlTest, EmittedUr5CodeAgreesWithKdl) {
   // The controller code pfgen emits for tests/models/ur5_circle.toml: M, the bias forces
   // C dq + G (the URDF's damping is 0), G, inverse dynamics (by the emitted sweeps, not
@@ -167,6 +170,7 @@ TEST(RobotKdlTest, EmittedUr5CodeAgreesWithKdl) {
     expect_entries_near(y, Eigen::Vector3d(tip.p.x(), tip.p.y(), tip.p.z()), "emitted tip");
   }
 }
+#endif
 
 TEST(RobotKdlTest, PandaAgreesWithKdl) {
   // Full inertia tensors, rpy origins, seven joints; the fingers below the hand locked.

@@ -193,6 +193,7 @@ class AlongPathCheck {
       q_prev = r.q;
       theta_prev = theta;
       have_prev = true;
+      ++result_.reached;
       add_joint_limit_failures(theta, r.q, index);
       const PointMargins pm = point_margins(model_, ev_, r.q, tangent(theta), length_);
       if (add_degenerate(theta, r.q, pm, index)) continue;

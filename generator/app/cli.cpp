@@ -297,7 +297,8 @@ CLI::App* add_generate(CLI::App& app, Options& o) {
       ->add_flag("--tests{gtest}", o.tests,
                  "Also write NAME_test.cpp, a self-test of the emitted code: --tests (or "
                  "--tests=gtest) for GoogleTest, --tests=plain for a main() without it")
-      ->check(CLI::IsMember({"gtest", "plain"}));
+      ->check(CLI::IsMember({"gtest", "plain"}))
+      ->option_text("[=gtest|plain]");
   return generate;
 }
 
@@ -342,14 +343,31 @@ CLI::App* add_init(CLI::App& app, Options& o) {
   return init;
 }
 
+// CLI11's help, with flag defaults ("--tests{gtest}") left out of option names: the option's
+// text says what it takes.
+class HelpFormatter : public CLI::Formatter {
+ public:
+  std::string make_option_name(const CLI::Option* opt, bool is_positional) const override {
+    std::string name = CLI::Formatter::make_option_name(opt, is_positional);
+    for (std::size_t open = name.find('{'); open != std::string::npos; open = name.find('{')) {
+      const std::size_t close = name.find('}', open);
+      if (close == std::string::npos) break;
+      name.erase(open, close - open + 1);
+    }
+    return name;
+  }
+};
+
 // Parses the command line into `o`; an exit status when that is all (help, version, an
 // option error), otherwise nullopt.
 std::optional<int> parse_command_line(int argc, const char* const* argv, Options& o,
                                       std::ostream& out, std::ostream& err) {
   CLI::App app{
       "pfgen: path-following controller generator for mechanical systems "
-      "(transverse feedback linearization)"};
+      "(transverse feedback linearization)",
+      "pfgen"};
   app.set_version_flag("--version", std::string("pfgen ") + PFGEN_VERSION);
+  app.formatter(std::make_shared<HelpFormatter>());
   app.require_subcommand(1);
   const std::vector<std::pair<Options::Command, CLI::App*>> commands = {
       {Options::Command::eval, add_eval(app, o)},
@@ -369,7 +387,9 @@ std::optional<int> parse_command_line(int argc, const char* const* argv, Options
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
-    out << (app.get_subcommands().empty() ? app.help() : app.get_subcommands().front()->help());
+    // "Usage: pfgen check ...", the command as it is typed.
+    out << (app.get_subcommands().empty() ? app.help()
+                                          : app.get_subcommands().front()->help("pfgen"));
     return kExitOk;
   } catch (const CLI::CallForAllHelp&) {
     out << app.help("", CLI::AppFormatMode::All);

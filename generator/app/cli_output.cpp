@@ -110,13 +110,20 @@ std::string check_json(const CheckReport& r) {
     const AlongPathResult& a = *r.along_path;
     w.begin_object();
     w.key("samples").integer(a.samples);
+    w.key("reached").integer(a.reached);
     w.key("checked").string(
         "numerically, at the samples (sign changes of square determinants "
         "located by bisection)");
     w.key("transversal_ok").boolean(a.transversal_ok);
     w.key("tangential_ok").boolean(a.tangential_ok);
     w.key("joint_limits_ok").boolean(a.joint_limits_ok);
-    w.key("min_margin_3_15").number(a.min_margin_3_15);
+    // No margin at all when no sample was reached (the inverse-kinematics failures say why).
+    w.key("min_margin_3_15");
+    if (a.reached > 0) {
+      w.number(a.min_margin_3_15);
+    } else {
+      w.null();
+    }
     w.key("min_margin_3_26");
     if (a.min_margin_3_26) {
       w.number(*a.min_margin_3_26);
@@ -167,8 +174,13 @@ std::string check_text(const Model& model, const CheckReport& r) {
   if (!r.along_path) return s + r.along_path_note + "\n";
   const AlongPathResult& a = *r.along_path;
   s += fmt::format("along the path ({} samples, checked numerically):\n", a.samples);
-  s += fmt::format("  (3.15) transversal: {}, smallest margin {:.6g}\n",
-                   a.transversal_ok ? "holds" : "FAILS", a.min_margin_3_15);
+  if (a.reached == 0) {
+    s += "  (3.15) transversal: FAILS, no configuration on the path was reached (inverse "
+         "kinematics failed at every sample)\n";
+  } else {
+    s += fmt::format("  (3.15) transversal: {}, smallest margin {:.6g}\n",
+                     a.transversal_ok ? "holds" : "FAILS", a.min_margin_3_15);
+  }
   if (a.min_margin_3_26) {
     s += fmt::format("  (3.26) tangential: {}, smallest margin {:.6g}\n",
                      a.tangential_ok ? "holds" : "FAILS", *a.min_margin_3_26);

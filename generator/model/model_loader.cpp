@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "pfgen/common/fnv1a.hpp"
+#include "pfgen/common/nearest_name.hpp"
 #include "pfgen/common/text_safety.hpp"
 #include "pfgen/model/cpp_names.hpp"
 #include "pfgen/model/exact_double.hpp"
@@ -91,8 +92,10 @@ class Loader {
       bool ok = false;
       for (const char* a : allowed) ok = ok || k.str() == a;
       if (!ok) {
-        diag_.error(pos_of(k.source()), fmt::format("unknown key {} in {}",
-                                                    quote_name(std::string(k.str())), table_name));
+        const std::vector<std::string> known(allowed.begin(), allowed.end());
+        diag_.error(pos_of(k.source()),
+                    fmt::format("unknown key {} in {}{}", quote_name(std::string(k.str())),
+                                table_name, did_you_mean(std::string(k.str()), known)));
       }
     }
   }

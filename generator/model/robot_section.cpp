@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "pfgen/common/nearest_name.hpp"
 #include "pfgen/common/text_safety.hpp"
 #include "toml_position.hpp"
 
@@ -25,8 +26,10 @@ class RobotTableReader {
       bool known = false;
       for (const char* a : kKeys) known = known || k.str() == a;
       if (!known) {
+        const std::vector<std::string> keys(std::begin(kKeys), std::end(kKeys));
         error(pos_of(k.source()),
-              fmt::format("unknown key \"{}\" in [robot]", display_text(std::string(k.str()))));
+              fmt::format("unknown key \"{}\" in [robot]{}", display_text(std::string(k.str())),
+                          did_you_mean(std::string(k.str()), keys)));
       }
     }
     urdf = string_of("urdf", true).value_or("");

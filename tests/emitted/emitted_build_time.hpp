@@ -9,17 +9,23 @@
 #include "chain6.hpp"
 #include "emitted_models.hpp"
 #include "tip_force_arm.hpp"
-#include "ur5_circle.hpp"
+#if !PFGEN_SANITIZE
+#include "ur5_circle.hpp"  // not built in the sanitized suite (tests/CMakeLists.txt)
+#endif
 
 namespace pfgen::testing {
 
 template <typename S>
 std::vector<Emitted<S>> emitted_build_time_models() {
-  return {PFGEN_EMITTED_FROM(chain3, S, "bench/models/chain3.toml"),
-          PFGEN_EMITTED_FROM(chain6, S, "bench/models/chain6.toml"),
-          PFGEN_EMITTED_FROM(chain4_equations, S, "tests/models/chain4_equations.toml"),
-          PFGEN_EMITTED_FROM(tip_force_arm, S, "tests/models/tip_force_arm.toml"),
-          PFGEN_EMITTED_FROM(ur5_circle, S, "tests/models/ur5_circle.toml")};
+  return {
+    PFGEN_EMITTED_FROM(chain3, S, "bench/models/chain3.toml"),
+        PFGEN_EMITTED_FROM(chain6, S, "bench/models/chain6.toml"),
+        PFGEN_EMITTED_FROM(chain4_equations, S, "tests/models/chain4_equations.toml"),
+        PFGEN_EMITTED_FROM(tip_force_arm, S, "tests/models/tip_force_arm.toml"),
+#if !PFGEN_SANITIZE
+        PFGEN_EMITTED_FROM(ur5_circle, S, "tests/models/ur5_circle.toml"),
+#endif
+  };
 }
 
 }  // namespace pfgen::testing

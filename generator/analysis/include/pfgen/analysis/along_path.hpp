@@ -24,6 +24,7 @@ struct PathFailure {
 
 struct AlongPathResult {
   int samples = 0;
+  int reached = 0;  // samples where the inverse kinematics reached the path
   bool transversal_ok = true;
   bool tangential_ok = true;
   // Every configuration of the inverse kinematics inside the URDF's position limits (true
