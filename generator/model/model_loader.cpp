@@ -87,12 +87,12 @@ class Loader {
   // ---- generic helpers -------------------------------------------------------------
   void check_keys(const toml::table& t, const std::string& table_name,
                   std::initializer_list<const char*> allowed) {
+    const std::vector<std::string> known(allowed.begin(), allowed.end());
     for (auto&& [k, v] : t) {
       (void)v;
       bool ok = false;
       for (const char* a : allowed) ok = ok || k.str() == a;
       if (!ok) {
-        const std::vector<std::string> known(allowed.begin(), allowed.end());
         diag_.error(pos_of(k.source()),
                     fmt::format("unknown key {} in {}{}", quote_name(std::string(k.str())),
                                 table_name, did_you_mean(std::string(k.str()), known)));
