@@ -42,6 +42,7 @@ pfgen_stage(ir SOURCES ir/ir.cpp ir/ir_derivative.cpp ir/ir_sharing.cpp ir/numer
             DEPENDS model)
 pfgen_stage(mechanics
   SOURCES mechanics/mechanics.cpp mechanics/model_validation.cpp mechanics/beam_modes.cpp
+          mechanics/newton_euler.cpp
   DEPENDS symbolic ir)
 target_link_libraries(pfgen_mechanics PUBLIC Eigen3::Eigen)
 pfgen_stage(control SOURCES control/control.cpp control/symbolic_conditions.cpp

@@ -3,7 +3,9 @@
 // virtual outputs lambda and pi and their Lie derivatives, with f_v and g_v from an Eigen
 // solve with the evaluated M. The emitted code and pfgen's Evaluator both lower through
 // ir::Lowering, so a lowering error would cancel between them; it cannot cancel here. Every
-// model, several states, at the default parameters and at changed ones.
+// model, several states, at the default parameters and at changed ones. For a [robot] chain
+// the emitted M, C, G come from Newton–Euler sweeps and the oracle's from the symbolic
+// Lagrangian route, so the two dynamics algorithms check each other too.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -56,12 +58,22 @@ Expected oracle(const testing::Derived& d, const std::vector<double>& params,
     values[model.q[i]] = q[static_cast<long>(i)];
     values[model.dq[i]] = dq[static_cast<long>(i)];
   }
+  // A [robot] chain's emitted dynamics come from Newton–Euler sweeps; the oracle for them is
+  // the symbolic Euler–Lagrange route on the chain's Lagrangian (mechanics.hpp), which the
+  // generator then never uses.
+  Mechanics mech = d.mechanics;
+  if (!mech.has_symbolic_dynamics()) {
+    mech.mass = mass_from_kinetic(model.kinetic.value, model.dq);
+    mech.coriolis = christoffel_coriolis(mech.mass, model.q, model.dq);
+    mech.gravity = gradient(model.potential.value, model.q);
+    mech.dissipation = gradient(model.dissipation.value, model.dq);
+  }
   Expected e;
-  e.M = evaluated(d.mechanics.mass, values);
-  e.C = evaluated(d.mechanics.coriolis, values);
-  e.G = evaluated(d.mechanics.gravity, values);
-  e.D = evaluated(d.mechanics.dissipation, values);
-  e.B = evaluated(d.mechanics.input, values);
+  e.M = evaluated(mech.mass, values);
+  e.C = evaluated(mech.coriolis, values);
+  e.G = evaluated(mech.gravity, values);
+  e.D = evaluated(mech.dissipation, values);
+  e.B = evaluated(mech.input, values);
   e.y = evaluated(d.control.output, values);
   e.J = evaluated(d.control.output_jacobian, values);
   // f_v = M^-1 (-C dq - dR/ddq - G), g_v = M^-1 B: numerically, as (3.10) defines them.

@@ -4,9 +4,9 @@
 // SPDX-License-Identifier: MIT (code emitted by pfgen may be used without restriction)
 // Operation counts of each function's expressions after common-subexpression
 // elimination (the numeric solves with M and D D' come on top):
-//   mass_matrix              27 ops (11 add, 14 mul, 0 div, 2 call)
-//   coriolis_matrix          25 ops (5 add, 18 mul, 0 div, 2 call)
-//   gravity_vector           25 ops (6 add, 15 mul, 0 div, 4 call)
+//   mass_matrix              30 ops (11 add, 17 mul, 0 div, 2 call)
+//   coriolis_matrix          51 ops (14 add, 35 mul, 0 div, 2 call)
+//   gravity_vector           32 ops (7 add, 21 mul, 0 div, 4 call)
 //   dissipation_vector       2 ops (0 add, 2 mul, 0 div, 0 call)
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   21 ops (7 add, 10 mul, 0 div, 4 call)
@@ -14,15 +14,15 @@
 //   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
-//   dynamics                 77 ops (26 add, 47 mul, 0 div, 4 call)
-//   bias_forces              55 ops (16 add, 35 mul, 0 div, 4 call)
-//   inverse_dynamics         94 ops (28 add, 62 mul, 0 div, 4 call)
+//   dynamics                 79 ops (27 add, 48 mul, 0 div, 4 call)
+//   bias_forces              50 ops (15 add, 31 mul, 0 div, 4 call)
+//   inverse_dynamics         63 ops (23 add, 36 mul, 0 div, 4 call)
 //   transversal_coordinates  25 ops (9 add, 12 mul, 0 div, 4 call)
 //   tangential_coordinates   23 ops (7 add, 12 mul, 0 div, 4 call)
-//   decoupling_matrix        45 ops (17 add, 24 mul, 0 div, 4 call)
-//   drift_terms              100 ops (35 add, 61 mul, 0 div, 4 call)
-//   feedback                 89 ops (30 add, 55 mul, 0 div, 4 call)
-//   transversal_feedback     89 ops (30 add, 55 mul, 0 div, 4 call)
+//   decoupling_matrix        68 ops (25 add, 39 mul, 0 div, 4 call)
+//   drift_terms              158 ops (58 add, 96 mul, 0 div, 4 call)
+//   feedback                 136 ops (49 add, 83 mul, 0 div, 4 call)
+//   transversal_feedback     136 ops (49 add, 83 mul, 0 div, 4 call)
 
 #pragma once
 
@@ -96,15 +96,15 @@ Params params_from_array(const double* values);
 void params_to_array(const Params& p, double* values);
 
 // No function allocates, throws, locks or keeps mutable static state.
-// M(q), the mass matrix (kDof x kDof). Expressions after CSE: 27 ops (11 add, 14 mul, 0 div, 2
+// M(q), the mass matrix (kDof x kDof). Expressions after CSE: 30 ops (11 add, 17 mul, 0 div, 2
 // call).
 Status mass_matrix(const Params& p, const double* q, double* M) noexcept;
 
-// C(q, dq), Coriolis matrix (kDof x kDof). Expressions after CSE: 25 ops (5 add, 18 mul, 0 div, 2
+// C(q, dq), Coriolis matrix (kDof x kDof). Expressions after CSE: 51 ops (14 add, 35 mul, 0 div, 2
 // call).
 Status coriolis_matrix(const Params& p, const double* q, const double* dq, double* C) noexcept;
 
-// G(q) = dV/dq (kDof). Expressions after CSE: 25 ops (6 add, 15 mul, 0 div, 4 call).
+// G(q) = dV/dq (kDof). Expressions after CSE: 32 ops (7 add, 21 mul, 0 div, 4 call).
 Status gravity_vector(const Params& p, const double* q, double* G) noexcept;
 
 // dR/d dq (kDof). Expressions after CSE: 2 ops (0 add, 2 mul, 0 div, 0 call).
@@ -133,15 +133,15 @@ bool path_tangent(const Params& p, double theta, double* dy) noexcept;
 bool path_interval(const Params& p, double* interval) noexcept;
 
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
-// Expressions after CSE: 77 ops (26 add, 47 mul, 0 div, 4 call).
+// Expressions after CSE: 79 ops (27 add, 48 mul, 0 div, 4 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept;
 
 // h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
-// term M ddq. Expressions after CSE: 55 ops (16 add, 35 mul, 0 div, 4 call).
+// term M ddq. Expressions after CSE: 50 ops (15 add, 31 mul, 0 div, 4 call).
 Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept;
 
 // tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
-// acceleration ddq. Expressions after CSE: 94 ops (28 add, 62 mul, 0 div, 4 call).
+// acceleration ddq. Expressions after CSE: 63 ops (23 add, 36 mul, 0 div, 4 call).
 Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
@@ -153,21 +153,21 @@ Status transversal_coordinates(const Params& p, const double* x, double* xi) noe
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept;
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi. Expressions
-// after CSE: 45 ops (17 add, 24 mul, 0 div, 4 call).
+// after CSE: 68 ops (25 add, 39 mul, 0 div, 4 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept;
 
-// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 100 ops
-// (35 add, 61 mul, 0 div, 4 call).
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 158 ops
+// (58 add, 96 mul, 0 div, 4 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda: the closed loop has d2/dt2 lambda_i =
-// v_i; v[kFeedbackRows..m) moves along ker D. Expressions after CSE: 89 ops (30 add, 55 mul, 0 div,
-// 4 call).
+// v_i; v[kFeedbackRows..m) moves along ker D. Expressions after CSE: 136 ops (49 add, 83 mul, 0
+// div, 4 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
-// rows. Expressions after CSE: 89 ops (30 add, 55 mul, 0 div, 4 call).
+// rows. Expressions after CSE: 136 ops (49 add, 83 mul, 0 div, 4 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 

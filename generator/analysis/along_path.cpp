@@ -147,8 +147,8 @@ class AlongPathCheck {
 
   // A configuration the robot cannot take: a joint beyond the URDF's position limits.
   void add_joint_limit_failures(double theta, const Eigen::VectorXd& q, int sample) {
-    for (std::size_t i = 0; i < model_.robot_joints.size(); ++i) {
-      const ChainJoint& j = model_.robot_joints[i];
+    for (std::size_t i = 0; i < model_.robot_joints().size(); ++i) {
+      const ChainJoint& j = model_.robot_joints()[i];
       if (!j.lower || !j.upper) continue;
       const double v = q[static_cast<long>(i)];
       const double beyond = std::max(*j.lower - v, v - *j.upper);

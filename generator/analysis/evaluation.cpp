@@ -1,5 +1,7 @@
 #include "pfgen/analysis/evaluation.hpp"
 
+#include "pfgen/mechanics/newton_euler.hpp"
+
 namespace pfgen {
 
 using GiNaC::ex;
@@ -30,6 +32,37 @@ std::vector<ex> symbols(const Model& model, bool with_q, bool with_dq) {
   return s;
 }
 
+// (params, q[, dq]) -> M[, C, G, dissipation], then `rest`: the dynamics lowered from the
+// symbolic matrices, or built by the Newton–Euler sweeps of a [robot] chain.
+NumericFunction dynamics_function(const Model& model, const Mechanics& mech, bool velocity_terms,
+                                  const std::vector<ex>& rest) {
+  return NumericFunction(symbols(model, true, velocity_terms), [&](ir::Graph& graph,
+                                                                   ir::Lowering& lowering) {
+    std::vector<int> nodes;
+    auto append = [&](const std::vector<int>& v) { nodes.insert(nodes.end(), v.begin(), v.end()); };
+    if (mech.rigid_body) {
+      NewtonEuler sweeps(graph, model, [&](const ex& e) { return lowering.lower(e); });
+      append(sweeps.mass_matrix());
+      if (velocity_terms) {
+        append(sweeps.coriolis_matrix());
+        append(sweeps.gravity_vector());
+        append(sweeps.dissipation_vector());
+      }
+    } else {
+      std::vector<ex> symbolic;
+      append_matrix(symbolic, mech.mass);
+      if (velocity_terms) {
+        append_matrix(symbolic, mech.coriolis);
+        append_matrix(symbolic, mech.gravity);
+        append_matrix(symbolic, mech.dissipation);
+      }
+      for (const ex& e : symbolic) nodes.push_back(lowering.lower(e));
+    }
+    for (const ex& e : rest) nodes.push_back(lowering.lower(e));
+    return nodes;
+  });
+}
+
 Eigen::MatrixXd take(const double*& cursor, long rows, long cols) {
   Eigen::MatrixXd m(rows, cols);
   for (long i = 0; i < rows; ++i) {
@@ -55,16 +88,12 @@ std::optional<Eigen::MatrixXd> solve_mass(const Eigen::MatrixXd& M, const Eigen:
 Evaluator::Evaluator(const Model& model, const Mechanics& mech, const ControlQuantities& control)
     : model_(model), params_(model.parameter_values()) {
   std::vector<ex> all;
-  append_matrix(all, mech.mass);
-  append_matrix(all, mech.coriolis);
-  append_matrix(all, mech.gravity);
-  append_matrix(all, mech.dissipation);
   append_matrix(all, mech.input);
   append_matrix(all, control.output);
   append_matrix(all, control.output_jacobian);
   for (const auto& l : control.lambda) append_output(all, l);
   if (control.pi) append_output(all, *control.pi);
-  all_ = NumericFunction(all, symbols(model, true, true));
+  all_ = dynamics_function(model, mech, true, all);
 
   std::vector<ex> kin;
   append_matrix(kin, control.output);
@@ -72,9 +101,8 @@ Evaluator::Evaluator(const Model& model, const Mechanics& mech, const ControlQua
   kinematics_ = NumericFunction(kin, symbols(model, true, false));
 
   std::vector<ex> act;
-  append_matrix(act, mech.mass);
   append_matrix(act, mech.input);
-  actuation_ = NumericFunction(act, symbols(model, true, false));
+  actuation_ = dynamics_function(model, mech, false, act);
 
   std::vector<ex> path;
   append_matrix(path, control.constraint);

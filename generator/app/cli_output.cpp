@@ -185,7 +185,7 @@ std::string check_text(const Model& model, const CheckReport& r) {
     s += fmt::format("  (3.26) tangential: {}, smallest margin {:.6g}\n",
                      a.tangential_ok ? "holds" : "FAILS", *a.min_margin_3_26);
   }
-  if (!model.robot_joints.empty()) {
+  if (!model.robot_joints().empty()) {
     s += fmt::format("  joint limits: {}\n", a.joint_limits_ok ? "respected" : "EXCEEDED");
   }
   constexpr std::size_t kMaxListed = 10;

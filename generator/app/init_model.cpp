@@ -160,7 +160,7 @@ std::vector<Eigen::VectorXd> candidates(const Model& model) {
   for (int k = 0; k < kCandidates; ++k) {
     Eigen::VectorXd q(n);
     for (long i = 0; i < n; ++i) {
-      const ChainJoint& j = model.robot_joints[static_cast<std::size_t>(i)];
+      const ChainJoint& j = model.robot_joints()[static_cast<std::size_t>(i)];
       const double wide = j.prismatic ? 0.1 : 2.5;
       double lo = j.lower ? *j.lower : -wide, hi = j.upper ? *j.upper : wide;
       lo = std::max(lo, -wide);

@@ -21,6 +21,7 @@ constexpr std::size_t kMaxSymbolicSize = 20000;
 
 // g_v = M^-1 B symbolically, or nullopt when that is not attempted.
 std::optional<matrix> symbolic_input_field(const Mechanics& mech) {
+  if (!mech.has_symbolic_dynamics()) return std::nullopt;  // a [robot] chain's sweeps only
   const unsigned n = mech.mass.rows(), m = mech.input.cols();
   matrix gv(n, m);
   if (is_diagonal(mech.mass)) {

@@ -26,6 +26,7 @@
 #include "pfgen/emit/emitted_derivatives.hpp"
 #include "pfgen/emit/mass_solve.hpp"
 #include "pfgen/ir/ir.hpp"
+#include "pfgen/mechanics/newton_euler.hpp"
 #include "pfgen/model/exact_double.hpp"
 #include "pfgen/symbolic/derivative.hpp"
 #include "pfgen_templates.hpp"
@@ -145,7 +146,8 @@ class Emitter {
         dof_(static_cast<unsigned>(m.dof())),
         input_count_(static_cast<unsigned>(m.inputs())),
         output_count_(static_cast<unsigned>(m.outputs())),
-        diagonal_(is_diagonal(mech.mass)) {
+        diagonal_(!mech.rigid_body && is_diagonal(mech.mass)),
+        mass_pattern_(mech.rigid_body ? dense_pattern(static_cast<unsigned>(m.dof())) : mech.mass) {
     const int parameters = static_cast<int>(m.parameters.size());
     state_ = StateInputs{parameters, parameters + static_cast<int>(dof_),
                          parameters + 2 * static_cast<int>(dof_), static_cast<int>(dof_)};
@@ -157,18 +159,22 @@ class Emitter {
   GeneratedFiles run() {
     const std::string q_args = "const Params& p, const Scalar* q";
     add_matrix_function("mass_matrix", "M(q), the mass matrix (kDof x kDof)",
-                        q_args + ", Scalar* M", mechanics_.mass);
+                        q_args + ", Scalar* M",
+                        dynamics(mechanics_.mass, &NewtonEuler::mass_matrix));
     add_matrix_function("coriolis_matrix", "C(q, dq), Coriolis matrix (kDof x kDof)",
-                        q_args + ", const Scalar* dq, Scalar* C", mechanics_.coriolis);
+                        q_args + ", const Scalar* dq, Scalar* C",
+                        dynamics(mechanics_.coriolis, &NewtonEuler::coriolis_matrix));
     add_matrix_function("gravity_vector", "G(q) = dV/dq (kDof)", q_args + ", Scalar* G",
-                        mechanics_.gravity);
+                        dynamics(mechanics_.gravity, &NewtonEuler::gravity_vector));
     add_matrix_function("dissipation_vector", "dR/d dq (kDof)",
-                        q_args + ", const Scalar* dq, Scalar* d", mechanics_.dissipation);
+                        q_args + ", const Scalar* dq, Scalar* d",
+                        dynamics(mechanics_.dissipation, &NewtonEuler::dissipation_vector));
     add_matrix_function("input_matrix", "B(q) = d forces / du (kDof x kInputs)",
-                        q_args + ", Scalar* B", mechanics_.input);
-    add_matrix_function("output", "y = h(q) (kOutputs)", q_args + ", Scalar* y", control_.output);
+                        q_args + ", Scalar* B", matrix_nodes(mechanics_.input));
+    add_matrix_function("output", "y = h(q) (kOutputs)", q_args + ", Scalar* y",
+                        matrix_nodes(control_.output));
     add_matrix_function("output_jacobian", "dh/dq (kOutputs x kDof)", q_args + ", Scalar* J",
-                        control_.output_jacobian);
+                        matrix_nodes(control_.output_jacobian));
     add_path();
     add_dynamics();
     add_inverse_dynamics();
@@ -298,17 +304,52 @@ class Emitter {
     functions_.push_back(std::move(f));
   }
 
-  void add_matrix_function(const std::string& name, const std::string& doc, const std::string& args,
-                           const Matrix& m) {
-    CodeBlock block(inputs_, options_.use_float, options_.stats);
-    for (unsigned i = 0; i < m.rows(); ++i) {
-      for (unsigned j = 0; j < m.cols(); ++j) block.add(m(i, j));
+  // The entries of a function's output as nodes of its block.
+  using NodeBuilder = std::function<std::vector<int>(CodeBlock&)>;
+
+  static NodeBuilder matrix_nodes(const Matrix& m) {
+    return [&m](CodeBlock& block) {
+      std::vector<int> nodes;
+      for (unsigned i = 0; i < m.rows(); ++i) {
+        for (unsigned j = 0; j < m.cols(); ++j) nodes.push_back(block.node(m(i, j)));
+      }
+      return nodes;
+    };
+  }
+
+  // The Newton–Euler sweeps of a [robot] chain on a block's graph (newton_euler.hpp).
+  NewtonEuler sweeps(CodeBlock& block) const {
+    return NewtonEuler(block.graph(), model_, [&block](const ex& e) { return block.node(e); });
+  }
+
+  // A part of (3.8): from the sweeps for a [robot] chain, else the symbolic matrix.
+  NodeBuilder dynamics(const Matrix& symbolic, std::vector<int> (NewtonEuler::*part)()) const {
+    if (!mechanics_.rigid_body) return matrix_nodes(symbolic);
+    return [this, part](CodeBlock& block) {
+      NewtonEuler ne = sweeps(block);
+      return block.timed([&] { return (ne.*part)(); });
+    };
+  }
+
+  // M's structure for the emitted solve: a chain's M is taken as dense.
+  static Matrix dense_pattern(unsigned n) {
+    Matrix m(n, n);
+    for (unsigned i = 0; i < n; ++i) {
+      for (unsigned j = 0; j < n; ++j) m(i, j) = 1;
     }
+    return m;
+  }
+
+  void add_matrix_function(const std::string& name, const std::string& doc, const std::string& args,
+                           const NodeBuilder& build) {
+    CodeBlock block(inputs_, options_.use_float, options_.stats);
+    const std::vector<int> nodes = build(block);
+    for (const int n : nodes) block.add_node(n);
     std::vector<std::string> roots;
     ir::OpCounts counts;
     const std::string out = args.substr(args.rfind('*') + 2);
     const bool with_dq = args.find("dq") != std::string::npos;
-    const int count = static_cast<int>(m.rows() * m.cols());
+    const int count = static_cast<int>(nodes.size());
     std::string body = fmt::format(
         "  if (!all_finite(q, kDof){}) {{\n    set_zero({}, {});\n    return "
         "Status::non_finite_input;\n  }}\n  (void)p;\n",
@@ -348,7 +389,14 @@ class Emitter {
       assignments.emplace_back(target, block.add_node(id));
     };
     std::string decl;
-    if (pc.mass) {
+    if (pc.mass && mechanics_.rigid_body) {
+      decl += fmt::format("  {} M[kDof * kDof];\n", scalar());
+      const std::vector<int> m = block.timed([&] { return sweeps(block).mass_matrix(); });
+      for (unsigned i = 0; i < dof_; ++i) {
+        for (unsigned j = 0; j <= i; ++j)
+          put_node(fmt::format("M[{}]", i * dof_ + j), m[i * dof_ + j]);
+      }
+    } else if (pc.mass) {
       decl += fmt::format("  {} M[kDof * kDof];\n", scalar());
       for (unsigned i = 0; i < dof_; ++i) {
         for (unsigned j = 0; j <= i; ++j) {
@@ -406,6 +454,13 @@ class Emitter {
   // G and damping. `stop` (asked with the entries so far, between entries of the symbolic
   // route) ends it early, with fewer entries.
   std::vector<int> free_rhs(CodeBlock& block, bool differentiate, const Stop& stop = nullptr) {
+    if (mechanics_.rigid_body) {
+      return block.timed([&] {
+        std::vector<int> r = sweeps(block).bias_forces();
+        for (int& e : r) e = block.graph().linear(0.0, {{-1.0, e}});
+        return r;
+      });
+    }
     if (differentiate && model_.form == ModelForm::kLagrangian) {
       return block.timed(
           [&] { return lagrangian_rhs(block.graph(), block.lowering(), model_, state_); });
@@ -445,6 +500,7 @@ class Emitter {
   // differentiated route (before sharing, which saves less than that): its N^3 Christoffel
   // terms are what make large models slow to generate.
   bool differentiate_rhs() {
+    if (mechanics_.rigid_body) return true;  // the sweeps are all there is (free_rhs)
     if (!differentiate_rhs_) {
       // Given C is kept: the model's equations are the user's.
       differentiate_rhs_ =
@@ -460,6 +516,10 @@ class Emitter {
   }
 
   bool differentiate_outputs() {
+    // A chain's link positions are long products of rotations: their symbolic derivatives
+    // swell and GiNaC's run-dependent term order reaches the folded coefficients, where
+    // differentiating the one lowered h(q) is both small and the same in every run.
+    if (mechanics_.rigid_body) return true;
     if (!differentiate_outputs_) {
       differentiate_outputs_ =
           cheaper_by_differentiation([&](CodeBlock& b, bool differentiate, const Stop&) {
@@ -522,7 +582,7 @@ class Emitter {
   std::string solve_code(const std::string& rhs, unsigned cols,
                          const std::string& on_failure) const {
     MassSolve solve;
-    solve.mass = &mechanics_.mass;
+    solve.mass = &mass_pattern_;
     solve.rhs = rhs;
     solve.cols = cols;
     solve.on_failure = on_failure;
@@ -620,23 +680,9 @@ class Emitter {
       for (unsigned i = 0; i < dof_; ++i)
         inputs.add(GiNaC::realsymbol(fmt::format("ddq{}", i)), fmt::format("ddq[{}]", i));
       CodeBlock block(inputs, options_.use_float, options_.stats);
-      const std::vector<int> free = free_rhs(block, differentiate_rhs());
-      std::vector<int> inertial;
-      if (with_acceleration) {
-        inertial = block.timed([&] {
-          const ex kinetic = model_.form == ModelForm::kLagrangian
-                                 ? model_.kinetic.value
-                                 : kinetic_energy(mechanics_.mass, model_.dq);
-          return inertial_forces(block.graph(), block.lowering().lower(kinetic), state_,
-                                 acceleration);
-        });
-      }
       const std::string out = with_acceleration ? "tau" : "h";
-      for (unsigned i = 0; i < dof_; ++i) {
-        std::vector<std::pair<double, int>> terms = {{-1.0, free[i]}};
-        if (with_acceleration) terms.emplace_back(1.0, inertial[i]);
-        block.add_node(block.graph().linear(0.0, terms));
-      }
+      for (const int n : generalized_forces(block, with_acceleration, acceleration))
+        block.add_node(n);
       std::vector<std::string> roots;
       ir::OpCounts counts;
       std::string body =
@@ -658,6 +704,40 @@ class Emitter {
                      body, counts);
       }
     }
+  }
+
+  // tau = M ddq + h, or h alone: from the sweeps of a [robot] chain (which give both in one
+  // pass), else h = -free_rhs and M ddq as a Hessian-vector product of K. The accelerations
+  // are the block's inputs from `acceleration` on.
+  std::vector<int> generalized_forces(CodeBlock& block, bool with_acceleration, int acceleration) {
+    if (mechanics_.rigid_body) {
+      return block.timed([&] {
+        NewtonEuler ne = sweeps(block);
+        if (!with_acceleration) return ne.bias_forces();
+        std::vector<int> a;
+        for (unsigned i = 0; i < dof_; ++i)
+          a.push_back(block.graph().input(acceleration + static_cast<int>(i)));
+        return ne.inverse_dynamics(a);
+      });
+    }
+    const std::vector<int> free = free_rhs(block, differentiate_rhs());
+    std::vector<int> inertial;
+    if (with_acceleration) {
+      inertial = block.timed([&] {
+        const ex kinetic = model_.form == ModelForm::kLagrangian
+                               ? model_.kinetic.value
+                               : kinetic_energy(mechanics_.mass, model_.dq);
+        return inertial_forces(block.graph(), block.lowering().lower(kinetic), state_,
+                               acceleration);
+      });
+    }
+    std::vector<int> forces;
+    for (unsigned i = 0; i < dof_; ++i) {
+      std::vector<std::pair<double, int>> terms = {{-1.0, free[i]}};
+      if (with_acceleration) terms.emplace_back(1.0, inertial[i]);
+      forces.push_back(block.graph().linear(0.0, terms));
+    }
+    return forces;
   }
 
   void add_coordinates() {
@@ -993,11 +1073,11 @@ class Emitter {
   // saturate positions, velocities and efforts with; a joint without a limit has the largest
   // finite Scalar.
   std::string joint_limits() const {
-    if (model_.robot_joints.empty()) return "";
+    if (model_.robot_joints().empty()) return "";
     const double none = options_.use_float ? double(std::numeric_limits<float>::max())
                                            : std::numeric_limits<double>::max();
     std::string lower, upper, velocity, effort;
-    for (const ChainJoint& j : model_.robot_joints) {
+    for (const ChainJoint& j : model_.robot_joints()) {
       const auto item = [&](std::string& list, double v) {
         list += (list.empty() ? "" : ", ") + lit(v);
       };
@@ -1042,6 +1122,7 @@ class Emitter {
   FunctionInputs inputs_;
   unsigned dof_, input_count_, output_count_;
   bool diagonal_;
+  Matrix mass_pattern_;  // M's structure for the emitted solve
   StateInputs state_;
   std::optional<bool> differentiate_rhs_, differentiate_outputs_;
   unsigned decoupling_rows_ = 0, feedback_rows_ = 0;

@@ -6,12 +6,19 @@ namespace pfgen {
 
 NumericFunction::NumericFunction(const std::vector<GiNaC::ex>& outputs,
                                  const std::vector<GiNaC::ex>& inputs)
+    : NumericFunction(inputs, [&](ir::Graph&, ir::Lowering& lowering) {
+        std::vector<int> nodes;
+        for (const auto& e : outputs) nodes.push_back(lowering.lower(e));
+        return nodes;
+      }) {}
+
+NumericFunction::NumericFunction(const std::vector<GiNaC::ex>& inputs, const Builder& build)
     : input_count_(inputs.size()) {
   std::vector<std::pair<GiNaC::ex, int>> symbols;
   for (std::size_t i = 0; i < inputs.size(); ++i)
     symbols.emplace_back(inputs[i], static_cast<int>(i));
   ir::Lowering lowering(graph_, symbols);
-  for (const auto& e : outputs) outputs_.push_back(lowering.lower(e));
+  outputs_ = build(graph_, lowering);
   order_ = ir::schedule(graph_, outputs_);
   scratch_.resize(graph_.size());
 }

@@ -83,9 +83,14 @@ bool is_diagonal(const matrix& m) {
 Mechanics derive_mechanics(const Model& model, const GiNaC::matrix* kinetic_mass) {
   const unsigned n = static_cast<unsigned>(model.dof());
   Mechanics mech;
-  if (model.form == ModelForm::kLagrangian) {
-    mech.mass =
-        kinetic_mass != nullptr ? *kinetic_mass : mass_from_kinetic(model.kinetic.value, model.dq);
+  mech.rigid_body = model.robot.has_value();
+  if (mech.rigid_body && model.dof() > kSymbolicRobotDof) {
+    mech.mass = mech.coriolis = matrix(0, 0);
+    mech.gravity = mech.dissipation = matrix(0, 0);
+  } else if (model.form == ModelForm::kLagrangian) {
+    mech.mass = kinetic_mass != nullptr && kinetic_mass->rows() > 0
+                    ? *kinetic_mass
+                    : mass_from_kinetic(model.kinetic.value, model.dq);
     mech.coriolis = christoffel_coriolis(mech.mass, model.q, model.dq);
     mech.gravity = gradient(model.potential.value, model.q);
     mech.dissipation = gradient(model.dissipation.value, model.dq);

@@ -7,6 +7,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <memory>
 #include <random>
@@ -15,6 +16,7 @@
 #include "pfgen/common/diagnostics.hpp"
 #include "pfgen/ir/numeric_function.hpp"
 #include "pfgen/mechanics/mechanics.hpp"
+#include "pfgen/mechanics/newton_euler.hpp"
 #include "pfgen/model/exact_double.hpp"
 #include "pfgen/model/model_loader.hpp"
 #include "pfgen/symbolic/derivative.hpp"
@@ -71,6 +73,9 @@ class Probe {
     return result;
   }
   std::optional<double> value(const ex& e) const { return values({e})[0]; }
+
+  const std::vector<ex>& symbols() const { return symbols_; }
+  const std::vector<double>& point() const { return point_; }
 
   // The same for one matrix, its tape compiled once per Probe and matrix.
   std::vector<std::optional<double>> matrix_values(const GiNaC::matrix& m) const {
@@ -225,13 +230,16 @@ void check_mass_symmetric(const Model& model, Diagnostics& diag) {
   }
 }
 
-void check_mass_positive(const Model& model, const GiNaC::matrix& mass, SourcePos pos,
+// M at a probe's point; nullopt where an entry is not finite.
+using MassAt = std::function<std::optional<Eigen::MatrixXd>(const Probe&)>;
+
+void check_mass_positive(const Model& model, const MassAt& mass_at, SourcePos pos,
                          const std::string& what, Diagnostics& diag) {
   Probe probe(model);
   if (!model.seed.empty()) {
     probe.next();
     for (std::size_t i = 0; i < model.q.size(); ++i) probe.set(model.q[i], model.seed[i]);
-    auto m = numeric_matrix(mass, probe);
+    auto m = mass_at(probe);
     if (!m || !positive_definite(*m)) {
       diag.error(pos, fmt::format("{} is not positive definite at the configuration "
                                   "[check].seed = ({})",
@@ -242,11 +250,40 @@ void check_mass_positive(const Model& model, const GiNaC::matrix& mass, SourcePo
   std::string last;
   for (int point = 0; point < kProbePoints; ++point) {
     probe.next();
-    auto m = numeric_matrix(mass, probe);
+    auto m = mass_at(probe);
     if (m && positive_definite(*m)) return;
     last = format_q(model, probe);
   }
   diag.error(pos, fmt::format("{} is not positive definite (e.g. at q = ({}))", what, last));
+}
+
+MassAt symbolic_mass(const GiNaC::matrix& mass) {
+  return [&mass](const Probe& probe) { return numeric_matrix(mass, probe); };
+}
+
+// M of a [robot] chain from its Newton–Euler sweeps, on one tape for every point.
+MassAt robot_mass(const Model& model) {
+  auto tape = std::make_shared<std::optional<NumericFunction>>();
+  return [&model, tape](const Probe& probe) -> std::optional<Eigen::MatrixXd> {
+    if (!*tape) {
+      tape->emplace(probe.symbols(), [&](ir::Graph& graph, ir::Lowering& lowering) {
+        return NewtonEuler(graph, model, [&](const ex& e) { return lowering.lower(e); })
+            .mass_matrix();
+      });
+    }
+    const auto n = static_cast<long>(model.dof());
+    std::vector<double> out((**tape).output_count());
+    (**tape).evaluate(probe.point().data(), out.data());
+    Eigen::MatrixXd m(n, n);
+    for (long i = 0; i < n; ++i) {
+      for (long j = 0; j < n; ++j) {
+        const double v = out[static_cast<std::size_t>(i * n + j)];
+        if (!std::isfinite(v)) return std::nullopt;
+        m(i, j) = v;
+      }
+    }
+    return m;
+  };
 }
 
 void check_forces(const Model& model, Diagnostics& diag) {
@@ -394,14 +431,19 @@ void check_path(const Model& model, Diagnostics& diag) {
 GiNaC::matrix validate_model(const Model& model) {
   Diagnostics diagnostics(model.file);
   announce_stage("checking the model's expressions");
-  GiNaC::matrix kinetic_mass;
+  GiNaC::matrix kinetic_mass(0, 0);  // stays empty for a [robot] model
   try {
-    if (model.form == ModelForm::kLagrangian) {
+    if (model.robot) {
+      // K is a sum of bodies' kinetic energies by construction, and each URDF inertial was
+      // checked; what is left is a joint that moves no mass (M singular).
+      check_mass_positive(model, robot_mass(model), model.kinetic.pos,
+                          "the mass matrix of the [robot] chain", diagnostics);
+    } else if (model.form == ModelForm::kLagrangian) {
       kinetic_mass = mass_from_kinetic(model.kinetic.value, model.dq);
       const std::size_t before = diagnostics.count();
       check_kinetic(model, kinetic_mass, diagnostics);
       if (diagnostics.count() == before) {
-        check_mass_positive(model, kinetic_mass, model.kinetic.pos,
+        check_mass_positive(model, symbolic_mass(kinetic_mass), model.kinetic.pos,
                             "the mass matrix of [lagrangian].kinetic", diagnostics);
       }
     } else {
@@ -412,7 +454,8 @@ GiNaC::matrix validate_model(const Model& model) {
         for (unsigned i = 0; i < model.dof(); ++i) {
           for (unsigned j = 0; j < model.dof(); ++j) m(i, j) = model.mass[i][j].value;
         }
-        check_mass_positive(model, m, model.mass[0][0].pos, "[equations].mass", diagnostics);
+        check_mass_positive(model, symbolic_mass(m), model.mass[0][0].pos, "[equations].mass",
+                            diagnostics);
       }
     }
     check_forces(model, diagnostics);

@@ -10,6 +10,11 @@ bool Parameter::is_derived() const {
   return !symbol_free(definition);
 }
 
+const std::vector<ChainJoint>& Model::robot_joints() const {
+  static const std::vector<ChainJoint> kNone;
+  return robot ? robot->chain.joints : kNone;
+}
+
 SymbolList Model::parameter_symbols() const {
   SymbolList symbols;
   for (const auto& p : parameters) symbols.push_back(p.symbol);

@@ -434,8 +434,7 @@ class Loader {
     m_.kinetic = {lag.kinetic, at, "[robot] (kinetic energy)"};
     m_.potential = {lag.potential, at, "[robot] (potential energy)"};
     m_.dissipation = {lag.dissipation, at, "[robot] (joint damping)"};
-    m_.robot_urdf = section->urdf;
-    m_.robot_joints = section->chain.joints;
+    m_.robot = RobotModel{section->urdf, section->chain, section->gravity, section->damping};
   }
 
   void load_coordinates(const toml::table& root) {

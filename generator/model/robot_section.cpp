@@ -151,9 +151,7 @@ std::optional<RobotSection> load_robot_section(const toml::node& node,
   RobotTableReader reader(*t, pos_of(node), diag);
   RobotRequest request;
   RobotSection section;
-  Vec3 gravity{0, 0, -9.81};
-  bool damping = true;
-  if (!reader.read(request, section.urdf, gravity, damping)) return std::nullopt;
+  if (!reader.read(request, section.urdf, section.gravity, section.damping)) return std::nullopt;
   const std::filesystem::path folder = std::filesystem::path(model_path).parent_path();
   const std::string file = (folder / section.urdf).string();
   try {
@@ -169,7 +167,8 @@ std::optional<RobotSection> load_robot_section(const toml::node& node,
     section.q.emplace_back(id);
     section.dq.emplace_back("d" + id);
   }
-  section.lagrangian = chain_lagrangian(section.chain, section.q, section.dq, gravity, damping);
+  section.lagrangian =
+      chain_lagrangian(section.chain, section.q, section.dq, section.gravity, section.damping);
   return section;
 }
 

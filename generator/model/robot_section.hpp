@@ -16,6 +16,8 @@ namespace pfgen {
 struct RobotSection {
   std::string urdf;  // as the model file writes it
   RobotChain chain;
+  Vec3 gravity{0, 0, -9.81};  // in the base frame
+  bool damping = true;        // the URDF's joint damping is modelled
   ChainLagrangian lagrangian;
   std::vector<GiNaC::realsymbol> q, dq;
 };

@@ -103,10 +103,17 @@ std::string mechanics_section(const Mechanics& mech) {
   s += "## Mechanics (3.8)\n\n";
   s += "M(q) q̈ + C(q, q̇) q̇ + ∂R/∂q̇ + G(q) = B(q) u, with C from the Christoffel symbols "
        "of M (unless given):\n\n";
-  s += fmt::format("$$M(q) = {}$$\n\n", tex_matrix(mech.mass));
-  s += fmt::format("$$C(q, \\dot q) = {}$$\n\n", tex_matrix(mech.coriolis));
-  s += fmt::format("$$G(q) = {}, \\quad \\frac{{\\partial R}}{{\\partial \\dot q}} = {}$$\n\n",
-                   tex_matrix(mech.gravity), tex_matrix(mech.dissipation));
+  if (mech.has_symbolic_dynamics()) {
+    s += fmt::format("$$M(q) = {}$$\n\n", tex_matrix(mech.mass));
+    s += fmt::format("$$C(q, \\dot q) = {}$$\n\n", tex_matrix(mech.coriolis));
+    s += fmt::format("$$G(q) = {}, \\quad \\frac{{\\partial R}}{{\\partial \\dot q}} = {}$$\n\n",
+                     tex_matrix(mech.gravity), tex_matrix(mech.dissipation));
+  } else {
+    s += "M, C, G and ∂R/∂q̇ of this [robot] chain are computed by recursive Newton–Euler "
+         "sweeps over its links (in the emitted code and in every number below), not as "
+         "symbolic matrices: those of a chain of more than " +
+         std::to_string(kSymbolicRobotDof) + " joints are too large to print.\n\n";
+  }
   s += fmt::format("$$B(q) = {}$$\n\n", tex_matrix(mech.input));
 
   return s;

@@ -4,6 +4,7 @@
 
 #include <ginac/ginac.h>
 
+#include <functional>
 #include <vector>
 
 #include "pfgen/ir/ir.hpp"
@@ -15,6 +16,10 @@ class NumericFunction {
   NumericFunction() = default;
   // `inputs` are the symbols the expressions may use, in the order of `evaluate`'s input.
   NumericFunction(const std::vector<GiNaC::ex>& outputs, const std::vector<GiNaC::ex>& inputs);
+  // Outputs built as nodes by `build`, given the graph and a lowering of `inputs` (for
+  // quantities computed on the graph itself, such as the Newton–Euler sweeps).
+  using Builder = std::function<std::vector<int>(ir::Graph&, ir::Lowering&)>;
+  NumericFunction(const std::vector<GiNaC::ex>& inputs, const Builder& build);
 
   std::size_t input_count() const { return input_count_; }
   std::size_t output_count() const { return outputs_.size(); }

@@ -15,7 +15,18 @@ struct Mechanics {
   GiNaC::matrix gravity;      // N x 1
   GiNaC::matrix dissipation;  // N x 1
   GiNaC::matrix input;        // N x m
+  // A [robot] model: wherever numbers or code are needed, M, C, G and the dissipation come
+  // from Newton–Euler sweeps over the chain (newton_euler.hpp). The symbolic matrices above
+  // are formed only for chains of at most kSymbolicRobotDof joints (for the symbolic
+  // conditions and the report) and are empty (0 x 0) otherwise.
+  bool rigid_body = false;
+  bool has_symbolic_dynamics() const { return mass.rows() > 0; }
 };
+
+// The largest [robot] chain whose M, C and G are also formed symbolically. Above it the
+// symbolic M^-1 B of the conditions is out of reach anyway (symbolic_conditions.cpp), and the
+// symbolic matrices of a spatial chain grow much faster than N.
+inline constexpr std::size_t kSymbolicRobotDof = 2;
 
 // M = d^2 K / d dq^2 (K = 1/2 dq' M dq, (3.7)).
 GiNaC::matrix mass_from_kinetic(const GiNaC::ex& kinetic, const SymbolList& dq);

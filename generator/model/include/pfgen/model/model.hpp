@@ -37,6 +37,16 @@ struct Parameter {
 
 enum class ModelForm { kLagrangian, kEquations };
 
+// A model's [robot] table, read: the URDF as the file names it, the chain base -> tip (one
+// joint per coordinate, with its limits), gravity in the base frame, and whether the URDF's
+// joint damping is modelled.
+struct RobotModel {
+  std::string urdf;
+  RobotChain chain;
+  Vec3 gravity{};
+  bool damping = true;
+};
+
 struct Model {
   std::string file;
   std::string content_hash;  // FNV-1a 64 of the file's bytes, hex
@@ -59,10 +69,10 @@ struct Model {
   std::vector<LocatedExpr> gravity;
   std::vector<LocatedExpr> damping;
 
-  // [robot] (docs/robots.md): the URDF as the file names it, and the chain's joints (one
-  // per coordinate) with their limits; empty for a model without [robot].
-  std::string robot_urdf;
-  std::vector<ChainJoint> robot_joints;
+  // [robot] (docs/robots.md); empty for a model without it. Its dynamics are computed from
+  // the chain by Newton–Euler sweeps (newton_euler.hpp), not from kinetic/potential, which
+  // are kept for the energy and for small chains' symbolic conditions.
+  std::optional<RobotModel> robot;
 
   std::vector<LocatedExpr> forces;  // N generalized forces, linear in u
   std::vector<LocatedExpr> output;  // h(q), p entries
@@ -97,6 +107,8 @@ struct Model {
   std::size_t outputs() const { return output.size(); }
   bool has_projection() const { return projection.has_value(); }
   bool has_curve() const { return !curve.empty(); }
+  // The chain's joints (one per coordinate); empty without [robot].
+  const std::vector<ChainJoint>& robot_joints() const;
 
   // Parameter symbols in declaration order.
   SymbolList parameter_symbols() const;
