@@ -34,12 +34,23 @@ pfgen_add_test(layering_test layering_test.cpp)
 # Robots from URDF against Orocos KDL (a test-only dependency, as is urdfdom's use here).
 pkg_check_modules(KDL REQUIRED IMPORTED_TARGET orocos-kdl)
 pfgen_add_test(robot_kdl_test robot_kdl_test.cpp)
-target_link_libraries(robot_kdl_test PRIVATE PkgConfig::KDL PkgConfig::URDFDOM pfgen_generated_build_time)
+target_link_libraries(robot_kdl_test PRIVATE PkgConfig::KDL PkgConfig::URDFDOM pfgen_generated_double)
 
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.
 set(PFGEN_MODELS five_bar flexible_five_bar flexible_five_bar_computed pendubot_line puck_circle puck_one_force_circle
                  puck_one_force_line puck_rotation_line three_link_arm)
+# The corrupted-copy test recompiles a model once per emitted function: the small models.
+set(pfgen_model_files)
+foreach(model ${PFGEN_MODELS})
+  list(APPEND pfgen_model_files models/${model}.toml)
+endforeach()
+# The UR5 and the Panda from their URDFs (half a megabyte and a megabyte of straight-line
+# code) only in the Release suite: the sanitized build would spend minutes compiling
+# arithmetic that ASan has nothing to say about (tests/emitted/emitted_models.hpp).
+if(NOT PFGEN_SANITIZE)
+  list(APPEND PFGEN_MODELS ur5_circle panda_line)
+endif()
 
 set(pfgen_generated_sources)
 set(pfgen_generated_dirs)
@@ -57,14 +68,8 @@ target_compile_options(pfgen_generated_double PRIVATE ${PFGEN_EMITTED_WARNINGS})
 # arm whose input matrix depends on q.
 set(pfgen_build_time_sources)
 set(pfgen_build_time_dirs)
-# The UR5 (half a megabyte of straight-line code) only in the Release suite: the sanitized
-# build would spend minutes compiling arithmetic that ASan has nothing to say about.
-set(pfgen_robot_build_time)
-if(NOT PFGEN_SANITIZE)
-  set(pfgen_robot_build_time tests/models/ur5_circle.toml)
-endif()
 foreach(file bench/models/chain3.toml bench/models/chain6.toml tests/models/chain4_equations.toml
-             tests/models/tip_force_arm.toml ${pfgen_robot_build_time})
+             tests/models/tip_force_arm.toml)
   get_filename_component(model ${file} NAME_WE)
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_build_time/${model})
   pfgen_generate(${PROJECT_SOURCE_DIR}/${file} ${dir})
@@ -98,8 +103,7 @@ foreach(model ${PFGEN_MODELS})
   list(APPEND pfgen_float_files models/${model}.toml)
 endforeach()
 list(APPEND pfgen_float_files bench/models/chain3.toml bench/models/chain6.toml
-            tests/models/chain4_equations.toml tests/models/tip_force_arm.toml
-            ${pfgen_robot_build_time})
+            tests/models/chain4_equations.toml tests/models/tip_force_arm.toml)
 foreach(file ${pfgen_float_files})
   get_filename_component(model ${file} NAME_WE)
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_float/${model})
@@ -149,10 +153,6 @@ foreach(model ${PFGEN_MODELS})
     target_compile_options(self_${variant}_${model} PRIVATE ${PFGEN_EMITTED_WARNINGS})
     target_compile_options(self_${variant}_${model}_test PRIVATE ${PFGEN_EMITTED_WARNINGS})
   endforeach()
-endforeach()
-set(pfgen_model_files)
-foreach(model ${PFGEN_MODELS})
-  list(APPEND pfgen_model_files models/${model}.toml)
 endforeach()
 pfgen_add_controller(self_plain_float_flexible_five_bar ${PROJECT_SOURCE_DIR}/models/flexible_five_bar.toml
                      SCALAR float TESTS plain)

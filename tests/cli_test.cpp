@@ -223,11 +223,11 @@ namespace pfgen {
 namespace {
 
 TEST(CliTest, ARobotModelFromItsUrdfPassesCheckAndGenerates) {
-  // The UR5 from its URDF (tests/models/ur5_circle.toml): the along-path check holds at every
+  // The UR5 from its URDF (models/ur5_circle.toml): the along-path check holds at every
   // sample, and the emitted controller is written.
   std::string out, err;
   ASSERT_EQ(
-      run_pfgen({"check", "tests/models/ur5_circle.toml", "--require", "tangential"}, out, err), 0)
+      run_pfgen({"check", "models/ur5_circle.toml", "--require", "tangential"}, out, err), 0)
       << err;
   EXPECT_NE(out.find("N = 6 coordinates, m = 6 inputs, p = 3 outputs"), std::string::npos) << out;
   EXPECT_NE(out.find("(3.15) transversal: holds"), std::string::npos) << out;
@@ -235,7 +235,7 @@ TEST(CliTest, ARobotModelFromItsUrdfPassesCheckAndGenerates) {
   EXPECT_NE(out.find("joint limits: respected"), std::string::npos) << out;
   const std::string dir = ::testing::TempDir() + "pfgen_ur5_generate";
   std::filesystem::remove_all(dir);
-  ASSERT_EQ(run_pfgen({"generate", "tests/models/ur5_circle.toml", "-o", dir, "--quiet"}, out, err),
+  ASSERT_EQ(run_pfgen({"generate", "models/ur5_circle.toml", "-o", dir, "--quiet"}, out, err),
             0)
       << err;
   const std::string header = testing::read_file(dir + "/ur5_circle.hpp");
@@ -283,7 +283,7 @@ TEST(CliTest, TheRedundantPandaFromItsUrdfHoldsBothConditionsOnItsLine) {
   // Seven joints, p = 3: a kernel of dimension 4 for the tangential inputs.
   std::string out, err;
   ASSERT_EQ(
-      run_pfgen({"check", "tests/models/panda_line.toml", "--require", "tangential"}, out, err), 0)
+      run_pfgen({"check", "models/panda_line.toml", "--require", "tangential"}, out, err), 0)
       << err << out;
   EXPECT_NE(out.find("N = 7 coordinates, m = 7 inputs, p = 3 outputs"), std::string::npos) << out;
   EXPECT_NE(out.find("joint limits: respected"), std::string::npos) << out;

@@ -338,6 +338,18 @@ const std::map<std::string, SingularPose>& singular_poses() {
         "(3.15) failure), which no state with double coordinates lands on"}},
       {"models/puck_rotation_line.toml", {{}, 0, "none: LgLf lambda = (1/M, 0) is constant"}},
       {"models/three_link_arm.toml", {{0.3, 0.0, 0.0}, 3, "the stretched arm: dh has rank 1"}},
+      // The tool at the circle's centre (cx, cy, cz), found by Gauss-Newton on `output`.
+      {"models/ur5_circle.toml",
+       {{-0.057054913549971796, -1.1729476284171461, 1.9844870909038137, 2.3818116829528804,
+         -1.2014218031271513, 0.3},
+        3,
+        "the tool at the circle's centre: grad lambda_1 = 0"}},
+      {"models/panda_line.toml",
+       {{},
+        0,
+        "none exactly: the line's lambda and pi = y2 have constant gradients in y, so D = dh "
+        "M^-1 B loses rank only where the 3 x 7 position Jacobian does, a set no sampled "
+        "state lands on"}},
   };
   return poses;
 }
@@ -359,6 +371,8 @@ std::optional<Eigen::VectorXd> projection_singularity(const Emitted<double>& e,
     y << 0.0, 0.0;
   } else if (e.file == "models/three_link_arm.toml") {
     y << parameter(e, params, "cx"), parameter(e, params, "cy");
+  } else if (e.file == "models/ur5_circle.toml") {
+    y << parameter(e, params, "cx"), parameter(e, params, "cy"), parameter(e, params, "cz");
   } else if (e.file.rfind("models/flexible_five_bar", 0) == 0) {
     y << parameter(e, params, "d"), 0.0, parameter(e, params, "l1");
   } else {
@@ -372,8 +386,9 @@ TEST(GeneratedCodeFaultTest, EveryModelHasItsFaultsListed) {
     SCOPED_TRACE(e.file);
     EXPECT_EQ(singular_poses().count(e.file), 1u) << "list the model's singular pose";
     const std::vector<double> params = e.parameter_defaults;
-    // pendubot_line's projection, varpi = y1, is defined everywhere.
-    const bool defined_everywhere = e.file == "models/pendubot_line.toml";
+    // pendubot_line's projection, varpi = y1, and panda_line's, y2, are defined everywhere.
+    const bool defined_everywhere =
+        e.file == "models/pendubot_line.toml" || e.file == "models/panda_line.toml";
     EXPECT_EQ(projection_singularity(e, params).has_value() || defined_everywhere, e.tangential > 0)
         << "list where the model's projection is undefined";
   }
@@ -434,7 +449,9 @@ TEST(GeneratedCodeFaultTest, BesideTheProjectionsCentreEverythingIsFinite) {
     Eigen::VectorXd seed(e.dof);
     for (int i = 0; i < e.dof; ++i) seed[i] = d.model.seed[static_cast<std::size_t>(i)];
     Eigen::VectorXd target = *centre;
-    target[e.outputs - 1] += 1e-6;  // off the singular set of every projection here
+    // Off the singular set of every projection here: the last output, except for the UR5,
+    // whose atan2 projection is singular along the whole vertical through the centre.
+    target[e.file == "models/ur5_circle.toml" ? 0 : e.outputs - 1] += 1e-6;
     Eigen::VectorXd x(e.states);
     x << solve_output(e, params, target, seed), Eigen::VectorXd::Constant(e.dof, 0.1);
     Eigen::VectorXd y(e.outputs);

@@ -36,6 +36,8 @@ TEST(ModelLoaderTest, ThesisModelsLoadWithTheirCounts) {
       {"models/puck_rotation_line.toml", 3, 2, 2, false},
       {"models/three_link_arm.toml", 3, 3, 2, true},
       {"models/pendubot_line.toml", 2, 1, 2, true},
+      {"models/ur5_circle.toml", 6, 6, 3, true},
+      {"models/panda_line.toml", 7, 7, 3, true},
   };
   for (const auto& c : expected) {
     SCOPED_TRACE(c.file);

@@ -108,6 +108,9 @@ std::vector<Emitted<double>> every_model() {
 TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
   int checked = 0;
   for (const Emitted<double>& e : every_model()) {
+    // The Panda's symbolic Christoffel matrix takes minutes to evaluate by subs + evalf; its
+    // emitted dynamics are checked against KDL instead (robot_kdl_test), as the UR5's are too.
+    if (e.file == "models/panda_line.toml") continue;
     SCOPED_TRACE(e.file);
     const testing::Derived d = testing::derive(e.file);
     ASSERT_EQ(static_cast<std::size_t>(e.parameters), d.model.parameters.size());
@@ -159,7 +162,8 @@ TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
       }
     }
   }
-  // 9 models of models/ and 5 built at test time (4 in the sanitized build, without the UR5)
+  // 9 models of models/, the UR5 of models/ (not in the sanitized build) and 4 built at test
+  // time.
 #if PFGEN_SANITIZE
   constexpr int kModels = 13;
 #else

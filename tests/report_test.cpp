@@ -163,6 +163,24 @@ TEST(ReportTest, FlexibleFiveBarMapShowsWhere5_21Fails) {
   EXPECT_LT(v_low, -1.0);  // and below it (down to y3 = -1.19)
 }
 
+// A chain of more than kSymbolicRobotDof joints: its M, C and G are never formed
+// symbolically, and the report says where they come from instead of printing them; the rest
+// of the report (conditions, map) is there as for every model.
+TEST(ReportTest, RobotReportNamesTheNewtonEulerSweeps) {
+  const std::string dir = ::testing::TempDir() + "/pfgen_report_ur5";
+  fs::remove_all(dir);
+  std::string out, err;
+  ASSERT_EQ(
+      run_pfgen({"report", "models/ur5_circle.toml", "-o", dir, "-q", "--grid", "21"}, out, err), 0)
+      << err;
+  const std::string md = read_file(dir + "/ur5_circle.md");
+  EXPECT_NE(md.find("computed by recursive Newton–Euler sweeps"), std::string::npos);
+  EXPECT_EQ(md.find("$$M(q) ="), std::string::npos);
+  EXPECT_NE(md.find("$$B(q) = "), std::string::npos);
+  EXPECT_NE(md.find("- (3.15) transversal: **holds**"), std::string::npos);
+  EXPECT_GT(map_counts(md)[0], 20);
+}
+
 TEST(ReportTest, BadInputAndForeignFolders) {
   std::string out, err;
   const std::string dir = ::testing::TempDir() + "/pfgen_report_bad";

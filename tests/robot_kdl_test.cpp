@@ -17,7 +17,8 @@
 #include "pfgen/model/model_loader.hpp"
 #include "test_support.hpp"
 #if !PFGEN_SANITIZE
-#include "ur5_circle.hpp"  // emitted at build time from tests/models/ur5_circle.toml
+#include "panda_line.hpp"  // generated/, built in the Release suite only
+#include "ur5_circle.hpp"
 #endif
 
 namespace pfgen {
@@ -123,18 +124,30 @@ TEST(RobotKdlTest, Ur5AgreesWithKdl) {
   compare_with_kdl({"robots/ur5_robot.urdf", "base_link", "tool0", {}});
 }
 
-#if !PFGEN_SANITIZE  // the UR5's emitted code is built in the Release suite only
-TEST(RobotKdlTest, EmittedUr5CodeAgreesWithKdl) {
-  // The controller code pfgen emits for tests/models/ur5_circle.toml: M, the bias forces
-  // C dq + G (the URDF's damping is 0), G, inverse dynamics (by the emitted sweeps, not
-  // M ddq + C dq + G) and the tool position, against KDL on the same URDF.
-  const KDL::Chain chain = kdl_chain("models/robots/ur5_robot.urdf", "base_link", "tool0", {});
-  constexpr int n = ur5_circle::kDof;
+#if !PFGEN_SANITIZE  // the robots' emitted code is built in the Release suite only
+// The emitted functions of one model of models/, as pointers (NS::Params, NS::Status).
+template <typename Params, typename Status>
+struct EmittedDynamics {
+  Status (*mass_matrix)(const Params&, const double*, double*) noexcept;
+  Status (*bias_forces)(const Params&, const double*, const double*, double*) noexcept;
+  Status (*gravity_vector)(const Params&, const double*, double*) noexcept;
+  Status (*dissipation_vector)(const Params&, const double*, const double*, double*) noexcept;
+  Status (*inverse_dynamics)(const Params&, const double*, const double*, const double*,
+                             double*) noexcept;
+  Status (*output)(const Params&, const double*, double*) noexcept;
+};
+
+// The controller code pfgen emits (generated/): M, the bias forces C dq + G (less the emitted
+// joint damping, which KDL does not model), G, inverse dynamics (by the emitted sweeps, not
+// M ddq + C dq + G) and the tip position, against KDL on the same URDF at 100 states.
+template <int n, typename Params, typename Status>
+void emitted_code_agrees_with_kdl(const EmittedDynamics<Params, Status>& f,
+                                  const KDL::Chain& chain) {
   ASSERT_EQ(chain.getNrOfJoints(), static_cast<unsigned>(n));
   KDL::ChainDynParam dyn(chain, KDL::Vector(0, 0, -9.81));
   KDL::ChainIdSolver_RNE rne(chain, KDL::Vector(0, 0, -9.81));
   KDL::ChainFkSolverPos_recursive fk(chain);
-  const ur5_circle::Params params;
+  const Params params;
   testing::RandomStates rng(15);
   for (int k = 0; k < 100; ++k) {
     SCOPED_TRACE(k);
@@ -154,21 +167,40 @@ TEST(RobotKdlTest, EmittedUr5CodeAgreesWithKdl) {
     ASSERT_GE(fk.JntToCart(kq, tip), 0);
 
     Eigen::Matrix<double, n, n, Eigen::RowMajor> m;
-    Eigen::Matrix<double, n, 1> h, g, t;
+    Eigen::Matrix<double, n, 1> h, g, d, t;
     Eigen::Vector3d y;
-    ASSERT_EQ(ur5_circle::mass_matrix(params, q.data(), m.data()), ur5_circle::Status::ok);
-    ASSERT_EQ(ur5_circle::bias_forces(params, q.data(), dq.data(), h.data()),
-              ur5_circle::Status::ok);
-    ASSERT_EQ(ur5_circle::gravity_vector(params, q.data(), g.data()), ur5_circle::Status::ok);
-    ASSERT_EQ(ur5_circle::inverse_dynamics(params, q.data(), dq.data(), ddq.data(), t.data()),
-              ur5_circle::Status::ok);
-    ASSERT_EQ(ur5_circle::output(params, q.data(), y.data()), ur5_circle::Status::ok);
+    ASSERT_EQ(f.mass_matrix(params, q.data(), m.data()), Status::ok);
+    ASSERT_EQ(f.bias_forces(params, q.data(), dq.data(), h.data()), Status::ok);
+    ASSERT_EQ(f.gravity_vector(params, q.data(), g.data()), Status::ok);
+    ASSERT_EQ(f.dissipation_vector(params, q.data(), dq.data(), d.data()), Status::ok);
+    ASSERT_EQ(f.inverse_dynamics(params, q.data(), dq.data(), ddq.data(), t.data()), Status::ok);
+    ASSERT_EQ(f.output(params, q.data(), y.data()), Status::ok);
     expect_entries_near(m, mass.data, "emitted M");
-    expect_entries_near(h, coriolis.data + gravity.data, "emitted bias_forces");
+    expect_entries_near(h - d, coriolis.data + gravity.data, "emitted bias_forces");
     expect_entries_near(g, gravity.data, "emitted G");
-    expect_entries_near(t, tau.data, "emitted inverse_dynamics");
+    expect_entries_near(t - d, tau.data, "emitted inverse_dynamics");
     expect_entries_near(y, Eigen::Vector3d(tip.p.x(), tip.p.y(), tip.p.z()), "emitted tip");
   }
+}
+
+#define PFGEN_EMITTED_DYNAMICS(NS)                                                \
+  EmittedDynamics<NS::Params, NS::Status> {                                       \
+    NS::mass_matrix, NS::bias_forces, NS::gravity_vector, NS::dissipation_vector, \
+        NS::inverse_dynamics, NS::output                                          \
+  }
+
+TEST(RobotKdlTest, EmittedUr5CodeAgreesWithKdl) {
+  emitted_code_agrees_with_kdl<ur5_circle::kDof>(
+      PFGEN_EMITTED_DYNAMICS(ur5_circle),
+      kdl_chain("models/robots/ur5_robot.urdf", "base_link", "tool0", {}));
+}
+
+TEST(RobotKdlTest, EmittedPandaCodeAgreesWithKdl) {
+  // models/panda_line.toml locks finger 1 at 0.02; finger 2 mimics it.
+  emitted_code_agrees_with_kdl<panda_line::kDof>(
+      PFGEN_EMITTED_DYNAMICS(panda_line),
+      kdl_chain("models/robots/panda.urdf", "panda_link0", "panda_hand",
+                {{"panda_finger_joint1", 0.02}, {"panda_finger_joint2", 0.02}}));
 }
 #endif
 
@@ -186,6 +218,13 @@ TEST(RobotKdlTest, AMimicJointIsLockedWithTheJointItMimics) {
   compare_with_kdl(
       {"robots/panda.urdf", "panda_link0", "panda_hand", {{"panda_finger_joint1", 0.02}}},
       {{"panda_finger_joint1", 0.02}, {"panda_finger_joint2", 0.02}});
+}
+
+// What the three real robots do not have: a prismatic joint on the chain, joint axes that
+// are not along a coordinate direction, inertials turned by their own rpy, and a massive
+// link fixed to a moving one (tests/models/odd_joints.urdf).
+TEST(RobotKdlTest, PrismaticAndTiltedJointsAgreeWithKdl) {
+  compare_with_kdl({"../tests/models/odd_joints.urdf", "base_link", "tool", {}});
 }
 
 TEST(RobotKdlTest, DoublePendulumAgreesWithKdl) {

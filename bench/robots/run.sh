@@ -42,8 +42,8 @@ print(f"| {name} | {n} | {float(gen):.3f} | {float(compile_s):.2f} | {pair('inve
       f"{pair('dynamics_ns', 'kdl_fd_ns')} | {pair('mass_matrix_ns', 'kdl_mass_ns')} | {ops} |")
 PY
 }
-robot ur5_circle tests/models/ur5_circle.toml models/robots/ur5_robot.urdf base_link tool0 ""
-robot panda_line tests/models/panda_line.toml models/robots/panda.urdf panda_link0 panda_hand \
+robot ur5_circle models/ur5_circle.toml models/robots/ur5_robot.urdf base_link tool0 ""
+robot panda_line models/panda_line.toml models/robots/panda.urdf panda_link0 panda_hand \
       '{{"panda_finger_joint1", 0.02}, {"panda_finger_joint2", 0.02}}'
 
 echo

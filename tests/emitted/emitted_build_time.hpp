@@ -1,7 +1,7 @@
 // Models outside models/ whose emitted code is generated at build time and checked like
 // that of models/ (tests/generated_code_test.cpp): the benchmark's chains at N = 3 and 6
 // (bench/models/chainN.toml), the 4-link chain by its equations of motion without C, and a
-// test arm whose input matrix depends on q, and the UR5 from its URDF.
+// test arm whose input matrix depends on q.
 #pragma once
 
 #include "chain3.hpp"
@@ -9,22 +9,16 @@
 #include "chain6.hpp"
 #include "emitted_models.hpp"
 #include "tip_force_arm.hpp"
-#if !PFGEN_SANITIZE
-#include "ur5_circle.hpp"  // not built in the sanitized suite (tests/CMakeLists.txt)
-#endif
 
 namespace pfgen::testing {
 
 template <typename S>
 std::vector<Emitted<S>> emitted_build_time_models() {
   return {
-    PFGEN_EMITTED_FROM(chain3, S, "bench/models/chain3.toml"),
-        PFGEN_EMITTED_FROM(chain6, S, "bench/models/chain6.toml"),
-        PFGEN_EMITTED_FROM(chain4_equations, S, "tests/models/chain4_equations.toml"),
-        PFGEN_EMITTED_FROM(tip_force_arm, S, "tests/models/tip_force_arm.toml"),
-#if !PFGEN_SANITIZE
-        PFGEN_EMITTED_FROM(ur5_circle, S, "tests/models/ur5_circle.toml"),
-#endif
+      PFGEN_EMITTED_FROM(chain3, S, "bench/models/chain3.toml"),
+      PFGEN_EMITTED_FROM(chain6, S, "bench/models/chain6.toml"),
+      PFGEN_EMITTED_FROM(chain4_equations, S, "tests/models/chain4_equations.toml"),
+      PFGEN_EMITTED_FROM(tip_force_arm, S, "tests/models/tip_force_arm.toml"),
   };
 }
 

@@ -15,6 +15,10 @@
 #include "puck_one_force_line.hpp"
 #include "puck_rotation_line.hpp"
 #include "three_link_arm.hpp"
+#if !PFGEN_SANITIZE  // the robots' code is built in the Release suite only (tests/CMakeLists.txt)
+#include "panda_line.hpp"
+#include "ur5_circle.hpp"
+#endif
 
 namespace pfgen::testing {
 
@@ -112,15 +116,16 @@ struct Emitted {
 
 template <typename S>
 std::vector<Emitted<S>> emitted_models() {
-  return {PFGEN_EMITTED(five_bar, S),
-          PFGEN_EMITTED(flexible_five_bar, S),
-          PFGEN_EMITTED(flexible_five_bar_computed, S),
-          PFGEN_EMITTED(pendubot_line, S),
-          PFGEN_EMITTED(puck_circle, S),
-          PFGEN_EMITTED(puck_one_force_circle, S),
-          PFGEN_EMITTED(puck_one_force_line, S),
-          PFGEN_EMITTED(puck_rotation_line, S),
-          PFGEN_EMITTED(three_link_arm, S)};
+  return {
+    PFGEN_EMITTED(five_bar, S), PFGEN_EMITTED(flexible_five_bar, S),
+        PFGEN_EMITTED(flexible_five_bar_computed, S), PFGEN_EMITTED(pendubot_line, S),
+        PFGEN_EMITTED(puck_circle, S), PFGEN_EMITTED(puck_one_force_circle, S),
+        PFGEN_EMITTED(puck_one_force_line, S), PFGEN_EMITTED(puck_rotation_line, S),
+        PFGEN_EMITTED(three_link_arm, S),
+#if !PFGEN_SANITIZE
+        PFGEN_EMITTED(ur5_circle, S), PFGEN_EMITTED(panda_line, S),
+#endif
+  };
 }
 
 }  // namespace pfgen::testing

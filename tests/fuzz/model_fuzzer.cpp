@@ -74,7 +74,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   std::optional<pfgen::Model> model;
   try {
-    model = pfgen::load_valid_model_from_string(text, "fuzz.toml");
+    // As if in models/, so that a [robot] table finds the URDFs there (robots/...) and the
+    // hostile ones of the corpus (../tests/hostile_urdfs/urdf/...): scripts/fuzz.sh runs from
+    // the source tree.
+    model = pfgen::load_valid_model_from_string(text, "models/fuzz.toml");
   } catch (const pfgen::InputError&) {
     return 0;
   }
