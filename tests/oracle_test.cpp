@@ -74,15 +74,27 @@ Expected oracle(const testing::Derived& d, const std::vector<double>& params,
   e.G = evaluated(mech.gravity, values);
   e.D = evaluated(mech.dissipation, values);
   e.B = evaluated(mech.input, values);
-  e.y = evaluated(d.control.output, values);
-  e.J = evaluated(d.control.output_jacobian, values);
+  // Nor does the generator differentiate a chain's outputs symbolically: the oracle does.
+  ControlQuantities control = d.control;
+  if (!control.symbolic_derivatives) {
+    const auto n = static_cast<unsigned>(model.dof());
+    control.output_jacobian = GiNaC::matrix(control.output.rows(), n);
+    for (unsigned i = 0; i < control.output.rows(); ++i) {
+      for (unsigned j = 0; j < n; ++j)
+        control.output_jacobian(i, j) = control.output(i, 0).diff(model.q[j]);
+    }
+    for (auto& l : control.lambda) l = make_virtual_output(l.value, model.q, model.dq);
+    if (control.pi) control.pi = make_virtual_output(control.pi->value, model.q, model.dq);
+  }
+  e.y = evaluated(control.output, values);
+  e.J = evaluated(control.output_jacobian, values);
   // f_v = M^-1 (-C dq - dR/ddq - G), g_v = M^-1 B: numerically, as (3.10) defines them.
   const Eigen::LDLT<Eigen::MatrixXd> solve(e.M);
   const Eigen::VectorXd f_v = solve.solve(-e.C * dq - e.D - e.G);
   const Eigen::MatrixXd g_v = solve.solve(e.B);
   std::vector<const VirtualOutput*> outputs;
-  for (const auto& l : d.control.lambda) outputs.push_back(&l);
-  if (d.control.pi) outputs.push_back(&*d.control.pi);
+  for (const auto& l : control.lambda) outputs.push_back(&l);
+  if (control.pi) outputs.push_back(&*control.pi);
   const long rows = static_cast<long>(outputs.size());
   e.xi.resize(2 * rows, 1);
   e.decoupling.resize(rows, static_cast<long>(model.inputs()));

@@ -10,15 +10,15 @@
 //   dissipation_vector       7 ops (0 add, 7 mul, 0 div, 0 call)
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   123 ops (40 add, 71 mul, 0 div, 12 call)
-//   output_jacobian          363 ops (118 add, 233 mul, 0 div, 12 call)
+//   output_jacobian          281 ops (87 add, 182 mul, 0 div, 12 call)
 //   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 3874 ops (1730 add, 2132 mul, 0 div, 12 call)
 //   bias_forces              1255 ops (546 add, 697 mul, 0 div, 12 call)
 //   inverse_dynamics         1287 ops (564 add, 711 mul, 0 div, 12 call)
-//   transversal_coordinates  308 ops (109 add, 187 mul, 0 div, 12 call)
-//   tangential_coordinates   182 ops (62 add, 108 mul, 0 div, 12 call)
+//   transversal_coordinates  245 ops (86 add, 147 mul, 0 div, 12 call)
+//   tangential_coordinates   148 ops (47 add, 89 mul, 0 div, 12 call)
 //   decoupling_matrix        2894 ops (1264 add, 1616 mul, 0 div, 14 call)
 //   drift_terms              4721 ops (2077 add, 2630 mul, 0 div, 14 call)
 //   feedback                 4721 ops (2077 add, 2630 mul, 0 div, 14 call)
@@ -203,7 +203,7 @@ Status input_matrix(const Params& p, const double* q, double* B) noexcept;
 // y = h(q) (kOutputs). Expressions after CSE: 123 ops (40 add, 71 mul, 0 div, 12 call).
 Status output(const Params& p, const double* q, double* y) noexcept;
 
-// dh/dq (kOutputs x kDof). Expressions after CSE: 363 ops (118 add, 233 mul, 0 div, 12 call).
+// dh/dq (kOutputs x kDof). Expressions after CSE: 281 ops (87 add, 182 mul, 0 div, 12 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
 
 // y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
@@ -231,10 +231,10 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
 Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
-// s(h(q)). Expressions after CSE: 308 ops (109 add, 187 mul, 0 div, 12 call).
+// s(h(q)). Expressions after CSE: 245 ops (86 add, 147 mul, 0 div, 12 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept;
 
-// eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)). Expressions after CSE: 182 ops (62 add, 108
+// eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)). Expressions after CSE: 148 ops (47 add, 89
 // mul, 0 div, 12 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept;
 

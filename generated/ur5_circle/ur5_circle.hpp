@@ -10,15 +10,15 @@
 //   dissipation_vector       6 ops (0 add, 6 mul, 0 div, 0 call)
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   105 ops (31 add, 64 mul, 0 div, 10 call)
-//   output_jacobian          142 ops (43 add, 89 mul, 0 div, 10 call)
+//   output_jacobian          261 ops (82 add, 169 mul, 0 div, 10 call)
 //   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 1458 ops (628 add, 820 mul, 0 div, 10 call)
 //   bias_forces              726 ops (307 add, 409 mul, 0 div, 10 call)
 //   inverse_dynamics         783 ops (337 add, 436 mul, 0 div, 10 call)
-//   transversal_coordinates  202 ops (66 add, 126 mul, 0 div, 10 call)
-//   tangential_coordinates   163 ops (48 add, 99 mul, 5 div, 11 call)
+//   transversal_coordinates  302 ops (106 add, 186 mul, 0 div, 10 call)
+//   tangential_coordinates   245 ops (78 add, 154 mul, 2 div, 11 call)
 //   decoupling_matrix        1222 ops (484 add, 724 mul, 2 div, 12 call)
 //   drift_terms              2498 ops (1042 add, 1436 mul, 8 div, 12 call)
 //   feedback                 2498 ops (1042 add, 1436 mul, 8 div, 12 call)
@@ -164,7 +164,7 @@ Status input_matrix(const Params& p, const double* q, double* B) noexcept;
 // y = h(q) (kOutputs). Expressions after CSE: 105 ops (31 add, 64 mul, 0 div, 10 call).
 Status output(const Params& p, const double* q, double* y) noexcept;
 
-// dh/dq (kOutputs x kDof). Expressions after CSE: 142 ops (43 add, 89 mul, 0 div, 10 call).
+// dh/dq (kOutputs x kDof). Expressions after CSE: 261 ops (82 add, 169 mul, 0 div, 10 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
 
 // y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
@@ -192,11 +192,11 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
 Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
-// s(h(q)). Expressions after CSE: 202 ops (66 add, 126 mul, 0 div, 10 call).
+// s(h(q)). Expressions after CSE: 302 ops (106 add, 186 mul, 0 div, 10 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept;
 
-// eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)). Expressions after CSE: 163 ops (48 add, 99
-// mul, 5 div, 11 call).
+// eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)). Expressions after CSE: 245 ops (78 add, 154
+// mul, 2 div, 11 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept;
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi. Expressions

@@ -1,5 +1,6 @@
 #include "pfgen/analysis/evaluation.hpp"
 
+#include "pfgen/ir/ir_derivative.hpp"
 #include "pfgen/mechanics/newton_euler.hpp"
 
 namespace pfgen {
@@ -20,6 +21,48 @@ void append_output(std::vector<ex>& out, const VirtualOutput& v) {
   out.push_back(v.velocity_term);
 }
 
+// The nodes of h and dh/dq (row-major), then, with `with_outputs`, of every virtual
+// output's value, gradient and dq' Hess dq: lowered from the control stage's symbolic
+// derivatives, or by algorithmic differentiation of the lowered values when it formed none.
+std::vector<int> kinematics_nodes(const Model& model, const ControlQuantities& control,
+                                  bool with_outputs, ir::Graph& graph, ir::Lowering& lowering) {
+  std::vector<int> nodes;
+  if (control.symbolic_derivatives) {
+    std::vector<ex> symbolic;
+    append_matrix(symbolic, control.output);
+    append_matrix(symbolic, control.output_jacobian);
+    if (with_outputs) {
+      for (const auto& l : control.lambda) append_output(symbolic, l);
+      if (control.pi) append_output(symbolic, *control.pi);
+    }
+    for (const ex& e : symbolic) nodes.push_back(lowering.lower(e));
+    return nodes;
+  }
+  const int parameters = static_cast<int>(model.parameters.size());
+  const int n = static_cast<int>(model.dof());
+  const ir::StateInputs state{parameters, parameters + n, parameters + 2 * n, n};
+  std::vector<int> jacobian;
+  for (unsigned i = 0; i < control.output.rows(); ++i) {
+    const int h = lowering.lower(control.output(i, 0));
+    nodes.push_back(h);
+    const std::vector<int> row = ir::gradient(graph, h, ir::input_range(state.q, n));
+    jacobian.insert(jacobian.end(), row.begin(), row.end());
+  }
+  nodes.insert(nodes.end(), jacobian.begin(), jacobian.end());
+  if (!with_outputs) return nodes;
+  std::vector<const VirtualOutput*> outputs;
+  for (const auto& l : control.lambda) outputs.push_back(&l);
+  if (control.pi) outputs.push_back(&*control.pi);
+  for (const VirtualOutput* v : outputs) {
+    const int phi = lowering.lower(v->value);
+    const ir::OutputDerivatives d = ir::output_derivatives(graph, phi, state);
+    nodes.push_back(phi);
+    nodes.insert(nodes.end(), d.gradient.begin(), d.gradient.end());
+    nodes.push_back(d.velocity);
+  }
+  return nodes;
+}
+
 std::vector<ex> symbols(const Model& model, bool with_q, bool with_dq) {
   std::vector<ex> s;
   for (const auto& p : model.parameters) s.push_back(p.symbol);
@@ -34,8 +77,10 @@ std::vector<ex> symbols(const Model& model, bool with_q, bool with_dq) {
 
 // (params, q[, dq]) -> M[, C, G, dissipation], then `rest`: the dynamics lowered from the
 // symbolic matrices, or built by the Newton–Euler sweeps of a [robot] chain.
-NumericFunction dynamics_function(const Model& model, const Mechanics& mech, bool velocity_terms,
-                                  const std::vector<ex>& rest) {
+// ... then, with `kinematics`, kinematics_nodes with the virtual outputs.
+NumericFunction dynamics_function(const Model& model, const Mechanics& mech,
+                                  const ControlQuantities& control, bool velocity_terms,
+                                  const std::vector<ex>& rest, bool kinematics) {
   return NumericFunction(symbols(model, true, velocity_terms), [&](ir::Graph& graph,
                                                                    ir::Lowering& lowering) {
     std::vector<int> nodes;
@@ -59,6 +104,7 @@ NumericFunction dynamics_function(const Model& model, const Mechanics& mech, boo
       for (const ex& e : symbolic) nodes.push_back(lowering.lower(e));
     }
     for (const ex& e : rest) nodes.push_back(lowering.lower(e));
+    if (kinematics) append(kinematics_nodes(model, control, true, graph, lowering));
     return nodes;
   });
 }
@@ -89,20 +135,16 @@ Evaluator::Evaluator(const Model& model, const Mechanics& mech, const ControlQua
     : model_(model), params_(model.parameter_values()) {
   std::vector<ex> all;
   append_matrix(all, mech.input);
-  append_matrix(all, control.output);
-  append_matrix(all, control.output_jacobian);
-  for (const auto& l : control.lambda) append_output(all, l);
-  if (control.pi) append_output(all, *control.pi);
-  all_ = dynamics_function(model, mech, true, all);
+  all_ = dynamics_function(model, mech, control, true, all, true);
 
-  std::vector<ex> kin;
-  append_matrix(kin, control.output);
-  append_matrix(kin, control.output_jacobian);
-  kinematics_ = NumericFunction(kin, symbols(model, true, false));
+  kinematics_ =
+      NumericFunction(symbols(model, true, false), [&](ir::Graph& graph, ir::Lowering& lowering) {
+        return kinematics_nodes(model, control, false, graph, lowering);
+      });
 
   std::vector<ex> act;
   append_matrix(act, mech.input);
-  actuation_ = dynamics_function(model, mech, false, act);
+  actuation_ = dynamics_function(model, mech, control, false, act, false);
 
   std::vector<ex> path;
   append_matrix(path, control.constraint);

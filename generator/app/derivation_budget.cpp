@@ -17,22 +17,32 @@ std::size_t derived_size(const Mechanics& mechanics, const ControlQuantities& co
   ExpressionSize counter(limit);
   std::size_t total = 0;
   auto add = [&](const GiNaC::ex& e) { total = std::min(limit + 1, total + counter.of(e)); };
-  for (const GiNaC::matrix* m :
-       {&mechanics.mass, &mechanics.coriolis, &mechanics.gravity, &mechanics.dissipation,
-        &mechanics.input, &control.output, &control.output_jacobian, &control.constraint,
-        &control.constraint_jacobian}) {
+  // A long chain's link positions share their subtrees: nothing differentiates or prints
+  // them (control.symbolic_derivatives is false), they are only lowered, once per distinct
+  // node, so they count as the graph they become.
+  ExpressionSize shared(limit);
+  auto add_value = [&](const GiNaC::ex& e) {
+    if (control.symbolic_derivatives)
+      add(e);
+    else
+      shared.of(e);
+  };
+  for (const GiNaC::matrix* m : {&mechanics.mass, &mechanics.coriolis, &mechanics.gravity,
+                                 &mechanics.dissipation, &mechanics.input, &control.output_jacobian,
+                                 &control.constraint, &control.constraint_jacobian}) {
     for (unsigned i = 0; i < m->nops(); ++i) add(m->op(i));
   }
+  for (unsigned i = 0; i < control.output.nops(); ++i) add_value(control.output.op(i));
   std::vector<const VirtualOutput*> outputs;
   for (const auto& l : control.lambda) outputs.push_back(&l);
   if (control.pi) outputs.push_back(&*control.pi);
   for (const VirtualOutput* v : outputs) {
-    add(v->value);
+    add_value(v->value);
     add(v->lie_f);
     add(v->velocity_term);
     for (unsigned i = 0; i < v->gradient.nops(); ++i) add(v->gradient.op(i));
   }
-  return total;
+  return std::min(limit + 1, total + shared.distinct());
 }
 
 void enforce_size_budget(const std::string& file, const Mechanics& mechanics,

@@ -9,9 +9,15 @@ namespace pfgen {
 using GiNaC::ex;
 using GiNaC::matrix;
 
-VirtualOutput make_virtual_output(const ex& value, const SymbolList& q, const SymbolList& dq) {
+VirtualOutput make_virtual_output(const ex& value, const SymbolList& q, const SymbolList& dq,
+                                  bool derivatives) {
   VirtualOutput v;
   v.value = value;
+  if (!derivatives) {
+    v.gradient = matrix(0, 0);
+    v.lie_f = v.velocity_term = 0;
+    return v;
+  }
   v.gradient = gradient(value, q);
   ex lie = 0;
   for (unsigned i = 0; i < q.size(); ++i) lie += v.gradient(i, 0) * dq[i];
@@ -31,12 +37,30 @@ bool lg_vanishes(const ex& phi, const Model& model, const std::vector<GiNaC::sym
   for (std::size_t j = 0; j < m; ++j) {
     ex lg = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      lg += derivative(phi, model.q[i]) * 0 + derivative(phi, model.dq[i]) * gv[i * m + j];
+      lg += derivative(phi, model.dq[i]) * gv[i * m + j];  // the q block of g is 0
     }
     if (!lg.is_zero()) return false;
   }
   return true;
 }
+
+// phi(y) with y replaced by h(q). GiNaC's subs walks into the replacement too, which for a
+// long chain's link positions (products of rotations, shared subtrees) takes time
+// exponential in the number of links; this walks phi alone.
+class Composed : public GiNaC::map_function {
+ public:
+  explicit Composed(const GiNaC::exmap& y_to_h) : y_to_h_(y_to_h) {}
+  ex operator()(const ex& e) override {
+    if (GiNaC::is_a<GiNaC::symbol>(e)) {
+      const auto it = y_to_h_.find(e);
+      return it == y_to_h_.end() ? e : it->second;
+    }
+    return e.map(*this);
+  }
+
+ private:
+  const GiNaC::exmap& y_to_h_;
+};
 
 }  // namespace
 
@@ -44,12 +68,13 @@ ControlQuantities derive_control(const Model& model) {
   ControlQuantities c;
   const unsigned p = static_cast<unsigned>(model.outputs());
   const unsigned n = static_cast<unsigned>(model.dof());
+  c.symbolic_derivatives = !model.robot || model.dof() <= kSymbolicRobotDof;
   c.output = matrix(p, 1);
-  c.output_jacobian = matrix(p, n);
+  c.output_jacobian = c.symbolic_derivatives ? matrix(p, n) : matrix(0, 0);
   GiNaC::exmap y_to_h;
   for (unsigned i = 0; i < p; ++i) {
     c.output(i, 0) = model.output[i].value;
-    for (unsigned j = 0; j < n; ++j)
+    for (unsigned j = 0; j < n && c.symbolic_derivatives; ++j)
       c.output_jacobian(i, j) = derivative(model.output[i].value, model.q[j]);
     y_to_h[model.y[i]] = model.output[i].value;
   }
@@ -62,16 +87,22 @@ ControlQuantities derive_control(const Model& model) {
   }
   std::vector<GiNaC::symbol> gv;
   for (unsigned i = 0; i < n * model.inputs(); ++i) gv.emplace_back(fmt::format("gv{}", i));
+  // A chain's link positions depend on q alone by construction (its [output].y, like any
+  // model's, cannot name a velocity), so Lg lambda = Lg pi = 0 without differentiating them:
+  // GiNaC's diff walks the shared subtrees of a long chain's positions once per path.
+  auto lg_zero = [&](const ex& phi) {
+    return !c.symbolic_derivatives || lg_vanishes(phi, model, gv);
+  };
   c.lg_lambda_zero = true;
   for (unsigned i = 0; i + 1 < p; ++i) {
-    const ex lambda = model.constraint[i].value.subs(y_to_h);
-    c.lambda.push_back(make_virtual_output(lambda, model.q, model.dq));
-    c.lg_lambda_zero = c.lg_lambda_zero && lg_vanishes(lambda, model, gv);
+    const ex lambda = Composed(y_to_h)(model.constraint[i].value);
+    c.lambda.push_back(make_virtual_output(lambda, model.q, model.dq, c.symbolic_derivatives));
+    c.lg_lambda_zero = c.lg_lambda_zero && lg_zero(lambda);
   }
   if (model.projection) {
-    const ex pi = model.projection->value.subs(y_to_h);
-    c.pi = make_virtual_output(pi, model.q, model.dq);
-    c.lg_pi_zero = lg_vanishes(pi, model, gv);
+    const ex pi = Composed(y_to_h)(model.projection->value);
+    c.pi = make_virtual_output(pi, model.q, model.dq, c.symbolic_derivatives);
+    c.lg_pi_zero = lg_zero(pi);
   }
   return c;
 }

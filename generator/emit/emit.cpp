@@ -174,7 +174,8 @@ class Emitter {
     add_matrix_function("output", "y = h(q) (kOutputs)", q_args + ", Scalar* y",
                         matrix_nodes(control_.output));
     add_matrix_function("output_jacobian", "dh/dq (kOutputs x kDof)", q_args + ", Scalar* J",
-                        matrix_nodes(control_.output_jacobian));
+                        control_.symbolic_derivatives ? matrix_nodes(control_.output_jacobian)
+                                                      : output_jacobian_nodes());
     add_path();
     add_dynamics();
     add_inverse_dynamics();
@@ -320,6 +321,20 @@ class Emitter {
   // The Newton–Euler sweeps of a [robot] chain on a block's graph (newton_euler.hpp).
   NewtonEuler sweeps(CodeBlock& block) const {
     return NewtonEuler(block.graph(), model_, [&block](const ex& e) { return block.node(e); });
+  }
+
+  // dh/dq by a reverse sweep over each output's graph, row-major.
+  NodeBuilder output_jacobian_nodes() const {
+    return [this](CodeBlock& block) {
+      std::vector<int> nodes;
+      for (unsigned i = 0; i < output_count_; ++i) {
+        const int h = block.node(control_.output(i, 0));
+        const std::vector<int> row = block.timed(
+            [&] { return ir::gradient(block.graph(), h, ir::input_range(state_.q, state_.dof)); });
+        nodes.insert(nodes.end(), row.begin(), row.end());
+      }
+      return nodes;
+    };
   }
 
   // A part of (3.8): from the sweeps for a [robot] chain, else the symbolic matrix.
@@ -745,8 +760,14 @@ class Emitter {
                            const std::vector<const VirtualOutput*>& outs, const std::string& out) {
       CodeBlock block(inputs_, options_.use_float, options_.stats);
       for (const auto* v : outs) {
-        block.add(v->value);
-        block.add(v->lie_f);
+        const int value = block.node(v->value);
+        block.add_node(value);
+        if (control_.symbolic_derivatives) {
+          block.add(v->lie_f);
+        } else {
+          block.add_node(
+              block.timed([&] { return output_derivatives(block.graph(), value, state_); }).lie_f);
+        }
       }
       std::vector<std::string> roots;
       ir::OpCounts counts;

@@ -3,27 +3,10 @@
 #include "pfgen/ir/ir_derivative.hpp"
 
 namespace pfgen {
-namespace {
-
-std::vector<int> indices(int first, int count) {
-  std::vector<int> v;
-  for (int i = 0; i < count; ++i) v.push_back(first + i);
-  return v;
-}
-
-// Seeds moving q along dq (the time derivative at fixed dq).
-std::vector<int> along_velocity(ir::Graph& graph, const StateInputs& in) {
-  std::vector<int> seeds(static_cast<std::size_t>(in.q + in.dof), -1);
-  for (int i = 0; i < in.dof; ++i)
-    seeds[static_cast<std::size_t>(in.q + i)] = graph.input(in.dq + i);
-  return seeds;
-}
-
-}  // namespace
 
 std::vector<int> coriolis_forces(ir::Graph& graph, int kinetic, const StateInputs& in) {
-  const std::vector<int> q = indices(in.q, in.dof), dq = indices(in.dq, in.dof);
-  const int w = ir::tangent(graph, {kinetic}, along_velocity(graph, in))[0];
+  const std::vector<int> q = ir::input_range(in.q, in.dof), dq = ir::input_range(in.dq, in.dof);
+  const int w = ir::tangent(graph, {kinetic}, ir::velocity_seeds(graph, in))[0];
   const std::vector<int> dw_ddq = ir::gradient(graph, w, dq);
   const std::vector<int> dk_dq = ir::gradient(graph, kinetic, q);
   std::vector<int> out;
@@ -38,16 +21,16 @@ std::vector<int> inertial_forces(ir::Graph& graph, int kinetic, const StateInput
   for (int i = 0; i < in.dof; ++i)
     seeds[static_cast<std::size_t>(in.dq + i)] = graph.input(a_first + i);
   const int w = ir::tangent(graph, {kinetic}, seeds)[0];  // dq' M a
-  return ir::gradient(graph, w, indices(in.dq, in.dof));
+  return ir::gradient(graph, w, ir::input_range(in.dq, in.dof));
 }
 
 std::vector<int> lagrangian_rhs(ir::Graph& graph, ir::Lowering& lowering, const Model& model,
                                 const StateInputs& in) {
   const std::vector<int> coriolis = coriolis_forces(graph, lowering.lower(model.kinetic.value), in);
   const std::vector<int> dv_dq =
-      ir::gradient(graph, lowering.lower(model.potential.value), indices(in.q, in.dof));
+      ir::gradient(graph, lowering.lower(model.potential.value), ir::input_range(in.q, in.dof));
   const std::vector<int> dr_ddq =
-      ir::gradient(graph, lowering.lower(model.dissipation.value), indices(in.dq, in.dof));
+      ir::gradient(graph, lowering.lower(model.dissipation.value), ir::input_range(in.dq, in.dof));
   std::vector<int> rhs;
   for (std::size_t i = 0; i < coriolis.size(); ++i)
     rhs.push_back(graph.linear(0.0, {{1.0, coriolis[i]}, {-1.0, dv_dq[i]}, {-1.0, dr_ddq[i]}}));
@@ -63,15 +46,6 @@ std::vector<int> equations_rhs(ir::Graph& graph, ir::Lowering& lowering, const M
     rhs[i] = graph.linear(0.0, {{1.0, rhs[i]}, {1.0, rest}});
   }
   return rhs;
-}
-
-OutputDerivatives output_derivatives(ir::Graph& graph, int phi, const StateInputs& in) {
-  OutputDerivatives d;
-  d.gradient = ir::gradient(graph, phi, indices(in.q, in.dof));
-  const std::vector<int> seeds = along_velocity(graph, in);
-  d.lie_f = ir::tangent(graph, {phi}, seeds)[0];
-  d.velocity = ir::tangent(graph, {d.lie_f}, seeds)[0];
-  return d;
 }
 
 }  // namespace pfgen

@@ -162,4 +162,26 @@ std::vector<int> gradient(Graph& g, int root, const std::vector<int>& wrt) {
   return out;
 }
 
+std::vector<int> input_range(int first, int count) {
+  std::vector<int> v;
+  for (int i = 0; i < count; ++i) v.push_back(first + i);
+  return v;
+}
+
+std::vector<int> velocity_seeds(Graph& graph, const StateInputs& in) {
+  std::vector<int> seeds(static_cast<std::size_t>(in.q + in.dof), -1);
+  for (int i = 0; i < in.dof; ++i)
+    seeds[static_cast<std::size_t>(in.q + i)] = graph.input(in.dq + i);
+  return seeds;
+}
+
+OutputDerivatives output_derivatives(Graph& graph, int phi, const StateInputs& in) {
+  OutputDerivatives d;
+  d.gradient = gradient(graph, phi, input_range(in.q, in.dof));
+  const std::vector<int> seeds = velocity_seeds(graph, in);
+  d.lie_f = tangent(graph, {phi}, seeds)[0];
+  d.velocity = tangent(graph, {d.lie_f}, seeds)[0];
+  return d;
+}
+
 }  // namespace pfgen::ir

@@ -155,6 +155,14 @@ std::string virtual_outputs_section(const Model& m, const ControlQuantities& c) 
                    tex_matrix(c.constraint));
   auto virtual_output = [&](const char* name, const VirtualOutput& v) {
     std::string t = fmt::format("$${0} = {1}$$\n\n", name, tex(v.value));
+    if (!c.symbolic_derivatives) {
+      return t + fmt::format(
+                     "Its gradient, $L_f {0}$ and $\\dot q^T \\frac{{\\partial^2 {0}}}{{\\partial "
+                     "q^2}} \\dot q$ are computed by algorithmic differentiation of this "
+                     "expression's graph (a chain's link positions are too long to differentiate "
+                     "symbolically).\n\n",
+                     name);
+    }
     t += fmt::format(
         "$$\\frac{{\\partial {0}}}{{\\partial q}} = {1}^T, \\qquad L_f {0} = "
         "\\frac{{\\partial {0}}}{{\\partial q}} \\dot q$$\n\n",

@@ -13,6 +13,8 @@ class ExpressionSize::Impl {
  public:
   explicit Impl(std::size_t limit) : cap_(limit + 1) {}
 
+  std::size_t distinct() const { return sizes_.size(); }
+
   std::size_t size(const GiNaC::ex& e) {
     // Explicit post-order stack: derived expressions can be deeper than the C++ stack.
     // op(i) of a sum or product may build a fresh node on every call, so the children are
@@ -59,6 +61,10 @@ ExpressionSize::ExpressionSize(std::size_t limit) : impl_(std::make_unique<Impl>
 ExpressionSize::~ExpressionSize() = default;
 std::size_t ExpressionSize::of(const GiNaC::ex& e) {
   return impl_->size(e);
+}
+
+std::size_t ExpressionSize::distinct() const {
+  return impl_->distinct();
 }
 
 std::size_t expression_size(const GiNaC::ex& e, std::size_t limit) {

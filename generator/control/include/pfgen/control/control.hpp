@@ -37,10 +37,15 @@ struct ControlQuantities {
   // symbols: zero here is a symbolic proof of relative degree at least 2.
   bool lg_lambda_zero = false;
   bool lg_pi_zero = false;
+  // False for a [robot] chain of more than kSymbolicRobotDof joints: its link positions are
+  // long products of rotations whose symbolic derivatives swell, so output_jacobian and the
+  // virtual outputs' gradient, lie_f and velocity_term are left empty (0 x 0, 0) and every
+  // consumer differentiates the lowered value on the IR graph (ir::output_derivatives).
+  bool symbolic_derivatives = true;
 };
 
-VirtualOutput make_virtual_output(const GiNaC::ex& value, const SymbolList& q,
-                                  const SymbolList& dq);
+VirtualOutput make_virtual_output(const GiNaC::ex& value, const SymbolList& q, const SymbolList& dq,
+                                  bool derivatives = true);
 
 ControlQuantities derive_control(const Model& model);
 

@@ -14,16 +14,15 @@
 #include <vector>
 
 #include "pfgen/ir/ir.hpp"
+#include "pfgen/ir/ir_derivative.hpp"
 #include "pfgen/mechanics/mechanics.hpp"
 #include "pfgen/model/model.hpp"
 
 namespace pfgen {
 
-// Where q, dq and u start among a function's inputs (parameters come first).
-struct StateInputs {
-  int q = 0, dq = 0, u = 0;
-  int dof = 0;
-};
+using ir::output_derivatives;
+using ir::OutputDerivatives;
+using ir::StateInputs;
 
 // -C dq for the kinetic energy node K (of any form, e.g. 1/2 dq' M dq for a model given by
 // its equations of motion without C): 2 grad_q K - grad_dq W.
@@ -42,13 +41,5 @@ std::vector<int> equations_rhs(ir::Graph& graph, ir::Lowering& lowering, const M
 // -(C dq + dR/d dq + G) as nodes, for a model in Lagrangian form.
 std::vector<int> lagrangian_rhs(ir::Graph& graph, ir::Lowering& lowering, const Model& model,
                                 const StateInputs& in);
-
-struct OutputDerivatives {
-  std::vector<int> gradient;  // d phi / dq_i
-  int lie_f = -1;             // grad phi . dq
-  int velocity = -1;          // dq' Hess(phi) dq
-};
-
-OutputDerivatives output_derivatives(ir::Graph& graph, int phi, const StateInputs& in);
 
 }  // namespace pfgen

@@ -26,4 +26,25 @@ std::vector<int> tangent(Graph& graph, const std::vector<int>& roots,
 // d root / d input for every input index in `wrt` (reverse mode; one pass for all of them).
 std::vector<int> gradient(Graph& graph, int root, const std::vector<int>& wrt);
 
+// Where q, dq and u start among a function's inputs (parameters come first).
+struct StateInputs {
+  int q = 0, dq = 0, u = 0;
+  int dof = 0;
+};
+
+// The pieces of (3.10)'s Lie derivatives of a virtual output phi(q): grad phi,
+// Lf phi = grad phi . dq and dq' Hess(phi) dq, by one reverse and two forward sweeps.
+struct OutputDerivatives {
+  std::vector<int> gradient;  // d phi / dq_i
+  int lie_f = -1;             // grad phi . dq
+  int velocity = -1;          // dq' Hess(phi) dq
+};
+
+OutputDerivatives output_derivatives(Graph& graph, int phi, const StateInputs& in);
+
+// The input indices first .. first + count - 1.
+std::vector<int> input_range(int first, int count);
+// Seeds moving q along dq (the time derivative at fixed dq), for `tangent`.
+std::vector<int> velocity_seeds(Graph& graph, const StateInputs& in);
+
 }  // namespace pfgen::ir

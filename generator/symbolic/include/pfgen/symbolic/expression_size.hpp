@@ -18,6 +18,9 @@ class ExpressionSize {
   ExpressionSize(const ExpressionSize&) = delete;
   ExpressionSize& operator=(const ExpressionSize&) = delete;
   std::size_t of(const GiNaC::ex& e);
+  // The distinct nodes of everything measured so far: the size of the graph the expressions
+  // lower into (ir::Lowering memoizes by node), where `of` counts them as printed.
+  std::size_t distinct() const;
 
  private:
   class Impl;
