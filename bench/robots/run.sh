@@ -61,8 +61,11 @@ y = ["tool_x", "tool_y", "tool_z"]
 [path]
 constraint = ["y1 - 0.1", "y3 - 0.5"]
 TOML
-  /usr/bin/time -f "%e %M" -o "$work/usage$n" build/generator/pfgen generate "$work/spatial_chain$n.toml" \
-      -o "$work/spatial_chain$n" --quiet
+  if ! /usr/bin/time -f "%e %M" -o "$work/usage$n" build/generator/pfgen generate \
+      "$work/spatial_chain$n.toml" -o "$work/spatial_chain$n" --quiet 2> "$work/error$n"; then
+    echo "| $n | refused: $(sed -E 's/^[^ ]+ error: //' "$work/error$n" | head -1) | | | | | |"
+    continue
+  fi
   read -r seconds kib < "$work/usage$n"
   header=$work/spatial_chain$n/spatial_chain$n.hpp
   id_ops=$(ops inverse_dynamics "$header")
