@@ -1,10 +1,16 @@
 # pfgen_add_controller(TARGET MODEL [SCALAR double|float] [TESTS gtest|plain] [NAME name])
 #
 # Generates the controller code of MODEL at build time (again whenever the model file or
-# pfgen changes) into ${CMAKE_CURRENT_BINARY_DIR}/TARGET/ and builds it as the static
-# library TARGET (include "NAME.hpp"; NAME is the model's `name`, by default the file stem).
-# With TESTS, also builds the emitted self-test as TARGET_test and registers it with CTest:
-# `gtest` links GoogleTest (find_package(GTest) must have found it), `plain` needs nothing.
+# pfgen changes) and builds it into TARGET (include "NAME.hpp"; NAME is the model's `name`,
+# by default the file stem):
+# - TARGET does not exist yet: it becomes a static library of the controller, generated into
+#   ${CMAKE_CURRENT_BINARY_DIR}/TARGET/; link it where the controller is used.
+# - TARGET exists (add_executable(fw ...) first, say): the emitted sources and their include
+#   folder are added to it, generated into ${CMAKE_CURRENT_BINARY_DIR}/TARGET_NAME/. Several
+#   models can be added to one firmware target this way.
+# With TESTS, also builds the emitted self-test (TARGET_test for a new library,
+# TARGET_NAME_test for an existing target) and registers it with CTest: `gtest` links
+# GoogleTest (find_package(GTest) must have found it), `plain` needs nothing.
 #
 # The generator is ${PFGEN_EXECUTABLE} if set, else pfgen::pfgen (find_package(pfgen)), else
 # the `pfgen` target when pfgen is built in the same project.
@@ -59,17 +65,39 @@ function(pfgen_add_controller target model)
   if(NOT ARG_NAME)
     get_filename_component(ARG_NAME ${model} NAME_WE)
   endif()
-  set(dir ${CMAKE_CURRENT_BINARY_DIR}/${target})
+  if(TARGET ${target})
+    # Beside an executable named TARGET, a folder TARGET/ could not exist.
+    set(dir ${CMAKE_CURRENT_BINARY_DIR}/${target}_${ARG_NAME})
+    set(test_target ${target}_${ARG_NAME}_test)
+  else()
+    set(dir ${CMAKE_CURRENT_BINARY_DIR}/${target})
+    set(test_target ${target}_test)
+  endif()
+  set(sources ${dir}/${ARG_NAME}.cpp ${dir}/${ARG_NAME}.hpp)
   pfgen_generate(${model} ${dir} ${ARGN} NAME ${ARG_NAME})
-  add_library(${target} STATIC ${dir}/${ARG_NAME}.cpp ${dir}/${ARG_NAME}.hpp)
-  target_include_directories(${target} PUBLIC ${dir})
+  if(TARGET ${target})
+    target_sources(${target} PRIVATE ${sources})
+    target_include_directories(${target} PUBLIC ${dir})
+    # The self-test builds the controller's sources itself: TARGET may be an executable.
+    set(test_sources ${dir}/${ARG_NAME}_test.cpp ${sources})
+    set(test_links "")
+  else()
+    add_library(${target} STATIC ${sources})
+    target_include_directories(${target} PUBLIC ${dir})
+    set(test_sources ${dir}/${ARG_NAME}_test.cpp)
+    set(test_links ${target})
+  endif()
   target_compile_features(${target} PUBLIC cxx_std_17)
   if(ARG_TESTS)
-    add_executable(${target}_test ${dir}/${ARG_NAME}_test.cpp)
-    target_link_libraries(${target}_test PRIVATE ${target})
-    if(ARG_TESTS STREQUAL "gtest")
-      target_link_libraries(${target}_test PRIVATE GTest::gtest_main)
+    add_executable(${test_target} ${test_sources})
+    target_include_directories(${test_target} PRIVATE ${dir})
+    target_compile_features(${test_target} PRIVATE cxx_std_17)
+    if(test_links)
+      target_link_libraries(${test_target} PRIVATE ${test_links})
     endif()
-    add_test(NAME ${target}_self_test COMMAND ${target}_test)
+    if(ARG_TESTS STREQUAL "gtest")
+      target_link_libraries(${test_target} PRIVATE GTest::gtest_main)
+    endif()
+    add_test(NAME ${test_target}_self_test COMMAND ${test_target})
   endif()
 endfunction()

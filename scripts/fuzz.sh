@@ -19,9 +19,16 @@ out=build-sanitize/fuzz
 mkdir -p "$out/corpus" "$out/crashes"
 export ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1
 export UBSAN_OPTIONS=print_stacktrace=1
+# The seeds of models/ without the 6- and 7-joint robots: every mutation of those would load
+# a whole arm from its URDF again (tens of milliseconds under ASan, a fifth of the run's
+# time); the double pendulum and the hostile URDFs of tests/fuzz/corpus cover [robot].
+rm -rf "$out/seeds" && mkdir -p "$out/seeds"
+for model in models/*.toml; do
+  grep -qE '^urdf = "robots/(ur5_robot|panda)\.urdf"' "$model" || cp "$model" "$out/seeds/"
+done
 build-sanitize/tests/fuzz/model_fuzzer $limit -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
   -artifact_prefix="$out/crashes/" -print_final_stats=1 \
-  "$out/corpus" models tests/bad_models tests/hostile_models tests/fuzz/corpus > "$out/fuzz.log" 2>&1 || {
+  "$out/corpus" "$out/seeds" tests/bad_models tests/hostile_models tests/fuzz/corpus > "$out/fuzz.log" 2>&1 || {
   # A crash: the report's head (what went wrong, where) and the reproducer's name.
   grep -m1 -A30 -E "^==[0-9]+==ERROR|^==[0-9]+== ERROR|uncaught exception|deadly signal" "$out/fuzz.log"
   grep -E "^(SUMMARY|artifact_prefix|Test unit written)" "$out/fuzz.log"

@@ -48,8 +48,10 @@ endforeach()
 # The UR5 and the Panda from their URDFs (half a megabyte and a megabyte of straight-line
 # code) only in the Release suite: the sanitized build would spend minutes compiling
 # arithmetic that ASan has nothing to say about (tests/emitted/emitted_models.hpp).
+set(pfgen_large_models)
 if(NOT PFGEN_SANITIZE)
-  list(APPEND PFGEN_MODELS ur5_circle panda_line)
+  set(pfgen_large_models ur5_circle panda_line)
+  list(APPEND PFGEN_MODELS ${pfgen_large_models})
 endif()
 
 set(pfgen_generated_sources)
@@ -99,8 +101,11 @@ set(pfgen_float_sources)
 set(pfgen_float_dirs)
 # The models of models/ and the build-time models above.
 set(pfgen_float_files)
+# (The robots' float code adds a minute of compiling to what their double code checks.)
 foreach(model ${PFGEN_MODELS})
-  list(APPEND pfgen_float_files models/${model}.toml)
+  if(NOT model IN_LIST pfgen_large_models)
+    list(APPEND pfgen_float_files models/${model}.toml)
+  endif()
 endforeach()
 list(APPEND pfgen_float_files bench/models/chain3.toml bench/models/chain6.toml
             tests/models/chain4_equations.toml tests/models/tip_force_arm.toml)
@@ -117,6 +122,7 @@ target_compile_options(pfgen_generated_float PRIVATE ${PFGEN_EMITTED_WARNINGS})
 pfgen_add_test(generated_float_test generated_float_test.cpp)
 target_include_directories(generated_float_test PRIVATE emitted)
 target_link_libraries(generated_float_test PRIVATE pfgen_generated_float)
+target_compile_definitions(generated_float_test PRIVATE PFGEN_EMITTED_FLOAT=1)
 
 # Issue 14's reproductions; it calls the committed five_bar code's path functions.
 pfgen_add_test(hardening_test hardening_test.cpp)
@@ -147,7 +153,11 @@ pfgen_add_test(beam_modes_test beam_modes_test.cpp)
 # Every model's self-test in both variants, built with the controller's own strict flags, and
 # a corrupted copy of each that must fail (tests/corrupt_emitted.sh).
 foreach(model ${PFGEN_MODELS})
-  foreach(variant gtest plain)
+  set(variants gtest plain)
+  if(model IN_LIST pfgen_large_models)
+    set(variants plain)  # the same checks; the robots' code is compiled once for them
+  endif()
+  foreach(variant ${variants})
     pfgen_add_controller(self_${variant}_${model} ${PROJECT_SOURCE_DIR}/models/${model}.toml
                          TESTS ${variant})
     target_compile_options(self_${variant}_${model} PRIVATE ${PFGEN_EMITTED_WARNINGS})

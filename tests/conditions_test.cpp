@@ -37,6 +37,25 @@ TEST(ConditionsTest, FiveBarDeterminantSymbolicAndAtRandomStates) {
   }
 }
 
+// m > p without a symbolic g_v (the three-link arm's M is dense): (3.15) is still decided
+// through (3.26) (Remark 3.3.1), and its form says so; issue 20.8.
+TEST(ConditionsTest, FormsOfARedundantArmMatchTheDocsWithoutASymbolicForm) {
+  Derived d = testing::derive("models/three_link_arm.toml");
+  ASSERT_EQ(d.model.inputs(), 3u);
+  ASSERT_EQ(d.model.outputs(), 2u);
+  const auto [c315, c326] = symbolic_conditions(d.model, d.mechanics, d.control);
+  EXPECT_FALSE(c326.expression.has_value());
+  EXPECT_EQ(c326.form, "det((dh*g_v)*(dh*g_v)')");
+  EXPECT_EQ(c315.form, "det((dh*g_v)*(dh*g_v)')");
+  EXPECT_TRUE(c315.sufficient_only);
+  // m = p - 1: the kappa form, and (3.15) is not only sufficient.
+  Derived one = testing::derive("models/puck_one_force_circle.toml");
+  const auto [o315, o326] = symbolic_conditions(one.model, one.mechanics, one.control);
+  EXPECT_EQ(o315.form, "det([dh*g_v | kappa])");
+  EXPECT_FALSE(o315.sufficient_only);
+  EXPECT_FALSE(o326.applies);
+}
+
 TEST(ConditionsTest, SymbolicFormIsTheSameInSeparateRuns) {
   // GiNaC's term order follows memory addresses; the canonical printer must not.
   std::string first;

@@ -566,7 +566,13 @@ TEST(HardeningTest, ManyErrorsAreCollectedInLinearTime) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 200000);
-  EXPECT_LT(seconds, 10.0);  // 27 s when every error was compared with all before it
+  // 27 s in Release when every error was compared with all before it; AddressSanitizer
+  // slows the linear run itself to about 11 s on 2 busy cores.
+#if PFGEN_SANITIZE
+  EXPECT_LT(seconds, 25.0);
+#else
+  EXPECT_LT(seconds, 10.0);
+#endif
 }
 
 TEST(HardeningTest, DevZeroAndFoldersAreNamedForWhatTheyAre) {

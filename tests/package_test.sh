@@ -19,6 +19,11 @@ cmake -S tests/consumer -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" \
   -DPFGEN_CONSUMER_MODEL="$PWD/models/puck_circle.toml" > "$work/configure.log"
 cmake --build "$work/consumer" -j 2 > "$work/build.log" || { cat "$work/build.log"; exit 1; }
 ctest --test-dir "$work/consumer" --output-on-failure
+# Both forms of pfgen_add_controller: a library of its own and an existing executable, each
+# with its closed loop and its self-test.
+listed=$(ctest --test-dir "$work/consumer" -N)
+grep -q "Total Tests: 4" <<< "$listed"
+grep -q "firmware_puck_circle_test_self_test" <<< "$listed"
 cmake -S docs/tutorial -B "$work/tutorial" -DCMAKE_PREFIX_PATH="$work/prefix" \
   -DMODEL="$PWD/models/five_bar.toml" > "$work/configure.log"
 cmake --build "$work/tutorial" -j 2 > "$work/build.log" || { cat "$work/build.log"; exit 1; }

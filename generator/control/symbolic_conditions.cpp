@@ -113,8 +113,10 @@ std::pair<SymbolicCondition, SymbolicCondition> symbolic_conditions(
     const Model& model, const Mechanics& mech, const ControlQuantities& control) {
   const std::size_t m = model.inputs(), p = model.outputs();
   SymbolicCondition c315, c326;
-  c315.form = m + 1 == p ? "det([dh*g_v | kappa])" : "det(dh*g_v)";
   c326.form = m == p ? "det(dh*g_v)" : "det((dh*g_v)*(dh*g_v)')";
+  // m >= p: (3.15) is decided through (3.26) (Remark 3.3.1), with or without a symbolic form.
+  c315.form = m + 1 == p ? "det([dh*g_v | kappa])" : c326.form;
+  c315.sufficient_only = m >= p;
   c315.applies = m + 1 >= p;
   c326.applies = m >= p;
   if (!c315.applies) {
@@ -146,14 +148,13 @@ std::pair<SymbolicCondition, SymbolicCondition> symbolic_conditions(
     describe_determinant(full.determinant(), c315);
   } else if (c315.applies) {
     // m >= p: where dh*g_v has rank p, (3.15) holds for every path (Remark 3.3.1).
-    c315.form = c326.form;
     if (c326.identically_zero) {
+      c315.sufficient_only = false;
       c315.note =
           "m >= p but (3.26) fails everywhere, so it decides nothing about (3.15); "
           "checked numerically only";
     } else {
       c315.expression = c326.expression;
-      c315.sufficient_only = true;
       c315.note =
           "m >= p: (3.26) implies (3.15); where it fails, (3.15) is decided along the "
           "path";

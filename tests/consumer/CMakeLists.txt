@@ -1,6 +1,7 @@
 # A user's project built against the installed pfgen package (tests/package_test.sh):
-# find_package(pfgen CONFIG), a controller generated at build time from a model file, its
-# self-test registered with CTest, and the runtime's integrator driving the closed loop.
+# find_package(pfgen CONFIG), a controller generated at build time from a model file (as a
+# library of its own, and added to an executable that exists first), its self-test registered
+# with CTest, and the runtime's integrator driving the closed loop.
 cmake_minimum_required(VERSION 3.20)
 project(pfgen_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
@@ -15,3 +16,10 @@ add_executable(consumer main.cpp)
 target_link_libraries(consumer PRIVATE puck_controller pfgen::runtime)
 target_compile_options(consumer PRIVATE -Wall -Wextra -Wpedantic -Werror)
 add_test(NAME consumer_closed_loop COMMAND consumer)
+
+# The other form: a firmware executable that exists first gets the controller's sources.
+add_executable(firmware main.cpp)
+target_link_libraries(firmware PRIVATE pfgen::runtime)
+target_compile_options(firmware PRIVATE -Wall -Wextra -Wpedantic -Werror)
+pfgen_add_controller(firmware ${PFGEN_CONSUMER_MODEL} NAME puck_circle TESTS plain)
+add_test(NAME firmware_closed_loop COMMAND firmware)

@@ -15,9 +15,14 @@
 #include "puck_one_force_line.hpp"
 #include "puck_rotation_line.hpp"
 #include "three_link_arm.hpp"
-#if !PFGEN_SANITIZE  // the robots' code is built in the Release suite only (tests/CMakeLists.txt)
+// The robots' code is built in the Release suite only, and in double only
+// (tests/CMakeLists.txt); the float test defines PFGEN_EMITTED_FLOAT.
+#if !PFGEN_SANITIZE && !PFGEN_EMITTED_FLOAT
+#define PFGEN_EMITTED_ROBOTS 1
 #include "panda_line.hpp"
 #include "ur5_circle.hpp"
+#else
+#define PFGEN_EMITTED_ROBOTS 0
 #endif
 
 namespace pfgen::testing {
@@ -122,7 +127,7 @@ std::vector<Emitted<S>> emitted_models() {
         PFGEN_EMITTED(puck_circle, S), PFGEN_EMITTED(puck_one_force_circle, S),
         PFGEN_EMITTED(puck_one_force_line, S), PFGEN_EMITTED(puck_rotation_line, S),
         PFGEN_EMITTED(three_link_arm, S),
-#if !PFGEN_SANITIZE
+#if PFGEN_EMITTED_ROBOTS
         PFGEN_EMITTED(ur5_circle, S), PFGEN_EMITTED(panda_line, S),
 #endif
   };
