@@ -33,7 +33,8 @@ using runtime::Simulation;
 
 template <class M>
 Scenario scenario(const std::string& name) {
-  const pfsim::ModelShape shape{M::kDof, M::kInputs, M::kOutputs, M::kTangential, M::kFeedbackRows};
+  const pfsim::ModelShape shape{M::kDof,        M::kInputs,       M::kOutputs,
+                                M::kTangential, M::kFeedbackRows, {}};
   return pfsim::load_scenario(std::string("models/scenarios/") + M::kName + ".toml", name, shape);
 }
 
@@ -81,7 +82,8 @@ TEST(ConvergenceTest, StartedOffThePathTheOutputConverges) {
     const auto samples = simulate<five_bar_model>(s, &summary);
     EXPECT_GT(max_lambda(samples, 0.0, 0.0), 1e-4);  // it did start off the path
     EXPECT_LT(summary.max_abs_lambda, 1e-8);         // after the settle time
-    EXPECT_LT(summary.final_tangential_error, 1e-4);
+    ASSERT_TRUE(summary.final_tangential_error.has_value());
+    EXPECT_LT(*summary.final_tangential_error, 1e-4);
   }
 }
 

@@ -42,6 +42,13 @@ inline constexpr int kFeedbackRows = 2;    // rows that feedback linearizes
 inline constexpr int kParameters = 1;      // fields of Params
 inline constexpr bool kHasCurve = true;    // the model gives sigma(theta)
 inline constexpr bool kPathClosed = true;  // the curve is closed
+// The model file's content hash (with its URDF's): pfsim runs this code for a file only when
+// they match.
+inline constexpr const char kContentHash[] = "433f931b64ec7976";
+
+// |u_i| limits: a URDF's effort limits of the actuated joints (no limit: the largest finite
+// value).
+inline constexpr double kInputLimit[kInputs] = {1.7976931348623157e+308, 1.7976931348623157e+308};
 
 // Result of every function of q, dq, x, u or v. On any value but ok, the outputs are set to
 // zero: nothing is ever NaN. (Callers that ignore it still get finite outputs.)

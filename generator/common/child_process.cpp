@@ -102,17 +102,23 @@ class FdStreambuf : public std::streambuf {
 }  // namespace
 
 bool run_program(const std::vector<std::string>& argv, const std::string& folder) {
+  return run_program_logged(argv, folder, "/dev/null") == 0;
+}
+
+int run_program_logged(const std::vector<std::string>& argv, const std::string& folder,
+                       const std::string& log) {
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   const pid_t pid = fork();
-  if (pid < 0) return false;
+  if (pid < 0) return -1;
   if (pid == 0) {
-    const int null = open("/dev/null", O_RDWR);
-    if (null >= 0) {
-      dup2(null, STDIN_FILENO);
-      dup2(null, STDOUT_FILENO);
-      dup2(null, STDERR_FILENO);
+    const int null = open("/dev/null", O_RDONLY);
+    const int out = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (null >= 0) dup2(null, STDIN_FILENO);
+    if (out >= 0) {
+      dup2(out, STDOUT_FILENO);
+      dup2(out, STDERR_FILENO);
     }
     if (chdir(folder.c_str()) == 0) execvp(args[0], args.data());
     _exit(127);
@@ -120,7 +126,7 @@ bool run_program(const std::vector<std::string>& argv, const std::string& folder
   int status = 0;
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
-  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 void append_record(std::string& out, const std::string& text) {

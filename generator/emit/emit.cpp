@@ -1085,6 +1085,10 @@ class Emitter {
     for (std::size_t k = 0; k < rows.size(); ++k) {
       out += fmt::format("{:<{}}  // {}\n", code[k], width, rows[k][3]);
     }
+    out += fmt::format(
+        "// The model file's content hash (with its URDF's): pfsim runs this code for a file "
+        "only when\n// they match.\ninline constexpr const char kContentHash[] = \"{}\";\n",
+        model_.content_hash);
     out += joint_limits();
     out.pop_back();  // the template ends the line
     return out;
@@ -1094,9 +1098,26 @@ class Emitter {
   // saturate positions, velocities and efforts with; a joint without a limit has the largest
   // finite Scalar.
   std::string joint_limits() const {
-    if (model_.robot_joints().empty()) return "";
     const double none = options_.use_float ? double(std::numeric_limits<float>::max())
                                            : std::numeric_limits<double>::max();
+    // Every model: the inputs' limits (a robot's actuated joints' efforts), for saturation.
+    std::string inputs;
+    std::size_t actuated = 0;
+    for (const ChainJoint& j : model_.robot_joints()) {
+      if (!j.actuated) continue;
+      inputs += (inputs.empty() ? "" : ", ") + lit(j.effort > 0 ? j.effort : none);
+      ++actuated;
+    }
+    if (actuated != model_.inputs()) {  // inputs that are not one joint's effort each
+      inputs.clear();
+      for (std::size_t i = 0; i < model_.inputs(); ++i)
+        inputs += (inputs.empty() ? "" : ", ") + lit(none);
+    }
+    const std::string input_limits = fmt::format(
+        "\n// |u_i| limits: a URDF's effort limits of the actuated joints (no limit: the largest "
+        "finite\n// value).\ninline constexpr {} kInputLimit[kInputs] = {{{}}};\n",
+        scalar(), inputs);
+    if (model_.robot_joints().empty()) return input_limits;
     std::string lower, upper, velocity, effort;
     for (const ChainJoint& j : model_.robot_joints()) {
       const auto item = [&](std::string& list, double v) {
@@ -1115,7 +1136,7 @@ class Emitter {
            array("kPositionLower", lower, "lower position limits (rad or m)") +
            array("kPositionUpper", upper, "upper position limits (rad or m)") +
            array("kVelocityLimit", velocity, "velocity limits (rad/s or m/s)") +
-           array("kEffortLimit", effort, "effort limits (N m or N)");
+           array("kEffortLimit", effort, "effort limits (N m or N)") + input_limits;
   }
 
   std::size_t independent_parameter_count() const {

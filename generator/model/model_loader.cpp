@@ -390,6 +390,11 @@ class Loader {
       robot_failed_ = true;  // its link-frame names are unknown: [output] is not read
       return;
     }
+    // The URDF is part of the model: its hash is in the model's content hash.
+    std::ifstream urdf(std::filesystem::path(path_).parent_path() / section->urdf,
+                       std::ios::binary);
+    m_.content_hash =
+        model_hash_with(m_.content_hash, std::string(std::istreambuf_iterator<char>(urdf), {}));
     const SourcePos at = pos_of(node);
     const ChainLagrangian& lag = section->lagrangian;
     for (const RobotParameter& rp : lag.parameters) {
@@ -849,7 +854,7 @@ Model load_model_from_string(const std::string& text, const std::string& path) {
   Diagnostics diagnostics(path);
   Model model;
   model.file = display_text(path);  // as emitted code, reports and messages show it
-  model.content_hash = fmt::format("{:016x}", fnv1a(text));
+  model.content_hash = model_hash(text);
   if (text.size() > kMaxModelFileSize) {
     diagnostics.error(fmt::format("file is larger than {} bytes", kMaxModelFileSize));
     throw InputError(diagnostics);

@@ -5,77 +5,59 @@
 #include <filesystem>
 #include <fstream>
 
+#include "pfgen/common/child_process.hpp"
+#include "pfgen/common/folder_output.hpp"
 #include "pfgen/common/json_writer.hpp"
 #include "runner.hpp"
 
 namespace pfgen::pfsim {
 
-std::string summary_json(const runtime::Summary& s) {
-  JsonWriter w;
-  w.begin_object();
-  w.key("steps").integer(s.steps);
-  w.key("finite").boolean(s.finite);
-  w.key("max_abs_lambda").number(s.max_abs_lambda);
-  w.key("max_abs_lambda_disturbed");
-  if (s.max_abs_lambda_disturbed) {
-    w.number(*s.max_abs_lambda_disturbed);
-  } else {
-    w.null();
-  }
-  w.key("final_tangential_error").number(s.final_tangential_error);
-  w.key("max_abs_u").number(s.max_abs_u);
-  w.key("wall_seconds").number(s.wall_seconds);
-  w.key("fallback_steps").integer(s.fallback_steps);
-  w.end_object();
-  return w.str();
-}
+namespace {
 
-std::string summary_text(const runtime::Summary& s, const std::string& model,
-                         const runtime::Scenario& sc) {
-  std::string t = fmt::format("{} / {}: {}\n", model, sc.name, sc.description);
-  t += fmt::format("  {} steps of {} s ({}), {:.3f} s wall time, all values finite: {}\n", s.steps,
-                   sc.step, sc.integrator == runtime::Integrator::kRk4 ? "RK4" : "Dormand-Prince 5",
-                   s.wall_seconds, s.finite ? "yes" : "NO");
-  t += fmt::format("  max |lambda| after {} s: {:.3e}\n", sc.settle, s.max_abs_lambda);
-  if (s.max_abs_lambda_disturbed)
-    t += fmt::format("  max |lambda| while disturbed: {:.3e}\n", *s.max_abs_lambda_disturbed);
-  t += fmt::format("  final tangential error: {:.3e}\n  max |u|: {:.4g}\n",
-                   s.final_tangential_error, s.max_abs_u);
-  if (s.fallback_steps)
-    t += fmt::format("  transversal-only fallback used at {} evaluations\n", s.fallback_steps);
-  return t;
+// Columns of series.csv: t, q, dq, u, xi, eta, y, [reference,] observer_error, status.
+int csv_columns(const SeriesInfo& info) {
+  return 1 + 2 * info.dof + info.inputs + info.transversal + info.tangential + info.outputs +
+         (info.tangential_law ? 1 : 0) + 2;
 }
+constexpr double kBytesPerValue = 20.0;  // ",%.12g" of a typical value
 
-void write_outputs(const std::string& dir, const SeriesInfo& info,
-                   const std::vector<runtime::Sample>& samples, std::ostream& err) {
-  namespace fs = std::filesystem;
-  fs::create_directories(dir);
-  {
-    std::ofstream csv(fs::path(dir) / "series.csv");
-    csv << "t";
-    for (int i = 0; i < info.dof; ++i) csv << ",q" << i + 1;
-    for (int i = 0; i < info.dof; ++i) csv << ",dq" << i + 1;
-    for (int i = 0; i < info.inputs; ++i) csv << ",u" << i + 1;
-    for (int i = 0; i < info.transversal; ++i) csv << ",xi" << i + 1;
-    for (int i = 0; i < info.tangential; ++i) csv << ",eta" << i + 1;
-    for (int i = 0; i < info.outputs; ++i) csv << ",y" << i + 1;
-    csv << ",reference,observer_error,status\n";
-    for (const auto& s : samples) {
-      csv << fmt::format("{:.6f}", s.t);
-      for (const auto* v : {&s.q, &s.dq, &s.u, &s.xi, &s.eta, &s.y}) {
-        for (double x : *v) csv << fmt::format(",{:.12g}", x);
-      }
-      csv << fmt::format(",{:.12g},{:.6g},{}\n", s.reference, s.observer_error, s.status);
-    }
+// Streams the samples into series.csv as they come.
+class CsvSink : public runtime::SampleSink {
+ public:
+  CsvSink(const std::filesystem::path& file, const SeriesInfo& info)
+      : csv_(file, std::ios::binary), info_(info) {
+    csv_ << "t";
+    const auto names = [&](const char* name, int n) {
+      for (int i = 0; i < n; ++i) csv_ << ',' << name << i + 1;
+    };
+    names("q", info.dof);
+    names("dq", info.dof);
+    names("u", info.inputs);
+    names("xi", info.transversal);
+    names("eta", info.tangential);
+    names("y", info.outputs);
+    csv_ << (info.tangential_law ? ",reference" : "") << ",observer_error,status\n";
   }
-  {
-    std::ofstream path(fs::path(dir) / "path.csv");
-    for (const auto& p : info.path) {
-      for (std::size_t i = 0; i < p.size(); ++i)
-        path << (i ? "," : "") << fmt::format("{:.12g}", p[i]);
-      path << "\n";
+  void add(const runtime::Sample& s) override {
+    csv_ << fmt::format("{:.6f}", s.t);
+    for (const auto* v : {&s.q, &s.dq, &s.u, &s.xi, &s.eta, &s.y}) {
+      for (double x : *v) csv_ << fmt::format(",{:.12g}", x);
     }
+    if (info_.tangential_law) csv_ << fmt::format(",{:.12g}", s.reference);
+    csv_ << fmt::format(",{:.6g},{}\n", s.observer_error, s.status);
   }
+  void close() {
+    csv_.close();
+    if (!csv_) throw std::runtime_error("cannot write series.csv");
+  }
+
+ private:
+  std::ofstream csv_;
+  const SeriesInfo& info_;
+};
+
+// The gnuplot script that draws the PNG plots from series.csv and path.csv.
+std::string plot_script(const SeriesInfo& info) {
   // Column numbers in series.csv (1-based for gnuplot).
   const int c_u = 2 + 2 * info.dof, c_xi = c_u + info.inputs, c_eta = c_xi + info.transversal,
             c_y = c_eta + info.tangential, c_ref = c_y + info.outputs;
@@ -105,7 +87,7 @@ void write_outputs(const std::string& dir, const SeriesInfo& info,
                       c_xi + i, i + 1);
   }
   gp += "\n";
-  if (info.tangential) {
+  if (info.tangential_law) {
     gp +=
         "set output 'eta.png'\nset title 'Tangential coordinates eta and the reference'\nset "
         "ylabel 'eta'\n";
@@ -121,12 +103,116 @@ void write_outputs(const std::string& dir, const SeriesInfo& info,
                       c_u + i, i + 1);
   }
   gp += "\n";
-  std::ofstream(fs::path(dir) / "plots.gp") << gp;
-  const std::string command = fmt::format("cd '{}' && gnuplot plots.gp 2> gnuplot.log", dir);
-  if (std::system(command.c_str()) != 0) {
-    err << "pfsim: warning: gnuplot failed (see " << dir
-        << "/gnuplot.log); the CSV files are written\n";
+  return gp;
+}
+
+bool ours(const std::filesystem::path& entry) {
+  const std::string name = entry.filename().string();
+  const std::string ext = entry.extension().string();
+  return name == "series.csv" || name == "path.csv" || name == "plots.gp" ||
+         name == "gnuplot.log" || ext == ".png" || ext == ".gif";
+}
+
+}  // namespace
+
+std::string summary_json(const runtime::Summary& s) {
+  JsonWriter w;
+  w.begin_object();
+  w.key("ok").boolean(s.ok());
+  w.key("failure");
+  if (s.failure) {
+    w.begin_object();
+    w.key("time").number(s.failure->time);
+    w.key("reason").string(s.failure->reason);
+    w.end_object();
+  } else {
+    w.null();
   }
+  w.key("steps").integer(s.steps);
+  w.key("finite").boolean(s.finite);
+  w.key("max_abs_lambda").number(s.max_abs_lambda);
+  w.key("max_abs_lambda_disturbed");
+  if (s.max_abs_lambda_disturbed) {
+    w.number(*s.max_abs_lambda_disturbed);
+  } else {
+    w.null();
+  }
+  w.key("final_tangential_error");
+  if (s.final_tangential_error) {
+    w.number(*s.final_tangential_error);
+  } else {
+    w.null();
+  }
+  w.key("max_abs_u").number(s.max_abs_u);
+  w.key("wall_seconds").number(s.wall_seconds);
+  w.key("fallback_steps").integer(s.fallback_steps);
+  w.key("saturated_steps").integer(s.saturated_steps);
+  w.end_object();
+  return w.str();
+}
+
+std::string summary_text(const runtime::Summary& s, const std::string& model,
+                         const runtime::Scenario& sc) {
+  std::string t = fmt::format("{} / {}: {}\n", model, sc.name, sc.description);
+  if (s.failure)
+    t += fmt::format("  FAILED at t = {:.6g} s: {}\n", s.failure->time, s.failure->reason);
+  t += fmt::format("  {} steps of {} s ({}), {:.3f} s wall time, all values finite: {}\n", s.steps,
+                   sc.step, sc.integrator == runtime::Integrator::kRk4 ? "RK4" : "Dormand-Prince 5",
+                   s.wall_seconds, s.finite ? "yes" : "NO");
+  t += fmt::format("  max |lambda| after {} s: {:.3e}\n", sc.settle, s.max_abs_lambda);
+  if (s.max_abs_lambda_disturbed)
+    t += fmt::format("  max |lambda| while disturbed: {:.3e}\n", *s.max_abs_lambda_disturbed);
+  if (s.final_tangential_error)
+    t += fmt::format("  final tangential error: {:.3e}\n", *s.final_tangential_error);
+  t += fmt::format("  max |u|: {:.4g}\n", s.max_abs_u);
+  if (s.fallback_steps)
+    t += fmt::format("  transversal-only fallback used at {} samples\n", s.fallback_steps);
+  if (s.saturated_steps)
+    t += fmt::format("  an input saturated at {} samples\n", s.saturated_steps);
+  return t;
+}
+
+long sample_interval(const Options& o, const SeriesInfo& info, long steps) {
+  const double row = kBytesPerValue * csv_columns(info);
+  const long every =
+      o.every > 0
+          ? o.every
+          : std::max(1L,
+                     static_cast<long>(std::ceil(row * static_cast<double>(steps) / kCsvTarget)));
+  const double bytes = row * std::ceil(static_cast<double>(steps) / static_cast<double>(every));
+  if (bytes > kCsvBudget) {
+    throw ScenarioError{fmt::format(
+        "pfsim: error: series.csv would hold about {:.0f} MB ({} samples, every {}), beyond the "
+        "budget of {:.0f} MB: use --every {} or more\n",
+        bytes / 1e6, steps, every, kCsvBudget / 1e6,
+        static_cast<long>(std::ceil(row * static_cast<double>(steps) / kCsvBudget)))};
+  }
+  return every;
+}
+
+void write_outputs(const std::string& dir, const SeriesInfo& info,
+                   const std::function<void(runtime::SampleSink&)>& simulate, std::ostream& err) {
+  namespace fs = std::filesystem;
+  const fs::path target = output_folder(dir);
+  refuse_foreign_files(target, false, ours, "pfsim replaces only its own output files");
+  std::string path_csv;
+  for (const auto& p : info.path) {
+    for (std::size_t i = 0; i < p.size(); ++i)
+      path_csv += (i ? "," : "") + fmt::format("{:.12g}", p[i]);
+    path_csv += "\n";
+  }
+  const std::string gp = plot_script(info);
+  const std::string warning =
+      replace_folder(target, {{"path.csv", path_csv}, {"plots.gp", gp}}, [&](const fs::path& temp) {
+        CsvSink sink(temp / "series.csv", info);
+        simulate(sink);
+        sink.close();
+        if (!run_program({"gnuplot", "plots.gp"}, temp.string())) {
+          err << "pfsim: warning: gnuplot failed (run `gnuplot plots.gp` in " << target.string()
+              << " to see why); the CSV files are written\n";
+        }
+      });
+  if (!warning.empty()) err << "pfsim: warning: " << warning << "\n";
 }
 
 }  // namespace pfgen::pfsim

@@ -1,21 +1,43 @@
-// pfsim MODEL --scenario NAME [--scenarios FILE] [--out DIR] [--json] [--list] [-q]
-// (docs/pfsim.md).
+// pfsim MODEL --scenario NAME [--scenarios FILE] [--out DIR] [--json] [--list] [--every K]
+// [--cache DIR] [-q] (docs/pfsim.md).
 #include <toml++/toml.h>
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
 
+#include "plugin.hpp"
 #include "runner.hpp"
+
+namespace {
+
+// Where the scenarios of a built-in model named on the command line are: models/ of the
+// current folder, else the installed package's share/pfgen/models/, else the source tree's.
+std::filesystem::path builtin_models_folder(const std::string& name) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path self = fs::canonical("/proc/self/exe", ec);
+  for (const fs::path& dir :
+       {fs::path("models"), self.parent_path().parent_path() / "share" / "pfgen" / "models",
+        fs::path(PFSIM_SOURCE_MODELS)}) {
+    if (fs::exists(dir / "scenarios" / (name + ".toml"))) return dir;
+  }
+  return "models";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   namespace fs = std::filesystem;
   using namespace pfgen::pfsim;
-  CLI::App app{"pfsim: closed-loop path-following simulation of a model built into pfsim"};
+  CLI::App app{"pfsim: closed-loop path-following simulation of any model file"};
   std::string model;
   Options o;
   bool list = false;
-  app.add_option("MODEL", model, "Model file (models/NAME.toml) or model name")->required();
+  app.add_option("MODEL", model,
+                 "Model file (any; built once into a cached plugin) or the name "
+                 "of a built-in model")
+      ->required();
   app.add_option("--scenario", o.scenario, "Scenario (a table of the scenario file)");
   app.add_option("--scenarios", o.scenarios,
                  "Scenario file (default: scenarios/NAME.toml next to the model)");
@@ -23,6 +45,13 @@ int main(int argc, char** argv) {
   app.add_flag("--json", o.json, "Print the summary as one JSON object");
   app.add_flag("--list", list, "List the scenarios of the model and the built-in models");
   bool quiet = false;
+  std::string cache = default_cache();
+  app.add_option("--every", o.every,
+                 "Keep every K-th sample in series.csv (default: the K that keeps it under 50 MB)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--cache", cache,
+                 "Folder of the plugins built for model files (default: $PFGEN_CACHE, else "
+                 "~/.cache/pfgen)");
   app.add_flag("-q,--quiet", quiet, "No warnings on stderr (errors still are)");
   app.set_version_flag("--version", std::string("pfsim ") + PFGEN_VERSION);
   try {
@@ -37,28 +66,44 @@ int main(int argc, char** argv) {
     std::cerr << "pfsim: error: " << e.what() << "\n";
     return 2;
   }
-  std::string name = model;
-  fs::path dir = "models";
-  if (model.size() > 5 && model.substr(model.size() - 5) == ".toml") {
-    dir = fs::path(model).parent_path();
-    name = fs::path(model).stem().string();
-    try {
-      const toml::table t = toml::parse_file(model);
-      if (auto n = t["name"].value<std::string>()) name = *n;
-    } catch (const std::exception&) {
-      std::cerr << model << ": error: cannot read the model's name\n";
-      return 2;
-    }
-  }
+  // A model file: its built-in code when that was generated from the same bytes, else a
+  // plugin built from the file (plugin.hpp). A model name: the built-in model.
   const auto& models = builtin_models();
-  auto it = models.find(name);
-  if (it == models.end()) {
-    std::cerr << "pfsim: error: model \"" << name << "\" is not built into pfsim; built in:";
-    for (const auto& m : models) std::cerr << " " << m.first;
-    std::cerr << "\n(add it with the CMake function pfgen_add_simulator)\n";
+  std::string name = model, plugin_model;
+  fs::path dir;
+  const bool is_file =
+      (model.size() > 5 && model.substr(model.size() - 5) == ".toml") || fs::is_regular_file(model);
+  const BuiltinModel* builtin = nullptr;
+  try {
+    if (is_file) {
+      const std::string hash = model_file_hash(model);  // throws when it cannot be read
+      name = model_file_name(model);
+      dir = fs::path(model).parent_path();
+      auto it = models.find(name);
+      if (it != models.end() && hash == it->second.content_hash) {
+        builtin = &it->second;
+      } else {
+        plugin_model = model;
+      }
+    } else {
+      auto it = models.find(name);
+      if (it == models.end()) {
+        std::cerr << "pfsim: error: \"" << name << "\" is neither a model file nor a model built "
+                  << "into pfsim; built in:";
+        for (const auto& m : models) std::cerr << " " << m.first;
+        std::cerr << "\n";
+        return 2;
+      }
+      builtin = &it->second;
+      dir = builtin_models_folder(name);
+    }
+  } catch (const ScenarioError& e) {
+    std::cerr << e.message;
     return 2;
   }
   if (o.scenarios.empty()) o.scenarios = (dir / "scenarios" / (name + ".toml")).string();
+  std::ostream discard(nullptr);  // writes to a stream without a buffer are dropped
+  std::ostream& warnings = quiet ? discard : std::cerr;
   try {
     if (list || o.scenario.empty()) {
       for (const auto& s : scenario_names(o.scenarios)) std::cout << s << "\n";
@@ -68,8 +113,8 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    std::ostream discard(nullptr);  // writes to a stream without a buffer are dropped
-    return it->second(o, std::cout, quiet ? discard : std::cerr);
+    if (builtin != nullptr) return builtin->run(o, std::cout, warnings);
+    return run_plugin(plugin_for(plugin_model, cache, warnings), o, std::cout, warnings);
   } catch (const ScenarioError& e) {
     std::cerr << e.message;
     return 2;

@@ -13,6 +13,8 @@
 namespace pfgen::pfsim {
 namespace {
 
+constexpr double kMaxSteps = 1e8;
+
 struct Context {
   std::string file;
   std::vector<std::string> errors;
@@ -73,16 +75,41 @@ std::vector<double> numbers(Context& ctx, const toml::node* n, const std::string
   for (auto&& e : *n->as_array()) {
     if (e.is_integer()) {
       v.push_back(static_cast<double>(e.as_integer()->get()));
-    } else if (e.is_floating_point()) {
+    } else if (e.is_floating_point() && std::isfinite(e.as_floating_point()->get())) {
       v.push_back(e.as_floating_point()->get());
     } else {
-      ctx.error(e.source(), fmt::format("{} must contain numbers", where));
+      ctx.error(e.source(), fmt::format("{} must contain finite numbers", where));
     }
   }
   if (expected >= 0 && static_cast<long>(v.size()) != expected) {
     ctx.error(n->source(), fmt::format("{} needs {} values, has {}", where, expected, v.size()));
   }
   return v;
+}
+
+// A number that must satisfy `ok` (described by `rule`, "> 0"), positioned at its key.
+double checked(Context& ctx, const toml::table& t, const char* key, const std::string& where,
+               double fallback, bool required, bool (*ok)(double), const char* rule) {
+  const double v = number(ctx, t, key, where, fallback, required);
+  const toml::node* n = t.get(key);
+  if (n != nullptr && (n->is_integer() || n->is_floating_point()) && std::isfinite(v) && !ok(v))
+    ctx.error(n->source(), fmt::format("{}.{} must be {} (is {})", where, key, rule, v));
+  return v;
+}
+bool positive(double v) {
+  return v > 0;
+}
+bool non_negative(double v) {
+  return v >= 0;
+}
+
+double positive_number(Context& ctx, const toml::table& t, const char* key,
+                       const std::string& where, double fallback, bool required = false) {
+  return checked(ctx, t, key, where, fallback, required, positive, "> 0");
+}
+double non_negative_number(Context& ctx, const toml::table& t, const char* key,
+                           const std::string& where, double fallback, bool required = false) {
+  return checked(ctx, t, key, where, fallback, required, non_negative, ">= 0");
 }
 
 std::vector<int> indices(Context& ctx, const toml::node* n, const std::string& where, int dof) {
@@ -133,12 +160,23 @@ namespace {
 void load_timing(Context& ctx, const toml::table& t, const std::string& where,
                  const ModelShape& shape, runtime::Scenario& s) {
   (void)shape;
-  s.duration = number(ctx, t, "duration", where, 1.0, true);
-  s.step = number(ctx, t, "step", where, 0.002);
-  s.settle = number(ctx, t, "settle", where, 0.0);
-  if (!(s.step > 0 && s.duration > 0 && s.duration / s.step < 1e8)) {
-    ctx.error(t.source(),
-              fmt::format("{} needs duration > 0 and 0 < step, at most 1e8 steps", where));
+  s.duration = positive_number(ctx, t, "duration", where, 1.0, true);
+  s.step = positive_number(ctx, t, "step", where, 0.002);
+  s.settle = non_negative_number(ctx, t, "settle", where, 0.0);
+  const toml::node* step = t.get("step");
+  const toml::source_region at = step != nullptr ? step->source() : t.source();
+  if (s.step > 0 && s.duration > 0 && s.step > s.duration) {
+    ctx.error(at, fmt::format("{}.step = {} s is longer than the duration {} s: not one step "
+                              "would be taken",
+                              where, s.step, s.duration));
+  } else if (s.step > 0 && s.duration / s.step > kMaxSteps) {
+    ctx.error(at, fmt::format("{} would take {:.3g} steps; at most {:.0e} are allowed", where,
+                              s.duration / s.step, kMaxSteps));
+  }
+  if (s.settle > s.duration && s.duration > 0) {
+    ctx.error(t.get("settle")->source(),
+              fmt::format("{}.settle = {} s is beyond the duration {} s: nothing would be measured",
+                          where, s.settle, s.duration));
   }
   const std::string integrator = t["integrator"].value_or(std::string("rk4"));
   if (integrator == "rk4") {
@@ -177,25 +215,43 @@ void load_transversal(Context& ctx, const toml::table& t, const std::string& whe
   const int rows = shape.outputs - 1;
   if (const toml::table* tr = subtable(ctx, t, "transversal", where)) {
     check_keys(ctx, *tr, where + ".transversal", {"kp", "kd", "ki", "lqr", "integral_limit"});
-    const double limit = number(ctx, *tr, "integral_limit", where + ".transversal", INFINITY);
+    const double limit =
+        positive_number(ctx, *tr, "integral_limit", where + ".transversal", INFINITY);
     if (const toml::table* lqr = subtable(ctx, *tr, "lqr", where + ".transversal")) {
       check_keys(ctx, *lqr, where + ".transversal.lqr",
                  {"position", "velocity", "integral", "effort"});
       const std::string w = where + ".transversal.lqr";
-      const auto g = runtime::pid_lqr(
-          number(ctx, *lqr, "position", w, 1, true), number(ctx, *lqr, "velocity", w, 1, true),
-          number(ctx, *lqr, "integral", w, 1, true), number(ctx, *lqr, "effort", w, 1, true));
-      s.transversal.assign(static_cast<std::size_t>(rows),
-                           runtime::PidGains{g.kp, g.kd, g.ki, limit});
+      // Q = diag(position, velocity, integral) >= 0 with the position and the integral
+      // weighted (else their modes are undetectable and no gain stabilizes), R = effort > 0.
+      const double qp = positive_number(ctx, *lqr, "position", w, 1, true);
+      const double qv = non_negative_number(ctx, *lqr, "velocity", w, 1, true);
+      const double qi = positive_number(ctx, *lqr, "integral", w, 1, true);
+      const double r = positive_number(ctx, *lqr, "effort", w, 1, true);
+      if (qp > 0 && qv >= 0 && qi > 0 && r > 0) {
+        const auto g = runtime::pid_lqr(qp, qv, qi, r);
+        s.transversal.assign(static_cast<std::size_t>(rows),
+                             runtime::PidGains{g.kp, g.kd, g.ki, limit});
+      }
     } else {
-      const auto kp = numbers(ctx, tr->get("kp"), where + ".transversal.kp", rows);
-      const auto kd = numbers(ctx, tr->get("kd"), where + ".transversal.kd", rows);
-      const auto ki = numbers(ctx, tr->get("ki"), where + ".transversal.ki", rows);
-      for (int i = 0; i < rows && i < static_cast<int>(std::min({kp.size(), kd.size(), ki.size()}));
-           ++i) {
-        s.transversal.push_back(runtime::PidGains{kp[static_cast<std::size_t>(i)],
-                                                  kd[static_cast<std::size_t>(i)],
-                                                  ki[static_cast<std::size_t>(i)], limit});
+      const std::string w = where + ".transversal";
+      const auto kp = numbers(ctx, tr->get("kp"), w + ".kp", rows);
+      const auto kd = numbers(ctx, tr->get("kd"), w + ".kd", rows);
+      const auto ki = numbers(ctx, tr->get("ki"), w + ".ki", rows);
+      if (rows > 0 && (kp.empty() || kd.empty()))
+        ctx.error(tr->source(), fmt::format("{} needs kp and kd (and ki), or lqr", w));
+      for (int i = 0; i < rows && i < static_cast<int>(std::min(kp.size(), kd.size())); ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        const runtime::PidGains g{kp[k], kd[k], ki.size() > k ? ki[k] : 0.0, limit};
+        // The loop of lambda_i under (4.16), s^3 + kd s^2 + kp s + ki, is stable iff kp > 0,
+        // kd > 0, ki >= 0 and kd kp > ki (Routh-Hurwitz).
+        if (!(g.kp > 0 && g.kd > 0 && g.ki >= 0 && g.kd * g.kp > g.ki)) {
+          ctx.error(tr->source(),
+                    fmt::format("{}: gains kp = {}, kd = {}, ki = {} of lambda_{} are not stable "
+                                "(s^3 + kd s^2 + kp s + ki needs kp > 0, kd > 0, ki >= 0 and "
+                                "kd kp > ki)",
+                                w, g.kp, g.kd, g.ki, i + 1));
+        }
+        s.transversal.push_back(g);
       }
     }
   } else {
@@ -221,20 +277,30 @@ void load_tangential(Context& ctx, const toml::table& t, const std::string& wher
         mode == "position" ? runtime::TangentialMode::kPosition : runtime::TangentialMode::kSpeed;
     if (const toml::table* lqr = subtable(ctx, *tg, "lqr", w)) {
       check_keys(ctx, *lqr, w + ".lqr", {"position", "velocity", "effort"});
-      const double effort = number(ctx, *lqr, "effort", w + ".lqr", 1, true);
+      const double effort = positive_number(ctx, *lqr, "effort", w + ".lqr", 1, true);
       if (s.tangential.mode == runtime::TangentialMode::kPosition) {
-        const auto g = runtime::pd_lqr(number(ctx, *lqr, "position", w + ".lqr", 1, true),
-                                       number(ctx, *lqr, "velocity", w + ".lqr", 1, true), effort);
-        s.tangential.k_position = g.kp;
-        s.tangential.k_speed = g.kd;
+        const double qp = positive_number(ctx, *lqr, "position", w + ".lqr", 1, true);
+        const double qv = non_negative_number(ctx, *lqr, "velocity", w + ".lqr", 1, true);
+        if (qp > 0 && qv >= 0 && effort > 0) {
+          const auto g = runtime::pd_lqr(qp, qv, effort);
+          s.tangential.k_position = g.kp;
+          s.tangential.k_speed = g.kd;
+        }
       } else {
         // e' = v for the speed error: k = sqrt(q / r).
-        s.tangential.k_speed =
-            std::sqrt(number(ctx, *lqr, "velocity", w + ".lqr", 1, true) / effort);
+        const double qv = positive_number(ctx, *lqr, "velocity", w + ".lqr", 1, true);
+        if (qv > 0 && effort > 0) s.tangential.k_speed = std::sqrt(qv / effort);
       }
+    } else if (s.tangential.mode == runtime::TangentialMode::kPosition) {
+      // e'' = -kp e - kd e' is stable iff kp, kd > 0.
+      s.tangential.k_position = positive_number(ctx, *tg, "kp", w, 0.0, true);
+      s.tangential.k_speed = positive_number(ctx, *tg, "kd", w, 0.0, true);
     } else {
-      s.tangential.k_position = number(ctx, *tg, "kp", w, 0.0);
-      s.tangential.k_speed = number(ctx, *tg, "kd", w, 0.0, true);
+      if (const toml::node* kp = tg->get("kp")) {
+        ctx.error(kp->source(),
+                  w + ".kp has no use in mode \"speed\" (its law is v = -kd (eta2 - reference))");
+      }
+      s.tangential.k_speed = positive_number(ctx, *tg, "kd", w, 0.0, true);
     }
     std::vector<std::pair<double, double>> steps;
     if (const toml::node* r = tg->get("reference")) {
@@ -243,7 +309,12 @@ void load_tangential(Context& ctx, const toml::table& t, const std::string& wher
       } else if (r->is_array()) {
         for (auto&& e : *r->as_array()) {
           const auto pair = numbers(ctx, &e, w + ".reference entry [time, value]", 2);
-          if (pair.size() == 2) steps.emplace_back(pair[0], pair[1]);
+          if (pair.size() != 2) continue;
+          if (!steps.empty() && !(pair[0] > steps.back().first)) {
+            ctx.error(e.source(), fmt::format("{}.reference: the times must increase ({} after {})",
+                                              w, pair[0], steps.back().first));
+          }
+          steps.emplace_back(pair[0], pair[1]);
         }
       } else {
         ctx.error(r->source(), w + ".reference must be a number or [[time, value], ...]");
@@ -267,11 +338,21 @@ void load_disturbance(Context& ctx, const toml::table& t, const std::string& whe
     } else {
       ctx.error(d->source(), w + ".kind must be \"obstruction\" or \"lock\"");
     }
-    s.disturbance.start = number(ctx, *d, "start", w, 0.0, true);
+    s.disturbance.start = non_negative_number(ctx, *d, "start", w, 0.0, true);
     s.disturbance.end = number(ctx, *d, "end", w, 0.0, true);
-    s.disturbance.stiffness = number(ctx, *d, "stiffness", w, 1e4);
-    s.disturbance.damping = number(ctx, *d, "damping", w, 1e2);
+    if (d->get("end") != nullptr && !(s.disturbance.end > s.disturbance.start)) {
+      ctx.error(d->get("end")->source(), fmt::format("{}.end = {} s must come after its start {} s",
+                                                     w, s.disturbance.end, s.disturbance.start));
+    } else if (d->get("start") != nullptr && s.disturbance.start >= s.duration) {
+      ctx.error(d->get("start")->source(),
+                fmt::format("{}.start = {} s is not within the run ({} s)", w, s.disturbance.start,
+                            s.duration));
+    }
+    s.disturbance.stiffness = non_negative_number(ctx, *d, "stiffness", w, 1e4);
+    s.disturbance.damping = non_negative_number(ctx, *d, "damping", w, 1e2);
     s.disturbance.joints = indices(ctx, d->get("joints"), w + ".joints", shape.dof);
+    if (s.disturbance.kind == runtime::Disturbance::Kind::kLock && s.disturbance.joints.empty())
+      ctx.error(d->source(), w + " (a lock) needs joints = [...], the coordinates it holds");
   }
 }
 
@@ -283,11 +364,47 @@ void load_observer(Context& ctx, const toml::table& t, const std::string& where,
     check_keys(ctx, *o, w, {"poles", "velocity_error"});
     // Per coordinate, the error dynamics e'' + lc e' + lv e = 0 of a double integrator
     // get a double pole at -poles: lc = 2 poles, lv = poles^2.
-    const double pole = number(ctx, *o, "poles", w, 50.0, true);
+    // poles > 0: the double pole is at -poles (poles = -60 would put it at +60, unstable).
+    const double pole = positive_number(ctx, *o, "poles", w, 50.0, true);
     s.observer.enabled = true;
     s.observer.lc.assign(static_cast<std::size_t>(shape.dof), 2 * pole);
     s.observer.lv.assign(static_cast<std::size_t>(shape.dof), pole * pole);
     s.observer.initial_velocity_error = number(ctx, *o, "velocity_error", w, 0.0);
+  }
+}
+
+// What counts as a failed run, and the actuators' limits.
+void load_limits(Context& ctx, const toml::table& t, const std::string& where,
+                 const ModelShape& shape, runtime::Scenario& s) {
+  if (const toml::table* l = subtable(ctx, t, "limits", where)) {
+    const std::string w = where + ".limits";
+    check_keys(ctx, *l, w, {"q", "dq", "u", "fallback"});
+    s.limits.q = positive_number(ctx, *l, "q", w, s.limits.q);
+    s.limits.dq = positive_number(ctx, *l, "dq", w, s.limits.dq);
+    s.limits.u = positive_number(ctx, *l, "u", w, s.limits.u);
+    s.limits.fallback = non_negative_number(ctx, *l, "fallback", w, s.limits.fallback);
+  }
+  const toml::node* n = t.get("saturation");
+  if (n == nullptr) return;
+  if (n->is_boolean()) {
+    if (!n->as_boolean()->get()) return;
+    const bool limited = std::any_of(shape.input_limits.begin(), shape.input_limits.end(),
+                                     [](double v) { return v < 1e300; });
+    if (!limited) {
+      ctx.error(n->source(), fmt::format("{}.saturation = true needs the model's effort limits "
+                                         "(a URDF's); this model has none: give saturation = "
+                                         "[...], one limit per input",
+                                         where));
+    }
+    s.saturation = shape.input_limits;
+    return;
+  }
+  s.saturation = numbers(ctx, n, where + ".saturation", shape.inputs);
+  for (double v : s.saturation) {
+    if (!(v > 0)) {
+      ctx.error(n->source(), where + ".saturation: every limit must be > 0");
+      break;
+    }
   }
 }
 
@@ -308,12 +425,12 @@ runtime::Scenario load_scenario(const std::string& path, const std::string& name
   const std::string where = "[" + name + "]";
   check_keys(ctx, t, where,
              {"description", "duration", "step", "settle", "integrator", "start", "q0", "dq0",
-              "transversal", "tangential", "disturbance", "observer"});
+              "transversal", "tangential", "disturbance", "observer", "limits", "saturation"});
   runtime::Scenario s;
   s.name = name;
   if (auto d = t["description"].value<std::string>()) s.description = *d;
   for (auto load : {load_timing, load_start, load_transversal, load_tangential, load_disturbance,
-                    load_observer}) {
+                    load_observer, load_limits}) {
     load(ctx, t, where, shape, s);
   }
   if (!ctx.errors.empty()) {

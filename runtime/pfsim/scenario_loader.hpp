@@ -11,6 +11,7 @@ namespace pfgen::pfsim {
 
 struct ModelShape {
   int dof, inputs, outputs, tangential, feedback_rows;
+  std::vector<double> input_limits;  // |u_i| limits (the largest finite value: none)
 };
 
 // All scenario names of the file, in file order.

@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -59,6 +60,14 @@ struct ObserverConfig {
   double initial_velocity_error = 0.0;  // x_hat(0) has dq scaled by (1 + this)
 };
 
+// When a run counts as failed (docs/pfsim.md, "limits"): a state or input beyond its
+// bound, or the feedback not ok for longer than `fallback` seconds in a row (the fallback
+// of section 3.3.4 may bridge a singular point; it must not become the controller).
+struct Limits {
+  double q = 1e4, dq = 1e4, u = 1e5;  // bounds on every |q_i|, |dq_i|, |u_i|
+  double fallback = 0.25;             // s
+};
+
 struct Scenario {
   std::string name, description;
   double duration = 1.0, step = 0.002, settle = 0.0;
@@ -75,6 +84,9 @@ struct Scenario {
   TangentialLaw tangential;
   Disturbance disturbance;
   ObserverConfig observer;
+  Limits limits;
+  // Actuator limits: u_i is clipped to +-saturation[i] (empty: no saturation).
+  std::vector<double> saturation;
 };
 
 struct Sample {
@@ -90,10 +102,35 @@ struct Summary {
   bool finite = true;
   double max_abs_lambda = 0.0;
   std::optional<double> max_abs_lambda_disturbed;
-  double final_tangential_error = 0.0;
+  // At the end, with a tangential law (none for m = p - 1 or without a projection).
+  std::optional<double> final_tangential_error;
   double max_abs_u = 0.0;
   double wall_seconds = 0.0;
-  long fallback_steps = 0;  // controller evaluations that used the transversal fallback
+  long fallback_steps = 0;   // samples at which the transversal fallback was used
+  long saturated_steps = 0;  // samples at which an input was clipped to its limit
+  // Why and when the run failed (it stops there); empty for a run that went to the end.
+  struct Failure {
+    double time = 0.0;
+    std::string reason;
+  };
+  std::optional<Failure> failure;
+  bool ok() const { return finite && !failure; }
+};
+
+// Where a run's samples go (every K-th sample, the last one and a failure's always).
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  virtual void add(const Sample& sample) = 0;
+};
+
+class VectorSink : public SampleSink {
+ public:
+  explicit VectorSink(std::vector<Sample>& samples) : samples_(samples) {}
+  void add(const Sample& sample) override { samples_.push_back(sample); }
+
+ private:
+  std::vector<Sample>& samples_;
 };
 
 template <class M>
@@ -139,15 +176,21 @@ class Simulation {
     return s;
   }
 
-  Summary run(std::vector<Sample>* record = nullptr) { return run_from(initial_state(), record); }
+  Summary run(SampleSink* sink = nullptr, long every = 1) {
+    return run_from(initial_state(), sink, every);
+  }
+  Summary run(std::vector<Sample>* record) {
+    VectorSink sink(*record);
+    return run_from(initial_state(), &sink);
+  }
 
-  // The loop itself: without a disturbance and a record it does not allocate (the
-  // disturbances' rare algebra and finding the initial state do).
-  Summary run_from(State s, std::vector<Sample>* record = nullptr) {
+  // The loop itself: without a disturbance, a sink or a failure it does not allocate (the
+  // disturbances' rare algebra, finding the initial state and a failure's message do).
+  Summary run_from(State s, SampleSink* sink = nullptr, long every = 1) {
     const auto wall_start = std::chrono::steady_clock::now();
     Summary summary;
     const long steps = static_cast<long>(std::llround(sc_.duration / sc_.step));
-    if (record) record->reserve(static_cast<std::size_t>(steps + 1));
+    not_ok_since_.reset();
     bool locked = false;
     for (long k = 0; k <= steps; ++k) {
       const double t = static_cast<double>(k) * sc_.step;
@@ -161,8 +204,8 @@ class Simulation {
         catch_point(s.data());
       }
       locked = disturbed;
-      observe(t, s.data(), summary, disturbed, record);
-      if (k == steps) break;
+      observe(t, s.data(), summary, disturbed, sink, k % every == 0 || k == steps);
+      if (summary.failure || k == steps) break;
       auto f = [this](double time, const double* state, double* rate) {
         derivative(time, state, rate);
       };
@@ -176,7 +219,8 @@ class Simulation {
 
   // The controller at time t for the state estimate xc and integral z: u, and the status
   // of the feedback actually used (0 ok; the fallback's status otherwise).
-  int control(double t, const double* xc, const double* z, double* u, bool* fallback) const {
+  int control(double t, const double* xc, const double* z, double* u, bool* fallback,
+              bool* saturated = nullptr) const {
     std::array<double, (kL > 0 ? 2 * kL : 1)> xi{};
     M::transversal_coordinates(p_, xc, xi.data());
     std::array<double, kU> v{};
@@ -198,6 +242,15 @@ class Simulation {
       status = M::transversal_feedback(p_, xc, v.data(), u);
       *fallback = true;
     }
+    bool clipped = false;
+    for (std::size_t i = 0; i < sc_.saturation.size() && i < static_cast<std::size_t>(kU); ++i) {
+      const double limit = sc_.saturation[i];
+      if (std::abs(u[i]) > limit) {
+        u[i] = std::copysign(limit, u[i]);
+        clipped = true;
+      }
+    }
+    if (saturated != nullptr) *saturated = clipped;
     return status;
   }
 
@@ -342,14 +395,15 @@ class Simulation {
     }
   }
 
-  void observe(double t, const double* s, Summary& summary, bool disturbed,
-               std::vector<Sample>* record) {
+  void observe(double t, const double* s, Summary& summary, bool disturbed, SampleSink* sink,
+               bool record) {
     const double* x = s;
     const double* xc = sc_.observer.enabled ? s + kX : x;
     std::array<double, kU> u{};
-    bool fallback = false;
-    const int status = control(t, xc, s + 2 * kX, u.data(), &fallback);
+    bool fallback = false, saturated = false;
+    const int status = control(t, xc, s + 2 * kX, u.data(), &fallback, &saturated);
     if (fallback) ++summary.fallback_steps;
+    if (saturated) ++summary.saturated_steps;
     std::array<double, (kL > 0 ? 2 * kL : 1)> xi{};
     M::transversal_coordinates(p_, x, xi.data());
     double eta[2] = {0.0, 0.0};
@@ -358,6 +412,7 @@ class Simulation {
     for (int i = 0; i < kS; ++i) finite = finite && std::isfinite(s[i]);
     for (double v : u) finite = finite && std::isfinite(v);
     summary.finite = summary.finite && finite;
+    check_limits(t, s, u.data(), fallback || status != 0, status, summary);
     double lambda = 0.0;
     for (int i = 0; i < kL; ++i)
       lambda = std::max(lambda, std::abs(xi[static_cast<std::size_t>(2 * i)]));
@@ -367,8 +422,9 @@ class Simulation {
           std::max(summary.max_abs_lambda_disturbed.value_or(0.0), lambda);
     }
     for (double v : u) summary.max_abs_u = std::max(summary.max_abs_u, std::abs(v));
-    if (M::kTangential) summary.final_tangential_error = sc_.tangential.error(eta, t);
-    if (!record) return;
+    if (M::kTangential && M::kFeedbackRows == M::kOutputs)
+      summary.final_tangential_error = sc_.tangential.error(eta, t);
+    if (sink == nullptr || !(record || summary.failure)) return;
     Sample sample;
     sample.t = t;
     sample.q.assign(x, x + kN);
@@ -383,13 +439,61 @@ class Simulation {
     for (int i = 0; i < kX; ++i) e += (x[i] - s[kX + i]) * (x[i] - s[kX + i]);
     sample.observer_error = std::sqrt(e);
     sample.status = status;
-    record->push_back(std::move(sample));
+    sink->add(sample);
+  }
+
+  // The first value that is not finite or beyond its bound, or a feedback that has not been
+  // ok for too long, fails the run (Limits).
+  void check_limits(double t, const double* s, const double* u, bool not_ok, int status,
+                    Summary& summary) {
+    if (summary.failure) return;
+    auto fail = [&](std::string reason) {
+      summary.failure = Summary::Failure{t, std::move(reason)};
+    };
+    auto describe = [](const char* name, int i, double value, double bound) {
+      std::string text = std::string(name) + std::to_string(i + 1) + " = " + format_number(value);
+      if (!std::isfinite(value)) return text + " is not finite";
+      return text + " is beyond the bound " + format_number(bound);
+    };
+    const struct {
+      const char* name;
+      const double* values;
+      int count;
+      double bound;
+    } checks[] = {{"q", s, kN, sc_.limits.q},
+                  {"dq", s + kN, kN, sc_.limits.dq},
+                  {"u", u, kU, sc_.limits.u},
+                  {"observer estimate x_hat", s + kX, kX, INFINITY},
+                  {"integral z", s + 2 * kX, kL, INFINITY}};
+    for (const auto& c : checks) {
+      for (int i = 0; i < c.count; ++i) {
+        if (!(std::abs(c.values[i]) <= c.bound))
+          return fail(describe(c.name, i, c.values[i], c.bound));
+      }
+    }
+    if (!not_ok) {
+      not_ok_since_.reset();
+      return;
+    }
+    if (!not_ok_since_) not_ok_since_ = t;
+    if (t - *not_ok_since_ > sc_.limits.fallback + 1e-12) {
+      fail("the feedback has not been ok since t = " + format_number(*not_ok_since_) +
+           " s, longer than the fallback allows (" + format_number(sc_.limits.fallback) +
+           " s); status " + std::to_string(status) + (status == 0 ? " with the fallback" : ""));
+    }
+  }
+
+  static std::string format_number(double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.6g", v);
+    return text;
   }
 
   Scenario sc_;
   typename M::Params p_;
   Eigen::VectorXd caught_y_ = Eigen::VectorXd::Zero(M::kOutputs);
   Eigen::VectorXd caught_tangent_ = Eigen::VectorXd::Zero(M::kOutputs);
+  std::optional<double> not_ok_since_;  // the feedback not ok from this time on
 };
 
 }  // namespace pfgen::runtime

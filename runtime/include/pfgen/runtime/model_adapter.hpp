@@ -6,6 +6,8 @@
   struct NS##_model {                                                                         \
     using Params = NS::Params;                                                                \
     static constexpr const char* kName = #NS;                                                 \
+    static constexpr const char* kContentHash = NS::kContentHash;                             \
+    static constexpr const double* kInputLimit = NS::kInputLimit;                             \
     /* [[maybe_unused]]: a test using a few of them must not warn about the others */         \
     [[maybe_unused]] static constexpr int kDof = NS::kDof, kInputs = NS::kInputs,             \
                                           kOutputs = NS::kOutputs, kStates = NS::kStates,     \

@@ -51,6 +51,10 @@ bool read_record(const std::string& data, std::size_t& at, std::string& text);
 // name can inject a command; its standard output and error are discarded. True when it
 // exited with status 0.
 bool run_program(const std::vector<std::string>& argv, const std::string& folder);
+// The same with its standard output and error written to the file `log`: the exit status,
+// 127 when argv[0] could not be run, -1 when it was killed by a signal.
+int run_program_logged(const std::vector<std::string>& argv, const std::string& folder,
+                       const std::string& log);
 
 // Tells the parent of the run_in_child child this process is (if it is one) which stage its
 // work has reached ("deriving the mechanics"), so that a stop on the budget can say where

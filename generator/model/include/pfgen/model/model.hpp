@@ -49,7 +49,7 @@ struct RobotModel {
 
 struct Model {
   std::string file;
-  std::string content_hash;  // FNV-1a 64 of the file's bytes, hex
+  std::string content_hash;  // model_hash of the file (and a robot's URDF), 16 hex digits
   std::string name;
   std::string description;
 
