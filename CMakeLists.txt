@@ -79,14 +79,31 @@ install(TARGETS pfgen pfgen_runtime EXPORT pfgenTargets
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS pfsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY runtime/include/pfgen DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# pfsim's plugins and pfgen_add_simulator: its headers, sources and the thesis' models with
+# their scenarios (share/pfgen/models/, where `pfsim five_bar --list` finds them).
+install(FILES runtime/pfsim/runner.hpp runtime/pfsim/scenario_loader.hpp runtime/pfsim/plugin.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pfgen/pfsim)
+install(FILES generator/common/include/pfgen/common/json_writer.hpp
+              generator/common/include/pfgen/common/folder_output.hpp
+              generator/common/include/pfgen/common/child_process.hpp
+              generator/common/include/pfgen/common/fnv1a.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pfgen/common)
+install(FILES runtime/pfsim/pfsim_main.cpp runtime/pfsim/scenario_loader.cpp
+              runtime/pfsim/outputs.cpp runtime/pfsim/plugin.cpp
+              generator/common/json_writer.cpp generator/common/folder_output.cpp
+              generator/common/child_process.cpp
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/pfgen/pfsim)
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pfgen/models)
 set(pfgen_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/pfgen)
 install(EXPORT pfgenTargets NAMESPACE pfgen:: DESTINATION ${pfgen_cmake_dir})
 configure_package_config_file(cmake/pfgenConfig.cmake.in ${CMAKE_BINARY_DIR}/pfgenConfig.cmake
-                              INSTALL_DESTINATION ${pfgen_cmake_dir})
+                              INSTALL_DESTINATION ${pfgen_cmake_dir}
+                              PATH_VARS CMAKE_INSTALL_INCLUDEDIR CMAKE_INSTALL_DATADIR)
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/pfgenConfigVersion.cmake
                                  COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_BINARY_DIR}/pfgenConfig.cmake ${CMAKE_BINARY_DIR}/pfgenConfigVersion.cmake
-              cmake/PfgenController.cmake DESTINATION ${pfgen_cmake_dir})
+              cmake/PfgenController.cmake cmake/PfgenSimulator.cmake
+        DESTINATION ${pfgen_cmake_dir})
 
 if(PFGEN_BUILD_TESTS)
   enable_testing()

@@ -147,6 +147,10 @@ pfgen_add_test(closed_loop_test closed_loop_test.cpp)
 target_link_libraries(closed_loop_test PRIVATE pfgen_generated_double pfsim_support)
 add_dependencies(closed_loop_test pfsim)
 target_compile_definitions(closed_loop_test PRIVATE PFSIM_BINARY="$<TARGET_FILE:pfsim>")
+pfgen_add_test(pfsim_test pfsim_test.cpp)
+target_link_libraries(pfsim_test PRIVATE pfgen_generated_double pfsim_support)
+add_dependencies(pfsim_test pfsim pfgen)
+target_compile_definitions(pfsim_test PRIVATE PFSIM_BINARY="$<TARGET_FILE:pfsim>")
 pfgen_add_test(beam_modes_test beam_modes_test.cpp)
 
 # ---- emitted self-tests (pfgen generate --tests) ---------------------------------------------

@@ -191,7 +191,7 @@ TEST(PfsimTest, JsonSummaryAndPlots) {
       0);
   const std::string json = testing::read_file(dir + ".json");
   for (const char* key :
-       {"\"steps\": 3000", "\"finite\": true",
+       {"\"ok\": true", "\"failure\": null", "\"steps\": 3000", "\"finite\": true",
         "\"max_abs_lambda\": ", "\"max_abs_lambda_disturbed\": null",
         "\"final_tangential_error\": ", "\"max_abs_u\": ", "\"wall_seconds\": "}) {
     EXPECT_NE(json.find(key), std::string::npos) << key << "\n" << json;

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The installed package works for a user's project: installs the build tree into a
 # temporary prefix, configures tests/consumer/ against it (find_package(pfgen CONFIG)),
-# builds it and runs its tests (the emitted self-test and a closed loop); the same for the
-# tutorial's project (docs/tutorial/) with models/five_bar.toml.
+# builds it and runs its tests (the emitted self-test, a closed loop and a simulator built
+# with pfgen_add_simulator); the installed pfsim on a user's model file (a plugin); the same
+# for the tutorial's project (docs/tutorial/) with models/five_bar.toml.
 # Usage: package_test.sh BUILD_DIR
 set -euo pipefail
 build=$(cd "$1" && pwd)
@@ -22,8 +23,22 @@ ctest --test-dir "$work/consumer" --output-on-failure
 # Both forms of pfgen_add_controller: a library of its own and an existing executable, each
 # with its closed loop and its self-test.
 listed=$(ctest --test-dir "$work/consumer" -N)
-grep -q "Total Tests: 4" <<< "$listed"
+grep -q "Total Tests: 5" <<< "$listed"
 grep -q "firmware_puck_circle_test_self_test" <<< "$listed"
+# The installed pfsim, from a folder outside the source tree: the thesis' scenarios of a
+# built-in model by its name, and a model file of the user's through a plugin, built once
+# with the installed headers (an edited five-bar: r = 0.08 m needs 11.12 N m (11.116), not 15.23).
+mkdir "$work/user" "$work/user/scenarios"
+(cd "$work/user" && "$work/prefix/bin/pfsim" five_bar --list) > "$work/list.txt"
+grep -qx "velocity" "$work/list.txt"
+sed 's/^r = 0.05 /r = 0.08 /' models/five_bar.toml > "$work/user/arm.toml"
+grep -q "^r = 0.08 " "$work/user/arm.toml"
+cp models/scenarios/five_bar.toml "$work/user/scenarios/five_bar.toml"
+(cd "$work/user" && "$work/prefix/bin/pfsim" arm.toml --scenario velocity --json \
+   --cache "$work/cache") > "$work/user.json"
+grep -q '"ok": true' "$work/user.json"
+grep -q '"max_abs_u": 11.11' "$work/user.json" || { cat "$work/user.json"; exit 1; }
+test -n "$(find "$work/cache/plugins" -name 'five_bar-*.so')"
 cmake -S docs/tutorial -B "$work/tutorial" -DCMAKE_PREFIX_PATH="$work/prefix" \
   -DMODEL="$PWD/models/five_bar.toml" > "$work/configure.log"
 cmake --build "$work/tutorial" -j 2 > "$work/build.log" || { cat "$work/build.log"; exit 1; }

@@ -45,14 +45,14 @@ fs::path executable() {
 }
 
 // The last lines of a build log, for the error message.
-std::string tail(const fs::path& log, int lines) {
-  const std::string text = read_bytes(log);
-  std::size_t at = text.size();
-  for (int n = 0; n <= lines && at > 0; ++n) {
-    at = text.rfind('\n', at - 1);
-    if (at == std::string::npos) return text;
-  }
-  return text.substr(at + 1);
+std::string tail(const fs::path& log, std::size_t lines) {
+  std::vector<std::string> all;
+  std::stringstream in(read_bytes(log));
+  for (std::string line; std::getline(in, line);) all.push_back(line);
+  std::string out;
+  for (std::size_t i = all.size() > lines ? all.size() - lines : 0; i < all.size(); ++i)
+    out += all[i] + "\n";
+  return out;
 }
 
 std::string command_text(const std::vector<std::string>& argv) {

@@ -72,6 +72,7 @@ std::vector<double> numbers(Context& ctx, const toml::node* n, const std::string
     ctx.error(n->source(), fmt::format("{} must be an array of numbers", where));
     return v;
   }
+  bool bad = false;  // an entry's error is the one to report, not the count
   for (auto&& e : *n->as_array()) {
     if (e.is_integer()) {
       v.push_back(static_cast<double>(e.as_integer()->get()));
@@ -79,9 +80,10 @@ std::vector<double> numbers(Context& ctx, const toml::node* n, const std::string
       v.push_back(e.as_floating_point()->get());
     } else {
       ctx.error(e.source(), fmt::format("{} must contain finite numbers", where));
+      bad = true;
     }
   }
-  if (expected >= 0 && static_cast<long>(v.size()) != expected) {
+  if (!bad && expected >= 0 && static_cast<long>(v.size()) != expected) {
     ctx.error(n->source(), fmt::format("{} needs {} values, has {}", where, expected, v.size()));
   }
   return v;

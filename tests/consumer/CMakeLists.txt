@@ -23,3 +23,10 @@ target_link_libraries(firmware PRIVATE pfgen::runtime)
 target_compile_options(firmware PRIVATE -Wall -Wextra -Wpedantic -Werror)
 pfgen_add_controller(firmware ${PFGEN_CONSUMER_MODEL} NAME puck_circle TESTS plain)
 add_test(NAME firmware_closed_loop COMMAND firmware)
+
+# A simulator of its own with the model built in (pfgen_add_simulator, installed).
+pfgen_add_simulator(consumer_pfsim MODELS ${PFGEN_CONSUMER_MODEL})
+add_test(NAME consumer_simulator
+         COMMAND consumer_pfsim ${PFGEN_CONSUMER_MODEL} --scenario around
+                 --scenarios ${CMAKE_CURRENT_SOURCE_DIR}/scenarios.toml --json)
+set_tests_properties(consumer_simulator PROPERTIES PASS_REGULAR_EXPRESSION "\"ok\": true")

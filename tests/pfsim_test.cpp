@@ -1,0 +1,402 @@
+// pfsim (docs/pfsim.md): scenario values that are input errors, runs that fail, bounded and
+// atomic output, transversal-only runs, and model files that are not built in (plugins).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "five_bar.hpp"
+#include "pfgen/runtime/closed_loop.hpp"
+#include "pfgen/runtime/model_adapter.hpp"
+#include "runner.hpp"
+#include "scenario_loader.hpp"
+#include "test_support.hpp"
+
+namespace pfgen {
+namespace {
+
+namespace fs = std::filesystem;
+
+PFGEN_RUNTIME_MODEL(five_bar);
+
+int run(const std::string& command) {
+  const int st = std::system(command.c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+const std::string kPfsim = PFSIM_BINARY;
+
+// A fresh folder for one test.
+fs::path fresh(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("pfsim_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+double json_number(const std::string& json, const std::string& key) {
+  std::smatch m;
+  const std::regex re("\"" + key + "\": ([-+0-9.eE]+)");
+  if (!std::regex_search(json, m, re)) return NAN;
+  return std::stod(m[1]);
+}
+
+// ---- scenario values that are input errors ---------------------------------------------
+
+const pfsim::ModelShape kFiveBar{2, 2, 2, 2, 2, {INFINITY, INFINITY}};
+
+// The velocity scenario with `line` replacing the line that starts with its key (or added):
+// the error message of loading it, "" when it loads.
+std::string scenario_error(const std::string& line, const std::string& file) {
+  std::string text =
+      "[s]\n"
+      "duration = 6.0\n"
+      "settle = 1.5\n"
+      "start = { theta = 0.0, speed = 0.2 }\n"
+      "transversal = { lqr = { position = 1e6, velocity = 1e2, integral = 1e8, effort = 1.0 } "
+      "}\n"
+      "tangential = { mode = \"speed\", lqr = { velocity = 1e3, effort = 1.0 }, reference = "
+      "0.2 }\n";
+  const std::string key = line.substr(0, line.find(' '));
+  const std::size_t at = text.find("\n" + key + " ");
+  if (at != std::string::npos) {
+    text.replace(at + 1, text.find('\n', at + 1) - at - 1, line);
+  } else {
+    text += line + "\n";
+  }
+  std::ofstream(file) << text;
+  try {
+    pfsim::load_scenario(file, "s", kFiveBar);
+  } catch (const pfsim::ScenarioError& e) {
+    return e.message;
+  }
+  return "";
+}
+
+TEST(ScenarioValuesTest, BadValuesArePositionedInputErrors) {
+  const std::string file = (fresh("values") / "scenarios.toml").string();
+  EXPECT_EQ(scenario_error("observer = { poles = 60.0 }", file), "");  // the base loads
+  const struct {
+    const char* line;
+    const char* message;  // FILE:message, with LINE:COL in front
+  } cases[] = {
+      {"transversal = { kp = [nan], kd = [1.0], ki = [0.0] }",
+       ":5:23: error: [s].transversal.kp must contain finite numbers"},
+      {"transversal = { kp = [-1.0], kd = [1.0], ki = [0.0] }",
+       ":5:15: error: [s].transversal: gains kp = -1, kd = 1, ki = 0 of lambda_1 are not stable"},
+      {"transversal = { kp = [1.0], kd = [1.0], ki = [5.0] }",
+       ":5:15: error: [s].transversal: gains kp = 1, kd = 1, ki = 5 of lambda_1 are not stable"},
+      {"transversal = { kp = [1.0] }",
+       ":5:15: error: [s].transversal needs kp and kd (and ki), or lqr"},
+      {"observer = { poles = -60 }", ":7:22: error: [s].observer.poles must be > 0 (is -60)"},
+      {"transversal = { lqr = { position = -1, velocity = 1, integral = 1, effort = 1 } }",
+       ":5:36: error: [s].transversal.lqr.position must be > 0 (is -1)"},
+      {"transversal = { lqr = { position = 1, velocity = 1, integral = 1, effort = 0 } }",
+       ":5:76: error: [s].transversal.lqr.effort must be > 0 (is 0)"},
+      {"tangential = { mode = \"speed\", lqr = { velocity = 1e3, effort = 0 } }",
+       ":6:65: error: [s].tangential.lqr.effort must be > 0 (is 0)"},
+      {"tangential = { mode = \"speed\", kd = 0 }",
+       ":6:37: error: [s].tangential.kd must be > 0 (is 0)"},
+      {"tangential = { mode = \"position\", kp = 1.0 }", ":6:14: error: missing [s].tangential.kd"},
+      {"tangential = { mode = \"speed\", kd = 1.0, reference = [[0.0, nan]] }",
+       ":6:61: error: [s].tangential.reference entry [time, value] must contain finite numbers"},
+      {"tangential = { mode = \"speed\", kd = 1.0, reference = [[1.0, 0.2], [0.5, 0.1]] }",
+       ":6:67: error: [s].tangential.reference: the times must increase (0.5 after 1)"},
+      {"settle = 7.0", ":3:10: error: [s].settle = 7 s is beyond the duration 6 s"},
+      {"step = 10.0", ":7:8: error: [s].step = 10 s is longer than the duration 6 s"},
+      {"step = 1e-9", ":7:8: error: [s] would take 6e+09 steps; at most 1e+08 are allowed"},
+      {"duration = 0", ":2:12: error: [s].duration must be > 0 (is 0)"},
+      {"disturbance = { kind = \"obstruction\", start = 3.0, end = 2.0 }",
+       ":7:58: error: [s].disturbance.end = 2 s must come after its start 3 s"},
+      {"disturbance = { kind = \"obstruction\", start = 8.0, end = 9.0 }",
+       ":7:47: error: [s].disturbance.start = 8 s is not within the run (6 s)"},
+      {"disturbance = { kind = \"lock\", start = 1.0, end = 2.0 }",
+       ":7:15: error: [s].disturbance (a lock) needs joints = [...]"},
+      {"limits = { u = 0 }", ":7:16: error: [s].limits.u must be > 0 (is 0)"},
+      {"saturation = true", ":7:14: error: [s].saturation = true needs the model's effort limits"},
+      {"saturation = [1.0, -1.0]", ":7:14: error: [s].saturation: every limit must be > 0"},
+  };
+  for (const auto& c : cases) {
+    const std::string message = scenario_error(c.line, file);
+    EXPECT_NE(message.find(file + c.message), std::string::npos)
+        << c.line << "\n  gave: " << message << "\n  expected: " << file << c.message;
+  }
+}
+
+TEST(ScenarioValuesTest, BadValuesExitWith2BeforeTheRun) {
+  // kp = [nan] used to run open loop and exit 0.
+  const fs::path dir = fresh("nan_gain");
+  std::ofstream(dir / "s.toml") << "[s]\nduration = 1.0\nstart = { theta = 0.0 }\n"
+                                   "transversal = { kp = [nan], kd = [1.0], ki = [0.0] }\n";
+  const std::string err = (dir / "err").string();
+  EXPECT_EQ(run(kPfsim + " models/five_bar.toml --scenario s --scenarios " +
+                (dir / "s.toml").string() + " > /dev/null 2> " + err),
+            2);
+  EXPECT_NE(testing::read_file(err).find("s.toml:4:23: error: [s].transversal.kp must contain "
+                                         "finite numbers"),
+            std::string::npos)
+      << testing::read_file(err);
+}
+
+// ---- runs that fail ---------------------------------------------------------------------
+
+runtime::Scenario velocity() {
+  return pfsim::load_scenario("models/scenarios/five_bar.toml", "velocity", kFiveBar);
+}
+
+TEST(FailureTest, AnInputBeyondItsBoundStopsTheRun) {
+  runtime::Scenario s = velocity();
+  s.limits.u = 10.0;  // the scenario needs 15.2 N m at the reversal (3 s)
+  std::vector<runtime::Sample> samples;
+  const runtime::Summary summary = runtime::Simulation<five_bar_model>(s, {}).run(&samples);
+  ASSERT_TRUE(summary.failure.has_value());
+  EXPECT_FALSE(summary.ok());
+  EXPECT_NEAR(summary.failure->time, 3.0, 0.01);
+  EXPECT_NE(summary.failure->reason.find("is beyond the bound 10"), std::string::npos)
+      << summary.failure->reason;
+  EXPECT_NEAR(samples.back().t, summary.failure->time, 1e-12);  // it stops there
+  EXPECT_LT(summary.steps, 3000);
+}
+
+// The five-bar with a feedback that is never ok (and a fallback that is not either).
+struct NeverOk : five_bar_model {
+  static int feedback(const Params& p, const double* x, const double* v, double* u) {
+    five_bar_model::feedback(p, x, v, u);
+    return 3;
+  }
+  static int transversal_feedback(const Params& p, const double* x, const double* v, double* u) {
+    five_bar_model::transversal_feedback(p, x, v, u);
+    return 3;
+  }
+};
+
+// The five-bar whose feedback gives NaN.
+struct NanFeedback : five_bar_model {
+  static int feedback(const Params&, const double*, const double*, double* u) {
+    u[0] = u[1] = NAN;
+    return 0;
+  }
+};
+
+TEST(FailureTest, AFeedbackNotOkForLongerThanTheFallbackAllowsFails) {
+  runtime::Scenario s = velocity();
+  s.limits.fallback = 0.25;
+  const runtime::Summary summary = runtime::Simulation<NeverOk>(s, {}).run();
+  ASSERT_TRUE(summary.failure.has_value());
+  EXPECT_NEAR(summary.failure->time, 0.252, 1e-9);  // the first sample past 0.25 s
+  EXPECT_NE(summary.failure->reason.find("has not been ok since t = 0 s"), std::string::npos)
+      << summary.failure->reason;
+  EXPECT_EQ(summary.fallback_steps, 127);  // every sample up to it used the fallback
+}
+
+TEST(FailureTest, ANonFiniteInputFails) {
+  const runtime::Summary summary = runtime::Simulation<NanFeedback>(velocity(), {}).run();
+  ASSERT_TRUE(summary.failure.has_value());
+  EXPECT_FALSE(summary.finite);
+  EXPECT_EQ(summary.failure->time, 0.0);
+  EXPECT_EQ(summary.failure->reason, "u1 = nan is not finite");
+}
+
+TEST(FailureTest, SaturationClipsTheInputsAndCountsTheSamples) {
+  runtime::Scenario s = velocity();
+  s.saturation = {12.0, 12.0};
+  const runtime::Summary summary = runtime::Simulation<five_bar_model>(s, {}).run();
+  EXPECT_LE(summary.max_abs_u, 12.0);
+  EXPECT_GT(summary.saturated_steps, 0);
+  EXPECT_LT(summary.saturated_steps, 100);  // only around the reversal at 3 s
+  EXPECT_TRUE(summary.ok());
+}
+
+// ---- output -----------------------------------------------------------------------------
+
+TEST(OutputTest, TheCsvIsDecimatedToItsBudget) {
+  pfsim::SeriesInfo info{2, 2, 2, 2, 2, true, {}, "five_bar"};  // 16 columns
+  pfsim::Options o;
+  EXPECT_EQ(pfsim::sample_interval(o, info, 3001), 1);
+  // 1e7 samples of 16 columns at about 20 bytes: every 65th keeps the CSV under 50 MB.
+  EXPECT_EQ(pfsim::sample_interval(o, info, 10000001), 65);
+  // All of them would be 3.2 GB: refused, with the --every that fits the 1 GB budget.
+  o.every = 1;
+  try {
+    pfsim::sample_interval(o, info, 10000001);
+    ADD_FAILURE() << "a 3.2 GB CSV was not refused";
+  } catch (const pfsim::ScenarioError& e) {
+    EXPECT_NE(e.message.find("about 3200 MB (10000001 samples, every 1), beyond the budget of "
+                             "1000 MB: use --every 4 or more"),
+              std::string::npos)
+        << e.message;
+  }
+  o.every = 4;
+  EXPECT_EQ(pfsim::sample_interval(o, info, 10000001), 4);
+}
+
+TEST(OutputTest, EveryKeepsEveryKthSampleAndTheFailure) {
+  const fs::path dir = fresh("every");
+  ASSERT_EQ(run(kPfsim + " models/five_bar.toml --scenario velocity --every 10 -q --out " +
+                (dir / "out").string() + " > /dev/null"),
+            0);
+  const std::string csv = testing::read_file((dir / "out" / "series.csv").string());
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 301);  // header, t = 0, 0.02, ..., 6
+  EXPECT_NE(csv.find("\n6.000000,"), std::string::npos);
+  EXPECT_EQ(csv.find("\n0.002000,"), std::string::npos);
+}
+
+TEST(OutputTest, OutIsReplacedWholeAndForeignFilesAreKept) {
+  const fs::path dir = fresh("atomic");
+  const fs::path out = dir / "out";
+  fs::create_directories(out);
+  std::ofstream(out / "notes.txt") << "mine";
+  const std::string err = (dir / "err").string();
+  EXPECT_EQ(run(kPfsim + " models/five_bar.toml --scenario position -q --out " + out.string() +
+                " > /dev/null 2> " + err),
+            2);
+  EXPECT_NE(testing::read_file(err).find("notes.txt"), std::string::npos)
+      << testing::read_file(err);
+  EXPECT_EQ(testing::read_file((out / "notes.txt").string()), "mine");
+  fs::remove(out / "notes.txt");
+  // An earlier output of pfsim is replaced, and no temporary folder is left beside it.
+  std::ofstream(out / "old.png") << "x";
+  ASSERT_EQ(run(kPfsim + " models/five_bar.toml --scenario position -q --out " + out.string() +
+                " > /dev/null"),
+            0);
+  EXPECT_FALSE(fs::exists(out / "old.png"));
+  EXPECT_TRUE(fs::exists(out / "series.csv"));
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++entries;
+  EXPECT_EQ(entries, 2);  // out and err
+}
+
+TEST(OutputTest, ATransversalOnlyRunHasNoTangentialFigures) {
+  // The puck with one force (m = p - 1): no projection, no tangential law.
+  const fs::path dir = fresh("transversal_only");
+  std::ofstream(dir / "s.toml") << "[s]\nduration = 2.0\n"
+                                   "start = { theta = 0.3, offset = [0.01, 0.0] }\n"
+                                   "transversal = { kp = [100.0], kd = [20.0], ki = [0.0] }\n";
+  const std::string json = (dir / "json").string();
+  ASSERT_EQ(
+      run(kPfsim + " models/puck_one_force_circle.toml --scenario s --scenarios " +
+          (dir / "s.toml").string() + " --json -q --out " + (dir / "out").string() + " > " + json),
+      0);
+  const std::string text = testing::read_file(json);
+  EXPECT_NE(text.find("\"final_tangential_error\": null"), std::string::npos) << text;
+  EXPECT_LT(json_number(text, "max_abs_lambda"), 0.03);
+  const std::string csv = testing::read_file((dir / "out" / "series.csv").string());
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "t,q1,q2,dq1,dq2,u1,xi1,xi2,y1,y2,observer_error,status");
+  EXPECT_FALSE(fs::exists(dir / "out" / "eta.png"));
+  EXPECT_TRUE(fs::exists(dir / "out" / "xi.png"));
+  std::ofstream(dir / "t.toml") << "[s]\nduration = 2.0\nstart = { theta = 0.3 }\n"
+                                   "transversal = { kp = [100.0], kd = [20.0] }\n"
+                                   "tangential = { kd = 1.0 }\n";
+  const std::string err = (dir / "err").string();
+  EXPECT_EQ(run(kPfsim + " models/puck_one_force_circle.toml --scenario s --scenarios " +
+                (dir / "t.toml").string() + " > /dev/null 2> " + err),
+            2);
+  EXPECT_NE(testing::read_file(err).find("does not linearize the motion along the path"),
+            std::string::npos);
+}
+
+// ---- model files that are not built in: plugins ------------------------------------------
+
+#ifndef PFGEN_SANITIZE  // the plugins are compiled without the sanitizers: tested in Release
+
+std::string without_wall_time(std::string json) {
+  return std::regex_replace(json, std::regex("\"wall_seconds\": [-+0-9.eE]+"), "");
+}
+
+TEST(PluginTest, AnEditedModelFileIsSimulatedAsWritten) {
+  // A copy of five_bar.toml with r = 0.08: not the built-in code (r = 0.05), a plugin. Two
+  // runs at once on an empty cache build it once and give the same result; a third finds it.
+  const fs::path dir = fresh("edited");
+  fs::create_directories(dir / "scenarios");
+  std::string model = testing::read_file("models/five_bar.toml");
+  const std::size_t at = model.find("\nr = 0.05");
+  ASSERT_NE(at, std::string::npos);
+  model.replace(at, 9, "\nr = 0.08");
+  std::ofstream(dir / "five_bar.toml") << model;
+  fs::copy_file("models/scenarios/five_bar.toml", dir / "scenarios" / "five_bar.toml");
+  const std::string command = kPfsim + " " + (dir / "five_bar.toml").string() +
+                              " --scenario velocity --json --cache " + (dir / "cache").string();
+  ASSERT_EQ(run("(" + command + " > " + (dir / "a.json").string() + " 2> " +
+                (dir / "a.err").string() + " & " + command + " > " + (dir / "b.json").string() +
+                " 2> " + (dir / "b.err").string() + "; wait $!) && exit $?"),
+            0);
+  const std::string a = testing::read_file((dir / "a.json").string());
+  const std::string b = testing::read_file((dir / "b.json").string());
+  EXPECT_EQ(without_wall_time(a), without_wall_time(b));
+  // A circle of radius 0.08 m at 0.2356 m/s needs less torque than one of 0.05 m.
+  EXPECT_NEAR(json_number(a, "max_abs_u"), 11.12, 0.01) << a;
+  EXPECT_NE(a.find("\"ok\": true"), std::string::npos);
+  const std::string builds =
+      testing::read_file((dir / "a.err").string()) + testing::read_file((dir / "b.err").string());
+  EXPECT_NE(builds.find("pfsim: building the simulation of"), std::string::npos) << builds;
+  const std::string err = (dir / "c.err").string();
+  ASSERT_EQ(run(command + " > /dev/null 2> " + err), 0);
+  EXPECT_EQ(testing::read_file(err), "");  // cached
+  int plugins = 0;
+  for (const auto& e : fs::directory_iterator(dir / "cache" / "plugins"))
+    plugins += e.path().extension() == ".so";
+  EXPECT_EQ(plugins, 1);
+  // The unedited file is the built-in model: 15.23 N m, no plugin.
+  const std::string builtin = (dir / "builtin.json").string();
+  ASSERT_EQ(run(kPfsim + " models/five_bar.toml --scenario velocity --json --cache " +
+                (dir / "none").string() + " > " + builtin),
+            0);
+  EXPECT_NEAR(json_number(testing::read_file(builtin), "max_abs_u"), 15.23, 0.01);
+  EXPECT_FALSE(fs::exists(dir / "none"));
+}
+
+TEST(PluginTest, AnArmDrivenOutOfItsWorkspaceFails) {
+  // Moving along the line at 0.2 m/s reaches full stretch at 2.6 s; the torque diverges.
+  const fs::path dir = fresh("diverges");
+  const std::string cache = (fs::path(::testing::TempDir()) / "pfsim_cache").string();
+  const std::string model = " tests/models/two_link_line.toml --json --cache " + cache;
+  const std::string json = (dir / "json").string();
+  EXPECT_EQ(run(kPfsim + model + " --scenario too_far > " + json + " 2> /dev/null"), 1);
+  const std::string text = testing::read_file(json);
+  EXPECT_NE(text.find("\"ok\": false"), std::string::npos) << text;
+  EXPECT_NEAR(json_number(text, "time"), 2.6, 0.05) << text;
+  EXPECT_NE(text.find("is beyond the bound 100000"), std::string::npos) << text;
+  EXPECT_EQ(run(kPfsim + model + " --scenario short > " + json + " 2> /dev/null"), 0);
+  EXPECT_LT(json_number(testing::read_file(json), "max_abs_lambda"), 1e-9);
+}
+
+TEST(PluginTest, ModelErrorsAndBuildFailuresAreClear) {
+  const fs::path dir = fresh("broken");
+  std::ofstream(dir / "arm.toml") << "name = \"arm\"\n[parameters]\nm = \n";
+  std::ofstream(dir / "s.toml") << "[s]\nduration = 1.0\nq0 = [0.0]\n";
+  const std::string err = (dir / "err").string();
+  const std::string args = " --scenario s --scenarios " + (dir / "s.toml").string() + " --cache " +
+                           (dir / "cache").string() + " > /dev/null 2> " + err;
+  EXPECT_EQ(run(kPfsim + " " + (dir / "arm.toml").string() + args), 2);
+  EXPECT_NE(testing::read_file(err).find((dir / "arm.toml").string() + ":3:"), std::string::npos)
+      << testing::read_file(err);
+  // A compiler that is not there is named.
+  std::string model = testing::read_file("models/five_bar.toml");
+  std::ofstream(dir / "five_bar.toml") << model << "\n# edited\n";
+  EXPECT_EQ(run("PFSIM_CXX=/nonexistent/c++ " + kPfsim + " " + (dir / "five_bar.toml").string() +
+                " --scenario velocity --scenarios models/scenarios/five_bar.toml --cache " +
+                (dir / "cache").string() + " > /dev/null 2> " + err),
+            2);
+  EXPECT_NE(testing::read_file(err).find("the C++ compiler /nonexistent/c++ that pfsim was "
+                                         "configured with is not there"),
+            std::string::npos)
+      << testing::read_file(err);
+  // A compiler that fails: its command and output are shown.
+  EXPECT_EQ(run("PFSIM_CXX=/bin/false " + kPfsim + " " + (dir / "five_bar.toml").string() +
+                " --scenario velocity --scenarios models/scenarios/five_bar.toml --cache " +
+                (dir / "cache").string() + " > /dev/null 2> " + err),
+            2);
+  EXPECT_NE(testing::read_file(err).find("building the plugin failed: `/bin/false -std=c++17"),
+            std::string::npos)
+      << testing::read_file(err);
+}
+
+#endif  // PFGEN_SANITIZE
+
+}  // namespace
+}  // namespace pfgen
