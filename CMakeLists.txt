@@ -87,11 +87,12 @@ install(FILES generator/common/include/pfgen/common/json_writer.hpp
               generator/common/include/pfgen/common/folder_output.hpp
               generator/common/include/pfgen/common/child_process.hpp
               generator/common/include/pfgen/common/fnv1a.hpp
+              generator/common/include/pfgen/common/text_safety.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pfgen/common)
 install(FILES runtime/pfsim/pfsim_main.cpp runtime/pfsim/scenario_loader.cpp
-              runtime/pfsim/outputs.cpp runtime/pfsim/plugin.cpp
+              runtime/pfsim/outputs.cpp runtime/pfsim/plugin.cpp runtime/pfsim/monte_carlo.cpp
               generator/common/json_writer.cpp generator/common/folder_output.cpp
-              generator/common/child_process.cpp
+              generator/common/child_process.cpp generator/common/text_safety.cpp
         DESTINATION ${CMAKE_INSTALL_DATADIR}/pfgen/pfsim)
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pfgen/models)
 set(pfgen_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/pfgen)

@@ -22,8 +22,9 @@ function(_pfgen_simulator_support_from_package)
   endforeach()
   set(src ${PFGEN_SIMULATOR_SOURCES})
   add_library(pfgen_pfsim_support STATIC
-    ${src}/scenario_loader.cpp ${src}/outputs.cpp ${src}/plugin.cpp
-    ${src}/json_writer.cpp ${src}/folder_output.cpp ${src}/child_process.cpp)
+    ${src}/scenario_loader.cpp ${src}/outputs.cpp ${src}/plugin.cpp ${src}/monte_carlo.cpp
+    ${src}/json_writer.cpp ${src}/folder_output.cpp ${src}/child_process.cpp
+    ${src}/text_safety.cpp)
   target_compile_features(pfgen_pfsim_support PUBLIC cxx_std_17)
   target_include_directories(pfgen_pfsim_support PUBLIC ${PFGEN_SIMULATOR_INCLUDE}
                                                         ${PFGEN_SIMULATOR_INCLUDE}/pfgen/pfsim)

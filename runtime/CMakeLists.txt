@@ -9,7 +9,8 @@ target_link_libraries(pfgen_runtime INTERFACE Eigen3::Eigen)
 # Scenario files, CSV/PNG output and summaries, shared by every simulator and the tests.
 # plugin.cpp builds the plugins of model files that are not built in (plugin.hpp): with
 # this pfgen and compiler, against these headers (or the installed package's).
-add_library(pfsim_support STATIC pfsim/scenario_loader.cpp pfsim/outputs.cpp pfsim/plugin.cpp)
+add_library(pfsim_support STATIC pfsim/scenario_loader.cpp pfsim/outputs.cpp pfsim/plugin.cpp
+                          pfsim/monte_carlo.cpp)
 get_target_property(pfsim_eigen_includes Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 string(REPLACE ";" "|" pfsim_eigen_includes "${pfsim_eigen_includes}")  # lists: | between
 target_compile_definitions(pfsim_support PRIVATE

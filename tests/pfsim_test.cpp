@@ -15,6 +15,7 @@
 #include "runner.hpp"
 #include "scenario_loader.hpp"
 #include "test_support.hpp"
+#include "three_link_arm.hpp"
 
 namespace pfgen {
 namespace {
@@ -22,6 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 
 PFGEN_RUNTIME_MODEL(five_bar);
+PFGEN_RUNTIME_MODEL(three_link_arm);
 
 int run(const std::string& command) {
   const int st = std::system(command.c_str());
@@ -119,12 +121,42 @@ TEST(ScenarioValuesTest, BadValuesArePositionedInputErrors) {
       {"limits = { u = 0 }", ":7:16: error: [s].limits.u must be > 0 (is 0)"},
       {"saturation = true", ":7:14: error: [s].saturation = true needs the model's effort limits"},
       {"saturation = [1.0, -1.0]", ":7:14: error: [s].saturation: every limit must be > 0"},
+      {"step = 0.7", ":7:8: error: [s].step = 0.7 s does not divide the duration 6 s"},
+      {"integrator = 5", ":7:14: error: [s].integrator must be \"rk4\" or \"dopri5\""},
+      {"q0 = [0.0, 0.0]", ":7:6: error: [s].q0 and [s].start exclude each other"},
+      {"description = 5", ":7:15: error: [s].description must be a string"},
+      {"observer = { poles = 60.0, velocity_error = -1e300 }",
+       ":7:45: error: [s].observer.velocity_error must be in (-1, 10]"},
+      {"tangential = { mode = \"position\", kp = 1.0, kd = 1.0 }",
+       ":6:14: error: missing [s].tangential.reference"},
+      {"disturbance = { kind = \"obstruction\", start = 1.0, end = 2.0, joints = [0] }",
+       ":7:72: error: [s].disturbance.joints has no use for an obstruction"},
+      {"transversal = { lqr = { position = 1e300, velocity = 1e300, integral = 1e300, effort = "
+       "1e-300 } }",
+       ":5:23: error: [s].transversal.lqr: no gains for these weights"},
+      {"limits = { lambda = -1 }", ":7:21: error: [s].limits.lambda must be > 0 (is -1)"},
+      {"\"x\\u001b[2J\" = 1", ":7:1: error: unknown key \"x<0x1B>[2J\" in [s]"},
   };
   for (const auto& c : cases) {
     const std::string message = scenario_error(c.line, file);
     EXPECT_NE(message.find(file + c.message), std::string::npos)
         << c.line << "\n  gave: " << message << "\n  expected: " << file << c.message;
   }
+}
+
+TEST(ScenarioValuesTest, AnUnreachableStartIsAPositionedError) {
+  const fs::path dir = fresh("unreachable");
+  std::ofstream(dir / "s.toml") << "[s]\nduration = 1.0\n"
+                                   "start = { theta = 0.0, offset = [10.0, 10.0] }\n"
+                                   "transversal = { kp = [1.0], kd = [1.0] }\n";
+  const std::string err = (dir / "err").string();
+  EXPECT_EQ(run(kPfsim + " models/five_bar.toml --scenario s --scenarios " +
+                (dir / "s.toml").string() + " > /dev/null 2> " + err),
+            2);
+  EXPECT_NE(testing::read_file(err).find("s.toml:3:9: error: [s].start: inverse kinematics did "
+                                         "not reach the start point"),
+            std::string::npos)
+      << testing::read_file(err);
 }
 
 TEST(ScenarioValuesTest, BadValuesExitWith2BeforeTheRun) {
@@ -193,6 +225,19 @@ TEST(FailureTest, AFeedbackNotOkForLongerThanTheFallbackAllowsFails) {
   EXPECT_EQ(summary.fallback_steps, 127);  // every sample up to it used the fallback
 }
 
+TEST(FailureTest, AnOutputFarFromThePathFailsWithALambdaLimit) {
+  // Inputs saturated at 1e-9: the five-bar cannot hold its end-point on the circle.
+  runtime::Scenario s = velocity();
+  s.saturation = {1e-9, 1e-9};
+  EXPECT_TRUE(runtime::Simulation<five_bar_model>(s, {}).run().ok());  // nothing bounds lambda
+  s.limits.lambda = 1e-4;
+  const runtime::Summary summary = runtime::Simulation<five_bar_model>(s, {}).run();
+  ASSERT_TRUE(summary.failure.has_value());
+  EXPECT_NEAR(summary.failure->time, s.settle, 0.01);
+  EXPECT_NE(summary.failure->reason.find("is beyond the bound 0.0001"), std::string::npos)
+      << summary.failure->reason;
+}
+
 TEST(FailureTest, ANonFiniteInputFails) {
   const runtime::Summary summary = runtime::Simulation<NanFeedback>(velocity(), {}).run();
   ASSERT_TRUE(summary.failure.has_value());
@@ -209,6 +254,74 @@ TEST(FailureTest, SaturationClipsTheInputsAndCountsTheSamples) {
   EXPECT_GT(summary.saturated_steps, 0);
   EXPECT_LT(summary.saturated_steps, 100);  // only around the reversal at 3 s
   EXPECT_TRUE(summary.ok());
+}
+
+TEST(KernelTest, PostureControlThroughTheKernelBoundsARedundantArmsJointRates) {
+  // The three-link arm (m = 3, p = 2) around its circle: with the kernel input 0 the tip
+  // follows the path while the self-motion reaches 16.7 rad/s; held towards its start
+  // posture through the kernel, the arm moves at most 1.7 rad/s, on the path as closely.
+  const pfsim::ModelShape shape{3, 3, 2, 2, 2, {INFINITY, INFINITY, INFINITY}};
+  const std::string file = "models/scenarios/three_link_arm.toml";
+  const auto free_run =
+      runtime::Simulation<three_link_arm_model>(pfsim::load_scenario(file, "velocity", shape), {})
+          .run();
+  const auto posture =
+      runtime::Simulation<three_link_arm_model>(pfsim::load_scenario(file, "posture", shape), {})
+          .run();
+  ASSERT_TRUE(free_run.ok() && posture.ok());
+  EXPECT_GT(free_run.max_abs_dq, 10.0);
+  EXPECT_LT(posture.max_abs_dq, 2.0);
+  EXPECT_LT(posture.max_abs_u, 0.6 * free_run.max_abs_u);
+  EXPECT_LT(posture.max_abs_lambda, 1e-9);
+  EXPECT_LT(*posture.final_tangential_error, 1e-9);
+  // A model without kernel inputs refuses the table.
+  const std::string bad = (fresh("kernel") / "s.toml").string();
+  std::ofstream(bad) << "[s]\nduration = 1.0\nstart = { theta = 0.0 }\n"
+                        "transversal = { kp = [1.0], kd = [1.0] }\n"
+                        "kernel = { posture = [0.0, 0.0], kp = 1.0, kd = 1.0 }\n";
+  try {
+    pfsim::load_scenario(bad, "s", kFiveBar);
+    ADD_FAILURE() << "a kernel table for the five-bar was accepted";
+  } catch (const pfsim::ScenarioError& e) {
+    EXPECT_NE(e.message.find(bad + ":5:10: error: [s].kernel: the model has no kernel inputs"),
+              std::string::npos)
+        << e.message;
+  }
+}
+
+TEST(UncertaintyTest, ThePlantIsPerturbedAndTheControllerKeepsTheNominalModel) {
+  runtime::Scenario s = velocity();
+  const five_bar::Params nominal{};
+  five_bar::Params plant = nominal;
+  plant.M11 *= 1.3;
+  plant.l1 *= 1.02;
+  const auto exact = runtime::Simulation<five_bar_model>(s, nominal).run();
+  const auto perturbed = runtime::Simulation<five_bar_model>(s, nominal, plant).run();
+  EXPECT_LT(exact.max_abs_lambda, 1e-9);
+  // A 2% longer link puts the real tip off the path the controller believes in.
+  EXPECT_GT(perturbed.max_abs_lambda, 1e-5);
+  EXPECT_TRUE(perturbed.ok());
+  // The same through the command line, and a Monte-Carlo study that its seed reproduces.
+  const fs::path dir = fresh("uncertainty");
+  const std::string base = kPfsim + " models/five_bar.toml --scenario velocity ";
+  const std::string json = (dir / "json").string();
+  ASSERT_EQ(run(base + "--perturb M11=0.3,l1=0.02 --json > " + json), 0);
+  EXPECT_NEAR(json_number(testing::read_file(json), "max_abs_lambda"), perturbed.max_abs_lambda,
+              1e-12 + 1e-9 * perturbed.max_abs_lambda);
+  const std::string study = base + "--perturb M11=0.5,l1=0.05 --monte-carlo 12 --seed 7";
+  ASSERT_EQ(run(study + " > " + (dir / "a.csv").string()), 0);
+  ASSERT_EQ(run(study + " > " + (dir / "b.csv").string()), 0);
+  const std::string a = testing::read_file((dir / "a.csv").string());
+  EXPECT_EQ(a, testing::read_file((dir / "b.csv").string()));
+  EXPECT_EQ(a.substr(0, a.find('\n')),
+            "run,d_M11,d_l1,ok,max_abs_lambda,final_tangential_error,max_abs_u");
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 1 + 12 + 1);  // header, runs, summary
+  EXPECT_NE(a.find("12 runs (seed 7): 0 failed"), std::string::npos) << a;
+  ASSERT_EQ(run(study + " --out " + (dir / "study").string() + " > /dev/null"), 0);
+  EXPECT_GT(fs::file_size(dir / "study" / "monte_carlo.png"), 1000u);
+  EXPECT_EQ(run(base + "--perturb m9=0.1 2> /dev/null"), 2);
+  EXPECT_EQ(run(base + "--perturb M11=-1.5 2> /dev/null"), 2);
+  EXPECT_EQ(run(base + "--monte-carlo 3 2> /dev/null"), 2);
 }
 
 // ---- output -----------------------------------------------------------------------------
@@ -241,8 +354,9 @@ TEST(OutputTest, EveryKeepsEveryKthSampleAndTheFailure) {
             0);
   const std::string csv = testing::read_file((dir / "out" / "series.csv").string());
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 301);  // header, t = 0, 0.02, ..., 6
-  EXPECT_NE(csv.find("\n6.000000,"), std::string::npos);
-  EXPECT_EQ(csv.find("\n0.002000,"), std::string::npos);
+  EXPECT_NE(csv.find("\n6,"), std::string::npos);
+  EXPECT_NE(csv.find("\n0.02,"), std::string::npos);
+  EXPECT_EQ(csv.find("\n0.002,"), std::string::npos);
 }
 
 TEST(OutputTest, OutIsReplacedWholeAndForeignFilesAreKept) {
@@ -258,6 +372,19 @@ TEST(OutputTest, OutIsReplacedWholeAndForeignFilesAreKept) {
       << testing::read_file(err);
   EXPECT_EQ(testing::read_file((out / "notes.txt").string()), "mine");
   fs::remove(out / "notes.txt");
+  // Nor is a folder of the user's deleted, whatever its name.
+  fs::create_directories(out / "figs.png");
+  EXPECT_EQ(run(kPfsim + " models/five_bar.toml --scenario position -q --out " + out.string() +
+                " > /dev/null 2> " + err),
+            2);
+  EXPECT_TRUE(fs::exists(out / "figs.png"));
+  EXPECT_NE(testing::read_file(err).find("--out " + out.string() + ": it holds figs.png"),
+            std::string::npos)
+      << testing::read_file(err);
+  EXPECT_EQ(testing::read_file(err).find("--force"), std::string::npos);
+  fs::remove(out / "figs.png");
+  EXPECT_EQ(run(kPfsim + " models/five_bar.toml --scenario position --out '' 2> /dev/null"), 2);
+  EXPECT_EQ(run(kPfsim + " models/five_bar.toml --scenario position --every 0 2> /dev/null"), 2);
   // An earlier output of pfsim is replaced, and no temporary folder is left beside it.
   std::ofstream(out / "old.png") << "x";
   ASSERT_EQ(run(kPfsim + " models/five_bar.toml --scenario position -q --out " + out.string() +
@@ -309,14 +436,17 @@ std::string without_wall_time(std::string json) {
 }
 
 TEST(PluginTest, AnEditedModelFileIsSimulatedAsWritten) {
-  // A copy of five_bar.toml with r = 0.08: not the built-in code (r = 0.05), a plugin. Two
-  // runs at once on an empty cache build it once and give the same result; a third finds it.
+  // A copy of five_bar.toml with links 4 times as heavy, its name unchanged: not the
+  // built-in code, a plugin, whose functions are its own (not pfsim's five_bar::dynamics of
+  // the same name). Two runs at once on an empty cache build it once and give the same
+  // result; a third finds it.
   const fs::path dir = fresh("edited");
   fs::create_directories(dir / "scenarios");
   std::string model = testing::read_file("models/five_bar.toml");
-  const std::size_t at = model.find("\nr = 0.05");
+  const std::string light = "kinetic = \"1/2*M11*dq1^2 + 1/2*M22*dq2^2\"";
+  const std::size_t at = model.find(light);
   ASSERT_NE(at, std::string::npos);
-  model.replace(at, 9, "\nr = 0.08");
+  model.replace(at, light.size(), "kinetic = \"1/2*4*M11*dq1^2 + 1/2*4*M22*dq2^2\"");
   std::ofstream(dir / "five_bar.toml") << model;
   fs::copy_file("models/scenarios/five_bar.toml", dir / "scenarios" / "five_bar.toml");
   const std::string command = kPfsim + " " + (dir / "five_bar.toml").string() +
@@ -328,8 +458,8 @@ TEST(PluginTest, AnEditedModelFileIsSimulatedAsWritten) {
   const std::string a = testing::read_file((dir / "a.json").string());
   const std::string b = testing::read_file((dir / "b.json").string());
   EXPECT_EQ(without_wall_time(a), without_wall_time(b));
-  // A circle of radius 0.08 m at 0.2356 m/s needs less torque than one of 0.05 m.
-  EXPECT_NEAR(json_number(a, "max_abs_u"), 11.12, 0.01) << a;
+  // Four times the inertia needs about four times the torque (15.23 N m, plus friction).
+  EXPECT_NEAR(json_number(a, "max_abs_u"), 61.49, 0.01) << a;
   EXPECT_NE(a.find("\"ok\": true"), std::string::npos);
   const std::string builds =
       testing::read_file((dir / "a.err").string()) + testing::read_file((dir / "b.err").string());
@@ -375,6 +505,18 @@ TEST(PluginTest, ModelErrorsAndBuildFailuresAreClear) {
   EXPECT_EQ(run(kPfsim + " " + (dir / "arm.toml").string() + args), 2);
   EXPECT_NE(testing::read_file(err).find((dir / "arm.toml").string() + ":3:"), std::string::npos)
       << testing::read_file(err);
+  // A name that is not an identifier is pfgen's positioned error, not a path of pfsim's.
+  std::ofstream(dir / "escape.toml") << "name = \"../../escaped\"\n";
+  EXPECT_EQ(run(kPfsim + " " + (dir / "escape.toml").string() + args), 2);
+  EXPECT_NE(testing::read_file(err).find("escape.toml:1:8: error: name \"../../escaped\" must be"),
+            std::string::npos)
+      << testing::read_file(err);
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {  // cache/plugins/../../ is dir
+    if (e.path().filename().string().find("escaped") != std::string::npos) {
+      ADD_FAILURE() << "pfsim made " << e.path();
+      break;
+    }
+  }
   // A compiler that is not there is named.
   std::string model = testing::read_file("models/five_bar.toml");
   std::ofstream(dir / "five_bar.toml") << model << "\n# edited\n";

@@ -39,7 +39,7 @@ class CsvSink : public runtime::SampleSink {
     csv_ << (info.tangential_law ? ",reference" : "") << ",observer_error,status\n";
   }
   void add(const runtime::Sample& s) override {
-    csv_ << fmt::format("{:.6f}", s.t);
+    csv_ << fmt::format("{:.12g}", s.t);
     for (const auto* v : {&s.q, &s.dq, &s.u, &s.xi, &s.eta, &s.y}) {
       for (double x : *v) csv_ << fmt::format(",{:.12g}", x);
     }
@@ -107,6 +107,9 @@ std::string plot_script(const SeriesInfo& info) {
 }
 
 bool ours(const std::filesystem::path& entry) {
+  // Regular files only: a folder of the user's named figs.png is not pfsim's to delete.
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(std::filesystem::symlink_status(entry, ec))) return false;
   const std::string name = entry.filename().string();
   const std::string ext = entry.extension().string();
   return name == "series.csv" || name == "path.csv" || name == "plots.gp" ||
@@ -144,6 +147,7 @@ std::string summary_json(const runtime::Summary& s) {
     w.null();
   }
   w.key("max_abs_u").number(s.max_abs_u);
+  w.key("max_abs_dq").number(s.max_abs_dq);
   w.key("wall_seconds").number(s.wall_seconds);
   w.key("fallback_steps").integer(s.fallback_steps);
   w.key("saturated_steps").integer(s.saturated_steps);
@@ -164,12 +168,17 @@ std::string summary_text(const runtime::Summary& s, const std::string& model,
     t += fmt::format("  max |lambda| while disturbed: {:.3e}\n", *s.max_abs_lambda_disturbed);
   if (s.final_tangential_error)
     t += fmt::format("  final tangential error: {:.3e}\n", *s.final_tangential_error);
-  t += fmt::format("  max |u|: {:.4g}\n", s.max_abs_u);
+  t += fmt::format("  max |u|: {:.4g}, max |dq|: {:.4g}\n", s.max_abs_u, s.max_abs_dq);
   if (s.fallback_steps)
     t += fmt::format("  transversal-only fallback used at {} samples\n", s.fallback_steps);
   if (s.saturated_steps)
     t += fmt::format("  an input saturated at {} samples\n", s.saturated_steps);
   return t;
+}
+
+std::string fmt_start_error(const runtime::Scenario& s, const std::string& why) {
+  return fmt::format("{}: error: [{}].start: {}\n",
+                     s.start_source.empty() ? "pfsim" : s.start_source, s.name, why);
 }
 
 long sample_interval(const Options& o, const SeriesInfo& info, long steps) {
@@ -190,11 +199,28 @@ long sample_interval(const Options& o, const SeriesInfo& info, long steps) {
   return every;
 }
 
+std::filesystem::path checked_output_folder(
+    const std::string& dir, const std::function<bool(const std::filesystem::path&)>& ours) {
+  try {
+    const std::filesystem::path target = output_folder(dir);
+    refuse_foreign_files(target, false, ours, "pfsim replaces only its own output files");
+    return target;
+  } catch (const std::runtime_error& e) {
+    // folder_output's messages end with advice for pfgen's --force, which pfsim does not have.
+    std::string why = e.what();
+    for (const char* hint :
+         {" (use --force to replace the folder)", " (--force replaces only folders)"}) {
+      const std::size_t at = why.find(hint);
+      if (at != std::string::npos) why.erase(at, std::string(hint).size());
+    }
+    throw ScenarioError{fmt::format("pfsim: error: --out {}: {}\n", dir, why)};
+  }
+}
+
 void write_outputs(const std::string& dir, const SeriesInfo& info,
                    const std::function<void(runtime::SampleSink&)>& simulate, std::ostream& err) {
   namespace fs = std::filesystem;
-  const fs::path target = output_folder(dir);
-  refuse_foreign_files(target, false, ours, "pfsim replaces only its own output files");
+  const fs::path target = checked_output_folder(dir, ours);
   std::string path_csv;
   for (const auto& p : info.path) {
     for (std::size_t i = 0; i < p.size(); ++i)

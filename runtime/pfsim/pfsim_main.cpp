@@ -3,8 +3,10 @@
 #include <toml++/toml.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "plugin.hpp"
 #include "runner.hpp"
@@ -25,6 +27,37 @@ std::filesystem::path builtin_models_folder(const std::string& name) {
   return "models";
 }
 
+// --perturb NAME=F,NAME=F: F finite, > -1 (a parameter keeps its sign), in [0, 1) for a
+// Monte-Carlo study (the range of the draws).
+bool parse_perturbation(const std::string& text, pfgen::pfsim::Options& o) {
+  std::stringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    const std::size_t eq = item.find('=');
+    double value = NAN;
+    std::size_t used = 0;
+    try {
+      if (eq != std::string::npos) value = std::stod(item.substr(eq + 1), &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    const bool ok = eq != std::string::npos && eq > 0 && used > 0 && used == item.size() - eq - 1 &&
+                    std::isfinite(value) && value > -1.0 &&
+                    (o.monte_carlo == 0 || (value >= 0.0 && value < 1.0));
+    if (!ok) {
+      std::cerr << "pfsim: error: --perturb: \"" << item << "\" is not NAME=FRACTION with the "
+                << "fraction " << (o.monte_carlo ? "in [0, 1) for --monte-carlo" : "> -1")
+                << " (m2=0.1 makes the plant's m2 10% larger)\n";
+      return false;
+    }
+    o.perturb.emplace_back(item.substr(0, eq), value);
+  }
+  if (o.monte_carlo > 0 && o.perturb.empty()) {
+    std::cerr << "pfsim: error: --monte-carlo needs --perturb NAME=FRACTION,...\n";
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -43,15 +76,22 @@ int main(int argc, char** argv) {
                  "Scenario file (default: scenarios/NAME.toml next to the model)");
   app.add_option("--out", o.out, "Write series.csv, path.csv and PNG plots into this folder");
   app.add_flag("--json", o.json, "Print the summary as one JSON object");
-  app.add_flag("--list", list, "List the scenarios of the model and the built-in models");
+  app.add_flag("--list", list, "List the scenarios of the model's scenario file");
   bool quiet = false;
   std::string cache = default_cache();
   app.add_option("--every", o.every,
                  "Keep every K-th sample in series.csv (default: the K that keeps it under 50 MB)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1L, 1000000000L));
+  std::string perturb;
+  app.add_option("--perturb", perturb,
+                 "Plant parameters changed by a fraction, the controller's kept: m2=0.1,l1=-0.02");
+  app.add_option("--monte-carlo", o.monte_carlo,
+                 "N runs, each with changes drawn from [-f, f] for every --perturb NAME=f")
+      ->check(CLI::Range(1L, 1000000L));
+  app.add_option("--seed", o.seed, "Seed of the Monte-Carlo draws (default 1)");
   app.add_option("--cache", cache,
                  "Folder of the plugins built for model files (default: $PFGEN_CACHE, else "
-                 "~/.cache/pfgen)");
+                 "$XDG_CACHE_HOME/pfgen, else ~/.cache/pfgen)");
   app.add_flag("-q,--quiet", quiet, "No warnings on stderr (errors still are)");
   app.set_version_flag("--version", std::string("pfsim ") + PFGEN_VERSION);
   try {
@@ -64,6 +104,11 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const CLI::ParseError& e) {
     std::cerr << "pfsim: error: " << e.what() << "\n";
+    return 2;
+  }
+  if (!parse_perturbation(perturb, o)) return 2;
+  if (app.count("--out") > 0 && o.out.empty()) {
+    std::cerr << "pfsim: error: --out needs a folder\n";
     return 2;
   }
   // A model file: its built-in code when that was generated from the same bytes, else a
@@ -104,6 +149,8 @@ int main(int argc, char** argv) {
   if (o.scenarios.empty()) o.scenarios = (dir / "scenarios" / (name + ".toml")).string();
   std::ostream discard(nullptr);  // writes to a stream without a buffer are dropped
   std::ostream& warnings = quiet ? discard : std::cerr;
+  if (o.every > 0 && o.out.empty())
+    warnings << "pfsim: warning: --every has no use without --out (no series.csv is written)\n";
   try {
     if (list || o.scenario.empty()) {
       for (const auto& s : scenario_names(o.scenarios)) std::cout << s << "\n";

@@ -7,6 +7,9 @@
 #include <toml++/toml.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -55,10 +58,26 @@ std::string tail(const fs::path& log, std::size_t lines) {
   return out;
 }
 
+// Control characters of user text (paths) replaced, so that it cannot end a comment line
+// of plugin.cpp or drive the terminal.
+std::string printable(const std::string& text) {
+  std::string out = text;
+  for (char& c : out) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  }
+  return out;
+}
+
+// A command as a shell would take it back (arguments with spaces or quotes quoted).
 std::string command_text(const std::vector<std::string>& argv) {
   std::string out;
-  for (const auto& a : argv) out += (out.empty() ? "" : " ") + a;
-  return out;
+  for (const auto& a : argv) {
+    const bool plain = !a.empty() && a.find_first_of(" \t'\"\\$`!*?;&|<>()") == std::string::npos;
+    std::string quoted = "'";
+    for (char c : a) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    out += (out.empty() ? "" : " ") + (plain ? a : quoted + "'");
+  }
+  return printable(out);
 }
 
 // A lock file held for the life of the object (flock: released when the process dies).
@@ -83,9 +102,10 @@ std::string plugin_source(const std::string& name, const std::string& model_path
       "#include \"{1}.hpp\"\n#include \"pfgen/runtime/model_adapter.hpp\"\n#include "
       "\"plugin.hpp\"\n\n"
       "PFGEN_RUNTIME_MODEL({1});\n\n"
-      "extern \"C\" int pfsim_plugin_abi() {{ return pfgen::pfsim::kPluginAbi; }}\n\n"
-      "extern \"C\" int pfsim_plugin_run(const pfgen::pfsim::Options* o, std::ostream* out,\n"
-      "                                  std::ostream* err) {{\n"
+      "#define PFSIM_EXPORT extern \"C\" __attribute__((visibility(\"default\")))\n"
+      "PFSIM_EXPORT int PfsimPluginAbi() {{ return pfgen::pfsim::kPluginAbi; }}\n\n"
+      "PFSIM_EXPORT int PfsimPluginRun(const pfgen::pfsim::Options* o, std::ostream* out,\n"
+      "                                std::ostream* err) {{\n"
       "  try {{\n"
       "    return pfgen::pfsim::run_model<{1}_model>(*o, *out, *err);\n"
       "  }} catch (const pfgen::pfsim::ScenarioError& e) {{\n"
@@ -96,7 +116,59 @@ std::string plugin_source(const std::string& name, const std::string& model_path
       "    return 2;\n"
       "  }}\n"
       "}}\n",
-      model_path, name);
+      printable(model_path), name);
+}
+
+// A name for files: the model's `name` when it is a plain identifier, else "model" (pfgen
+// then rejects the name with its position; it must not make a path before that).
+std::string file_name_of(const std::string& name) {
+  const bool plain = !name.empty() && name.size() <= 64 &&
+                     std::all_of(name.begin(), name.end(), [](unsigned char c) {
+                       return std::islower(c) || std::isdigit(c) || c == '_';
+                     });
+  return plain ? name : "model";
+}
+
+// The identity of a file for the cache key: its path, size and modification time.
+std::string file_identity(const fs::path& file) {
+  std::error_code ec;
+  const fs::path real = fs::canonical(file, ec);
+  const auto size = fs::file_size(real, ec);
+  const auto time = fs::last_write_time(real, ec).time_since_epoch().count();
+  return fmt::format("{} {} {}", real.string(), ec ? 0 : size, ec ? 0 : time);
+}
+
+// The compiler as PATH finds it (PFSIM_CXX may name a bare command).
+fs::path resolve_program(const std::string& program) {
+  if (program.find('/') != std::string::npos) return program;
+  if (const char* path = std::getenv("PATH")) {
+    std::stringstream dirs(path);
+    for (std::string dir; std::getline(dirs, dir, ':');) {
+      const fs::path candidate = fs::path(dir) / program;
+      if (access(candidate.c_str(), X_OK) == 0) return candidate;
+    }
+  }
+  return program;
+}
+
+// The content hash pfgen put into the code it generated (what it read).
+std::string generated_hash(const fs::path& header) {
+  const std::string text = read_bytes(header);
+  const std::string key = "kContentHash[] = \"";
+  const std::size_t at = text.find(key);
+  return at == std::string::npos ? "" : text.substr(at + key.size(), 16);
+}
+
+// Build folders of runs that were killed (older than an hour) are removed.
+void remove_stale_builds(const fs::path& folder) {
+  std::error_code ec;
+  const auto now = fs::file_time_type::clock::now();
+  for (const auto& e : fs::directory_iterator(folder, ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind(".build-", 0) != 0) continue;
+    const auto age = now - fs::last_write_time(e.path(), ec);
+    if (!ec && age > std::chrono::hours(1)) fs::remove_all(e.path(), ec);
+  }
 }
 
 }  // namespace
@@ -107,7 +179,10 @@ Toolchain toolchain() {
   const fs::path prefix = self.parent_path().parent_path();
   t.compiler = PFSIM_CXX_COMPILER;
   if (const char* cxx = std::getenv("PFSIM_CXX"); cxx != nullptr && *cxx != '\0') t.compiler = cxx;
-  t.flags = {"-std=c++17", "-O2", "-DNDEBUG", "-fPIC", "-shared"};
+  // Hidden visibility and -Bsymbolic: the plugin's model calls its own functions, never the
+  // built-in model of the same name that pfsim exports (ENABLE_EXPORTS).
+  t.flags = {"-std=c++17",          "-O2",           "-DNDEBUG", "-fPIC", "-shared",
+             "-fvisibility=hidden", "-Wl,-Bsymbolic"};
   std::vector<std::string> includes;
   if (fs::exists(prefix / "include" / "pfgen" / "pfsim" / "runner.hpp")) {
     // The installed package: bin/pfsim, bin/pfgen, include/pfgen/{runtime,pfsim}/.
@@ -119,11 +194,24 @@ Toolchain toolchain() {
   }
   for (const auto& dir : split(PFSIM_EIGEN_INCLUDES)) includes.push_back(dir);
   for (const auto& dir : includes) t.flags.push_back("-I" + dir);
-  std::error_code ec;
-  const auto size = fs::file_size(self, ec);
-  const auto time = fs::last_write_time(self, ec).time_since_epoch().count();
-  t.identity = fmt::format("pfgen {}; {}; {}; {} {} {}", PFGEN_VERSION, t.compiler,
-                           command_text(t.flags), self.string(), size, time);
+  // Whatever the plugin is made of: pfgen, the compiler, the flags, pfsim itself and the
+  // headers' contents (a rebuilt pfgen or an edited header gets new plugins).
+  std::string headers;
+  for (const auto& dir : includes) {
+    std::error_code ec;
+    for (const auto& e : fs::recursive_directory_iterator(dir, ec)) {
+      const std::string path = e.path().string();
+      if (path.find("/pfgen/runtime/") == std::string::npos &&
+          path.find("/pfsim/") == std::string::npos) {
+        continue;  // Eigen's and the installed prefix's other headers
+      }
+      if (e.path().extension() == ".hpp") headers += model_hash(read_bytes(e.path()));
+    }
+  }
+  t.identity =
+      fmt::format("pfgen {}; {}; {}; {}; {}; {}; {}", PFGEN_VERSION, file_identity(t.pfgen),
+                  file_identity(resolve_program(t.compiler)), command_text(t.flags),
+                  file_identity(self), model_hash(headers), kPluginAbi);
   return t;
 }
 
@@ -164,9 +252,10 @@ std::string default_cache() {
 std::string plugin_for(const std::string& model_path, const std::string& cache,
                        std::ostream& progress) {
   const Toolchain tc = toolchain();
-  const std::string name = model_file_name(model_path);
-  const std::string key = model_hash_with(model_file_hash(model_path), tc.identity);
-  const fs::path folder = fs::path(cache) / "plugins";
+  const std::string name = file_name_of(model_file_name(model_path));
+  const std::string hash = model_file_hash(model_path);
+  const std::string key = model_hash_with(hash, tc.identity);
+  const fs::path folder = fs::absolute(cache) / "plugins";
   std::error_code ec;
   fs::create_directories(folder, ec);
   if (ec) {
@@ -176,6 +265,7 @@ std::string plugin_for(const std::string& model_path, const std::string& cache,
   const fs::path plugin = folder / (name + "-" + key + ".so");
   FileLock lock(folder / (name + "-" + key + ".lock"));  // one build per plugin at a time
   if (fs::exists(plugin)) return plugin.string();
+  remove_stale_builds(folder);
 
   if (access(tc.compiler.c_str(), X_OK) != 0) {
     throw std::runtime_error(fmt::format(
@@ -195,24 +285,34 @@ std::string plugin_for(const std::string& model_path, const std::string& cache,
     }
   } cleanup{build};
 
-  progress << "pfsim: building the simulation of " << model_path << " (once; cached in "
-           << folder.string() << ")\n";
-  const fs::path absolute_model = fs::absolute(model_path);
+  // pfgen reads the model as the user named it (its messages show that path).
   const std::vector<std::string> generate = {
-      tc.pfgen, "generate", absolute_model.string(), "-o", (build / "gen").string(), "-q"};
+      tc.pfgen, "generate", model_path, "-o", (build / "gen").string(), "-q"};
   const fs::path generate_log = build / "generate.log";
-  const int generated = run_program_logged(generate, build.string(), generate_log.string());
+  const int generated = run_program_logged(generate, ".", generate_log.string());
   if (generated != 0) {
     const std::string log = read_bytes(generate_log);
     if (generated == 2) throw ScenarioError{log};  // the model's errors, positioned
     throw std::runtime_error(
         fmt::format("`{}` failed (exit status {}):\n{}", command_text(generate), generated, log));
   }
-  std::ofstream(build / "plugin.cpp") << plugin_source(name, absolute_model.string());
+  const std::string model_name = model_file_name(model_path);
+  // The plugin is stored under the hash of the bytes read above; pfgen must have read the
+  // same ones (the file may change while a run waits for the lock or generates).
+  if (generated_hash(build / "gen" / (model_name + ".hpp")) != hash) {
+    throw ScenarioError{fmt::format(
+        "{}: error: the model file (or its URDF) changed while pfsim generated its code; run "
+        "again\n",
+        printable(model_path))};
+  }
+  progress << "pfsim: building the simulation of " << printable(model_path) << " (once; cached in "
+           << printable(folder.string()) << ")\n";
+  std::ofstream(build / "plugin.cpp")
+      << plugin_source(model_name, fs::absolute(model_path).string());
   std::vector<std::string> compile = {tc.compiler};
   compile.insert(compile.end(), tc.flags.begin(), tc.flags.end());
   for (const auto& more : {"-I" + (build / "gen").string(), (build / "plugin.cpp").string(),
-                           (build / "gen" / (name + ".cpp")).string(), std::string("-o"),
+                           (build / "gen" / (model_name + ".cpp")).string(), std::string("-o"),
                            (build / "plugin.so").string()}) {
     compile.push_back(more);
   }

@@ -14,9 +14,10 @@ namespace pfgen::pfsim {
 
 // The plugin's entry points (extern "C", found by dlsym).
 using PluginRun = int (*)(const Options*, std::ostream*, std::ostream*);
-inline constexpr const char* kPluginRunSymbol = "pfsim_plugin_run";
-inline constexpr const char* kPluginAbiSymbol = "pfsim_plugin_abi";
-inline constexpr int kPluginAbi = 1;  // bumped when Options or the entry points change
+// Upper case: no model can clash with them (pfgen's names are lower-case identifiers).
+inline constexpr const char* kPluginRunSymbol = "PfsimPluginRun";
+inline constexpr const char* kPluginAbiSymbol = "PfsimPluginAbi";
+inline constexpr int kPluginAbi = 2;  // bumped when Options or the entry points change
 
 // How plugins are built: by the pfgen and the C++ compiler pfsim was configured with, against
 // the runtime headers of its build tree or of the installed package (whichever pfsim runs

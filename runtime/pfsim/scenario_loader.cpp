@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "pfgen/common/text_safety.hpp"
 #include "pfgen/runtime/lqr.hpp"
 
 namespace pfgen::pfsim {
@@ -45,7 +46,7 @@ void check_keys(Context& ctx, const toml::table& t, const std::string& where,
   for (auto&& entry : t) {
     const toml::key& k = entry.first;  // a lambda may not capture a structured binding (C++17)
     if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k.str() == a; })) {
-      ctx.error(k.source(), fmt::format("unknown key \"{}\" in {}", std::string(k.str()), where));
+      ctx.error(k.source(), fmt::format("unknown key \"{}\" in {}", display_text(k.str()), where));
     }
   }
 }
@@ -145,7 +146,7 @@ std::vector<std::string> scenario_names(const std::string& path) {
   const toml::table root = parse(path, ctx);
   std::vector<std::pair<toml::source_position, std::string>> names;
   for (auto&& [k, v] : root) {
-    if (v.is_table()) names.emplace_back(k.source().begin, std::string(k.str()));
+    if (v.is_table()) names.emplace_back(k.source().begin, display_text(k.str()));
   }
   std::sort(names.begin(), names.end(), [](const auto& a, const auto& b) {
     return a.first.line != b.first.line ? a.first.line < b.first.line
@@ -174,13 +175,21 @@ void load_timing(Context& ctx, const toml::table& t, const std::string& where,
   } else if (s.step > 0 && s.duration / s.step > kMaxSteps) {
     ctx.error(at, fmt::format("{} would take {:.3g} steps; at most {:.0e} are allowed", where,
                               s.duration / s.step, kMaxSteps));
+  } else if (s.step > 0 && s.duration > 0 &&
+             std::abs(s.duration / s.step - std::round(s.duration / s.step)) >
+                 1e-9 * (s.duration / s.step)) {
+    // A fixed step: the run ends at the duration only when the steps fill it.
+    ctx.error(at, fmt::format("{}.step = {} s does not divide the duration {} s ({:.6g} steps)",
+                              where, s.step, s.duration, s.duration / s.step));
   }
   if (s.settle > s.duration && s.duration > 0) {
     ctx.error(t.get("settle")->source(),
               fmt::format("{}.settle = {} s is beyond the duration {} s: nothing would be measured",
                           where, s.settle, s.duration));
   }
-  const std::string integrator = t["integrator"].value_or(std::string("rk4"));
+  const toml::node* kind = t.get("integrator");
+  const std::string integrator =
+      kind == nullptr ? "rk4" : (kind->is_string() ? kind->as_string()->get() : "?");
   if (integrator == "rk4") {
     s.integrator = runtime::Integrator::kRk4;
   } else if (integrator == "dopri5") {
@@ -196,6 +205,15 @@ void load_start(Context& ctx, const toml::table& t, const std::string& where,
                 const ModelShape& shape, runtime::Scenario& s) {
   if (const toml::table* start = subtable(ctx, t, "start", where)) {
     check_keys(ctx, *start, where + ".start", {"theta", "speed", "offset", "seed", "hold"});
+    s.start_source =
+        fmt::format("{}:{}:{}", ctx.file, start->source().begin.line, start->source().begin.column);
+    for (const char* explicit_state : {"q0", "dq0"}) {
+      if (const toml::node* n = t.get(explicit_state)) {
+        ctx.error(n->source(), fmt::format("{}.{} and {}.start exclude each other (start places "
+                                           "the run on the path)",
+                                           where, explicit_state, where));
+      }
+    }
     s.start_theta = number(ctx, *start, "theta", where + ".start", 0.0, true);
     s.start_speed = number(ctx, *start, "speed", where + ".start", 0.0);
     s.start_offset = numbers(ctx, start->get("offset"), where + ".start.offset", shape.outputs);
@@ -230,9 +248,13 @@ void load_transversal(Context& ctx, const toml::table& t, const std::string& whe
       const double qi = positive_number(ctx, *lqr, "integral", w, 1, true);
       const double r = positive_number(ctx, *lqr, "effort", w, 1, true);
       if (qp > 0 && qv >= 0 && qi > 0 && r > 0) {
-        const auto g = runtime::pid_lqr(qp, qv, qi, r);
-        s.transversal.assign(static_cast<std::size_t>(rows),
-                             runtime::PidGains{g.kp, g.kd, g.ki, limit});
+        try {
+          const auto g = runtime::pid_lqr(qp, qv, qi, r);
+          s.transversal.assign(static_cast<std::size_t>(rows),
+                               runtime::PidGains{g.kp, g.kd, g.ki, limit});
+        } catch (const std::exception& e) {
+          ctx.error(lqr->source(), fmt::format("{}: no gains for these weights ({})", w, e.what()));
+        }
       }
     } else {
       const std::string w = where + ".transversal";
@@ -284,9 +306,14 @@ void load_tangential(Context& ctx, const toml::table& t, const std::string& wher
         const double qp = positive_number(ctx, *lqr, "position", w + ".lqr", 1, true);
         const double qv = non_negative_number(ctx, *lqr, "velocity", w + ".lqr", 1, true);
         if (qp > 0 && qv >= 0 && effort > 0) {
-          const auto g = runtime::pd_lqr(qp, qv, effort);
-          s.tangential.k_position = g.kp;
-          s.tangential.k_speed = g.kd;
+          try {
+            const auto g = runtime::pd_lqr(qp, qv, effort);
+            s.tangential.k_position = g.kp;
+            s.tangential.k_speed = g.kd;
+          } catch (const std::exception& e) {
+            ctx.error(lqr->source(),
+                      fmt::format("{}.lqr: no gains for these weights ({})", w, e.what()));
+          }
         }
       } else {
         // e' = v for the speed error: k = sqrt(q / r).
@@ -322,6 +349,8 @@ void load_tangential(Context& ctx, const toml::table& t, const std::string& wher
         ctx.error(r->source(), w + ".reference must be a number or [[time, value], ...]");
       }
     }
+    if (steps.empty() && s.tangential.mode == runtime::TangentialMode::kPosition)
+      ctx.error(tg->source(), "missing " + w + ".reference (the position along the path to hold)");
     s.tangential.reference = runtime::PiecewiseConstant(steps);
   }
 }
@@ -353,6 +382,14 @@ void load_disturbance(Context& ctx, const toml::table& t, const std::string& whe
     s.disturbance.stiffness = non_negative_number(ctx, *d, "stiffness", w, 1e4);
     s.disturbance.damping = non_negative_number(ctx, *d, "damping", w, 1e2);
     s.disturbance.joints = indices(ctx, d->get("joints"), w + ".joints", shape.dof);
+    const bool lock = s.disturbance.kind == runtime::Disturbance::Kind::kLock;
+    for (const char* key : {"joints", "stiffness", "damping"}) {
+      const bool lock_key = std::string(key) == "joints";
+      if (const toml::node* n = d->get(key); n != nullptr && lock != lock_key) {
+        ctx.error(n->source(), fmt::format("{}.{} has no use for a{} (kind = \"{}\")", w, key,
+                                           lock ? " lock" : "n obstruction", kind));
+      }
+    }
     if (s.disturbance.kind == runtime::Disturbance::Kind::kLock && s.disturbance.joints.empty())
       ctx.error(d->source(), w + " (a lock) needs joints = [...], the coordinates it holds");
   }
@@ -372,7 +409,32 @@ void load_observer(Context& ctx, const toml::table& t, const std::string& where,
     s.observer.lc.assign(static_cast<std::size_t>(shape.dof), 2 * pole);
     s.observer.lv.assign(static_cast<std::size_t>(shape.dof), pole * pole);
     s.observer.initial_velocity_error = number(ctx, *o, "velocity_error", w, 0.0);
+    if (!(s.observer.initial_velocity_error > -1.0 && s.observer.initial_velocity_error <= 10.0)) {
+      ctx.error(o->get("velocity_error")->source(),
+                fmt::format("{}.velocity_error must be in (-1, 10] (the estimate starts at dq "
+                            "times 1 + velocity_error)",
+                            w));
+    }
   }
+}
+
+// Null-space posture control (redundant models).
+void load_kernel(Context& ctx, const toml::table& t, const std::string& where,
+                 const ModelShape& shape, runtime::Scenario& s) {
+  const toml::table* k = subtable(ctx, t, "kernel", where);
+  if (k == nullptr) return;
+  const std::string w = where + ".kernel";
+  check_keys(ctx, *k, w, {"posture", "kp", "kd"});
+  if (shape.inputs <= shape.feedback_rows) {
+    ctx.error(k->source(), fmt::format("{}: the model has no kernel inputs (m = {} inputs, all "
+                                       "used by the feedback's {} rows)",
+                                       w, shape.inputs, shape.feedback_rows));
+  }
+  s.kernel.enabled = true;
+  s.kernel.posture = numbers(ctx, k->get("posture"), w + ".posture", shape.dof);
+  if (k->get("posture") == nullptr) ctx.error(k->source(), "missing " + w + ".posture");
+  s.kernel.kp = non_negative_number(ctx, *k, "kp", w, 0.0, true);
+  s.kernel.kd = positive_number(ctx, *k, "kd", w, 0.0, true);
 }
 
 // What counts as a failed run, and the actuators' limits.
@@ -380,7 +442,8 @@ void load_limits(Context& ctx, const toml::table& t, const std::string& where,
                  const ModelShape& shape, runtime::Scenario& s) {
   if (const toml::table* l = subtable(ctx, t, "limits", where)) {
     const std::string w = where + ".limits";
-    check_keys(ctx, *l, w, {"q", "dq", "u", "fallback"});
+    check_keys(ctx, *l, w, {"q", "dq", "u", "lambda", "fallback"});
+    s.limits.lambda = positive_number(ctx, *l, "lambda", w, s.limits.lambda);
     s.limits.q = positive_number(ctx, *l, "q", w, s.limits.q);
     s.limits.dq = positive_number(ctx, *l, "dq", w, s.limits.dq);
     s.limits.u = positive_number(ctx, *l, "u", w, s.limits.u);
@@ -425,14 +488,21 @@ runtime::Scenario load_scenario(const std::string& path, const std::string& name
   }
   const toml::table& t = *node->as_table();
   const std::string where = "[" + name + "]";
-  check_keys(ctx, t, where,
-             {"description", "duration", "step", "settle", "integrator", "start", "q0", "dq0",
-              "transversal", "tangential", "disturbance", "observer", "limits", "saturation"});
+  check_keys(
+      ctx, t, where,
+      {"description", "duration", "step", "settle", "integrator", "start", "q0", "dq0",
+       "transversal", "tangential", "disturbance", "observer", "limits", "saturation", "kernel"});
   runtime::Scenario s;
   s.name = name;
-  if (auto d = t["description"].value<std::string>()) s.description = *d;
+  if (const toml::node* d = t.get("description")) {
+    if (d->is_string()) {
+      s.description = d->as_string()->get();
+    } else {
+      ctx.error(d->source(), where + ".description must be a string");
+    }
+  }
   for (auto load : {load_timing, load_start, load_transversal, load_tangential, load_disturbance,
-                    load_observer, load_limits}) {
+                    load_observer, load_limits, load_kernel}) {
     load(ctx, t, where, shape, s);
   }
   if (!ctx.errors.empty()) {

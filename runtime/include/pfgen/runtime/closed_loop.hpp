@@ -65,7 +65,19 @@ struct ObserverConfig {
 // of section 3.3.4 may bridge a singular point; it must not become the controller).
 struct Limits {
   double q = 1e4, dq = 1e4, u = 1e5;  // bounds on every |q_i|, |dq_i|, |u_i|
+  double lambda = INFINITY;           // on every |lambda_i| after `settle` (none by default)
   double fallback = 0.25;             // s
+};
+
+// Null-space posture control of a redundant model (m > kFeedbackRows): the kernel inputs
+// v[l..m) of the feedback (3.5) are chosen so that the kernel part of u comes closest to the
+// joint-space PD torque -kp (q - posture) - kd dq. It moves the arm within the set of
+// configurations that keep lambda and pi on their course (the self-motion), which the
+// virtual outputs leave undamped otherwise.
+struct KernelPosture {
+  bool enabled = false;
+  std::vector<double> posture;
+  double kp = 0.0, kd = 0.0;
 };
 
 struct Scenario {
@@ -80,11 +92,13 @@ struct Scenario {
   double start_speed = 0.0;
   std::vector<double> start_offset, ik_seed;
   std::vector<int> hold;
+  std::string start_source;           // where the start is given (FILE:LINE:COL), for messages
   std::vector<PidGains> transversal;  // one per lambda component
   TangentialLaw tangential;
   Disturbance disturbance;
   ObserverConfig observer;
   Limits limits;
+  KernelPosture kernel;
   // Actuator limits: u_i is clipped to +-saturation[i] (empty: no saturation).
   std::vector<double> saturation;
 };
@@ -105,6 +119,7 @@ struct Summary {
   // At the end, with a tangential law (none for m = p - 1 or without a projection).
   std::optional<double> final_tangential_error;
   double max_abs_u = 0.0;
+  double max_abs_dq = 0.0;  // largest coordinate speed
   double wall_seconds = 0.0;
   long fallback_steps = 0;   // samples at which the transversal fallback was used
   long saturated_steps = 0;  // samples at which an input was clipped to its limit
@@ -141,7 +156,12 @@ class Simulation {
   using State = std::array<double, kS>;
 
   Simulation(const Scenario& scenario, const typename M::Params& params)
-      : sc_(scenario), p_(params) {
+      : Simulation(scenario, params, params) {}
+  // The controller knows `controller` (the nominal parameters); the plant, the start on the
+  // path, the disturbances and the measured figures use `plant` (parametric uncertainty).
+  Simulation(const Scenario& scenario, const typename M::Params& controller,
+             const typename M::Params& plant)
+      : sc_(scenario), p_(controller), plant_(plant) {
     if (static_cast<int>(sc_.transversal.size()) != kL) {
       throw std::invalid_argument("scenario needs one transversal gain set per lambda component");
     }
@@ -235,6 +255,7 @@ class Simulation {
       v[static_cast<std::size_t>(kL)] = sc_.tangential.output(eta, t);
     }
     int status = M::feedback(p_, xc, v.data(), u);
+    if (status == 0 && sc_.kernel.enabled) add_posture(xc, v, u);
     *fallback = false;
     if (status != 0 && M::kFeedbackRows == M::kOutputs) {
       // Section 3.3.4: without the tangential transformation, keep the output on the path.
@@ -257,9 +278,41 @@ class Simulation {
   const Scenario& scenario() const { return sc_; }
 
  private:
+  static constexpr int kKernel = kU - M::kFeedbackRows;
+
+  // u += N v_k with N the feedback's kernel columns (u is affine in v, so N's columns are
+  // differences of feedback evaluations) and v_k the least-squares fit of N v_k to the
+  // inputs closest to the posture torque (B u = tau).
+  void add_posture(const double* x, std::array<double, kU> v, double* u) const {
+    if constexpr (kKernel > 0) {
+      std::array<double, kU> shifted{};
+      Eigen::MatrixXd n(kU, kKernel);
+      for (int c = 0; c < kKernel; ++c) {
+        v[static_cast<std::size_t>(M::kFeedbackRows + c)] += 1.0;
+        M::feedback(p_, x, v.data(), shifted.data());
+        v[static_cast<std::size_t>(M::kFeedbackRows + c)] -= 1.0;
+        for (int i = 0; i < kU; ++i) n(i, c) = shifted[static_cast<std::size_t>(i)] - u[i];
+      }
+      Eigen::VectorXd tau(kN);
+      for (int i = 0; i < kN; ++i) {
+        tau[i] = -sc_.kernel.kp * (x[i] - sc_.kernel.posture[static_cast<std::size_t>(i)]) -
+                 sc_.kernel.kd * x[kN + i];
+      }
+      std::array<double, kN * kU> input{};
+      M::input_matrix(p_, x, input.data());
+      const Eigen::VectorXd wanted = least_squares(row_major(input.data(), kN, kU), tau);
+      const Eigen::VectorXd vk = least_squares(n, wanted);
+      const Eigen::VectorXd add = n * vk;
+      for (int i = 0; i < kU; ++i) u[i] += add[i];
+    } else {
+      (void)x, (void)v, (void)u;
+    }
+  }
+
   void place_on_path(double theta, Eigen::VectorXd& q, Eigen::VectorXd& dq) const {
     Eigen::VectorXd target(M::kOutputs), tangent(M::kOutputs);
-    if (!M::path_point(p_, theta, target.data()) || !M::path_tangent(p_, theta, tangent.data())) {
+    if (!M::path_point(plant_, theta, target.data()) ||
+        !M::path_tangent(plant_, theta, tangent.data())) {
       throw std::invalid_argument("start_theta needs a model with a curve");
     }
     for (int i = 0; i < M::kOutputs && i < static_cast<int>(sc_.start_offset.size()); ++i) {
@@ -270,14 +323,14 @@ class Simulation {
       q[i] = sc_.ik_seed[static_cast<std::size_t>(i)];
     auto free_jacobian = [&](const Eigen::VectorXd& at) {
       std::array<double, M::kOutputs * kN> buffer{};
-      M::output_jacobian(p_, at.data(), buffer.data());
+      M::output_jacobian(plant_, at.data(), buffer.data());
       Eigen::MatrixXd j = row_major(buffer.data(), M::kOutputs, kN);
       for (int h : sc_.hold) j.col(h).setZero();
       return j;
     };
     auto residual = [&](const Eigen::VectorXd& at) {
       Eigen::VectorXd y(M::kOutputs);
-      M::output(p_, at.data(), y.data());
+      M::output(plant_, at.data(), y.data());
       return Eigen::VectorXd(y - target);
     };
     // Damped Gauss-Newton (minimum-norm steps for redundant arms).
@@ -293,39 +346,43 @@ class Simulation {
   }
 
   void catch_point(const double* x) {
-    M::output(p_, x, caught_y_.data());
+    M::output(plant_, x, caught_y_.data());
     // The path's tangent at the closest of many points of the curve.
     double interval[2] = {0.0, 1.0};
-    M::path_interval(p_, interval);
+    M::path_interval(plant_, interval);
     double best = INFINITY, best_theta = interval[0];
     for (int k = 0; k <= 4000; ++k) {
       const double th = interval[0] + (interval[1] - interval[0]) * k / 4000.0;
-      Eigen::VectorXd y(M::kOutputs);
-      M::path_point(p_, th, y.data());
-      const double d = (y - caught_y_).norm();
+      std::array<double, M::kOutputs> y{};
+      M::path_point(plant_, th, y.data());
+      double d = 0.0;
+      for (int i = 0; i < M::kOutputs; ++i) {
+        d += (y[static_cast<std::size_t>(i)] - caught_y_[i]) *
+             (y[static_cast<std::size_t>(i)] - caught_y_[i]);
+      }
       if (d < best) {
         best = d;
         best_theta = th;
       }
     }
-    M::path_tangent(p_, best_theta, caught_tangent_.data());
+    M::path_tangent(plant_, best_theta, caught_tangent_.data());
     caught_tangent_.normalize();
   }
 
   // Inputs equivalent to the external generalized force J' F (B u_e = J' F).
   void external_input(const double* x, std::array<double, kU>& ue) const {
     std::array<double, M::kOutputs * kN> jacobian{};
-    M::output_jacobian(p_, x, jacobian.data());
+    M::output_jacobian(plant_, x, jacobian.data());
     const Eigen::MatrixXd j = row_major(jacobian.data(), M::kOutputs, kN);
     Eigen::VectorXd y(M::kOutputs);
-    M::output(p_, x, y.data());
+    M::output(plant_, x, y.data());
     const Eigen::Map<const Eigen::VectorXd> dq(x + kN, kN);
     const double s = (y - caught_y_).dot(caught_tangent_);
     const double ds = (j * dq).dot(caught_tangent_);
     const Eigen::VectorXd force =
         -(sc_.disturbance.stiffness * s + sc_.disturbance.damping * ds) * caught_tangent_;
     std::array<double, kN * kU> input{};
-    M::input_matrix(p_, x, input.data());
+    M::input_matrix(plant_, x, input.data());
     const Eigen::VectorXd e = least_squares(row_major(input.data(), kN, kU), j.transpose() * force);
     for (int i = 0; i < kU; ++i) ue[static_cast<std::size_t>(i)] = e[i];
   }
@@ -341,12 +398,12 @@ class Simulation {
       for (int i = 0; i < kU; ++i)
         total[static_cast<std::size_t>(i)] += ue[static_cast<std::size_t>(i)];
     }
-    M::dynamics(p_, x, total.data(), xdot);
+    M::dynamics(plant_, x, total.data(), xdot);
     if (active && sc_.disturbance.kind == Disturbance::Kind::kLock) {
       // Held coordinates: the free accelerations solve M_ff a_f = (M a)_f with a_l = 0,
       // the constraint forces taking up the held rows.
       std::array<double, kN * kN> mass_buffer{};
-      M::mass_matrix(p_, x, mass_buffer.data());
+      M::mass_matrix(plant_, x, mass_buffer.data());
       const Eigen::MatrixXd mass = row_major(mass_buffer.data(), kN, kN);
       const Eigen::Map<Eigen::VectorXd> a(xdot + kN, kN);
       const Eigen::VectorXd rhs = mass * a;
@@ -405,9 +462,10 @@ class Simulation {
     if (fallback) ++summary.fallback_steps;
     if (saturated) ++summary.saturated_steps;
     std::array<double, (kL > 0 ? 2 * kL : 1)> xi{};
-    M::transversal_coordinates(p_, x, xi.data());
+    M::transversal_coordinates(plant_, x, xi.data());
+    xi_now_ = xi;
     double eta[2] = {0.0, 0.0};
-    M::tangential_coordinates(p_, x, eta);
+    M::tangential_coordinates(plant_, x, eta);
     bool finite = true;
     for (int i = 0; i < kS; ++i) finite = finite && std::isfinite(s[i]);
     for (double v : u) finite = finite && std::isfinite(v);
@@ -422,6 +480,8 @@ class Simulation {
           std::max(summary.max_abs_lambda_disturbed.value_or(0.0), lambda);
     }
     for (double v : u) summary.max_abs_u = std::max(summary.max_abs_u, std::abs(v));
+    for (int i = 0; i < kN; ++i)
+      summary.max_abs_dq = std::max(summary.max_abs_dq, std::abs(x[kN + i]));
     if (M::kTangential && M::kFeedbackRows == M::kOutputs)
       summary.final_tangential_error = sc_.tangential.error(eta, t);
     if (sink == nullptr || !(record || summary.failure)) return;
@@ -433,7 +493,7 @@ class Simulation {
     sample.xi.assign(xi.begin(), xi.begin() + 2 * kL);
     if (M::kTangential) sample.eta.assign(eta, eta + 2);
     sample.y.resize(M::kOutputs);
-    M::output(p_, x, sample.y.data());
+    M::output(plant_, x, sample.y.data());
     sample.reference = sc_.tangential.reference(t);
     double e = 0.0;
     for (int i = 0; i < kX; ++i) e += (x[i] - s[kX + i]) * (x[i] - s[kX + i]);
@@ -471,6 +531,11 @@ class Simulation {
           return fail(describe(c.name, i, c.values[i], c.bound));
       }
     }
+    for (int i = 0; i < kL && t >= sc_.settle - 1e-12; ++i) {
+      const double lambda = xi_now_[static_cast<std::size_t>(2 * i)];
+      if (!(std::abs(lambda) <= sc_.limits.lambda))
+        return fail(describe("lambda", i, lambda, sc_.limits.lambda));
+    }
     if (!not_ok) {
       not_ok_since_.reset();
       return;
@@ -490,10 +555,12 @@ class Simulation {
   }
 
   Scenario sc_;
-  typename M::Params p_;
+  typename M::Params p_;      // the controller's model
+  typename M::Params plant_;  // the plant's
   Eigen::VectorXd caught_y_ = Eigen::VectorXd::Zero(M::kOutputs);
   Eigen::VectorXd caught_tangent_ = Eigen::VectorXd::Zero(M::kOutputs);
-  std::optional<double> not_ok_since_;  // the feedback not ok from this time on
+  std::optional<double> not_ok_since_;                  // the feedback not ok from this time on
+  std::array<double, (kL > 0 ? 2 * kL : 1)> xi_now_{};  // of the sample being checked
 };
 
 }  // namespace pfgen::runtime

@@ -49,4 +49,8 @@
       return NS::path_tangent(p, t, y);                                                       \
     }                                                                                         \
     static bool path_interval(const Params& p, double* i) { return NS::path_interval(p, i); } \
+    [[maybe_unused]] static constexpr int kParameters = NS::kParameters;                      \
+    static const char* parameter_name(int i) { return NS::kParameterNames[i]; }               \
+    static Params params_from_array(const double* v) { return NS::params_from_array(v); }     \
+    static void params_to_array(const Params& p, double* v) { NS::params_to_array(p, v); }    \
   }
