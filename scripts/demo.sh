@@ -15,4 +15,4 @@ echo "== pfsim models/five_bar.toml --scenario velocity --out demo/velocity"
 build/runtime/pfsim models/five_bar.toml --scenario velocity --out demo/velocity
 echo
 echo "Controller code: demo/five_bar/five_bar.hpp and five_bar.cpp"
-echo "Plots: demo/velocity/trajectory.png, xi.png, eta.png, u.png (data: demo/velocity/series.csv)"
+echo "Plots: demo/velocity/trajectory.png, q.png, dq.png, u.png, xi.png, distance.png, eta.png and animation.gif (data: demo/velocity/series.csv)"

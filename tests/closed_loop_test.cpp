@@ -201,8 +201,9 @@ TEST(PfsimTest, JsonSummaryAndPlots) {
     EXPECT_GT(std::filesystem::file_size(dir + "/" + file), 100u) << file;
   }
   const std::string csv = testing::read_file(dir + "/series.csv");
-  EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "t,q1,q2,dq1,dq2,u1,u2,xi1,xi2,eta1,eta2,y1,y2,reference,observer_error,status");
+  EXPECT_EQ(
+      csv.substr(0, csv.find('\n')),
+      "t,q1,q2,dq1,dq2,u1,u2,xi1,xi2,eta1,eta2,y1,y2,reference,observer_error,status,distance");
 }
 
 TEST(PfsimTest, VersionAndQuiet) {

@@ -42,6 +42,10 @@ check_model() {
     if [[ $function == tangential_coordinates ]] && grep -q "kTangential = 0;" "$dir/$name.hpp"; then
       continue
     fi
+    # Without a [sketch] (or a robot's frames) sketch writes nothing.
+    if [[ $function == sketch ]] && grep -q "kSketchPoints = 0;" "$dir/$name.hpp"; then
+      continue
+    fi
     corrupt "$dir/$name.cpp" "$function" > "$dir/corrupt.cpp"
     if cmp -s "$dir/$name.cpp" "$dir/corrupt.cpp"; then
       echo "FAIL $name: found nothing to corrupt in $function"; status=1; continue

@@ -62,6 +62,31 @@ TEST(ModelLoaderTest, EveryModelInModelsDirectoryLoads) {
   EXPECT_GE(count, 7);
 }
 
+TEST(ModelLoaderTest, UnitsAndSketchesHaveTheirDefaults) {
+  const Model five_bar = load_model(source_path("models/five_bar.toml"));
+  EXPECT_EQ(five_bar.units.output, "m");
+  EXPECT_EQ(five_bar.units.coordinates, (std::vector<std::string>{"rad", "rad"}));
+  EXPECT_EQ(five_bar.units.inputs, (std::vector<std::string>{"N m", "N m"}));
+  EXPECT_EQ(five_bar.units.projection, "m");
+  EXPECT_EQ(five_bar.units.constraint, "m^2");
+  ASSERT_EQ(five_bar.sketch_points.size(), 4u);
+  EXPECT_EQ(five_bar.sketch_lines, (std::vector<std::vector<int>>{{0, 1, 2, 3, 0}}));
+  // Without [units]: metres for y and pi, nothing given for q and u; no sketch.
+  const Model puck = load_model(source_path("models/puck_circle.toml"));
+  EXPECT_EQ(puck.units.coordinates, (std::vector<std::string>{"", ""}));
+  EXPECT_EQ(puck.units.output, "m");
+  EXPECT_TRUE(puck.sketch_points.empty());
+  // A robot: its joints' units, and its link frames as the sketch (the base, then the
+  // origins of the UR5's frames), 3 coordinates each, one polyline.
+  const Model ur5 = load_model(source_path("models/ur5_circle.toml"));
+  EXPECT_EQ(ur5.units.coordinates, std::vector<std::string>(6, "rad"));
+  EXPECT_EQ(ur5.units.inputs, std::vector<std::string>(6, "N m"));
+  ASSERT_GE(ur5.sketch_points.size(), 7u);
+  EXPECT_EQ(ur5.sketch_points[0].size(), 3u);
+  ASSERT_EQ(ur5.sketch_lines.size(), 1u);
+  EXPECT_EQ(ur5.sketch_lines[0].size(), ur5.sketch_points.size());
+}
+
 TEST(ModelLoaderTest, ParametersAreEvaluatedInFileOrderNotKeyOrder) {
   const std::string text = R"toml(name = "order"
 [parameters]

@@ -144,6 +144,17 @@ TEST(ScenarioValuesTest, BadValuesArePositionedInputErrors) {
   }
 }
 
+TEST(ScenarioValuesTest, SaturationTrueTakesTheModelsEffortLimits) {
+  // A robot's emitted kInputLimit (the UR5's URDF efforts) reaches the scenario.
+  const pfsim::ModelShape ur5{6, 6, 3, 2, 3, {150.0, 150.0, 150.0, 28.0, 28.0, 28.0}};
+  const fs::path dir = fresh("saturation");
+  std::ofstream(dir / "s.toml") << "[s]\nduration = 1.0\nq0 = [0, 0, 0, 0, 0, 0]\n"
+                                   "transversal = { kp = [1.0, 1.0], kd = [1.0, 1.0] }\n"
+                                   "saturation = true\n";
+  const runtime::Scenario s = pfsim::load_scenario((dir / "s.toml").string(), "s", ur5);
+  EXPECT_EQ(s.saturation, (std::vector<double>{150.0, 150.0, 150.0, 28.0, 28.0, 28.0}));
+}
+
 TEST(ScenarioValuesTest, AnUnreachableStartIsAPositionedError) {
   const fs::path dir = fresh("unreachable");
   std::ofstream(dir / "s.toml") << "[s]\nduration = 1.0\n"
@@ -327,7 +338,9 @@ TEST(UncertaintyTest, ThePlantIsPerturbedAndTheControllerKeepsTheNominalModel) {
 // ---- output -----------------------------------------------------------------------------
 
 TEST(OutputTest, TheCsvIsDecimatedToItsBudget) {
-  pfsim::SeriesInfo info{2, 2, 2, 2, 2, true, {}, "five_bar"};  // 16 columns
+  pfsim::SeriesInfo info;  // the five-bar's: 16 columns
+  info.dof = info.inputs = info.outputs = info.transversal = info.tangential = 2;
+  info.tangential_law = true;
   pfsim::Options o;
   EXPECT_EQ(pfsim::sample_interval(o, info, 3001), 1);
   // 1e7 samples of 16 columns at about 20 bytes: every 65th keeps the CSV under 50 MB.
@@ -357,6 +370,49 @@ TEST(OutputTest, EveryKeepsEveryKthSampleAndTheFailure) {
   EXPECT_NE(csv.find("\n6,"), std::string::npos);
   EXPECT_NE(csv.find("\n0.02,"), std::string::npos);
   EXPECT_EQ(csv.find("\n0.002,"), std::string::npos);
+}
+
+TEST(OutputTest, PlotsCarryNamesUnitsTheDistanceAndAnAnimation) {
+  const fs::path dir = fresh("plots");
+  ASSERT_EQ(run(kPfsim + " models/five_bar.toml --scenario velocity -q --out " +
+                (dir / "out").string() + " > /dev/null"),
+            0);
+  for (const char* file :
+       {"trajectory.png", "q.png", "dq.png", "u.png", "xi.png", "distance.png", "eta.png"}) {
+    EXPECT_GT(fs::file_size(dir / "out" / file), 5000u) << file;
+  }
+  EXPECT_GT(fs::file_size(dir / "out" / "animation.gif"), 20000u);
+  const std::string gp = testing::read_file((dir / "out" / "plots.gp").string());
+  for (const char* text :
+       {"set ylabel 'u [N m]'", "title 'tau1'", "title 'q2'", "set ylabel 'dq/dt [rad/s]'",
+        "set ylabel 'lambda [m^2]'", "set ylabel 'speed [m/s]'", "set ylabel 'distance [m]'",
+        "set xlabel 'y1 [m]'", "set multiplot layout 2,1"}) {
+    EXPECT_NE(gp.find(text), std::string::npos) << text;
+  }
+  // 6 s at 0.05 s per frame: 121 frames (0 to 6 s) of one closed polyline of 5 points.
+  const std::string sketch = testing::read_file((dir / "out" / "sketch.csv").string());
+  std::size_t frames = 0;
+  for (std::size_t at = 0; (at = sketch.find("\n\n\n", at)) != std::string::npos; at += 3) ++frames;
+  EXPECT_EQ(frames, 121u);
+  EXPECT_EQ(std::count(sketch.begin(), sketch.end(), '\n'), 121 * (5 + 2));
+  // The distance column: the start offset (0.004, 0.003) from (r, 0) on the circle of radius
+  // 0.05 is |(0.054, 0.003)| - 0.05 = 0.0040833 m from it; on the path after the settling.
+  std::ifstream csv(dir / "out" / "series.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  ASSERT_EQ(header.substr(header.rfind(',') + 1), "distance");
+  double worst = 0.0;
+  bool first = true;
+  while (std::getline(csv, line)) {
+    const double t = std::stod(line.substr(0, line.find(',')));
+    const double distance = std::stod(line.substr(line.rfind(',') + 1));
+    if (first) {
+      EXPECT_NEAR(distance, std::hypot(0.054, 0.003) - 0.05, 1e-9);
+    }
+    first = false;
+    if (t >= 1.5) worst = std::max(worst, distance);
+  }
+  EXPECT_LT(worst, 2e-9);  // max |lambda| 8.9e-11 m^2 is about 9e-10 m at radius 0.05
 }
 
 TEST(OutputTest, OutIsReplacedWholeAndForeignFilesAreKept) {
@@ -413,7 +469,7 @@ TEST(OutputTest, ATransversalOnlyRunHasNoTangentialFigures) {
   EXPECT_LT(json_number(text, "max_abs_lambda"), 0.03);
   const std::string csv = testing::read_file((dir / "out" / "series.csv").string());
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "t,q1,q2,dq1,dq2,u1,xi1,xi2,y1,y2,observer_error,status");
+            "t,q1,q2,dq1,dq2,u1,xi1,xi2,y1,y2,observer_error,status,distance");
   EXPECT_FALSE(fs::exists(dir / "out" / "eta.png"));
   EXPECT_TRUE(fs::exists(dir / "out" / "xi.png"));
   std::ofstream(dir / "t.toml") << "[s]\nduration = 2.0\nstart = { theta = 0.3 }\n"

@@ -11,6 +11,7 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   24 ops (7 add, 11 mul, 0 div, 6 call)
 //   output_jacobian          35 ops (5 add, 24 mul, 0 div, 6 call)
+//   sketch                   0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_point               7 ops (2 add, 3 mul, 0 div, 2 call)
 //   path_tangent             5 ops (0 add, 3 mul, 0 div, 2 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -45,6 +46,21 @@ inline constexpr bool kPathClosed = true;  // the curve is closed
 // The model file's content hash (with its URDF's): pfsim runs this code for a file only when
 // they match.
 inline constexpr const char kContentHash[] = "7b985bd05d01a4c4";
+
+// Names and units ([coordinates], [inputs], [units] of the model file; "": none given).
+inline constexpr const char* kCoordinateNames[kDof] = {"q1", "q2", "q3", "q4", "q5", "q6"};
+inline constexpr const char* kInputNames[kInputs] = {"u1", "u2", "u3"};
+inline constexpr const char* kCoordinateUnits[kDof] = {"", "", "", "", "", ""};
+inline constexpr const char* kInputUnits[kInputs] = {"", "", ""};
+inline constexpr const char* kOutputUnit = "m";      // of y
+inline constexpr const char* kProjectionUnit = "m";  // of pi
+inline constexpr const char* kConstraintUnit = "";  // of lambda = s(y)
+
+// [sketch]: kSketchPoints points of kSketchDimension coordinates (sketch()), joined by the
+// polylines of kSketchLines (point indices, each line ended by -1).
+inline constexpr int kSketchPoints = 0;
+inline constexpr int kSketchDimension = 0;
+inline constexpr int kSketchLines[1] = {-1};
 
 // |u_i| limits: a URDF's effort limits of the actuated joints (no limit: the largest finite
 // value).
@@ -114,6 +130,10 @@ Status output(const Params& p, const double* q, double* y) noexcept;
 
 // dh/dq (kOutputs x kDof). Expressions after CSE: 35 ops (5 add, 24 mul, 0 div, 6 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
+
+// points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
+// one). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+Status sketch(const Params& p, const double* q, double* points) noexcept;
 
 // y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
 // Expressions after CSE: 7 ops (2 add, 3 mul, 0 div, 2 call).

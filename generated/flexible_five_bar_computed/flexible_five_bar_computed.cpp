@@ -11,6 +11,7 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   24 ops (7 add, 11 mul, 0 div, 6 call)
 //   output_jacobian          35 ops (5 add, 24 mul, 0 div, 6 call)
+//   sketch                   0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_point               7 ops (2 add, 3 mul, 0 div, 2 call)
 //   path_tangent             5 ops (0 add, 3 mul, 0 div, 2 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -795,6 +796,21 @@ Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   J[17] = 0.0;
   if (!all_finite(J, kOutputs * kDof)) {
     set_zero(J, kOutputs * kDof);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
+// one). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+Status sketch(const Params& p, const double* q, double* points) noexcept {
+  (void)p;
+  if (!all_finite(q, kDof)) {
+    set_zero(points, kSketchPoints * kSketchDimension);
+    return Status::non_finite_input;
+  }
+  if (!all_finite(points, kSketchPoints * kSketchDimension)) {
+    set_zero(points, kSketchPoints * kSketchDimension);
     return Status::non_finite_result;
   }
   return Status::ok;

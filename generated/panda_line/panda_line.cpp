@@ -11,6 +11,7 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   123 ops (40 add, 71 mul, 0 div, 12 call)
 //   output_jacobian          281 ops (87 add, 182 mul, 0 div, 12 call)
+//   sketch                   246 ops (91 add, 141 mul, 0 div, 14 call)
 //   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -15649,6 +15650,179 @@ Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   J[20] = 0.0;
   if (!all_finite(J, kOutputs * kDof)) {
     set_zero(J, kOutputs * kDof);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
+// one). Expressions after CSE: 246 ops (91 add, 141 mul, 0 div, 14 call).
+Status sketch(const Params& p, const double* q, double* points) noexcept {
+  (void)p;
+  if (!all_finite(q, kDof)) {
+    set_zero(points, kSketchPoints * kSketchDimension);
+    return Status::non_finite_input;
+  }
+  const double t0 = std::sin(q[1]);
+  const double t1 = std::cos(q[0]);
+  const double t2 = 0.316 * t0 * t1;
+  const double t3 = std::sin(q[0]);
+  const double t4 = 0.316 * t0 * t3;
+  const double t5 = std::cos(q[1]);
+  const double t6 = 0.316 * t5 + 0.333;
+  const double t7 = std::sin(q[2]);
+  const double t8 = t7 * t3;
+  const double t9 = std::cos(q[2]);
+  const double t10 = t1 * t9;
+  const double t11 = t10 * t5;
+  const double t12 = t8 - t11;
+  const double t13 = t0 * t1;
+  const double t14 = -0.0825 * t12 + 0.316 * t13;
+  const double t15 = t7 * t1;
+  const double t16 = t9 * t3;
+  const double t17 = t5 * t16;
+  const double t18 = t15 + t17;
+  const double t19 = t0 * t3;
+  const double t20 = 0.0825 * t18 + 0.316 * t19;
+  const double t21 = t0 * t9;
+  const double t22 = -0.0825 * t21 + 0.316 * t5 + 0.333;
+  const double t23 = std::sin(q[3]);
+  const double t24 = 3.1645569620253164 * t2 * t23;
+  const double t25 = t12 * t23;
+  const double t26 = std::cos(q[3]);
+  const double t27 = 3.1645569620253164 * t26 * t2;
+  const double t28 = t26 * t12;
+  const double t29 = -0.0825 * t24 + 0.384 * t25 + 0.384 * t27 + 0.0825 * t28 + t14;
+  const double t30 = t19 * t23;
+  const double t31 = t26 * t19;
+  const double t32 = t18 * t26;
+  const double t33 = t18 * t23;
+  const double t34 = -0.0825 * t30 + 0.384 * t31 + t20 - 0.0825 * t32 - 0.384 * t33;
+  const double t35 = t26 * t5;
+  const double t36 = t5 * t23;
+  const double t37 = t26 * t21;
+  const double t38 = t36 - t37;
+  const double t39 = t21 * t23;
+  const double t40 = 0.384 * t35 - 0.0825 * t38 + 0.384 * t39 - 0.0825 * t21 + 0.316 * t5 + 0.333;
+  const double t41 = std::sin(q[5]);
+  const double t42 = t25 + t27;
+  const double t43 = t41 * t42;
+  const double t44 = t24 - t28;
+  const double t45 = std::cos(q[4]);
+  const double t46 = t44 * t45;
+  const double t47 = std::sin(q[4]);
+  const double t48 = t15 * t5;
+  const double t49 = t48 + t16;
+  const double t50 = t47 * t49;
+  const double t51 = t46 - t50;
+  const double t52 = std::cos(q[5]);
+  const double t53 = t51 * t52;
+  const double t54 = t29 + 0.08800000000000001 * t43 + 0.08800000000000001 * t53;
+  const double t55 = t8 * t5;
+  const double t56 = t55 - t10;
+  const double t57 = t56 * t47;
+  const double t58 = t30 + t32;
+  const double t59 = t58 * t45;
+  const double t60 = t57 - t59;
+  const double t61 = t60 * t52;
+  const double t62 = t31 - t33;
+  const double t63 = t41 * t62;
+  const double t64 = -0.08800000000000001 * t61 + 0.08800000000000001 * t63 + t34;
+  const double t65 = t35 + t39;
+  const double t66 = t41 * t65;
+  const double t67 = t38 * t45;
+  const double t68 = t7 * t0 * t47;
+  const double t69 = t67 + t68;
+  const double t70 = t69 * t52;
+  const double t71 = 0.08800000000000001 * t66 + 0.08800000000000001 * t70 + t40;
+  const double t72 = t51 * t41;
+  const double t73 = t42 * t52;
+  const double t74 = 0.107 * t72 - 0.107 * t73 + t54;
+  const double t75 = t60 * t41;
+  const double t76 = t62 * t52;
+  const double t77 = -0.107 * t75 + t64 - 0.107 * t76;
+  const double t78 = t41 * t69;
+  const double t79 = t65 * t52;
+  const double t80 = t71 + 0.107 * t78 - 0.107 * t79;
+  const double t81 = std::sin(q[6]);
+  const double t82 = t44 * t47;
+  const double t83 = t45 * t49;
+  const double t84 = t82 + t83;
+  const double t85 = t81 * t84;
+  const double t86 = t43 + t53;
+  const double t87 = t86 * t81;
+  const double t88 = std::cos(q[6]);
+  const double t89 = t84 * t88;
+  const double t90 = t86 * t88;
+  const double t91 = 0.16539999999999996 * t72 + 0.014142135623730952 * t85 - 0.01414213562373095 * t87 - 0.16539999999999996 * t73 + 0.01414213562373095 * t89 + t54 + 0.014142135623730952 * t90;
+  const double t92 = t56 * t45;
+  const double t93 = t58 * t47;
+  const double t94 = t92 + t93;
+  const double t95 = t94 * t88;
+  const double t96 = t81 * t94;
+  const double t97 = t61 - t63;
+  const double t98 = t81 * t97;
+  const double t99 = t88 * t97;
+  const double t100 = -0.16539999999999996 * t75 + 0.01414213562373095 * t95 + 0.014142135623730952 * t96 + 0.01414213562373095 * t98 + t64 - 0.16539999999999996 * t76 - 0.014142135623730952 * t99;
+  const double t101 = t7 * t0 * t45;
+  const double t102 = t38 * t47;
+  const double t103 = t101 - t102;
+  const double t104 = t81 * t103;
+  const double t105 = t103 * t88;
+  const double t106 = t66 + t70;
+  const double t107 = t81 * t106;
+  const double t108 = t88 * t106;
+  const double t109 = t71 - 0.014142135623730952 * t104 - 0.01414213562373095 * t105 - 0.01414213562373095 * t107 + 0.1654 * t78 - 0.1654 * t79 + 0.014142135623730952 * t108;
+  const double t110 = 0.16539999999999996 * t72 - 0.014142135623730952 * t85 + 0.01414213562373095 * t87 - 0.16539999999999996 * t73 - 0.01414213562373095 * t89 + t54 - 0.014142135623730952 * t90;
+  const double t111 = -0.16539999999999996 * t75 - 0.01414213562373095 * t95 - 0.014142135623730952 * t96 - 0.01414213562373095 * t98 + t64 - 0.16539999999999996 * t76 + 0.014142135623730952 * t99;
+  const double t112 = t71 + 0.014142135623730952 * t104 + 0.01414213562373095 * t105 + 0.01414213562373095 * t107 + 0.1654 * t78 - 0.1654 * t79 - 0.014142135623730952 * t108;
+  const double t113 = 0.2104 * t72 - 0.2104 * t73 + t54;
+  const double t114 = -0.2104 * t75 + t64 - 0.2104 * t76;
+  const double t115 = t71 + 0.2104 * t78 - 0.2104 * t79;
+  points[0] = 0.0;
+  points[1] = 0.0;
+  points[2] = 0.0;
+  points[3] = 0.0;
+  points[4] = 0.0;
+  points[5] = 0.0;
+  points[6] = 0.0;
+  points[7] = 0.0;
+  points[8] = 0.333;
+  points[9] = 0.0;
+  points[10] = 0.0;
+  points[11] = 0.333;
+  points[12] = t2;
+  points[13] = t4;
+  points[14] = t6;
+  points[15] = t14;
+  points[16] = t20;
+  points[17] = t22;
+  points[18] = t29;
+  points[19] = t34;
+  points[20] = t40;
+  points[21] = t29;
+  points[22] = t34;
+  points[23] = t40;
+  points[24] = t54;
+  points[25] = t64;
+  points[26] = t71;
+  points[27] = t74;
+  points[28] = t77;
+  points[29] = t80;
+  points[30] = t74;
+  points[31] = t77;
+  points[32] = t80;
+  points[33] = t91;
+  points[34] = t100;
+  points[35] = t109;
+  points[36] = t110;
+  points[37] = t111;
+  points[38] = t112;
+  points[39] = t113;
+  points[40] = t114;
+  points[41] = t115;
+  if (!all_finite(points, kSketchPoints * kSketchDimension)) {
+    set_zero(points, kSketchPoints * kSketchDimension);
     return Status::non_finite_result;
   }
   return Status::ok;

@@ -11,6 +11,7 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   123 ops (40 add, 71 mul, 0 div, 12 call)
 //   output_jacobian          281 ops (87 add, 182 mul, 0 div, 12 call)
+//   sketch                   246 ops (91 add, 141 mul, 0 div, 14 call)
 //   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -45,6 +46,21 @@ inline constexpr bool kPathClosed = false;  // the curve is closed
 // The model file's content hash (with its URDF's): pfsim runs this code for a file only when
 // they match.
 inline constexpr const char kContentHash[] = "ffd71bfd9fc67534";
+
+// Names and units ([coordinates], [inputs], [units] of the model file; "": none given).
+inline constexpr const char* kCoordinateNames[kDof] = {"panda_joint1", "panda_joint2", "panda_joint3", "panda_joint4", "panda_joint5", "panda_joint6", "panda_joint7"};
+inline constexpr const char* kInputNames[kInputs] = {"tau_panda_joint1", "tau_panda_joint2", "tau_panda_joint3", "tau_panda_joint4", "tau_panda_joint5", "tau_panda_joint6", "tau_panda_joint7"};
+inline constexpr const char* kCoordinateUnits[kDof] = {"rad", "rad", "rad", "rad", "rad", "rad", "rad"};
+inline constexpr const char* kInputUnits[kInputs] = {"N m", "N m", "N m", "N m", "N m", "N m", "N m"};
+inline constexpr const char* kOutputUnit = "m";      // of y
+inline constexpr const char* kProjectionUnit = "m";  // of pi
+inline constexpr const char* kConstraintUnit = "";  // of lambda = s(y)
+
+// [sketch]: kSketchPoints points of kSketchDimension coordinates (sketch()), joined by the
+// polylines of kSketchLines (point indices, each line ended by -1).
+inline constexpr int kSketchPoints = 14;
+inline constexpr int kSketchDimension = 3;
+inline constexpr int kSketchLines[15] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, -1};
 
 // The URDF's joint limits (no limit: the largest finite value).
 // lower position limits (rad or m)
@@ -212,6 +228,10 @@ Status output(const Params& p, const double* q, double* y) noexcept;
 
 // dh/dq (kOutputs x kDof). Expressions after CSE: 281 ops (87 add, 182 mul, 0 div, 12 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
+
+// points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
+// one). Expressions after CSE: 246 ops (91 add, 141 mul, 0 div, 14 call).
+Status sketch(const Params& p, const double* q, double* points) noexcept;
 
 // y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
 // Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).

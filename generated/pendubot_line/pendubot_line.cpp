@@ -11,6 +11,7 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   21 ops (7 add, 10 mul, 0 div, 4 call)
 //   output_jacobian          20 ops (6 add, 10 mul, 0 div, 4 call)
+//   sketch                   5 ops (1 add, 2 mul, 0 div, 2 call)
 //   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -620,6 +621,37 @@ Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   J[3] = t16;
   if (!all_finite(J, kOutputs * kDof)) {
     set_zero(J, kOutputs * kDof);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
+// one). Expressions after CSE: 5 ops (1 add, 2 mul, 0 div, 2 call).
+Status sketch(const Params& p, const double* q, double* points) noexcept {
+  (void)p;
+  if (!all_finite(q, kDof)) {
+    set_zero(points, kSketchPoints * kSketchDimension);
+    return Status::non_finite_input;
+  }
+  const double t0 = std::sin(q[0]);
+  const double t1 = -0.1 * t0;
+  const double t2 = std::cos(q[0]);
+  const double t3 = 0.1 * t2 + 0.035;
+  points[0] = 0.0;
+  points[1] = 0.0;
+  points[2] = 0.0;
+  points[3] = 0.0;
+  points[4] = 0.0;
+  points[5] = 0.0;
+  points[6] = 0.0060872;
+  points[7] = 0.0;
+  points[8] = 0.035;
+  points[9] = 0.0290872;
+  points[10] = t1;
+  points[11] = t3;
+  if (!all_finite(points, kSketchPoints * kSketchDimension)) {
+    set_zero(points, kSketchPoints * kSketchDimension);
     return Status::non_finite_result;
   }
   return Status::ok;

@@ -11,6 +11,7 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   21 ops (7 add, 10 mul, 0 div, 4 call)
 //   output_jacobian          20 ops (6 add, 10 mul, 0 div, 4 call)
+//   sketch                   5 ops (1 add, 2 mul, 0 div, 2 call)
 //   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -45,6 +46,21 @@ inline constexpr bool kPathClosed = false;  // the curve is closed
 // The model file's content hash (with its URDF's): pfsim runs this code for a file only when
 // they match.
 inline constexpr const char kContentHash[] = "9bed774390ee9b5e";
+
+// Names and units ([coordinates], [inputs], [units] of the model file; "": none given).
+inline constexpr const char* kCoordinateNames[kDof] = {"joint1", "joint2"};
+inline constexpr const char* kInputNames[kInputs] = {"tau_joint1"};
+inline constexpr const char* kCoordinateUnits[kDof] = {"rad", "rad"};
+inline constexpr const char* kInputUnits[kInputs] = {"N m"};
+inline constexpr const char* kOutputUnit = "m";      // of y
+inline constexpr const char* kProjectionUnit = "m";  // of pi
+inline constexpr const char* kConstraintUnit = "";  // of lambda = s(y)
+
+// [sketch]: kSketchPoints points of kSketchDimension coordinates (sketch()), joined by the
+// polylines of kSketchLines (point indices, each line ended by -1).
+inline constexpr int kSketchPoints = 4;
+inline constexpr int kSketchDimension = 3;
+inline constexpr int kSketchLines[5] = {0, 1, 2, 3, -1};
 
 // The URDF's joint limits (no limit: the largest finite value).
 // lower position limits (rad or m)
@@ -126,6 +142,10 @@ Status output(const Params& p, const double* q, double* y) noexcept;
 
 // dh/dq (kOutputs x kDof). Expressions after CSE: 20 ops (6 add, 10 mul, 0 div, 4 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
+
+// points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
+// one). Expressions after CSE: 5 ops (1 add, 2 mul, 0 div, 2 call).
+Status sketch(const Params& p, const double* q, double* points) noexcept;
 
 // y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
 // Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).

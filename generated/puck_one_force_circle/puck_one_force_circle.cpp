@@ -11,6 +11,7 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output_jacobian          0 ops (0 add, 0 mul, 0 div, 0 call)
+//   sketch                   0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_point               2 ops (0 add, 0 mul, 0 div, 2 call)
 //   path_tangent             2 ops (0 add, 0 mul, 0 div, 2 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -292,6 +293,21 @@ Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   J[3] = 1.0;
   if (!all_finite(J, kOutputs * kDof)) {
     set_zero(J, kOutputs * kDof);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
+// one). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+Status sketch(const Params& p, const double* q, double* points) noexcept {
+  (void)p;
+  if (!all_finite(q, kDof)) {
+    set_zero(points, kSketchPoints * kSketchDimension);
+    return Status::non_finite_input;
+  }
+  if (!all_finite(points, kSketchPoints * kSketchDimension)) {
+    set_zero(points, kSketchPoints * kSketchDimension);
     return Status::non_finite_result;
   }
   return Status::ok;

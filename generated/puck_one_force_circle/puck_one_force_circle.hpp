@@ -11,6 +11,7 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output_jacobian          0 ops (0 add, 0 mul, 0 div, 0 call)
+//   sketch                   0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_point               2 ops (0 add, 0 mul, 0 div, 2 call)
 //   path_tangent             2 ops (0 add, 0 mul, 0 div, 2 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -45,6 +46,21 @@ inline constexpr bool kPathClosed = true;  // the curve is closed
 // The model file's content hash (with its URDF's): pfsim runs this code for a file only when
 // they match.
 inline constexpr const char kContentHash[] = "5ba50887be9a3024";
+
+// Names and units ([coordinates], [inputs], [units] of the model file; "": none given).
+inline constexpr const char* kCoordinateNames[kDof] = {"x1", "x2"};
+inline constexpr const char* kInputNames[kInputs] = {"tau1"};
+inline constexpr const char* kCoordinateUnits[kDof] = {"", ""};
+inline constexpr const char* kInputUnits[kInputs] = {""};
+inline constexpr const char* kOutputUnit = "m";      // of y
+inline constexpr const char* kProjectionUnit = "m";  // of pi
+inline constexpr const char* kConstraintUnit = "";  // of lambda = s(y)
+
+// [sketch]: kSketchPoints points of kSketchDimension coordinates (sketch()), joined by the
+// polylines of kSketchLines (point indices, each line ended by -1).
+inline constexpr int kSketchPoints = 0;
+inline constexpr int kSketchDimension = 0;
+inline constexpr int kSketchLines[1] = {-1};
 
 // |u_i| limits: a URDF's effort limits of the actuated joints (no limit: the largest finite
 // value).
@@ -93,6 +109,10 @@ Status output(const Params& p, const double* q, double* y) noexcept;
 
 // dh/dq (kOutputs x kDof). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
+
+// points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
+// one). Expressions after CSE: 0 ops (0 add, 0 mul, 0 div, 0 call).
+Status sketch(const Params& p, const double* q, double* points) noexcept;
 
 // y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
 // Expressions after CSE: 2 ops (0 add, 0 mul, 0 div, 2 call).

@@ -11,6 +11,7 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   105 ops (31 add, 64 mul, 0 div, 10 call)
 //   output_jacobian          261 ops (82 add, 169 mul, 0 div, 10 call)
+//   sketch                   126 ops (39 add, 77 mul, 0 div, 10 call)
 //   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
@@ -6340,6 +6341,127 @@ Status output_jacobian(const Params& p, const double* q, double* J) noexcept {
   J[17] = 0.0;
   if (!all_finite(J, kOutputs * kDof)) {
     set_zero(J, kOutputs * kDof);
+    return Status::non_finite_result;
+  }
+  return Status::ok;
+}
+
+// points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
+// one). Expressions after CSE: 126 ops (39 add, 77 mul, 0 div, 10 call).
+Status sketch(const Params& p, const double* q, double* points) noexcept {
+  (void)p;
+  if (!all_finite(q, kDof)) {
+    set_zero(points, kSketchPoints * kSketchDimension);
+    return Status::non_finite_input;
+  }
+  const double t0 = std::sin(q[0]);
+  const double t1 = -0.13585 * t0;
+  const double t2 = std::cos(q[0]);
+  const double t3 = 0.13585 * t2;
+  const double t4 = std::sin(q[1]);
+  const double t5 = std::cos(q[1]);
+  const double t6 = t4 + 204224041871.9403 * t5;
+  const double t7 = t6 * t2;
+  const double t8 = 2.081047834057159e-12 * t7 - 0.01615 * t0;
+  const double t9 = t0 * t6;
+  const double t10 = 2.081047834057159e-12 * t9 + 0.01615 * t2;
+  const double t11 = -0.425 * t4 + 2.0810478340571594e-12 * t5 + 0.089159;
+  const double t12 = std::cos(q[2]);
+  const double t13 = t7 * t12;
+  const double t14 = t4 - 4.896583138958022e-12 * t5;
+  const double t15 = std::sin(q[2]);
+  const double t16 = t14 * t15;
+  const double t17 = t16 * t2;
+  const double t18 = t13 - 204224041871.9403 * t17;
+  const double t19 = 2.081047834057159e-12 * t7 - 0.01615 * t0 + 1.920684736256284e-12 * t18;
+  const double t20 = t9 * t12;
+  const double t21 = t0 * t16;
+  const double t22 = 1.920684736256284e-12 * t20 - 0.39225 * t21 + t10;
+  const double t23 = t15 * t6;
+  const double t24 = t14 * t12;
+  const double t25 = -1.920684736256284e-12 * t23 - 0.39225 * t24 - 0.425 * t14 + 0.089159;
+  const double t26 = 2.081047834057159e-12 * t7 - 0.10915 * t0 + 1.920684736256284e-12 * t18;
+  const double t27 = -4.896583138958022e-12 * t20 + t21;
+  const double t28 = 2.081047834057159e-12 * t9 - 0.39225 * t27 + 0.10915 * t2;
+  const double t29 = std::sin(q[3]);
+  const double t30 = std::cos(q[3]);
+  const double t31 = t29 + 204224041871.9403 * t30;
+  const double t32 = t24 * t2;
+  const double t33 = t7 * t15;
+  const double t34 = t32 + 4.896583138958022e-12 * t33;
+  const double t35 = t31 * t34;
+  const double t36 = t29 - 4.896583138958022e-12 * t30;
+  const double t37 = t36 * t18;
+  const double t38 = t26 - 4.634615941023768e-13 * t35 - 4.634615941023768e-13 * t37;
+  const double t39 = t9 * t15;
+  const double t40 = t0 * t24;
+  const double t41 = 4.896583138958022e-12 * t39 + t40;
+  const double t42 = t41 * t31;
+  const double t43 = t36 * t27;
+  const double t44 = -4.634615941023768e-13 * t42 + t28 + 0.09465000000000001 * t43;
+  const double t45 = t23 + 204224041871.9403 * t24;
+  const double t46 = t36 * t45;
+  const double t47 = t6 * t12;
+  const double t48 = t16 - 4.896583138958022e-12 * t47;
+  const double t49 = t48 * t31;
+  const double t50 = 4.634615941023768e-13 * t46 + t25 + 4.634615941023768e-13 * t49;
+  const double t51 = std::cos(q[4]);
+  const double t52 = t0 * t51;
+  const double t53 = t31 * t18;
+  const double t54 = t36 * t34;
+  const double t55 = -2.3976526436727992e-23 * t53 + t54;
+  const double t56 = std::sin(q[4]);
+  const double t57 = t55 * t56;
+  const double t58 = t38 - 0.0823 * t52 - 0.0823 * t57;
+  const double t59 = t51 * t2;
+  const double t60 = t31 * t27;
+  const double t61 = t36 * t41;
+  const double t62 = t60 + 204224041871.94034 * t61;
+  const double t63 = t62 * t56;
+  const double t64 = 0.0823 * t59 - 4.029887923362452e-13 * t63 + t44;
+  const double t65 = t36 * t48;
+  const double t66 = t31 * t45;
+  const double t67 = t65 - 2.3976526436727992e-23 * t66;
+  const double t68 = t67 * t56;
+  const double t69 = 0.0823 * t68 + t50;
+  points[0] = 0.0;
+  points[1] = 0.0;
+  points[2] = 0.0;
+  points[3] = 0.0;
+  points[4] = 0.0;
+  points[5] = 0.0;
+  points[6] = 0.0;
+  points[7] = 0.0;
+  points[8] = 0.0;
+  points[9] = 0.0;
+  points[10] = 0.0;
+  points[11] = 0.0;
+  points[12] = 0.0;
+  points[13] = 0.0;
+  points[14] = 0.089159;
+  points[15] = t1;
+  points[16] = t3;
+  points[17] = 0.089159;
+  points[18] = t8;
+  points[19] = t10;
+  points[20] = t11;
+  points[21] = t19;
+  points[22] = t22;
+  points[23] = t25;
+  points[24] = t26;
+  points[25] = t28;
+  points[26] = t25;
+  points[27] = t38;
+  points[28] = t44;
+  points[29] = t50;
+  points[30] = t58;
+  points[31] = t64;
+  points[32] = t69;
+  points[33] = t58;
+  points[34] = t64;
+  points[35] = t69;
+  if (!all_finite(points, kSketchPoints * kSketchDimension)) {
+    set_zero(points, kSketchPoints * kSketchDimension);
     return Status::non_finite_result;
   }
   return Status::ok;

@@ -11,6 +11,7 @@
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   105 ops (31 add, 64 mul, 0 div, 10 call)
 //   output_jacobian          261 ops (82 add, 169 mul, 0 div, 10 call)
+//   sketch                   126 ops (39 add, 77 mul, 0 div, 10 call)
 //   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
@@ -45,6 +46,21 @@ inline constexpr bool kPathClosed = true;  // the curve is closed
 // The model file's content hash (with its URDF's): pfsim runs this code for a file only when
 // they match.
 inline constexpr const char kContentHash[] = "1838e2c2ce9cced2";
+
+// Names and units ([coordinates], [inputs], [units] of the model file; "": none given).
+inline constexpr const char* kCoordinateNames[kDof] = {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"};
+inline constexpr const char* kInputNames[kInputs] = {"tau_shoulder_pan_joint", "tau_shoulder_lift_joint", "tau_elbow_joint", "tau_wrist_1_joint", "tau_wrist_2_joint", "tau_wrist_3_joint"};
+inline constexpr const char* kCoordinateUnits[kDof] = {"rad", "rad", "rad", "rad", "rad", "rad"};
+inline constexpr const char* kInputUnits[kInputs] = {"N m", "N m", "N m", "N m", "N m", "N m"};
+inline constexpr const char* kOutputUnit = "m";      // of y
+inline constexpr const char* kProjectionUnit = "m";  // of pi
+inline constexpr const char* kConstraintUnit = "";  // of lambda = s(y)
+
+// [sketch]: kSketchPoints points of kSketchDimension coordinates (sketch()), joined by the
+// polylines of kSketchLines (point indices, each line ended by -1).
+inline constexpr int kSketchPoints = 12;
+inline constexpr int kSketchDimension = 3;
+inline constexpr int kSketchLines[13] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, -1};
 
 // The URDF's joint limits (no limit: the largest finite value).
 // lower position limits (rad or m)
@@ -173,6 +189,10 @@ Status output(const Params& p, const double* q, double* y) noexcept;
 
 // dh/dq (kOutputs x kDof). Expressions after CSE: 261 ops (82 add, 169 mul, 0 div, 10 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
+
+// points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
+// one). Expressions after CSE: 126 ops (39 add, 77 mul, 0 div, 10 call).
+Status sketch(const Params& p, const double* q, double* points) noexcept;
 
 // y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
 // Expressions after CSE: 7 ops (2 add, 2 mul, 1 div, 2 call).

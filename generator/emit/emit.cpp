@@ -26,6 +26,7 @@
 #include "pfgen/emit/emitted_derivatives.hpp"
 #include "pfgen/emit/mass_solve.hpp"
 #include "pfgen/ir/ir.hpp"
+#include "pfgen/ir/numeric_function.hpp"
 #include "pfgen/mechanics/newton_euler.hpp"
 #include "pfgen/model/exact_double.hpp"
 #include "pfgen/symbolic/derivative.hpp"
@@ -147,7 +148,8 @@ class Emitter {
         input_count_(static_cast<unsigned>(m.inputs())),
         output_count_(static_cast<unsigned>(m.outputs())),
         diagonal_(!mech.rigid_body && is_diagonal(mech.mass)),
-        mass_pattern_(mech.rigid_body ? dense_pattern(static_cast<unsigned>(m.dof())) : mech.mass) {
+        mass_pattern_(mech.rigid_body ? dense_pattern(static_cast<unsigned>(m.dof())) : mech.mass),
+        sketch_(sketch_matrix(m)) {
     const int parameters = static_cast<int>(m.parameters.size());
     state_ = StateInputs{parameters, parameters + static_cast<int>(dof_),
                          parameters + 2 * static_cast<int>(dof_), static_cast<int>(dof_)};
@@ -176,6 +178,10 @@ class Emitter {
     add_matrix_function("output_jacobian", "dh/dq (kOutputs x kDof)", q_args + ", Scalar* J",
                         control_.symbolic_derivatives ? matrix_nodes(control_.output_jacobian)
                                                       : output_jacobian_nodes());
+    add_matrix_function("sketch",
+                        "points of the mechanism for drawings ([sketch]; kSketchPoints x "
+                        "kSketchDimension, none without one)",
+                        q_args + ", Scalar* points", matrix_nodes(sketch_));
     add_path();
     add_dynamics();
     add_inverse_dynamics();
@@ -206,33 +212,38 @@ class Emitter {
   // The size of an output array as the header's constants spell it (kDof * kDof for M),
   // checked against the number of entries written.
   std::string sized(const std::string& out, int count) const {
-    static const std::map<std::string, std::string> kSizes = {{"M", "kDof * kDof"},
-                                                              {"C", "kDof * kDof"},
-                                                              {"G", "kDof"},
-                                                              {"d", "kDof"},
-                                                              {"h", "kDof"},
-                                                              {"tau", "kDof"},
-                                                              {"B", "kDof * kInputs"},
-                                                              {"y", "kOutputs"},
-                                                              {"J", "kOutputs * kDof"},
-                                                              {"dy", "kOutputs"},
-                                                              {"xdot", "kStates"},
-                                                              {"xi", "kTransversal"},
-                                                              {"eta", "kTangential"},
-                                                              {"D", "kDecouplingRows * kInputs"},
-                                                              {"b", "kDecouplingRows"},
-                                                              {"u", "kInputs"},
-                                                              {"interval", "2"}};
+    static const std::map<std::string, std::string> kSizes = {
+        {"M", "kDof * kDof"},
+        {"C", "kDof * kDof"},
+        {"G", "kDof"},
+        {"d", "kDof"},
+        {"h", "kDof"},
+        {"tau", "kDof"},
+        {"B", "kDof * kInputs"},
+        {"y", "kOutputs"},
+        {"J", "kOutputs * kDof"},
+        {"dy", "kOutputs"},
+        {"xdot", "kStates"},
+        {"xi", "kTransversal"},
+        {"eta", "kTangential"},
+        {"D", "kDecouplingRows * kInputs"},
+        {"b", "kDecouplingRows"},
+        {"u", "kInputs"},
+        {"interval", "2"},
+        {"points", "kSketchPoints * kSketchDimension"}};
     const auto it = kSizes.find(out);
     if (it == kSizes.end()) throw InternalError("no named size for output " + out);
-    const std::map<std::string, long> values = {{"kDof", dof_},
-                                                {"kInputs", input_count_},
-                                                {"kOutputs", output_count_},
-                                                {"kStates", 2 * dof_},
-                                                {"kTransversal", 2 * (output_count_ - 1)},
-                                                {"kTangential", model_.has_projection() ? 2 : 0},
-                                                {"kDecouplingRows", decoupling_rows_},
-                                                {"2", 2}};
+    const std::map<std::string, long> values = {
+        {"kDof", dof_},
+        {"kInputs", input_count_},
+        {"kOutputs", output_count_},
+        {"kStates", 2 * dof_},
+        {"kTransversal", 2 * (output_count_ - 1)},
+        {"kTangential", model_.has_projection() ? 2 : 0},
+        {"kDecouplingRows", decoupling_rows_},
+        {"kSketchPoints", static_cast<long>(sketch_.rows())},
+        {"kSketchDimension", static_cast<long>(sketch_.cols())},
+        {"2", 2}};
     long value = 1;
     std::string rest = it->second;
     for (std::size_t at = 0; at != std::string::npos;) {
@@ -1047,6 +1058,7 @@ class Emitter {
         {"SEED", seed},
         {"HAS_SEED", model_.seed.empty() ? "false" : "true"},
         {"INTERVAL", interval_at_defaults()},
+        {"SKETCH_AT_SEED", sketch_at_seed()},
         {"CHRISTOFFEL",
          model_.form == ModelForm::kLagrangian || model_.coriolis.empty() ? "true" : "false"},
     };
@@ -1089,9 +1101,92 @@ class Emitter {
         "// The model file's content hash (with its URDF's): pfsim runs this code for a file "
         "only when\n// they match.\ninline constexpr const char kContentHash[] = \"{}\";\n",
         model_.content_hash);
+    out += names_and_units();
+    out += sketch_constants();
     out += joint_limits();
     out.pop_back();  // the template ends the line
     return out;
+  }
+
+  static Matrix sketch_matrix(const Model& m) {
+    if (m.sketch_points.empty()) return Matrix(0, 0);
+    Matrix s(static_cast<unsigned>(m.sketch_points.size()),
+             static_cast<unsigned>(m.sketch_points[0].size()));
+    for (unsigned i = 0; i < s.rows(); ++i) {
+      for (unsigned k = 0; k < s.cols(); ++k) s(i, k) = m.sketch_points[i][k].value;
+    }
+    return s;
+  }
+
+  // The sketch's points at the seed (zeros without one) and the default parameters, for the
+  // self-test; "0.0" without a sketch.
+  std::string sketch_at_seed() const {
+    if (sketch_.rows() == 0) return lit(0.0);
+    // Numerically on the IR (a robot's frames share subtrees that GiNaC's subs would walk
+    // once per path through them).
+    std::vector<GiNaC::ex> inputs, outputs;
+    std::vector<double> values = model_.parameter_values();
+    for (const auto& symbol : model_.parameter_symbols()) inputs.push_back(symbol);
+    for (std::size_t i = 0; i < model_.dof(); ++i) {
+      inputs.push_back(model_.q[i]);
+      values.push_back(i < model_.seed.size() ? model_.seed[i] : 0.0);
+    }
+    for (unsigned i = 0; i < sketch_.rows(); ++i) {
+      for (unsigned k = 0; k < sketch_.cols(); ++k) outputs.push_back(sketch_(i, k));
+    }
+    const std::vector<double> points = NumericFunction(outputs, inputs)(values);
+    std::string out;
+    for (double v : points) out += (out.empty() ? "" : ", ") + lit(v);
+    return out;
+  }
+
+  // The sketch's size and polylines (point indices, -1 after each line).
+  std::string sketch_constants() const {
+    std::string lines;
+    std::size_t count = 0;
+    for (const auto& line : model_.sketch_lines) {
+      for (int i : line) lines += std::to_string(i) + ", ";
+      lines += "-1, ";
+      count += line.size() + 1;
+    }
+    if (count == 0) {
+      lines = "-1, ";
+      count = 1;
+    }
+    lines.resize(lines.size() - 2);
+    return fmt::format(
+        "\n// [sketch]: kSketchPoints points of kSketchDimension coordinates (sketch()), joined by "
+        "the\n// polylines of kSketchLines (point indices, each line ended by -1).\n"
+        "inline constexpr int kSketchPoints = {};\ninline constexpr int kSketchDimension = {};\n"
+        "inline constexpr int kSketchLines[{}] = {{{}}};\n",
+        sketch_.rows(), sketch_.cols(), count, lines);
+  }
+
+  // The coordinates' and inputs' names and the [units] of the model file, for plots and logs
+  // (pfsim labels its axes with them). Names are identifiers and units are checked to hold
+  // no quotes or backslashes, so they are string literals as they are.
+  std::string names_and_units() const {
+    const auto list = [](const std::vector<std::string>& items) {
+      std::string out;
+      for (const auto& i : items) out += (out.empty() ? "\"" : ", \"") + i + "\"";
+      return out;
+    };
+    std::vector<std::string> q, u;
+    for (const auto& s : model_.q) q.push_back(s.get_name());
+    for (const auto& s : model_.u) u.push_back(s.get_name());
+    const auto& units = model_.units;
+    return fmt::format(
+        "\n// Names and units ([coordinates], [inputs], [units] of the model file; \"\": none "
+        "given).\n"
+        "inline constexpr const char* kCoordinateNames[kDof] = {{{}}};\n"
+        "inline constexpr const char* kInputNames[kInputs] = {{{}}};\n"
+        "inline constexpr const char* kCoordinateUnits[kDof] = {{{}}};\n"
+        "inline constexpr const char* kInputUnits[kInputs] = {{{}}};\n"
+        "inline constexpr const char* kOutputUnit = \"{}\";      // of y\n"
+        "inline constexpr const char* kProjectionUnit = \"{}\";  // of pi\n"
+        "inline constexpr const char* kConstraintUnit = \"{}\";  // of lambda = s(y)\n",
+        list(q), list(u), list(units.coordinates), list(units.inputs), units.output,
+        units.projection, units.constraint);
   }
 
   // A [robot] model's URDF limits, one entry per coordinate, for the runtime (or firmware) to
@@ -1165,6 +1260,7 @@ class Emitter {
   unsigned dof_, input_count_, output_count_;
   bool diagonal_;
   Matrix mass_pattern_;  // M's structure for the emitted solve
+  Matrix sketch_;        // [sketch] points, one per row (0 x 0 without)
   StateInputs state_;
   std::optional<bool> differentiate_rhs_, differentiate_outputs_;
   unsigned decoupling_rows_ = 0, feedback_rows_ = 0;

@@ -60,7 +60,7 @@ class Loader {
   void load(const toml::table& root) {
     check_keys(root, "the top level",
                {"name", "description", "parameters", "coordinates", "lagrangian", "equations",
-                "inputs", "output", "path", "check", "report", "robot"});
+                "inputs", "output", "path", "check", "report", "robot", "units", "sketch"});
     load_name(root);
     load_description(root);
     load_parameters(root);
@@ -81,6 +81,8 @@ class Loader {
     load_path(root);
     load_check(root);
     load_report(root);
+    load_units(root);
+    load_sketch(root);
   }
 
  private:
@@ -788,6 +790,159 @@ class Loader {
       values.push_back(*v);
     }
     return values;
+  }
+
+  // A unit: a short printable string (it labels plots and appears in emitted code).
+  std::optional<std::string> unit_text(const toml::node& n, const std::string& where) {
+    if (!n.is_string()) {
+      diag_.error(pos_of(n),
+                  fmt::format("{} must be a string (a unit such as \"m\" or \"N m\")", where));
+      return std::nullopt;
+    }
+    const std::string u = n.as_string()->get();
+    if (u.size() > 32 || find_unsafe_character(u, false) ||
+        u.find_first_of("\"'\\") != std::string::npos) {
+      diag_.error(pos_of(n), fmt::format("{} must be at most 32 printable characters without "
+                                         "quotes or backslashes",
+                                         where));
+      return std::nullopt;
+    }
+    return u;
+  }
+
+  // One unit for all entries, or one per entry.
+  void units_list(const toml::table& t, const char* key, std::size_t count,
+                  std::vector<std::string>& out) {
+    const toml::node* n = t.get(key);
+    const std::string where = fmt::format("[units].{}", key);
+    if (n == nullptr) return;
+    if (const toml::array* a = n->as_array()) {
+      if (a->size() != count) {
+        diag_.error(pos_of(*n), fmt::format("{} needs {} units (one per entry), has {}", where,
+                                            count, a->size()));
+        return;
+      }
+      std::vector<std::string> units;
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        auto u = unit_text((*a)[i], fmt::format("{}[{}]", where, i));
+        if (!u) return;
+        units.push_back(*u);
+      }
+      out = units;
+    } else if (auto u = unit_text(*n, where)) {
+      out.assign(count, *u);
+    }
+  }
+
+  void load_sketch(const toml::table& root) {
+    const toml::table* t = table_at(root, "sketch", false);
+    if (t == nullptr) {
+      robot_sketch();
+      return;
+    }
+    check_keys(*t, "[sketch]", {"points", "lines"});
+    const toml::node* n = t->get("points");
+    const toml::array* points = n != nullptr ? n->as_array() : nullptr;
+    if (points == nullptr || points->empty() || points->size() > 256) {
+      diag_.error(n != nullptr ? pos_of(*n) : pos_of(*t),
+                  "[sketch].points must be an array of 1 to 256 points, each an array of 2 or 3 "
+                  "expressions in the coordinates and parameters");
+      return;
+    }
+    const unsigned allowed = NameKind::kParameter | NameKind::kCoordinate;
+    std::vector<std::vector<LocatedExpr>> list;
+    for (std::size_t i = 0; i < points->size(); ++i) {
+      const toml::array* point = (*points)[i].as_array();
+      const std::size_t d = point != nullptr ? point->size() : 0;
+      if (d != 2 && d != 3) {
+        diag_.error(pos_of((*points)[i]),
+                    fmt::format("[sketch].points[{}] must be an array of 2 or 3 expressions", i));
+        return;
+      }
+      if (!list.empty() && d != list[0].size()) {
+        diag_.error(pos_of((*points)[i]),
+                    fmt::format("[sketch].points[{}] has {} coordinates, points[0] has {}", i, d,
+                                list[0].size()));
+        return;
+      }
+      std::vector<LocatedExpr> coordinates;
+      for (std::size_t k = 0; k < d; ++k) {
+        auto e = expression((*point)[k], fmt::format("[sketch].points[{}][{}]", i, k), allowed,
+                            "coordinates and parameters");
+        if (!e) return;
+        coordinates.push_back(*e);
+      }
+      list.push_back(coordinates);
+    }
+    std::vector<std::vector<int>> lines;
+    if (const toml::node* l = t->get("lines")) {
+      const toml::array* a = l->as_array();
+      bool ok = a != nullptr && !a->empty();
+      for (std::size_t i = 0; ok && i < a->size(); ++i) {
+        const toml::array* line = (*a)[i].as_array();
+        ok = line != nullptr && line->size() >= 2;
+        std::vector<int> indices;
+        for (std::size_t k = 0; ok && k < line->size(); ++k) {
+          const auto v = (*line)[k].value<std::int64_t>();
+          ok = v && *v >= 0 && *v < static_cast<std::int64_t>(list.size()) &&
+               (*line)[k].is_integer();
+          if (ok) indices.push_back(static_cast<int>(*v));
+        }
+        if (ok) lines.push_back(indices);
+      }
+      if (!ok) {
+        diag_.error(pos_of(*l), fmt::format("[sketch].lines must be an array of polylines, each "
+                                            "an array of at least 2 point indices from 0 to {}",
+                                            list.size() - 1));
+        return;
+      }
+    } else {
+      lines.emplace_back();
+      for (std::size_t i = 0; i < list.size(); ++i) lines.back().push_back(static_cast<int>(i));
+    }
+    m_.sketch_points = list;
+    m_.sketch_lines = lines;
+  }
+
+  // A robot's default sketch: the base and its link frames' origins, base to tip.
+  void robot_sketch() {
+    if (!m_.robot || frames_.empty()) return;
+    const SourcePos at{};
+    m_.sketch_points.push_back(
+        {{ex(0), at, "[robot] base"}, {ex(0), at, "[robot] base"}, {ex(0), at, "[robot] base"}});
+    for (std::size_t i = 0; i + 2 < frames_.size(); i += 3) {
+      const std::string& name = frames_[i].first;
+      if (name.size() > 6 && name.compare(name.size() - 6, 6, "_com_x") == 0) continue;
+      m_.sketch_points.push_back({{frames_[i].second, at, "[robot] " + name},
+                                  {frames_[i + 1].second, at, "[robot] " + name},
+                                  {frames_[i + 2].second, at, "[robot] " + name}});
+    }
+    m_.sketch_lines.emplace_back();
+    for (std::size_t i = 0; i < m_.sketch_points.size(); ++i)
+      m_.sketch_lines.back().push_back(static_cast<int>(i));
+  }
+
+  void load_units(const toml::table& root) {
+    // A robot's defaults come from its joints.
+    for (const ChainJoint& j : m_.robot_joints()) {
+      m_.units.coordinates.push_back(j.prismatic ? "m" : "rad");
+      if (j.actuated) m_.units.inputs.push_back(j.prismatic ? "N" : "N m");
+    }
+    if (m_.units.coordinates.size() != m_.dof()) m_.units.coordinates.assign(m_.dof(), "");
+    if (m_.units.inputs.size() != m_.inputs()) m_.units.inputs.assign(m_.inputs(), "");
+    const toml::table* t = table_at(root, "units", false);
+    if (t == nullptr) return;
+    check_keys(*t, "[units]", {"output", "coordinates", "inputs", "projection", "constraint"});
+    for (const auto& [key, field] :
+         {std::pair<const char*, std::string*>{"output", &m_.units.output},
+          {"projection", &m_.units.projection},
+          {"constraint", &m_.units.constraint}}) {
+      if (const toml::node* n = t->get(key)) {
+        if (auto u = unit_text(*n, fmt::format("[units].{}", key))) *field = *u;
+      }
+    }
+    units_list(*t, "coordinates", m_.dof(), m_.units.coordinates);
+    units_list(*t, "inputs", m_.inputs(), m_.units.inputs);
   }
 
   void load_report(const toml::table& root) {

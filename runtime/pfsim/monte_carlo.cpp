@@ -50,7 +50,7 @@ std::string plot(const Options& o, bool tangential) {
   const int n = static_cast<int>(o.perturb.size());
   const int columns = tangential ? 2 : 1;
   std::string gp = fmt::format(
-      "set datafile separator ','\nset terminal pngcairo size {},{}\nset output "
+      "set datafile separator ','\nset terminal pngcairo noenhanced size {},{}\nset output "
       "'monte_carlo.png'\nset grid\nset key off\nset logscale y\nset format y '%.0e'\n"
       "set multiplot layout {},{} title 'Monte Carlo: {} runs of {} (seed {})'\n",
       450 * columns, 300 * n, n, columns, o.monte_carlo, o.scenario, o.seed);

@@ -1,5 +1,6 @@
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -36,7 +37,8 @@ class CsvSink : public runtime::SampleSink {
     names("xi", info.transversal);
     names("eta", info.tangential);
     names("y", info.outputs);
-    csv_ << (info.tangential_law ? ",reference" : "") << ",observer_error,status\n";
+    csv_ << (info.tangential_law ? ",reference" : "") << ",observer_error,status"
+         << (info.has_curve ? ",distance\n" : "\n");
   }
   void add(const runtime::Sample& s) override {
     csv_ << fmt::format("{:.12g}", s.t);
@@ -44,7 +46,8 @@ class CsvSink : public runtime::SampleSink {
       for (double x : *v) csv_ << fmt::format(",{:.12g}", x);
     }
     if (info_.tangential_law) csv_ << fmt::format(",{:.12g}", s.reference);
-    csv_ << fmt::format(",{:.6g},{}\n", s.observer_error, s.status);
+    csv_ << fmt::format(",{:.6g},{}", s.observer_error, s.status);
+    csv_ << (info_.has_curve ? fmt::format(",{:.6g}\n", s.distance) : std::string("\n"));
   }
   void close() {
     csv_.close();
@@ -57,52 +60,129 @@ class CsvSink : public runtime::SampleSink {
 };
 
 // The gnuplot script that draws the PNG plots from series.csv and path.csv.
+// "name [unit]", or the name alone without a unit.
+std::string label(const std::string& name, const std::string& unit) {
+  return unit.empty() ? name : name + " [" + unit + "]";
+}
+
+// One plot of several columns of series.csv over time.
+std::string time_plot(const std::string& file, const std::string& title, const std::string& ylabel,
+                      const std::vector<std::pair<int, std::string>>& columns) {
+  std::string gp =
+      fmt::format("set output '{}'\nset title '{}'\nset ylabel '{}'\nplot ", file, title, ylabel);
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    gp += fmt::format("{}'series.csv' using 1:{} every ::1 with lines lw 1.5 title '{}'",
+                      i ? ", " : "", columns[i].first, columns[i].second);
+  }
+  return gp + "\n";
+}
+
+// The gnuplot script that draws the PNG plots from series.csv and path.csv: the output on
+// the path, q, dq, u with the model's names and units, lambda and the distance to the path,
+// eta's position and speed in two panels.
 std::string plot_script(const SeriesInfo& info) {
   // Column numbers in series.csv (1-based for gnuplot).
-  const int c_u = 2 + 2 * info.dof, c_xi = c_u + info.inputs, c_eta = c_xi + info.transversal,
-            c_y = c_eta + info.tangential, c_ref = c_y + info.outputs;
+  const int c_q = 2, c_dq = c_q + info.dof, c_u = c_dq + info.dof, c_xi = c_u + info.inputs,
+            c_eta = c_xi + info.transversal, c_y = c_eta + info.tangential,
+            c_ref = c_y + info.outputs, c_obs = c_ref + (info.tangential_law ? 1 : 0),
+            c_distance = c_obs + 2;
+  const auto unit_of = [](const std::vector<std::string>& units, int i) {
+    return i < static_cast<int>(units.size()) ? units[static_cast<std::size_t>(i)] : "";
+  };
+  const auto name_of = [](const std::vector<std::string>& names, const char* fallback, int i) {
+    return i < static_cast<int>(names.size()) ? names[static_cast<std::size_t>(i)]
+                                              : fallback + std::to_string(i + 1);
+  };
   std::string gp =
-      "set datafile separator ','\nset terminal pngcairo size 900,600\nset grid\nset key outside\n";
-  gp += "set output 'trajectory.png'\nset title 'Output trajectory and the path'\n";
+      "set datafile separator ','\nset terminal pngcairo noenhanced size 900,600\nset grid\nset "
+      "key "
+      "outside\n";
+  // The path under the trajectory: wide and light, the trajectory narrow on top of it.
+  gp += "set output 'trajectory.png'\nset title 'Output trajectory on the path'\n";
+  const std::string y1 = label("y1", info.output_unit), y2 = label("y2", info.output_unit);
   if (info.outputs == 2) {
-    gp += "set size ratio -1\nset xlabel 'y1'\nset ylabel 'y2'\n";
+    gp += fmt::format("set size ratio -1\nset xlabel '{}'\nset ylabel '{}'\n", y1, y2);
     gp += fmt::format(
-        "plot 'path.csv' using 1:2 with lines lw 2 lc rgb '#999999' title 'path', "
-        "'series.csv' using {}:{} every ::1 with lines lc rgb '#1f77b4' title 'y(t)'\n",
+        "plot 'path.csv' using 1:2 with lines lw 8 lc rgb '#c8c8c8' title 'path', "
+        "'series.csv' using {}:{} every ::1 with lines lw 1.5 lc rgb '#1f77b4' title 'y(t)'\n",
         c_y, c_y + 1);
     gp += "set size noratio\n";
   } else {
-    gp +=
-        "set xlabel 'y1'\nset ylabel 'y2'\nset zlabel 'y3'\nset view 65, 35\nset ticslevel 0\nset "
-        "xtics 0.005\n";
     gp += fmt::format(
-        "splot 'path.csv' using 1:2:3 with lines lw 2 lc rgb '#999999' title 'path', "
-        "'series.csv' using {}:{}:{} every ::1 with lines lc rgb '#1f77b4' title 'y(t)'\n",
+        "set xlabel '{}'\nset ylabel '{}'\nset zlabel '{}'\nset view 65, 35\nset ticslevel 0\n", y1,
+        y2, label("y3", info.output_unit));
+    gp += fmt::format(
+        "splot 'path.csv' using 1:2:3 with lines lw 8 lc rgb '#c8c8c8' title 'path', "
+        "'series.csv' using {}:{}:{} every ::1 with lines lw 1.5 lc rgb '#1f77b4' title "
+        "'y(t)'\n",
         c_y, c_y + 1, c_y + 2);
+    gp += "unset zlabel\n";
   }
-  gp += "set xlabel 't [s]'\nunset zlabel\n";
-  gp += "set output 'xi.png'\nset title 'Transversal coordinates xi'\nset ylabel 'xi'\nplot ";
-  for (int i = 0; i < info.transversal; ++i) {
-    gp += fmt::format("{}'series.csv' using 1:{} every ::1 with lines title 'xi{}'", i ? ", " : "",
-                      c_xi + i, i + 1);
+  gp += "set xlabel 't [s]'\n";
+  // q and dq: one unit on the axis when all coordinates share it, else in the legend.
+  const auto shared = [](const std::vector<std::string>& units) {
+    return !units.empty() && std::all_of(units.begin(), units.end(),
+                                         [&](const std::string& u) { return u == units[0]; })
+               ? units[0]
+               : std::string();
+  };
+  std::vector<std::pair<int, std::string>> q, dq, u;
+  const std::string q_unit = shared(info.coordinate_units), u_unit = shared(info.input_units);
+  for (int i = 0; i < info.dof; ++i) {
+    const std::string name = name_of(info.coordinate_names, "q", i);
+    const std::string unit = unit_of(info.coordinate_units, i);
+    q.emplace_back(c_q + i, q_unit.empty() ? label(name, unit) : name);
+    dq.emplace_back(
+        c_dq + i, q_unit.empty() ? label("d" + name, unit.empty() ? "" : unit + "/s") : "d" + name);
   }
-  gp += "\n";
-  if (info.tangential_law) {
-    gp +=
-        "set output 'eta.png'\nset title 'Tangential coordinates eta and the reference'\nset "
-        "ylabel 'eta'\n";
-    gp += fmt::format(
-        "plot 'series.csv' using 1:{} every ::1 with lines title 'eta1 (position)', "
-        "'series.csv' using 1:{} every ::1 with lines title 'eta2 (speed)', "
-        "'series.csv' using 1:{} every ::1 with lines dt 2 title 'reference'\n",
-        c_eta, c_eta + 1, c_ref);
-  }
-  gp += "set output 'u.png'\nset title 'Inputs u'\nset ylabel 'u'\nplot ";
   for (int i = 0; i < info.inputs; ++i) {
-    gp += fmt::format("{}'series.csv' using 1:{} every ::1 with lines title 'u{}'", i ? ", " : "",
-                      c_u + i, i + 1);
+    const std::string name = name_of(info.input_names, "u", i);
+    u.emplace_back(c_u + i, u_unit.empty() ? label(name, unit_of(info.input_units, i)) : name);
   }
-  gp += "\n";
+  gp += time_plot("q.png", "Coordinates q", label("q", q_unit), q);
+  gp += time_plot("dq.png", "Coordinate speeds dq/dt",
+                  label("dq/dt", q_unit.empty() ? "" : q_unit + "/s"), dq);
+  gp += time_plot("u.png", "Inputs", label("u", u_unit), u);
+  std::vector<std::pair<int, std::string>> lambda;
+  for (int i = 0; 2 * i < info.transversal; ++i) {
+    lambda.emplace_back(c_xi + 2 * i, "lambda" + std::to_string(i + 1));
+  }
+  gp += time_plot("xi.png", "Transversal coordinates: lambda = s(y)",
+                  label("lambda", info.constraint_unit), lambda);
+  if (info.has_curve) {
+    // Log scale: from the start offset down to the integrator's round-off.
+    gp += "set logscale y\nset format y '%.0e'\n";
+    gp += fmt::format(
+        "set output 'distance.png'\nset title 'Distance of the output to the path'\nset ylabel "
+        "'{}'\nplot 'series.csv' using 1:(${} > 1e-16 ? ${} : 1e-16) every ::1 with lines lw 1.5 "
+        "title 'distance'\n",
+        label("distance", info.output_unit), c_distance, c_distance);
+    gp += "unset logscale y\nset format y '%g'\n";
+  }
+  if (info.tangential_law) {
+    const std::string speed_unit = info.projection_unit.empty() ? "" : info.projection_unit + "/s";
+    gp += "set output 'eta.png'\nset terminal pngcairo noenhanced size 900,700\n";
+    gp +=
+        "set multiplot layout 2,1 title 'Motion along the path: eta = (pi, d/dt pi)'\nunset "
+        "title\n";
+    gp += fmt::format(
+        "set ylabel '{}'\nplot 'series.csv' using 1:{} every ::1 with lines lw 1.5 title "
+        "'eta1 = pi'{}\n",
+        label("position", info.projection_unit), c_eta,
+        info.speed_reference
+            ? std::string()
+            : fmt::format(", 'series.csv' using 1:{} every ::1 with lines dt 2 title 'reference'",
+                          c_ref));
+    gp += fmt::format(
+        "set ylabel '{}'\nplot 'series.csv' using 1:{} every ::1 with lines lw 1.5 title 'eta2 = "
+        "d/dt pi'{}\n",
+        label("speed", speed_unit), c_eta + 1,
+        info.speed_reference
+            ? fmt::format(", 'series.csv' using 1:{} every ::1 with lines dt 2 title 'reference'",
+                          c_ref)
+            : std::string());
+    gp += "unset multiplot\n";
+  }
   return gp;
 }
 
@@ -113,7 +193,8 @@ bool ours(const std::filesystem::path& entry) {
   const std::string name = entry.filename().string();
   const std::string ext = entry.extension().string();
   return name == "series.csv" || name == "path.csv" || name == "plots.gp" ||
-         name == "gnuplot.log" || ext == ".png" || ext == ".gif";
+         name == "gnuplot.log" || name == "sketch.csv" || name == "animation.gp" || ext == ".png" ||
+         ext == ".gif";
 }
 
 }  // namespace
@@ -217,8 +298,55 @@ std::filesystem::path checked_output_folder(
   }
 }
 
-void write_outputs(const std::string& dir, const SeriesInfo& info,
-                   const std::function<void(runtime::SampleSink&)>& simulate, std::ostream& err) {
+void write_animation_script(const std::filesystem::path& folder, const SeriesInfo& info, int frames,
+                            int dimension, const std::vector<double>& box) {
+  // Axes fixed over the run: the sketch's box and the path's, with a margin.
+  std::vector<double> range = box;
+  for (const auto& point : info.path) {
+    for (int d = 0; d < dimension && d < static_cast<int>(point.size()); ++d) {
+      range[static_cast<std::size_t>(2 * d)] =
+          std::min(range[static_cast<std::size_t>(2 * d)], point[static_cast<std::size_t>(d)]);
+      range[static_cast<std::size_t>(2 * d + 1)] =
+          std::max(range[static_cast<std::size_t>(2 * d + 1)], point[static_cast<std::size_t>(d)]);
+    }
+  }
+  double span = 0.0;
+  for (int d = 0; d < dimension; ++d)
+    span = std::max(
+        span, range[static_cast<std::size_t>(2 * d + 1)] - range[static_cast<std::size_t>(2 * d)]);
+  const double margin = 0.08 * (span > 0 ? span : 1.0);
+  const char* axes[] = {"x", "y", "z"};
+  std::string gp =
+      "set datafile separator ','\nset terminal gif animate delay 4 size 640,640 optimize\nset "
+      "termoption noenhanced\n"
+      "set output 'animation.gif'\nset grid\nset key off\n";
+  for (int d = 0; d < dimension; ++d) {
+    gp += fmt::format("set {}range [{:.9g}:{:.9g}]\nset {}label '{}'\n", axes[d],
+                      range[static_cast<std::size_t>(2 * d)] - margin,
+                      range[static_cast<std::size_t>(2 * d + 1)] + margin, axes[d],
+                      label(fmt::format("y{}", d + 1), info.output_unit));
+  }
+  const bool path = info.has_curve && info.outputs == dimension;
+  if (dimension == 2) {
+    gp += "set size ratio -1\n";
+    gp += fmt::format(
+        "do for [i=0:{}] {{\n  set title sprintf('{} (frame %d of {})', i + 1)\n  plot {}"
+        "'sketch.csv' index i using 1:2 with linespoints lw 3 pt 7 ps 1 lc rgb '#1f77b4'\n}}\n",
+        frames - 1, info.model, frames,
+        path ? "'path.csv' using 1:2 with lines lw 6 lc rgb '#c8c8c8', " : "");
+  } else {
+    gp += "set view 65, 35\nset ticslevel 0\nset view equal xyz\n";
+    gp += fmt::format(
+        "do for [i=0:{}] {{\n  set title sprintf('{} (frame %d of {})', i + 1)\n  splot {}"
+        "'sketch.csv' index i using 1:2:3 with linespoints lw 3 pt 7 ps 1 lc rgb '#1f77b4'\n}}\n",
+        frames - 1, info.model, frames,
+        path ? "'path.csv' using 1:2:3 with lines lw 6 lc rgb '#c8c8c8', " : "");
+  }
+  std::ofstream(folder / "animation.gp") << gp;
+}
+
+void write_outputs(const std::string& dir, const SeriesInfo& info, const Simulate& simulate,
+                   std::ostream& err) {
   namespace fs = std::filesystem;
   const fs::path target = checked_output_folder(dir, ours);
   std::string path_csv;
@@ -231,9 +359,11 @@ void write_outputs(const std::string& dir, const SeriesInfo& info,
   const std::string warning =
       replace_folder(target, {{"path.csv", path_csv}, {"plots.gp", gp}}, [&](const fs::path& temp) {
         CsvSink sink(temp / "series.csv", info);
-        simulate(sink);
+        simulate(sink, temp);
         sink.close();
-        if (!run_program({"gnuplot", "plots.gp"}, temp.string())) {
+        const bool animated = fs::exists(temp / "animation.gp");
+        if (!run_program({"gnuplot", "plots.gp"}, temp.string()) ||
+            (animated && !run_program({"gnuplot", "animation.gp"}, temp.string()))) {
           err << "pfsim: warning: gnuplot failed (run `gnuplot plots.gp` in " << target.string()
               << " to see why); the CSV files are written\n";
         }

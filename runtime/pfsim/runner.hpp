@@ -3,7 +3,10 @@
 // in pfsim for its built-in models, in a plugin for any other model file (plugin.hpp).
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <ostream>
@@ -41,11 +44,111 @@ struct MonteCarloRun {
 inline constexpr double kCsvTarget = 50e6, kCsvBudget = 1e9;
 
 struct SeriesInfo {
-  int dof, inputs, outputs, transversal, tangential;
-  bool tangential_law;  // the feedback linearizes the motion along the path (m >= p)
+  int dof = 0, inputs = 0, outputs = 0, transversal = 0, tangential = 0;
+  bool tangential_law = false;  // the feedback linearizes the motion along the path (m >= p)
+  bool speed_reference = true;  // the reference is eta2's (else eta1's)
+  bool has_curve = false;       // series.csv has the distance to the path
   std::vector<std::vector<double>> path;  // points of the curve, for the plots
   std::string model;
+  // Labels: the model's names and units (emitted from its [coordinates], [inputs], [units]).
+  std::vector<std::string> coordinate_names, input_names, coordinate_units, input_units;
+  std::string output_unit, projection_unit, constraint_unit;
 };
+
+// The distance of y to the curve sigma(theta): the nearest of `samples` points, refined by
+// golden-section search between its neighbours (the curve is smooth there).
+template <class M>
+class PathDistance {
+ public:
+  PathDistance(const typename M::Params& p, int samples = 400) : p_(p), samples_(samples) {
+    valid_ = M::path_interval(p_, interval_);
+  }
+  double operator()(const double* y) const {
+    if (!valid_) return NAN;
+    const double h = (interval_[1] - interval_[0]) / samples_;
+    int best = 0;
+    double best_d = INFINITY;
+    for (int k = 0; k <= samples_; ++k) {
+      const double d = squared(interval_[0] + h * k, y);
+      if (d < best_d) {
+        best_d = d;
+        best = k;
+      }
+    }
+    double a = interval_[0] + h * std::max(best - 1, 0);
+    double b = interval_[0] + h * std::min(best + 1, samples_);
+    const double ratio = 0.6180339887498949;
+    for (int it = 0; it < 60 && b - a > 1e-15 * (1 + std::abs(a)); ++it) {
+      const double c = b - ratio * (b - a), d = a + ratio * (b - a);
+      if (squared(c, y) < squared(d, y)) {
+        b = d;
+      } else {
+        a = c;
+      }
+    }
+    return std::sqrt(std::min(best_d, squared(0.5 * (a + b), y)));
+  }
+
+ private:
+  double squared(double theta, const double* y) const {
+    double point[M::kOutputs];
+    M::path_point(p_, theta, point);
+    double d = 0.0;
+    for (int i = 0; i < M::kOutputs; ++i) d += (point[i] - y[i]) * (point[i] - y[i]);
+    return d;
+  }
+  typename M::Params p_;
+  int samples_;
+  double interval_[2] = {0.0, 0.0};
+  bool valid_ = false;
+};
+
+// Fills in each sample's distance to the path and hands it on.
+template <class M>
+class DistanceSink : public runtime::SampleSink {
+ public:
+  DistanceSink(const typename M::Params& p, runtime::SampleSink& next)
+      : distance_(p), next_(next) {}
+  void add(const runtime::Sample& sample) override {
+    runtime::Sample s = sample;
+    s.distance = distance_(s.y.data());
+    next_.add(s);
+  }
+
+ private:
+  PathDistance<M> distance_;
+  runtime::SampleSink& next_;
+};
+
+template <class M>
+SeriesInfo series_info(const typename M::Params& params, const runtime::Scenario& scenario) {
+  SeriesInfo info;
+  info.dof = M::kDof;
+  info.inputs = M::kInputs;
+  info.outputs = M::kOutputs;
+  info.transversal = M::kTransversal;
+  info.tangential = M::kTangential;
+  info.tangential_law = M::kTangential > 0 && M::kFeedbackRows == M::kOutputs;
+  info.speed_reference = scenario.tangential.mode == runtime::TangentialMode::kSpeed;
+  info.model = M::kName;
+  info.coordinate_names.assign(M::kCoordinateNames, M::kCoordinateNames + M::kDof);
+  info.coordinate_units.assign(M::kCoordinateUnits, M::kCoordinateUnits + M::kDof);
+  info.input_names.assign(M::kInputNames, M::kInputNames + M::kInputs);
+  info.input_units.assign(M::kInputUnits, M::kInputUnits + M::kInputs);
+  info.output_unit = M::kOutputUnit;
+  info.projection_unit = M::kProjectionUnit;
+  info.constraint_unit = M::kConstraintUnit;
+  double interval[2];
+  if (M::path_interval(params, interval)) {
+    info.has_curve = true;
+    for (int k = 0; k <= 400; ++k) {
+      std::vector<double> y(M::kOutputs);
+      M::path_point(params, interval[0] + (interval[1] - interval[0]) * k / 400.0, y.data());
+      info.path.push_back(y);
+    }
+  }
+  return info;
+}
 
 // Everything that is not a template lives in pfsim (a plugin calls it there).
 std::string summary_json(const runtime::Summary& s);
@@ -60,8 +163,69 @@ std::filesystem::path checked_output_folder(
     const std::string& dir, const std::function<bool(const std::filesystem::path&)>& ours);
 // Replaces the folder o.out, atomically, with series.csv (streamed from the samples that
 // `simulate` gives its sink), path.csv and the PNG plots (through gnuplot).
-void write_outputs(const std::string& dir, const SeriesInfo& info,
-                   const std::function<void(runtime::SampleSink&)>& simulate, std::ostream& err);
+// `simulate` gets the sink of series.csv and the folder being written (for more files, such
+// as the animation's).
+using Simulate = std::function<void(runtime::SampleSink&, const std::filesystem::path&)>;
+void write_outputs(const std::string& dir, const SeriesInfo& info, const Simulate& simulate,
+                   std::ostream& err);
+
+// The mechanism's frames for animation.gif (the model's sketch, every `interval` seconds of
+// the run): sketch.csv holds one gnuplot data set per frame, its polylines separated by a
+// blank line; animation.gp draws them over the path with fixed axes.
+void write_animation_script(const std::filesystem::path& folder, const SeriesInfo& info, int frames,
+                            int dimension, const std::vector<double>& box);
+
+template <class M>
+class SketchSink : public runtime::SampleSink {
+ public:
+  SketchSink(const typename M::Params& p, const std::filesystem::path& folder,
+             const SeriesInfo& info, double interval, runtime::SampleSink& next)
+      : p_(p), folder_(folder), info_(info), interval_(interval), next_(next) {
+    if (M::kSketchPoints > 0) csv_.open(folder / "sketch.csv", std::ios::binary);
+  }
+  void add(const runtime::Sample& s) override {
+    next_.add(s);
+    if (M::kSketchPoints == 0 || s.t + 1e-12 < next_time_) return;
+    next_time_ = s.t + interval_;
+    double points[M::kSketchPoints * M::kSketchDimension > 0
+                      ? M::kSketchPoints * M::kSketchDimension
+                      : 1];
+    M::sketch(p_, s.q.data(), points);
+    for (int k = 0; k < M::kSketchLineEntries; ++k) {
+      const int i = M::kSketchLines[k];
+      if (i < 0) {
+        csv_ << "\n";
+        continue;
+      }
+      for (int d = 0; d < M::kSketchDimension; ++d) {
+        const double v = points[i * M::kSketchDimension + d];
+        box_[static_cast<std::size_t>(2 * d)] = std::min(box_[static_cast<std::size_t>(2 * d)], v);
+        box_[static_cast<std::size_t>(2 * d + 1)] =
+            std::max(box_[static_cast<std::size_t>(2 * d + 1)], v);
+        csv_ << (d ? "," : "") << v;
+      }
+      csv_ << "\n";
+    }
+    csv_ << "\n";  // with the polyline's blank line: a new data set
+    ++frames_;
+  }
+  // Writes animation.gp once the run is over.
+  void finish() {
+    if (M::kSketchPoints == 0 || frames_ == 0) return;
+    csv_.close();
+    write_animation_script(folder_, info_, frames_, M::kSketchDimension, box_);
+  }
+
+ private:
+  typename M::Params p_;
+  std::filesystem::path folder_;
+  const SeriesInfo& info_;
+  double interval_, next_time_ = 0.0;
+  runtime::SampleSink& next_;
+  std::ofstream csv_;
+  int frames_ = 0;
+  std::vector<double> box_ = {INFINITY, -INFINITY, INFINITY, -INFINITY, INFINITY, -INFINITY};
+};
 
 // "FILE:LINE:COL: error: the start ...: WHY" at the scenario's start table.
 std::string fmt_start_error(const runtime::Scenario& s, const std::string& why);
@@ -117,27 +281,19 @@ int run_model(const Options& o, std::ostream& out, std::ostream& err) {
   if (o.out.empty()) {
     summary = simulation.run_from(start);
   } else {
-    SeriesInfo info{M::kDof,
-                    M::kInputs,
-                    M::kOutputs,
-                    M::kTransversal,
-                    M::kTangential,
-                    M::kTangential > 0 && M::kFeedbackRows == M::kOutputs,
-                    {},
-                    M::kName};
-    double interval[2];
-    if (M::path_interval(params, interval)) {
-      for (int k = 0; k <= 400; ++k) {
-        std::vector<double> y(M::kOutputs);
-        M::path_point(params, interval[0] + (interval[1] - interval[0]) * k / 400.0, y.data());
-        info.path.push_back(y);
-      }
-    }
+    const SeriesInfo info = series_info<M>(params, scenario);
     const long every =
         sample_interval(o, info, static_cast<long>(scenario.duration / scenario.step) + 1);
     write_outputs(
         o.out, info,
-        [&](runtime::SampleSink& sink) { summary = simulation.run_from(start, &sink, every); },
+        [&](runtime::SampleSink& sink, const std::filesystem::path& folder) {
+          // A frame every max(0.04 s, duration / 120): about 120, 25 per second for short runs.
+          SketchSink<M> sketch(params, folder, info, std::max(0.04, scenario.duration / 120.0),
+                               sink);
+          DistanceSink<M> with_distance(params, sketch);
+          summary = simulation.run_from(start, &with_distance, every);
+          sketch.finish();
+        },
         err);
   }
   out << (o.json ? summary_json(summary) : summary_text(summary, M::kName, scenario));

@@ -109,6 +109,7 @@ struct Sample {
   double reference = 0.0;
   double observer_error = 0.0;  // |x - x_hat|
   int status = 0;
+  double distance = 0.0;  // of y to the path (pfsim fills it in; NaN without a curve)
 };
 
 struct Summary {

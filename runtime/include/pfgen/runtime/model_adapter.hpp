@@ -50,6 +50,20 @@
     }                                                                                         \
     static bool path_interval(const Params& p, double* i) { return NS::path_interval(p, i); } \
     [[maybe_unused]] static constexpr int kParameters = NS::kParameters;                      \
+    static constexpr const char* const* kCoordinateNames = NS::kCoordinateNames;              \
+    static constexpr const char* const* kInputNames = NS::kInputNames;                        \
+    static constexpr const char* const* kCoordinateUnits = NS::kCoordinateUnits;              \
+    static constexpr const char* const* kInputUnits = NS::kInputUnits;                        \
+    static constexpr const char* kOutputUnit = NS::kOutputUnit;                               \
+    static constexpr const char* kProjectionUnit = NS::kProjectionUnit;                       \
+    static constexpr const char* kConstraintUnit = NS::kConstraintUnit;                       \
+    [[maybe_unused]] static constexpr int kSketchPoints = NS::kSketchPoints,                  \
+                                          kSketchDimension = NS::kSketchDimension;            \
+    static constexpr const int* kSketchLines = NS::kSketchLines;                              \
+    static constexpr int kSketchLineEntries = sizeof(NS::kSketchLines) / sizeof(int);         \
+    static void sketch(const Params& p, const double* q, double* points) {                    \
+      NS::sketch(p, q, points);                                                               \
+    }                                                                                         \
     static const char* parameter_name(int i) { return NS::kParameterNames[i]; }               \
     static Params params_from_array(const double* v) { return NS::params_from_array(v); }     \
     static void params_to_array(const Params& p, double* v) { NS::params_to_array(p, v); }    \

@@ -94,6 +94,23 @@ struct Model {
   std::vector<int> hold;  // coordinate indices kept at their seed values
   SourcePos check_pos;
 
+  // [units] (optional): labels for plots and the emitted constants kOutputUnit, ...; an
+  // empty string is "no unit given". Defaults: outputs and the projection in metres, a
+  // robot's coordinates in rad or m and its inputs in N m or N.
+  struct Units {
+    std::string output = "m";
+    std::vector<std::string> coordinates;  // dof entries
+    std::vector<std::string> inputs;       // inputs() entries
+    std::string projection = "m";
+    std::string constraint;  // of s(y), e.g. "m^2"
+  } units;
+
+  // [sketch] (optional): the mechanism as points (2 or 3 coordinates each, expressions in q
+  // and the parameters) joined by polylines through their indices, for pfsim's animation. A
+  // [robot] without it is sketched by its link frames' origins, base to tip.
+  std::vector<std::vector<LocatedExpr>> sketch_points;
+  std::vector<std::vector<int>> sketch_lines;
+
   // The smallest and largest numbers the file writes, where range errors are reported.
   NumberExtremes numbers;
 
