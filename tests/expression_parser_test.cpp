@@ -22,7 +22,7 @@ class ExpressionParserTest : public ::testing::Test {
 
   std::optional<ex> parse(const std::string& text, unsigned allowed = ~0u) {
     diagnostics_ = Diagnostics("m.toml");
-    return parse_expression({text, {3, 5}, true}, scope_, {"[t].k", allowed, "parameters"},
+    return parse_expression({text, {3, 5}, true, {}}, scope_, {"[t].k", allowed, "parameters"},
                             diagnostics_);
   }
   ex ok(const std::string& text) {
@@ -148,8 +148,8 @@ TEST_F(ExpressionParserTest, NumbersOutsideDoublesNormalRangeAreRangeErrors) {
 
 TEST_F(ExpressionParserTest, ColumnsFallBackToTheStringStartWithoutExactColumns) {
   diagnostics_ = Diagnostics("m.toml");
-  auto e =
-      parse_expression({"x + zeta", {7, 2}, false}, scope_, {"[t].k", ~0u, "all"}, diagnostics_);
+  auto e = parse_expression({"x + zeta", {7, 2}, false, {}}, scope_, {"[t].k", ~0u, "all"},
+                            diagnostics_);
   EXPECT_FALSE(e);
   EXPECT_EQ(diagnostics_.format(), "m.toml:7:2: error: unknown name \"zeta\" in [t].k\n");
 }

@@ -50,7 +50,7 @@ struct OptionError {
 double parse_number(const std::string& text, const std::string& what) {
   Diagnostics diag(what);
   Scope empty;
-  auto value = parse_expression({text, {}, false}, empty, {what, 0, "numbers and Pi"}, diag);
+  auto value = parse_expression({text, {}, false, {}}, empty, {what, 0, "numbers and Pi"}, diag);
   if (!value) {
     std::string message = diag.format();
     const std::string prefix = what + ": error: ";

@@ -436,6 +436,7 @@ std::optional<GiNaC::ex> parse_expression(const ExpressionText& source, const Sc
                                           const ExpressionContext& context,
                                           Diagnostics& diagnostics) {
   auto position_of = [&](std::size_t offset) {
+    if (!source.positions.empty()) return source.positions[std::min(offset, source.text.size())];
     SourcePos p = source.pos;
     if (source.exact_columns) p.column += 1 + static_cast<int>(offset);
     return p;

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <new>
@@ -54,8 +56,8 @@ struct DeclaredName {
 
 class Loader {
  public:
-  Loader(Model& model, Diagnostics& diagnostics, std::string path)
-      : m_(model), diag_(diagnostics), path_(std::move(path)) {}
+  Loader(Model& model, Diagnostics& diagnostics, std::string path, const std::string& source)
+      : m_(model), diag_(diagnostics), path_(std::move(path)), source_(source) {}
 
   void load(const toml::table& root) {
     check_keys(root, "the top level",
@@ -158,6 +160,54 @@ class Loader {
   }
 
   // The text of an expression node (string or number) and whether columns are exact.
+  // The file position of each byte of a string value whose source `r` spans it without
+  // escapes (a literal string, or a basic one without backslashes; one line or several):
+  // an error in a long kinetic energy points into it. Empty when that cannot be known.
+  std::vector<SourcePos> byte_positions(const toml::source_region& r, const std::string& value) {
+    std::size_t at = 0;  // the byte of line r.begin.line, column r.begin.column
+    for (std::uint32_t line = 1; line < r.begin.line; ++line) {
+      at = source_.find('\n', at);
+      if (at == std::string::npos) return {};
+      ++at;
+    }
+    for (std::uint32_t column = 1; column < r.begin.column; ++column, ++at) {
+      if (at >= source_.size() || static_cast<unsigned char>(source_[at]) >= 0x80) return {};
+    }
+    std::string delimiter;
+    for (const char* d : {"\"\"\"", "'''", "\"", "'"}) {
+      if (source_.compare(at, std::strlen(d), d) == 0) {
+        delimiter = d;
+        break;
+      }
+    }
+    if (delimiter.empty()) return {};
+    SourcePos pos{static_cast<int>(r.begin.line),
+                  static_cast<int>(r.begin.column + delimiter.size())};
+    at += delimiter.size();
+    if (delimiter.size() == 3 && source_.compare(at, 1, "\n") == 0) {  // TOML trims it
+      ++at;
+      ++pos.line;
+      pos.column = 1;
+    }
+    // The value must be the source's bytes as they are: no escapes, no rewritten line ends.
+    if (source_.compare(at, value.size(), value) != 0 ||
+        source_.compare(at + value.size(), delimiter.size(), delimiter) != 0) {
+      return {};
+    }
+    std::vector<SourcePos> positions;
+    positions.reserve(value.size() + 1);
+    for (std::size_t i = 0; i <= value.size(); ++i) {
+      positions.push_back(pos);
+      if (i < value.size() && value[i] == '\n') {
+        ++pos.line;
+        pos.column = 1;
+      } else {
+        ++pos.column;
+      }
+    }
+    return positions;
+  }
+
   std::optional<ExpressionText> expression_text(const toml::node& n, const std::string& where) {
     ExpressionText text;
     text.pos = pos_of(n);
@@ -167,6 +217,7 @@ class Loader {
       // A one-line string whose source span is its text plus two quotes has no escapes.
       text.exact_columns =
           r.begin.line == r.end.line && r.end.column - r.begin.column == text.text.size() + 2;
+      text.positions = byte_positions(r, text.text);
       return text;
     }
     if (n.is_integer()) {
@@ -992,7 +1043,8 @@ class Loader {
 
   Model& m_;
   Diagnostics& diag_;
-  const std::string path_;  // of the model file, as given
+  const std::string path_;     // of the model file, as given
+  const std::string& source_;  // its bytes
   Scope scope_;
   std::vector<std::pair<std::string, ex>> frames_;  // [robot] link-frame positions
   GiNaC::exmap exact_values_;  // parameter symbol -> exact value, in file order
@@ -1021,7 +1073,7 @@ Model load_model_from_string(const std::string& text, const std::string& path) {
     diagnostics.error(pos_of(e.source()), std::string(e.description()));
     throw InputError(diagnostics);
   }
-  Loader(model, diagnostics, path).load(root);
+  Loader(model, diagnostics, path, text).load(root);
   if (diagnostics.has_errors()) throw InputError(diagnostics);
   return model;
 }

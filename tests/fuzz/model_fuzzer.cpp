@@ -68,8 +68,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       return s;
     }();
     pfgen::Diagnostics diagnostics("fuzz");
-    pfgen::parse_expression({text.substr(1), {1, 1}, true}, scope, {"[fuzz].e", ~0u, "anything"},
-                            diagnostics);
+    pfgen::parse_expression({text.substr(1), {1, 1}, true, {}}, scope,
+                            {"[fuzz].e", ~0u, "anything"}, diagnostics);
     return 0;
   }
   std::optional<pfgen::Model> model;

@@ -2,69 +2,70 @@
 // static interface the runtime's templates use: one struct per model, no virtual calls.
 #pragma once
 
-#define PFGEN_RUNTIME_MODEL(NS)                                                               \
-  struct NS##_model {                                                                         \
-    using Params = NS::Params;                                                                \
-    static constexpr const char* kName = #NS;                                                 \
-    static constexpr const char* kContentHash = NS::kContentHash;                             \
-    static constexpr const double* kInputLimit = NS::kInputLimit;                             \
-    /* [[maybe_unused]]: a test using a few of them must not warn about the others */         \
-    [[maybe_unused]] static constexpr int kDof = NS::kDof, kInputs = NS::kInputs,             \
-                                          kOutputs = NS::kOutputs, kStates = NS::kStates,     \
-                                          kTransversal = NS::kTransversal,                    \
-                                          kTangential = NS::kTangential,                      \
-                                          kFeedbackRows = NS::kFeedbackRows;                  \
-    [[maybe_unused]] static constexpr bool kHasCurve = NS::kHasCurve,                         \
-                                           kPathClosed = NS::kPathClosed;                     \
-    static int dynamics(const Params& p, const double* x, const double* u, double* xdot) {    \
-      return static_cast<int>(NS::dynamics(p, x, u, xdot));                                   \
-    }                                                                                         \
-    static int feedback(const Params& p, const double* x, const double* v, double* u) {       \
-      return static_cast<int>(NS::feedback(p, x, v, u));                                      \
-    }                                                                                         \
-    static int transversal_feedback(const Params& p, const double* x, const double* v,        \
-                                    double* u) {                                              \
-      return static_cast<int>(NS::transversal_feedback(p, x, v, u));                          \
-    }                                                                                         \
-    static void transversal_coordinates(const Params& p, const double* x, double* xi) {       \
-      NS::transversal_coordinates(p, x, xi);                                                  \
-    }                                                                                         \
-    static void tangential_coordinates(const Params& p, const double* x, double* eta) {       \
-      NS::tangential_coordinates(p, x, eta);                                                  \
-    }                                                                                         \
-    static void mass_matrix(const Params& p, const double* q, double* m) {                    \
-      NS::mass_matrix(p, q, m);                                                               \
-    }                                                                                         \
-    static void input_matrix(const Params& p, const double* q, double* b) {                   \
-      NS::input_matrix(p, q, b);                                                              \
-    }                                                                                         \
-    static void output(const Params& p, const double* q, double* y) { NS::output(p, q, y); }  \
-    static void output_jacobian(const Params& p, const double* q, double* j) {                \
-      NS::output_jacobian(p, q, j);                                                           \
-    }                                                                                         \
-    static bool path_point(const Params& p, double t, double* y) {                            \
-      return NS::path_point(p, t, y);                                                         \
-    }                                                                                         \
-    static bool path_tangent(const Params& p, double t, double* y) {                          \
-      return NS::path_tangent(p, t, y);                                                       \
-    }                                                                                         \
-    static bool path_interval(const Params& p, double* i) { return NS::path_interval(p, i); } \
-    [[maybe_unused]] static constexpr int kParameters = NS::kParameters;                      \
-    static constexpr const char* const* kCoordinateNames = NS::kCoordinateNames;              \
-    static constexpr const char* const* kInputNames = NS::kInputNames;                        \
-    static constexpr const char* const* kCoordinateUnits = NS::kCoordinateUnits;              \
-    static constexpr const char* const* kInputUnits = NS::kInputUnits;                        \
-    static constexpr const char* kOutputUnit = NS::kOutputUnit;                               \
-    static constexpr const char* kProjectionUnit = NS::kProjectionUnit;                       \
-    static constexpr const char* kConstraintUnit = NS::kConstraintUnit;                       \
-    [[maybe_unused]] static constexpr int kSketchPoints = NS::kSketchPoints,                  \
-                                          kSketchDimension = NS::kSketchDimension;            \
-    static constexpr const int* kSketchLines = NS::kSketchLines;                              \
-    static constexpr int kSketchLineEntries = sizeof(NS::kSketchLines) / sizeof(int);         \
-    static void sketch(const Params& p, const double* q, double* points) {                    \
-      NS::sketch(p, q, points);                                                               \
-    }                                                                                         \
-    static const char* parameter_name(int i) { return NS::kParameterNames[i]; }               \
-    static Params params_from_array(const double* v) { return NS::params_from_array(v); }     \
-    static void params_to_array(const Params& p, double* v) { NS::params_to_array(p, v); }    \
+#define PFGEN_RUNTIME_MODEL(NS)                                                                   \
+  struct NS##_model {                                                                             \
+    using Params = NS::Params;                                                                    \
+    [[maybe_unused]] static constexpr const char* kName = #NS;                                    \
+    [[maybe_unused]] static constexpr const char* kContentHash = NS::kContentHash;                \
+    [[maybe_unused]] static constexpr const double* kInputLimit = NS::kInputLimit;                \
+    /* [[maybe_unused]]: a test using a few of them must not warn about the others */             \
+    [[maybe_unused]] static constexpr int kDof = NS::kDof, kInputs = NS::kInputs,                 \
+                                          kOutputs = NS::kOutputs, kStates = NS::kStates,         \
+                                          kTransversal = NS::kTransversal,                        \
+                                          kTangential = NS::kTangential,                          \
+                                          kFeedbackRows = NS::kFeedbackRows;                      \
+    [[maybe_unused]] static constexpr bool kHasCurve = NS::kHasCurve,                             \
+                                           kPathClosed = NS::kPathClosed;                         \
+    static int dynamics(const Params& p, const double* x, const double* u, double* xdot) {        \
+      return static_cast<int>(NS::dynamics(p, x, u, xdot));                                       \
+    }                                                                                             \
+    static int feedback(const Params& p, const double* x, const double* v, double* u) {           \
+      return static_cast<int>(NS::feedback(p, x, v, u));                                          \
+    }                                                                                             \
+    static int transversal_feedback(const Params& p, const double* x, const double* v,            \
+                                    double* u) {                                                  \
+      return static_cast<int>(NS::transversal_feedback(p, x, v, u));                              \
+    }                                                                                             \
+    static void transversal_coordinates(const Params& p, const double* x, double* xi) {           \
+      NS::transversal_coordinates(p, x, xi);                                                      \
+    }                                                                                             \
+    static void tangential_coordinates(const Params& p, const double* x, double* eta) {           \
+      NS::tangential_coordinates(p, x, eta);                                                      \
+    }                                                                                             \
+    static void mass_matrix(const Params& p, const double* q, double* m) {                        \
+      NS::mass_matrix(p, q, m);                                                                   \
+    }                                                                                             \
+    static void input_matrix(const Params& p, const double* q, double* b) {                       \
+      NS::input_matrix(p, q, b);                                                                  \
+    }                                                                                             \
+    static void output(const Params& p, const double* q, double* y) { NS::output(p, q, y); }      \
+    static void output_jacobian(const Params& p, const double* q, double* j) {                    \
+      NS::output_jacobian(p, q, j);                                                               \
+    }                                                                                             \
+    static bool path_point(const Params& p, double t, double* y) {                                \
+      return NS::path_point(p, t, y);                                                             \
+    }                                                                                             \
+    static bool path_tangent(const Params& p, double t, double* y) {                              \
+      return NS::path_tangent(p, t, y);                                                           \
+    }                                                                                             \
+    static bool path_interval(const Params& p, double* i) { return NS::path_interval(p, i); }     \
+    [[maybe_unused]] static constexpr int kParameters = NS::kParameters;                          \
+    [[maybe_unused]] static constexpr const char* const* kCoordinateNames = NS::kCoordinateNames; \
+    [[maybe_unused]] static constexpr const char* const* kInputNames = NS::kInputNames;           \
+    [[maybe_unused]] static constexpr const char* const* kCoordinateUnits = NS::kCoordinateUnits; \
+    [[maybe_unused]] static constexpr const char* const* kInputUnits = NS::kInputUnits;           \
+    [[maybe_unused]] static constexpr const char* kOutputUnit = NS::kOutputUnit;                  \
+    [[maybe_unused]] static constexpr const char* kProjectionUnit = NS::kProjectionUnit;          \
+    [[maybe_unused]] static constexpr const char* kConstraintUnit = NS::kConstraintUnit;          \
+    [[maybe_unused]] static constexpr int kSketchPoints = NS::kSketchPoints,                      \
+                                          kSketchDimension = NS::kSketchDimension;                \
+    [[maybe_unused]] static constexpr const int* kSketchLines = NS::kSketchLines;                 \
+    [[maybe_unused]] static constexpr int kSketchLineEntries =                                    \
+        sizeof(NS::kSketchLines) / sizeof(int);                                                   \
+    static void sketch(const Params& p, const double* q, double* points) {                        \
+      NS::sketch(p, q, points);                                                                   \
+    }                                                                                             \
+    static const char* parameter_name(int i) { return NS::kParameterNames[i]; }                   \
+    static Params params_from_array(const double* v) { return NS::params_from_array(v); }         \
+    static void params_to_array(const Params& p, double* v) { NS::params_to_array(p, v); }        \
   }

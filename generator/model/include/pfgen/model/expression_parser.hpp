@@ -16,6 +16,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "pfgen/common/diagnostics.hpp"
 
@@ -93,6 +94,10 @@ struct ExpressionText {
   std::string text;
   SourcePos pos;
   bool exact_columns = false;
+  // The file position of every byte of `text` (and one past its end) when they are known: a
+  // string without escapes, on one line or several. Empty otherwise (errors are then at
+  // `pos`, or at `pos` plus the offset with exact_columns).
+  std::vector<SourcePos> positions;
 };
 
 // Parses one expression; on failure reports one positioned error and returns nullopt.
