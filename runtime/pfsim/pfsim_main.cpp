@@ -74,7 +74,9 @@ int main(int argc, char** argv) {
   app.add_option("--scenario", o.scenario, "Scenario (a table of the scenario file)");
   app.add_option("--scenarios", o.scenarios,
                  "Scenario file (default: scenarios/NAME.toml next to the model)");
-  app.add_option("--out", o.out, "Write series.csv, path.csv and PNG plots into this folder");
+  app.add_option(
+      "--out", o.out,
+      "Write series.csv, path.csv, PNG plots and animation.gif into this folder (replaced whole)");
   app.add_flag("--json", o.json, "Print the summary as one JSON object");
   app.add_flag("--list", list, "List the scenarios of the model's scenario file");
   bool quiet = false;
