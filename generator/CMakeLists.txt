@@ -1,7 +1,7 @@
 # The generator, one library per pipeline stage (README, "Layout"). A stage's headers are
 # in STAGE/include/pfgen/STAGE/ and reach only the stages that link it, so an include of a
 # higher stage does not compile: the build keeps the layering
-#   common <- robot <- model <- symbolic <- ir <- mechanics <- control <- analysis <- emit <- report <- app
+#   common <- path <- robot <- model <- symbolic <- ir <- mechanics <- control <- analysis <- emit <- report <- app
 # (each may use any stage to its left; tests/layering_test.cpp checks the include graph).
 
 # pfgen_stage(NAME SOURCES... [DEPENDS stage...] [PRIVATE_LIBS target...])
@@ -26,13 +26,18 @@ pfgen_set_warnings(pfgen_json)
 pfgen_stage(common SOURCES common/diagnostics.cpp common/text_safety.cpp common/nearest_name.cpp
                            common/child_process.cpp common/folder_output.cpp)
 target_link_libraries(pfgen_common PUBLIC pfgen_json)
+# Waypoint splines and the projection onto them (Eigen; the projection's text is the emitted
+# one, templates/spline_path.inc).
+pfgen_stage(path SOURCES path/waypoint_spline.cpp DEPENDS common)
+target_include_directories(pfgen_path PUBLIC ${PROJECT_SOURCE_DIR}/templates)
+target_link_libraries(pfgen_path PUBLIC Eigen3::Eigen)
 pfgen_stage(robot SOURCES robot/urdf_chain.cpp robot/chain_lagrangian.cpp
             DEPENDS common PRIVATE_LIBS PkgConfig::URDFDOM Eigen3::Eigen)
 target_link_libraries(pfgen_robot PUBLIC PkgConfig::GINAC)
 pfgen_stage(model
   SOURCES model/exact_double.cpp model/expression_parser.cpp model/cpp_names.cpp model/model.cpp
-          model/model_loader.cpp model/robot_section.cpp
-  DEPENDS common robot PRIVATE_LIBS tomlplusplus::tomlplusplus)
+          model/model_loader.cpp model/robot_section.cpp model/waypoint_file.cpp
+  DEPENDS common path robot PRIVATE_LIBS tomlplusplus::tomlplusplus)
 target_link_libraries(pfgen_model PUBLIC PkgConfig::GINAC)
 pfgen_stage(symbolic
   SOURCES symbolic/derivative.cpp symbolic/canonical_print.cpp symbolic/condition_simplify.cpp

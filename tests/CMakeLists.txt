@@ -30,6 +30,7 @@ pfgen_add_test(report_test report_test.cpp)
 pfgen_add_test(exact_double_test exact_double_test.cpp)
 pfgen_add_test(text_safety_test text_safety_test.cpp)
 pfgen_add_test(layering_test layering_test.cpp)
+pfgen_add_test(path_test path_test.cpp)
 
 # Robots from URDF against Orocos KDL (a test-only dependency, as is urdfdom's use here).
 pkg_check_modules(KDL REQUIRED IMPORTED_TARGET orocos-kdl)

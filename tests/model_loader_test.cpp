@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -120,11 +121,13 @@ constraint = ["y1 - y2"]
 
 // tests/bad_models: broken models; tests/hostile_models: the reproductions of issue 14
 // (injection, names, numbers), each with a comment saying which item it is;
-// tests/hostile_urdfs: [robot] models whose URDF (in urdf/) cannot be used.
+// tests/hostile_urdfs: [robot] models whose URDF (in urdf/) cannot be used; tests/bad_waypoints:
+// waypoint paths that cannot be used, whose CSV errors name the CSV (next to the model).
 TEST(ModelLoaderTest, BadModelsGetTheirExactDiagnosticsAndExitStatus2) {
   int count = 0;
   std::vector<std::filesystem::directory_entry> entries;
-  for (const char* folder : {"tests/bad_models", "tests/hostile_models", "tests/hostile_urdfs"}) {
+  for (const char* folder :
+       {"tests/bad_models", "tests/hostile_models", "tests/hostile_urdfs", "tests/bad_waypoints"}) {
     for (const auto& e : std::filesystem::directory_iterator(source_path(folder))) {
       entries.push_back(e);
     }
@@ -146,7 +149,11 @@ TEST(ModelLoaderTest, BadModelsGetTheirExactDiagnosticsAndExitStatus2) {
     // Every line is FILE:LINE:COL: error: ... or FILE: error: ...
     std::istringstream lines(err);
     for (std::string line; std::getline(lines, line);) {
-      EXPECT_EQ(line.rfind(relative + ":", 0), 0u) << line;
+      // The model's own lines, or a CSV's next to it (tests/bad_waypoints).
+      const std::string file = line.substr(0, line.find(':'));
+      const bool csv = file.size() > 4 && file.compare(file.size() - 4, 4, ".csv") == 0 &&
+                       file.rfind(relative.substr(0, relative.rfind('/') + 1), 0) == 0;
+      EXPECT_TRUE(csv || line.rfind(relative + ":", 0) == 0) << line;
       EXPECT_NE(line.find(": error: "), std::string::npos) << line;
     }
     ++count;
@@ -221,6 +228,65 @@ TEST(ModelLoaderTest, NameValidation) {
   EXPECT_TRUE(is_reserved_cpp_name("a__b"));
   EXPECT_FALSE(is_reserved_cpp_name("_foo"));
   EXPECT_FALSE(is_reserved_cpp_name("M11"));
+}
+
+TEST(ModelLoaderTest, WaypointsComeInlineOrFromACsvThatIsPartOfTheModel) {
+  const Model m = load_model(source_path("tests/models/puck_outline.toml"));
+  ASSERT_TRUE(m.has_waypoints());
+  EXPECT_TRUE(m.closed);
+  ASSERT_EQ(m.waypoints->points.size(), 12u);
+  EXPECT_DOUBLE_EQ(m.waypoints->points[1][0], 0.09);
+  EXPECT_DOUBLE_EQ(m.waypoints->points[11][1], -0.06);
+  EXPECT_EQ(m.waypoints->csv, "puck_outline.csv");
+  EXPECT_TRUE(m.constraint.empty());
+  // The same points inline: the same path, but the CSV's bytes are in the file's hash.
+  const std::string dir = ::testing::TempDir() + "/waypoints_inline";
+  std::filesystem::create_directories(dir);
+  std::string text = read_file(source_path("tests/models/puck_outline.toml"));
+  std::string points = "[";
+  for (const auto& p : m.waypoints->points)
+    points += "[" + std::to_string(p[0]) + ", " + std::to_string(p[1]) + "], ";
+  points += "]";
+  text.replace(text.find("\"puck_outline.csv\""), 18, points);
+  testing::write_file(dir + "/inline.toml", text);
+  const Model inline_model = load_model(dir + "/inline.toml");
+  ASSERT_TRUE(inline_model.has_waypoints());
+  EXPECT_EQ(inline_model.waypoints->points, m.waypoints->points);
+  EXPECT_TRUE(inline_model.waypoints->csv.empty());
+  testing::write_file(dir + "/puck_outline.csv",
+                      read_file(source_path("tests/models/puck_outline.csv")) + "# edited\n");
+  testing::write_file(dir + "/from_csv.toml",
+                      read_file(source_path("tests/models/puck_outline.toml")));
+  EXPECT_NE(load_model(dir + "/from_csv.toml").content_hash, m.content_hash);
+}
+
+TEST(ModelLoaderTest, AHugeWaypointFileIsRefusedBeforeItIsRead) {
+  const std::string dir = ::testing::TempDir() + "/waypoints_huge";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream csv(dir + "/puck_outline.csv");
+    for (int i = 0; i < 540000; ++i) csv << 0.1 * std::cos(i * 1e-5) << ", " << i * 1e-6 << "\n";
+  }
+  ASSERT_GT(std::filesystem::file_size(dir + "/puck_outline.csv"), 10u << 20);
+  testing::write_file(dir + "/m.toml", read_file(source_path("tests/models/puck_outline.toml")));
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", dir + "/m.toml"}, out, err), 2);
+  EXPECT_NE(err.find("puck_outline.csv: error: the waypoint file is larger than 2097152 bytes"),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find("m.toml:20:13: error: [path].waypoints: cannot read \"puck_outline.csv\""),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(out, "");
+}
+
+TEST(ModelLoaderTest, AValidWaypointModelIsRefusedByTheDerivationForNow) {
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", "tests/models/puck_outline.toml"}, out, err), 2);
+  EXPECT_EQ(err,
+            "tests/models/puck_outline.toml:20:13: error: [path].waypoints: the waypoints are "
+            "valid, but this version of pfgen derives controllers only for paths given by "
+            "[path].constraint\n");
 }
 
 }  // namespace

@@ -78,9 +78,11 @@ ControlQuantities derive_control(const Model& model) {
       c.output_jacobian(i, j) = derivative(model.output[i].value, model.q[j]);
     y_to_h[model.y[i]] = model.output[i].value;
   }
-  c.constraint = matrix(p - 1, 1);
-  c.constraint_jacobian = matrix(p - 1, p);
-  for (unsigned i = 0; i + 1 < p; ++i) {
+  // p - 1 rows; none for a path given by waypoints, whose lambda is numeric.
+  const unsigned rows = static_cast<unsigned>(model.constraint.size());
+  c.constraint = matrix(rows, 1);
+  c.constraint_jacobian = matrix(rows, p);
+  for (unsigned i = 0; i < rows; ++i) {
     c.constraint(i, 0) = model.constraint[i].value;
     for (unsigned j = 0; j < p; ++j)
       c.constraint_jacobian(i, j) = derivative(model.constraint[i].value, model.y[j]);
@@ -94,7 +96,7 @@ ControlQuantities derive_control(const Model& model) {
     return !c.symbolic_derivatives || lg_vanishes(phi, model, gv);
   };
   c.lg_lambda_zero = true;
-  for (unsigned i = 0; i + 1 < p; ++i) {
+  for (unsigned i = 0; i < rows; ++i) {
     const ex lambda = Composed(y_to_h)(model.constraint[i].value);
     c.lambda.push_back(make_virtual_output(lambda, model.q, model.dq, c.symbolic_derivatives));
     c.lg_lambda_zero = c.lg_lambda_zero && lg_zero(lambda);

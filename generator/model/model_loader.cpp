@@ -20,6 +20,8 @@
 #include "pfgen/model/cpp_names.hpp"
 #include "pfgen/model/exact_double.hpp"
 #include "pfgen/model/expression_parser.hpp"
+#include "pfgen/model/waypoint_file.hpp"
+#include "pfgen/path/waypoint_spline.hpp"
 #include "robot_section.hpp"
 #include "toml_position.hpp"
 
@@ -708,8 +710,9 @@ class Loader {
   void load_path(const toml::table& root) {
     const toml::table* t = table_at(root, "path", true);
     if (t == nullptr) return;
-    check_keys(*t, "[path]",
-               {"constraint", "projection", "curve", "parameter", "interval", "closed"});
+    check_keys(
+        *t, "[path]",
+        {"constraint", "projection", "curve", "parameter", "interval", "closed", "waypoints"});
     // p from the array itself, so that a bad output entry does not make y_p unknown.
     const std::size_t p = output_count_;
     if (p < 2) return;  // the output was reported; its names are unknown
@@ -739,6 +742,12 @@ class Loader {
     std::swap(scope_, path_scope);
     const std::string y_text = fmt::format("parameters and the outputs y1..y{}", p);
     const unsigned py = NameKind::kParameter | NameKind::kOutput;
+    if (const toml::node* w = t->get("waypoints")) {
+      load_closed(*t);
+      load_waypoints(*w, *t, p);
+      std::swap(scope_, path_scope);
+      return;
+    }
     {
       auto s = expression_list(*t, "constraint", "[path].constraint", py, y_text, true,
                                static_cast<long>(p) - 1, "p - 1 constraints");
@@ -765,14 +774,87 @@ class Loader {
     } else if (t->get("curve") != nullptr) {
       diag_.error(pos_of(*t->get("curve")), "[path].interval is required with [path].curve");
     }
-    if (const toml::node* c = t->get("closed")) {
+    load_closed(*t);
+    std::swap(scope_, path_scope);
+  }
+
+  void load_closed(const toml::table& t) {
+    if (const toml::node* c = t.get("closed")) {
       if (!c->is_boolean()) {
         diag_.error(pos_of(*c), "[path].closed must be true or false");
       } else {
         m_.closed = c->as_boolean()->get();
       }
     }
-    std::swap(scope_, path_scope);
+  }
+
+  // [path].waypoints: inline points or a CSV relative to the model file (docs/paths.md).
+  // Errors in a CSV are the CSV's (its line and column); they are reported after the
+  // model's own (waypoint_errors_).
+  void load_waypoints(const toml::node& w, const toml::table& t, std::size_t p) {
+    for (const char* other : {"constraint", "projection", "curve", "parameter", "interval"}) {
+      if (const toml::node* n = t.get(other)) {
+        diag_.error(pos_of(*n), fmt::format("[path].{} does not go with [path].waypoints: the "
+                                            "spline through the waypoints is the path",
+                                            other));
+      }
+    }
+    Model::Waypoints out;
+    out.pos = pos_of(w);
+    std::vector<SourcePos> positions;
+    Diagnostics* problems = &diag_;
+    if (const auto* file = w.as_string()) {
+      out.csv = file->get();
+      const std::string csv =
+          (std::filesystem::path(path_).parent_path() / std::filesystem::path(out.csv)).string();
+      if (out.csv.empty()) {
+        diag_.error(out.pos, "[path].waypoints: the name of the CSV file is empty");
+        return;
+      }
+      // A file that cannot be read: the model says where, the CSV's own error why.
+      waypoint_errors_.emplace(csv);
+      std::string text;
+      if (!read_waypoint_file(csv, text, *waypoint_errors_)) {
+        diag_.error(out.pos, fmt::format("[path].waypoints: cannot read \"{}\" (relative to "
+                                         "the model file)",
+                                         out.csv));
+        return;
+      }
+      // Part of the model: a changed CSV is a changed model (and its generated code stale).
+      m_.content_hash = model_hash_with(m_.content_hash, text);
+      WaypointList list = parse_waypoint_csv(text, p, *waypoint_errors_);
+      if (waypoint_errors_->has_errors()) return;
+      out.points = std::move(list.points);
+      positions = std::move(list.positions);
+      problems = &*waypoint_errors_;
+    } else if (const toml::array* a = w.as_array()) {
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        const toml::node& e = (*a)[i];
+        const toml::array* point = e.as_array();
+        if (point == nullptr || point->size() != p) {
+          diag_.error(pos_of(e), fmt::format("[path].waypoints[{}] must be an array of {} numbers "
+                                             "(one per output)",
+                                             i, p));
+          return;
+        }
+        auto v = numbers_at(e, fmt::format("[path].waypoints[{}]", i), p, "one per output");
+        if (!v) return;
+        out.points.push_back(*v);
+        positions.push_back(pos_of(e));
+      }
+    } else {
+      diag_.error(out.pos,
+                  "[path].waypoints must be an array of points or the name of a CSV "
+                  "file");
+      return;
+    }
+    if (const auto problem = waypoint_problem(out.points, m_.closed)) {
+      const SourcePos at =
+          positions.empty() ? out.pos : positions[std::min(problem->index, positions.size() - 1)];
+      problems->error(at, "[path].waypoints: " + problem->message);
+      return;
+    }
+    m_.waypoints = std::move(out);
   }
 
   void load_check(const toml::table& root) {
@@ -1050,6 +1132,10 @@ class Loader {
   GiNaC::exmap exact_values_;  // parameter symbol -> exact value, in file order
   std::vector<DeclaredName> declared_;
   const toml::table* inputs_ = nullptr;
+
+ public:
+  std::optional<Diagnostics> waypoint_errors_;  // of a waypoint CSV, in its own name
+ private:
   bool incomplete_ = false;       // a name list had non-string entries
   bool robot_failed_ = false;     // [robot] was reported
   std::size_t output_count_ = 0;  // entries of [output].y
@@ -1073,7 +1159,13 @@ Model load_model_from_string(const std::string& text, const std::string& path) {
     diagnostics.error(pos_of(e.source()), std::string(e.description()));
     throw InputError(diagnostics);
   }
-  Loader(model, diagnostics, path, text).load(root);
+  Loader loader(model, diagnostics, path, text);
+  loader.load(root);
+  const auto& csv = loader.waypoint_errors_;
+  if (csv && csv->has_errors()) {
+    throw InputError(diagnostics.has_errors() ? diagnostics.format() + csv->format()
+                                              : csv->format());
+  }
   if (diagnostics.has_errors()) throw InputError(diagnostics);
   return model;
 }

@@ -35,6 +35,7 @@ bool banner_is_inert(const std::string& text, const std::string& first_code) {
 
 void check_emitted(const pfgen::Model& model, const std::string& input) {
   if (model.dof() > 3) return;  // keep the fuzzer fast; the names and text are what matter
+  if (model.has_waypoints()) return;  // not derived yet (docs/model-format.md, waypoints)
   // One loaded model in four (by its bytes, so a run is reproducible): emission costs more
   // than loading, and the fixed CI run must stay short.
   std::size_t hash = 0;

@@ -87,6 +87,14 @@ struct Model {
   std::optional<LocatedExpr> interval_begin;
   std::optional<LocatedExpr> interval_end;
   bool closed = false;
+  // [path].waypoints (docs/paths.md): a path given by points, through which a spline is
+  // fitted (pfgen/path/waypoint_spline.hpp); constraint, projection and curve stay empty.
+  struct Waypoints {
+    std::vector<std::vector<double>> points;  // p numbers each, checked by waypoint_problem
+    std::string csv;                          // the CSV as the model names it; empty inline
+    SourcePos pos;                            // of [path].waypoints
+  };
+  std::optional<Waypoints> waypoints;
 
   // [check]
   std::vector<double> seed;  // N values, or empty
@@ -124,6 +132,7 @@ struct Model {
   std::size_t outputs() const { return output.size(); }
   bool has_projection() const { return projection.has_value(); }
   bool has_curve() const { return !curve.empty(); }
+  bool has_waypoints() const { return waypoints.has_value(); }
   // The chain's joints (one per coordinate); empty without [robot].
   const std::vector<ChainJoint>& robot_joints() const;
 

@@ -1,0 +1,168 @@
+// ---- Projection onto a waypoint spline (docs/paths.md) -------------------------------------
+// One text, two users: the emitted controller carries it verbatim (its firmware needs no
+// library) and pfgen compiles the same text for its checks, so both project alike. It needs
+// <cmath> and a type Scalar from its includer, and keeps no state of its own.
+//
+// The curve sigma is a C2 cubic spline in the chord-length parameter theta: on segment k,
+// with t = theta - knots[k] in [0, knots[k+1] - knots[k]], component d is
+// c[0] + c[1] t + c[2] t^2 + c[3] t^3, c = coefficients + (k * dimension + d) * 4.
+struct SplineTable {
+  int segments;
+  int dimension;               // p = 2 (p = 3 is not emitted yet)
+  bool closed;                 // periodic: theta lives on [0, length) and wraps
+  const Scalar* knots;         // segments + 1, from 0 to the length
+  const Scalar* coefficients;  // segments * dimension * 4
+};
+
+// Why a projection failed; `ok` is 0.
+enum class PathResult : int {
+  ok = 0,
+  non_finite = 1,     // y (or the warm start) is NaN or infinite
+  not_converged = 2,  // Newton's method did not settle within its iteration bound
+  outside_tube = 3,   // |lambda| reaches the local radius of curvature: no smooth projection
+  beyond_end = 4,     // an open path's closest point is one of its ends
+};
+
+// The projection of y and the derivatives of the virtual outputs in y, exact for the spline:
+// with r = y - sigma(theta*), t = sigma', a = sigma'', j = sigma''' at theta* and
+// D = t.t - r.a (> 0 inside the tube), the implicit function theorem on r.t = 0 gives
+//   grad theta* = t / D,
+//   Hess theta* = (a t' + t a' - (3 t.a - r.j) t t' / D) / D^2,
+// and for lambda = r.n, n the unit tangent turned by +90 degrees,
+//   grad lambda = n,  Hess lambda = -(a.n) t t' / (t.t D).
+struct PathLocal {
+  Scalar theta;           // theta*, the position along the path (varpi)
+  Scalar lambda;          // the signed distance (y - sigma(theta*)).n
+  Scalar grad_lambda[2];  // d lambda / dy
+  Scalar hess_lambda[4];  // row-major 2 x 2
+  Scalar grad_theta[2];   // d theta* / dy
+  Scalar hess_theta[4];   // row-major 2 x 2
+  Scalar point[2];        // sigma(theta*)
+  Scalar curvature;       // signed: (a.n) / (t.t), positive where the path turns left
+};
+
+inline Scalar spline_length(const SplineTable& s) {
+  return s.knots[s.segments];
+}
+
+// The segment holding theta (already in [0, length]): a binary search, O(log segments).
+inline int spline_segment(const SplineTable& s, Scalar theta) {
+  int lo = 0, hi = s.segments - 1;
+  while (lo < hi) {
+    const int mid = (lo + hi + 1) / 2;
+    if (s.knots[mid] <= theta) {
+      lo = mid;
+    } else {
+      hi = mid - 1;
+    }
+  }
+  return lo;
+}
+
+// theta moved into the parameter range: wrapped on a closed path, clamped on an open one.
+inline Scalar spline_reduce(const SplineTable& s, Scalar theta) {
+  const Scalar length = spline_length(s);
+  if (!s.closed) return theta < Scalar(0) ? Scalar(0) : (theta > length ? length : theta);
+  theta = std::fmod(theta, length);
+  if (theta < Scalar(0)) theta += length;
+  return theta >= length ? Scalar(0) : theta;
+}
+
+// sigma and its first three derivatives at theta (in range) on segment k: d[order * 2 + i].
+inline void spline_derivatives(const SplineTable& s, int k, Scalar theta, Scalar* d) {
+  const Scalar t = theta - s.knots[k];
+  for (int i = 0; i < 2; ++i) {
+    const Scalar* c = s.coefficients + (k * s.dimension + i) * 4;
+    d[i] = c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+    d[2 + i] = c[1] + t * (Scalar(2) * c[2] + t * Scalar(3) * c[3]);
+    d[4 + i] = Scalar(2) * c[2] + t * Scalar(6) * c[3];
+    d[6 + i] = Scalar(6) * c[3];
+  }
+}
+
+// Newton's method on F(theta) = (y - sigma(theta)).sigma'(theta) from theta, at most
+// `iterations` steps, each at most one segment long; Gauss-Newton (D replaced by t.t)
+// where D is not clearly positive, so that every step goes downhill in the distance.
+inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& theta,
+                                int iterations, Scalar tolerance) {
+  const Scalar length = spline_length(s);
+  for (int it = 0; it < iterations; ++it) {
+    const int k = spline_segment(s, theta);
+    Scalar d[8];
+    spline_derivatives(s, k, theta, d);
+    const Scalar r0 = y[0] - d[0], r1 = y[1] - d[1];
+    const Scalar tt = d[2] * d[2] + d[3] * d[3];
+    const Scalar f = r0 * d[2] + r1 * d[3];
+    Scalar D = tt - (r0 * d[4] + r1 * d[5]);
+    if (!(D > Scalar(0.1) * tt)) D = tt;
+    Scalar step = f / D;
+    const Scalar h = s.knots[k + 1] - s.knots[k];
+    if (step > h) step = h;
+    if (step < -h) step = -h;
+    if (!std::isfinite(step)) return PathResult::non_finite;
+    const Scalar next = theta + step;
+    if (!s.closed && (next < Scalar(0) || next > length)) {
+      // The distance still falls towards an end: the closest point is that end.
+      if (theta == (next < Scalar(0) ? Scalar(0) : length)) return PathResult::beyond_end;
+    }
+    theta = spline_reduce(s, next);
+    if (std::abs(step) <= tolerance * (Scalar(1) + length)) return PathResult::ok;
+  }
+  return PathResult::not_converged;
+}
+
+// The virtual outputs' values and derivatives at a converged theta (see PathLocal).
+// `tube` is the smallest admissible 1 - curvature * lambda (the fraction of the local radius
+// of curvature that is left between y and the centre of curvature).
+inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar theta, Scalar tube,
+                               PathLocal& out) {
+  const int k = spline_segment(s, theta);
+  Scalar d[8];
+  spline_derivatives(s, k, theta, d);
+  const Scalar r0 = y[0] - d[0], r1 = y[1] - d[1];
+  const Scalar tt = d[2] * d[2] + d[3] * d[3];
+  const Scalar norm = std::sqrt(tt);
+  const Scalar n0 = -d[3] / norm, n1 = d[2] / norm;
+  const Scalar ra = r0 * d[4] + r1 * d[5], rj = r0 * d[6] + r1 * d[7];
+  const Scalar ta = d[2] * d[4] + d[3] * d[5];
+  const Scalar an = d[4] * n0 + d[5] * n1;
+  const Scalar D = tt - ra;
+  out.theta = theta;
+  out.lambda = r0 * n0 + r1 * n1;
+  out.point[0] = d[0];
+  out.point[1] = d[1];
+  out.curvature = an / tt;
+  if (!(D > tube * tt)) return PathResult::outside_tube;
+  const Scalar t[2] = {d[2], d[3]}, a[2] = {d[4], d[5]};
+  out.grad_lambda[0] = n0;
+  out.grad_lambda[1] = n1;
+  const Scalar c = (Scalar(3) * ta - rj) / D;
+  for (int i = 0; i < 2; ++i) {
+    out.grad_theta[i] = t[i] / D;
+    for (int j = 0; j < 2; ++j) {
+      out.hess_lambda[i * 2 + j] = -an * t[i] * t[j] / (tt * D);
+      out.hess_theta[i * 2 + j] = (a[i] * t[j] + t[i] * a[j] - c * t[i] * t[j]) / (D * D);
+    }
+  }
+  return PathResult::ok;
+}
+
+// The closest point over the whole curve: the best of a few samples per segment, then
+// Newton's method from it. O(segments); for a start, not for every control period.
+inline PathResult spline_closest(const SplineTable& s, const Scalar* y, Scalar& theta,
+                                 Scalar tolerance) {
+  if (!std::isfinite(y[0]) || !std::isfinite(y[1])) return PathResult::non_finite;
+  constexpr int kSamples = 8;
+  Scalar best = Scalar(-1);
+  for (int k = 0; k < s.segments; ++k) {
+    const Scalar h = s.knots[k + 1] - s.knots[k];
+    for (int i = 0; i <= kSamples; ++i) {
+      const Scalar at = s.knots[k] + h * Scalar(i) / Scalar(kSamples);
+      Scalar d[8];
+      spline_derivatives(s, k, at, d);
+      const Scalar e = (y[0] - d[0]) * (y[0] - d[0]) + (y[1] - d[1]) * (y[1] - d[1]);
+      if (best < Scalar(0) || e < best) best = e, theta = at;
+    }
+  }
+  return spline_newton(s, y, theta, 64, tolerance);
+}
