@@ -68,6 +68,7 @@ add_custom_command(
           ${PROJECT_SOURCE_DIR}/templates/controller_test.cpp.in
           ${PROJECT_SOURCE_DIR}/templates/test_runner_gtest.in
           ${PROJECT_SOURCE_DIR}/templates/test_runner_plain.in
+          ${PROJECT_SOURCE_DIR}/templates/spline_path.inc
           ${CMAKE_CURRENT_SOURCE_DIR}/emit/templates.cmake
   COMMENT "Embedding templates/")
 pfgen_stage(emit

@@ -12,6 +12,11 @@ struct SplineTable {
   bool closed;                 // periodic: theta lives on [0, length) and wraps
   const Scalar* knots;         // segments + 1, from 0 to the length
   const Scalar* coefficients;  // segments * dimension * 4
+  // Within this distance of the curve every point has one closest point, and it is where
+  // the projection is smooth (the reach: the smallest radius of curvature, and half the
+  // narrowest gap between parts of the curve). Beyond it a local search could settle on a
+  // closest point that is not the closest, so the projection is refused there.
+  Scalar tube_radius;
 };
 
 // Why a projection failed; `ok` is 0.
@@ -19,7 +24,7 @@ enum class PathResult : int {
   ok = 0,
   non_finite = 1,     // y (or the warm start) is NaN or infinite
   not_converged = 2,  // Newton's method did not settle within its iteration bound
-  outside_tube = 3,   // |lambda| reaches the local radius of curvature: no smooth projection
+  outside_tube = 3,   // |lambda| reaches the tube radius: no unique, smooth projection
   beyond_end = 4,     // an open path's closest point is one of its ends
 };
 
@@ -101,19 +106,21 @@ inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& t
     if (step < -h) step = -h;
     if (!std::isfinite(step)) return PathResult::non_finite;
     const Scalar next = theta + step;
-    if (!s.closed && (next < Scalar(0) || next > length)) {
-      // The distance still falls towards an end: the closest point is that end.
+    const bool settled = std::abs(step) <= tolerance * (Scalar(1) + length);
+    if (!s.closed && !settled && (next < Scalar(0) || next > length)) {
+      // At an end, the distance still falling beyond it: the closest point is that end.
       if (theta == (next < Scalar(0) ? Scalar(0) : length)) return PathResult::beyond_end;
     }
     theta = spline_reduce(s, next);
-    if (std::abs(step) <= tolerance * (Scalar(1) + length)) return PathResult::ok;
+    if (settled) return PathResult::ok;
   }
   return PathResult::not_converged;
 }
 
-// The virtual outputs' values and derivatives at a converged theta (see PathLocal).
-// `tube` is the smallest admissible 1 - curvature * lambda (the fraction of the local radius
-// of curvature that is left between y and the centre of curvature).
+// The virtual outputs' values and derivatives at a converged theta (see PathLocal); not ok
+// outside the tube of unique projection (SplineTable::tube_radius) or where less than the
+// fraction `tube` of the local radius of curvature is left between y and the centre of
+// curvature (1 - curvature * lambda <= tube).
 inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar theta, Scalar tube,
                                PathLocal& out) {
   const int k = spline_segment(s, theta);
@@ -132,7 +139,7 @@ inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar the
   out.point[0] = d[0];
   out.point[1] = d[1];
   out.curvature = an / tt;
-  if (!(D > tube * tt)) return PathResult::outside_tube;
+  if (!(D > tube * tt) || !(std::abs(out.lambda) < s.tube_radius)) return PathResult::outside_tube;
   const Scalar t[2] = {d[2], d[3]}, a[2] = {d[4], d[5]};
   out.grad_lambda[0] = n0;
   out.grad_lambda[1] = n1;

@@ -31,6 +31,7 @@ pfgen_add_test(exact_double_test exact_double_test.cpp)
 pfgen_add_test(text_safety_test text_safety_test.cpp)
 pfgen_add_test(layering_test layering_test.cpp)
 pfgen_add_test(path_test path_test.cpp)
+target_link_libraries(path_test PRIVATE fmt::fmt)
 
 # Robots from URDF against Orocos KDL (a test-only dependency, as is urdfdom's use here).
 pkg_check_modules(KDL REQUIRED IMPORTED_TARGET orocos-kdl)
@@ -39,7 +40,7 @@ target_link_libraries(robot_kdl_test PRIVATE PkgConfig::KDL PkgConfig::URDFDOM p
 
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.
-set(PFGEN_MODELS five_bar flexible_five_bar flexible_five_bar_computed pendubot_line puck_circle puck_one_force_circle
+set(PFGEN_MODELS five_bar five_bar_waypoints flexible_five_bar flexible_five_bar_computed pendubot_line puck_circle puck_one_force_circle
                  puck_one_force_line puck_rotation_line three_link_arm)
 # The corrupted-copy test recompiles a model once per emitted function: the small models.
 set(pfgen_model_files)
@@ -65,6 +66,10 @@ endforeach()
 add_library(pfgen_generated_double STATIC ${pfgen_generated_sources})
 target_include_directories(pfgen_generated_double PUBLIC ${pfgen_generated_dirs})
 target_compile_options(pfgen_generated_double PRIVATE ${PFGEN_EMITTED_WARNINGS})
+
+# The emitted API of a waypoint path on the committed five-bar code.
+pfgen_add_test(waypoint_emitted_test waypoint_emitted_test.cpp)
+target_link_libraries(waypoint_emitted_test PRIVATE pfgen_generated_double)
 
 # Models outside models/, generated at build time and checked the same way: the benchmark's
 # chains at N = 3 and 6, the 4-link chain given by its equations of motion (no C), and an

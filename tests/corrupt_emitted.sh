@@ -34,10 +34,17 @@ check_model() {
   if ! "$dir/ok" > "$dir/ok.log"; then
     echo "FAIL $name: the self-test fails on the emitted code"; cat "$dir/ok.log"; status=1
   fi
-  # Every emitted function in turn: its first output nudged just before it returns ok.
+  # Every function of the API (the header's; a waypoint path's overloads once) in turn: its
+  # first output nudged just before it returns ok.
   local functions
-  functions=$(sed -n 's/^\(Status\|bool\) \([a-z_]*\)(const Params& p.*/\2/p' "$dir/$name.cpp")
+  functions=$(sed -n 's/^\(Status\|bool\) \([a-z_]*\)(const Params& p.*/\2/p' "$dir/$name.hpp" | sort -u)
   for function in $functions; do
+    # A waypoint path's init_path_state gives the warm start of the projection, which the
+    # functions refine by Newton's method: a nudged start converges to the same point, so
+    # there is nothing for the self-test to see (tests/waypoint_emitted_test.cpp checks it).
+    if [[ $function == init_path_state ]]; then
+      continue
+    fi
     # Without a projection tangential_coordinates has no outputs (kTangential = 0).
     if [[ $function == tangential_coordinates ]] && grep -q "kTangential = 0;" "$dir/$name.hpp"; then
       continue

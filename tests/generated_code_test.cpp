@@ -323,6 +323,10 @@ struct SingularPose {
 const std::map<std::string, SingularPose>& singular_poses() {
   static const std::map<std::string, SingularPose> poses = {
       {"models/five_bar.toml", {{0.7, 0.7}, 3, "q1 = q2: the parallelogram collapses, (4.12)"}},
+      // The projection comes before the solve: q1 = q2 puts the output 0.8 m from the clover,
+      // far outside its tube (outside_path_tube).
+      {"models/five_bar_waypoints.toml",
+       {{0.7, 0.7}, 6, "q1 = q2: the parallelogram collapses, (4.12), outside the path's tube"}},
       {"models/flexible_five_bar.toml",
        {{0.7, 0.7, 0.1, 0.0, 0.0, 0.0}, 3, "q1 = q2: the factor sin(q1 - q2) of (5.20)"}},
       {"models/flexible_five_bar_computed.toml",
@@ -386,9 +390,11 @@ TEST(GeneratedCodeFaultTest, EveryModelHasItsFaultsListed) {
     SCOPED_TRACE(e.file);
     EXPECT_EQ(singular_poses().count(e.file), 1u) << "list the model's singular pose";
     const std::vector<double> params = e.parameter_defaults;
-    // pendubot_line's projection, varpi = y1, and panda_line's, y2, are defined everywhere.
-    const bool defined_everywhere =
-        e.file == "models/pendubot_line.toml" || e.file == "models/panda_line.toml";
+    // pendubot_line's projection, varpi = y1, and panda_line's, y2, are defined everywhere;
+    // a waypoint path's is refused outside its tube (tests/waypoint_emitted_test.cpp).
+    const bool defined_everywhere = e.file == "models/pendubot_line.toml" ||
+                                    e.file == "models/panda_line.toml" ||
+                                    e.file == "models/five_bar_waypoints.toml";
     EXPECT_EQ(projection_singularity(e, params).has_value() || defined_everywhere, e.tangential > 0)
         << "list where the model's projection is undefined";
   }
@@ -472,7 +478,9 @@ TEST(GeneratedCodeFaultTest, DegenerateParametersGiveAStatusAndFiniteOutputs) {
     Eigen::VectorXd x = Eigen::VectorXd::Constant(e.states, 0.3);
     const auto status = call_everything(e, zero, x);
     EXPECT_EQ(status.at("dynamics"), 2);  // singular_mass_matrix
-    EXPECT_EQ(status.at("feedback"), 2);
+    // A waypoint path's projection comes first: with zero lengths y = 0, the clover's
+    // centre, outside its tube (outside_path_tube).
+    EXPECT_EQ(status.at("feedback"), e.file == "models/five_bar_waypoints.toml" ? 6 : 2);
     EXPECT_EQ(status.at("mass_matrix"), 0);  // M = 0 itself is a finite answer
   }
 }

@@ -280,13 +280,13 @@ TEST(ModelLoaderTest, AHugeWaypointFileIsRefusedBeforeItIsRead) {
   EXPECT_EQ(out, "");
 }
 
-TEST(ModelLoaderTest, AValidWaypointModelIsRefusedByTheDerivationForNow) {
+TEST(ModelLoaderTest, AWaypointModelIsCheckedAlongItsSpline) {
   std::string out, err;
-  EXPECT_EQ(run_pfgen({"check", "tests/models/puck_outline.toml"}, out, err), 2);
-  EXPECT_EQ(err,
-            "tests/models/puck_outline.toml:20:13: error: [path].waypoints: the waypoints are "
-            "valid, but this version of pfgen derives controllers only for paths given by "
-            "[path].constraint\n");
+  EXPECT_EQ(run_pfgen({"check", "tests/models/puck_outline.toml"}, out, err), 0) << err;
+  EXPECT_NE(out.find("waypoint path: tube of unique projection"), std::string::npos) << out;
+  EXPECT_NE(out.find("the seed's output is"), std::string::npos) << out;
+  EXPECT_NE(out.find("(3.15) transversal: holds, smallest margin 1"), std::string::npos) << out;
+  EXPECT_EQ(err, "");
 }
 
 }  // namespace

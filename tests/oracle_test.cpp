@@ -13,6 +13,7 @@
 
 #include "emitted_build_time.hpp"
 #include "emitted_models.hpp"
+#include "pfgen/path/waypoint_spline.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {
@@ -88,6 +89,41 @@ Expected oracle(const testing::Derived& d, const std::vector<double>& params,
   }
   e.y = evaluated(control.output, values);
   e.J = evaluated(control.output_jacobian, values);
+  if (control.numeric_path) {
+    // A waypoint path: lambda = Lambda(h(q)) and pi = theta*(h(q)) with Lambda's and
+    // theta*'s value, gradient and Hessian at y from the projection; the chain rule through
+    // h is written here with GiNaC's own derivatives (not the IR's composition).
+    PathLocal local{};
+    const WaypointSpline spline(model.waypoints->points, model.closed);
+    EXPECT_EQ(spline.project(e.y.col(0), local), PathResult::ok);
+    const unsigned p = control.output.rows();
+    GiNaC::ex ydot[2];
+    for (unsigned j = 0; j < p; ++j) {
+      ydot[j] = 0;
+      for (unsigned i = 0; i < model.dof(); ++i)
+        ydot[j] += control.output_jacobian(j, i) * model.dq[i];
+    }
+    auto chain = [&](double value, const double* grad, const double* hess) {
+      VirtualOutput v;
+      v.value = value;
+      v.gradient = GiNaC::matrix(static_cast<unsigned>(model.dof()), 1);
+      v.lie_f = 0;
+      v.velocity_term = 0;
+      for (unsigned j = 0; j < p; ++j) {
+        for (unsigned i = 0; i < model.dof(); ++i)
+          v.gradient(i, 0) += grad[j] * control.output_jacobian(j, i);
+        v.lie_f += grad[j] * ydot[j];
+        // d/dt of ydot_j at fixed dq, along dq: dq' Hess(h_j) dq.
+        GiNaC::ex second = 0;
+        for (unsigned i = 0; i < model.dof(); ++i) second += ydot[j].diff(model.q[i]) * model.dq[i];
+        v.velocity_term += grad[j] * second;
+        for (unsigned k = 0; k < p; ++k) v.velocity_term += hess[j * p + k] * ydot[j] * ydot[k];
+      }
+      return v;
+    };
+    control.lambda = {chain(local.lambda, local.grad_lambda, local.hess_lambda)};
+    control.pi = chain(local.theta, local.grad_theta, local.hess_theta);
+  }
   // f_v = M^-1 (-C dq - dR/ddq - G), g_v = M^-1 B: numerically, as (3.10) defines them.
   const Eigen::LDLT<Eigen::MatrixXd> solve(e.M);
   const Eigen::VectorXd f_v = solve.solve(-e.C * dq - e.D - e.G);
@@ -136,7 +172,8 @@ TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
       }
       for (int k = 0; k < 3; ++k) {
         SCOPED_TRACE("parameter set " + std::to_string(set) + ", state " + std::to_string(k));
-        const Eigen::VectorXd q = rng.configuration(d.model), dq = rng.vector(n, -1, 1);
+        const Eigen::VectorXd q = rng.configuration(d.model);
+        const Eigen::VectorXd dq = rng.vector(n, -1, 1);
         Eigen::VectorXd x(2 * n);
         x << q, dq;
         const Expected want = oracle(d, params, q, dq);
@@ -174,12 +211,12 @@ TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
       }
     }
   }
-  // 9 models of models/, the UR5 of models/ (not in the sanitized build) and 4 built at test
-  // time.
+  // 10 models of models/, the UR5 of models/ (not in the sanitized build) and 4 built at
+  // test time.
 #if PFGEN_SANITIZE
-  constexpr int kModels = 13;
-#else
   constexpr int kModels = 14;
+#else
+  constexpr int kModels = 15;
 #endif
   EXPECT_EQ(checked, 6 * kModels);
 }

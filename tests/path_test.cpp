@@ -1,12 +1,18 @@
 // The waypoint spline and the projection onto it (generator/path, templates/spline_path.inc):
 // against exact reference values, brute force and finite differences.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <random>
 #include <sstream>
 
+#include "pfgen/analysis/evaluation.hpp"
+#include "pfgen/control/control.hpp"
+#include "pfgen/mechanics/mechanics.hpp"
+#include "pfgen/mechanics/model_validation.hpp"
 #include "pfgen/path/waypoint_spline.hpp"
 #include "test_support.hpp"
 
@@ -251,6 +257,115 @@ TEST(WaypointSplineTest, BadWaypointsAreNamed) {
   Points many(kMaxWaypoints + 1, {0, 0});
   EXPECT_EQ(problem(many, false),
             "10000: 10001 waypoints are more than the 10000 pfgen emits (thin the path out)");
+}
+
+// ---- a model on a waypoint path against the same path given analytically ---------------
+
+// The five-bar (models/five_bar.toml) with its circle given by an expression, lambda the
+// signed distance r - |y| (positive inside, the left of the counter-clockwise circle), or
+// by `n` waypoints on it.
+struct FiveBar {
+  Model model;
+  Mechanics mechanics;
+  ControlQuantities control;
+  std::unique_ptr<Evaluator> evaluator;
+};
+
+std::unique_ptr<FiveBar> five_bar_on_circle(int n) {
+  std::string text = testing::read_file(testing::source_path("models/five_bar.toml"));
+  const std::string path = "constraint = [\"y1^2 + y2^2 - r^2\"]";
+  const std::size_t at = text.find(path);
+  const std::size_t end = text.find("closed = true", at);
+  std::string replacement;
+  if (n == 0) {
+    replacement =
+        "constraint = [\"r - sqrt(y1^2 + y2^2)\"]\nprojection = \"r*atan2(y2, y1)\"\n"
+        "curve = [\"r*cos(theta/r)\", \"r*sin(theta/r)\"]\ninterval = [0, \"2*Pi*r\"]\n";
+  } else {
+    replacement = "waypoints = [";
+    for (int k = 0; k < n; ++k) {
+      replacement += fmt::format("[{:.17g}, {:.17g}], ", 0.05 * std::cos(2 * M_PI * k / n),
+                                 0.05 * std::sin(2 * M_PI * k / n));
+    }
+    replacement += "]\n";
+  }
+  text.replace(at, end - at, replacement);
+  auto d = std::make_unique<FiveBar>();
+  d->model = load_valid_model_from_string(text, "five_bar_circle.toml");
+  d->mechanics = derive_mechanics(d->model);
+  d->control = derive_control(d->model);
+  d->evaluator = std::make_unique<Evaluator>(d->model, d->mechanics, d->control);
+  return d;
+}
+
+// q with h(q) = y, by Gauss-Newton from the circle model's seed side.
+Eigen::VectorXd configuration_at(const Evaluator& ev, const Eigen::Vector2d& target) {
+  Eigen::VectorXd q(2);
+  q << 1.5708, 3.1416;
+  for (int it = 0; it < 50; ++it) {
+    Eigen::VectorXd y;
+    Eigen::MatrixXd dh;
+    ev.kinematics(q, y, dh);
+    q -= dh.colPivHouseholderQr().solve(y - target);
+  }
+  return q;
+}
+
+TEST(WaypointModelTest, ASplineThroughTheCircleConvergesToTheAnalyticModel) {
+  const auto exact = five_bar_on_circle(0);
+  // States near the circle, off it by up to 3 mm, moving.
+  std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> states;
+  for (int k = 0; k < 12; ++k) {
+    const double angle = 0.37 + 2 * M_PI * k / 12, radius = 0.05 + 0.003 * std::sin(3.0 * k);
+    Eigen::VectorXd dq(2);
+    dq << 0.4 * std::cos(k), -0.3 * std::sin(2.0 * k);
+    states.emplace_back(
+        configuration_at(*exact->evaluator,
+                         radius * Eigen::Vector2d(std::cos(angle), std::sin(angle))),
+        dq);
+  }
+  // Largest differences of lambda, L_f lambda, L_f^2 lambda, the decoupling matrix, and of
+  // pi scaled to the circle's length (chord length runs short of arc length by O(h^2)).
+  std::vector<std::array<double, 5>> errors;
+  for (const int n : {16, 32, 64}) {
+    const auto w = five_bar_on_circle(n);
+    const double scale = 2 * M_PI * 0.05 / w->evaluator->spline()->length();
+    std::array<double, 5> e{};
+    for (const auto& [q, dq] : states) {
+      const Evaluation a = exact->evaluator->evaluate(q, dq);
+      const Evaluation b = w->evaluator->evaluate(q, dq);
+      ASSERT_EQ(b.path, PathResult::ok);
+      e[0] = std::max(e[0], std::abs(a.lambda[0] - b.lambda[0]));
+      e[1] = std::max(e[1], std::abs(a.Lf_lambda[0] - b.Lf_lambda[0]));
+      e[2] = std::max(e[2], std::abs(a.Lf2_lambda[0] - b.Lf2_lambda[0]));
+      Eigen::MatrixXd da(2, 2), db(2, 2);
+      da << a.LgLf_lambda, a.LgLf_pi;
+      db << b.LgLf_lambda, b.LgLf_pi * scale;
+      e[3] = std::max(e[3], (da - db).cwiseAbs().maxCoeff());
+      const double gap = std::remainder(a.pi - b.pi * scale, 2 * M_PI * 0.05);
+      e[4] = std::max(e[4], std::abs(gap));
+    }
+    errors.push_back(e);
+    std::printf(
+        "n = %2d: |d lambda| %.3e  |d Lf lambda| %.3e  |d Lf2 lambda| %.3e  |d D| %.3e  "
+        "|d pi| %.3e\n",
+        n, e[0], e[1], e[2], e[3], e[4]);
+  }
+  // The interpolation error of a cubic spline falls as h^4 for its points and h^3 for its
+  // tangent (and h^2 for its curvature). Measured (n = 16, 32, 64): lambda 2.9e-6, 1.9e-7,
+  // 1.2e-8 m (h^4: x15.3, x16.3); pi 1.9e-6, 1.9e-7, 2.0e-8 m (x9.9, x9.3, about h^3.3: the
+  // chord length is not the arc length inside a segment); L_f lambda and D, which need the
+  // tangent, x5.3 to x6.6 and x6.2, x4.3; L_f^2 lambda, which needs the curvature, x7.2, x9.9.
+  EXPECT_LT(errors[0][0], 4e-6);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_GT(errors[i][0] / errors[i + 1][0], 13.0) << i;
+    EXPECT_GT(errors[i][4] / errors[i + 1][4], 8.0) << i;
+    EXPECT_GT(errors[i][1] / errors[i + 1][1], 4.0) << i;
+    EXPECT_GT(errors[i][3] / errors[i + 1][3], 3.5) << i;
+    EXPECT_GT(errors[i][2] / errors[i + 1][2], 4.0) << i;
+  }
+  EXPECT_LT(errors[2][0], 2e-8);
+  EXPECT_LT(errors[2][3], 1e-3);
 }
 
 }  // namespace

@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
+#include <sstream>
 
 #include "five_bar.hpp"
 #include "pfgen/runtime/closed_loop.hpp"
@@ -592,6 +595,80 @@ TEST(PluginTest, ModelErrorsAndBuildFailuresAreClear) {
   EXPECT_NE(testing::read_file(err).find("building the plugin failed: `/bin/false -std=c++17"),
             std::string::npos)
       << testing::read_file(err);
+}
+
+// The columns of a pfsim series.csv, by name, after `from` seconds.
+std::map<std::string, std::vector<double>> series_after(const fs::path& csv, double from) {
+  std::ifstream in(csv);
+  std::string header;
+  std::getline(in, header);
+  std::vector<std::string> names;
+  for (std::size_t at = 0; at != std::string::npos;) {
+    const std::size_t comma = header.find(',', at);
+    names.push_back(header.substr(at, comma == std::string::npos ? comma : comma - at));
+    at = comma == std::string::npos ? comma : comma + 1;
+  }
+  std::map<std::string, std::vector<double>> columns;
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream row(line);
+    std::vector<double> values;
+    for (std::string cell; std::getline(row, cell, ',');) values.push_back(std::stod(cell));
+    if (values.empty() || values[0] < from) continue;
+    for (std::size_t i = 0; i < names.size() && i < values.size(); ++i)
+      columns[names[i]].push_back(values[i]);
+  }
+  return columns;
+}
+
+TEST(PluginTest, TheFiveBarOnASplineThroughItsCircleStaysOnTheCircle) {
+  // 64 waypoints on the circle of models/five_bar.toml, the velocity scenario: after it has
+  // settled the tip stays within 1e-4 m of the true circle (the spline itself is within
+  // about 1e-8 m of it, tests/path_test.cpp).
+  const fs::path dir = fresh("circle64");
+  ASSERT_EQ(run(kPfsim + " tests/models/five_bar_circle64.toml --scenario velocity --cache " +
+                (dir / "cache").string() + " --out " + (dir / "out").string() +
+                " > /dev/null 2> /dev/null"),
+            0);
+  const auto c = series_after(dir / "out" / "series.csv", 1.5);
+  ASSERT_GT(c.at("y1").size(), 2000u);
+  double worst = 0;
+  for (std::size_t i = 0; i < c.at("y1").size(); ++i)
+    worst = std::max(worst, std::abs(std::hypot(c.at("y1")[i], c.at("y2")[i]) - 0.05));
+  EXPECT_LT(worst, 1e-4);
+  std::printf("five_bar_circle64 velocity: max ||y| - r| after 1.5 s = %.3e m\n", worst);
+}
+
+TEST(PluginTest, AnOpenWaypointPathIsFollowedToNearItsEndsAndNotOffThem) {
+  // 0.2 m/s towards each end of a 0.75 m spline: the reference is brought to zero over the
+  // last tenth of the way, so the run stays ok and pi stops short of each end.
+  const fs::path dir = fresh("open_path");
+  const std::string json = (dir / "json").string();
+  ASSERT_EQ(run(kPfsim + " tests/models/puck_s_curve.toml --scenario forward_and_back --json " +
+                "--cache " + (dir / "cache").string() + " --out " + (dir / "out").string() + " > " +
+                json + " 2> /dev/null"),
+            0)
+      << testing::read_file(json);
+  EXPECT_NE(testing::read_file(json).find("\"ok\": true"), std::string::npos);
+  EXPECT_LT(json_number(testing::read_file(json), "max_abs_lambda"), 1e-3);
+  const auto c = series_after(dir / "out" / "series.csv", 0.0);
+  const auto& eta = c.at("eta1");
+  const double top = *std::max_element(eta.begin(), eta.end());
+  const double bottom = *std::min_element(eta.begin(), eta.end());
+  double interval_end = 0;
+  for (int k = 0; k + 1 < 11; ++k) {
+    interval_end += std::hypot(0.06, 0.1 * (std::sin(0.48 * (k + 1)) - std::sin(0.48 * k)));
+  }
+  std::printf("open path of length %.4f m: pi from %.4f to %.4f m\n", interval_end, bottom, top);
+  EXPECT_LT(top, interval_end * 0.985);
+  EXPECT_GT(top, interval_end * 0.9);
+  EXPECT_GT(bottom, interval_end * 0.015);
+  EXPECT_LT(bottom, interval_end * 0.1);
+  // The redundant three-link arm to the end of its open seam (models/): ok, on the seam.
+  ASSERT_EQ(run(kPfsim + " models/three_link_arm_seam.toml --scenario seam --json --cache " +
+                (dir / "cache").string() + " > " + json + " 2> /dev/null"),
+            0)
+      << testing::read_file(json);
+  EXPECT_LT(json_number(testing::read_file(json), "max_abs_lambda"), 1e-6);
 }
 
 #endif  // PFGEN_SANITIZE

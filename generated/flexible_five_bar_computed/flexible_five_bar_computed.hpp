@@ -32,17 +32,19 @@
 namespace flexible_five_bar_computed {
 
 // Sizes: x = (q, dq) has kStates = 2 kDof entries; arrays are row-major.
-inline constexpr int kDof = 6;             // N, generalized coordinates
-inline constexpr int kInputs = 3;          // m
-inline constexpr int kOutputs = 3;         // p
-inline constexpr int kStates = 12;         // 2N
-inline constexpr int kTransversal = 4;     // 2(p - 1): xi = (lambda_1, Lf lambda_1, ...)
-inline constexpr int kTangential = 2;      // 2 with a projection: eta = (pi, Lf pi)
-inline constexpr int kDecouplingRows = 3;  // rows of decoupling_matrix / drift_terms
-inline constexpr int kFeedbackRows = 3;    // rows that feedback linearizes
-inline constexpr int kParameters = 21;     // fields of Params
-inline constexpr bool kHasCurve = true;    // the model gives sigma(theta)
-inline constexpr bool kPathClosed = true;  // the curve is closed
+inline constexpr int kDof = 6;                // N, generalized coordinates
+inline constexpr int kInputs = 3;             // m
+inline constexpr int kOutputs = 3;            // p
+inline constexpr int kStates = 12;            // 2N
+inline constexpr int kTransversal = 4;        // 2(p - 1): xi = (lambda_1, Lf lambda_1, ...)
+inline constexpr int kTangential = 2;         // 2 with a projection: eta = (pi, Lf pi)
+inline constexpr int kDecouplingRows = 3;     // rows of decoupling_matrix / drift_terms
+inline constexpr int kFeedbackRows = 3;       // rows that feedback linearizes
+inline constexpr int kParameters = 21;        // fields of Params
+inline constexpr bool kHasCurve = true;       // the model gives sigma(theta)
+inline constexpr bool kPathClosed = true;     // the curve is closed
+inline constexpr bool kWaypointPath = false;  // the path is a spline through waypoints (PathState)
+inline constexpr int kPathSegments = 0;       // the spline's segments (0: no waypoints)
 // The model file's content hash (with its URDF's): pfsim runs this code for a file only when
 // they match.
 inline constexpr const char kContentHash[] = "fa8c1693d5c9a11d";
@@ -74,6 +76,10 @@ enum class Status : int {
   singular_mass_matrix = 2,  // M(q) is not numerically positive definite
   rank_deficient = 3,        // the decoupling matrix has numerically lower rank than its rows
   non_finite_result = 4,     // the result overflowed
+  // A path given by waypoints (docs/paths.md) only:
+  path_not_converged = 5,  // the projection did not settle from the PathState (y jumped)
+  outside_path_tube = 6,   // y is a radius of curvature or more from the path: no projection
+  beyond_path_end = 7,     // y is beyond an end of an open path
 };
 
 // Model parameters with the model file's values as defaults.

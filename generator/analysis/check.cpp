@@ -60,6 +60,23 @@ CheckReport check_model(const Model& model, const Mechanics& mech, const Control
     r.condition_3_15.note = r.condition_3_26.note = note;
   }
 
+  if (const WaypointSpline* spline = ev.spline()) {
+    CheckReport::Tube tube;
+    tube.radius = spline->tube_radius();
+    tube.curvature_radius = spline->min_radius();
+    if (!model.seed.empty()) {
+      Eigen::VectorXd y;
+      Eigen::MatrixXd dh;
+      ev.kinematics(Eigen::Map<const Eigen::VectorXd>(model.seed.data(),
+                                                      static_cast<long>(model.seed.size())),
+                    y, dh);
+      double theta = 0.0;
+      const spline::SplineTable table = spline->table();
+      if (spline::spline_closest(table, y.data(), theta, 1e-13) != PathResult::non_finite)
+        tube.seed_distance = (y - spline->point(theta)).norm();
+    }
+    r.tube = tube;
+  }
   if (!model.has_curve()) {
     r.along_path_note = "the path has no [path].curve: no along-path check";
   } else if (model.seed.empty()) {

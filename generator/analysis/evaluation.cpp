@@ -21,12 +21,37 @@ void append_output(std::vector<ex>& out, const VirtualOutput& v) {
   out.push_back(v.velocity_term);
 }
 
+ir::StateInputs state_inputs(const Model& model) {
+  const int parameters = static_cast<int>(model.parameters.size());
+  const int n = static_cast<int>(model.dof());
+  return ir::StateInputs{parameters, parameters + n, parameters + 2 * n, n};
+}
+
+// lambda's and pi's value, gradient and dq' Hess dq for a path given by waypoints: the
+// projection's results (inputs after dq) composed with h.
+void append_path_outputs(const Model& model, const ControlQuantities& control, ir::Graph& graph,
+                         ir::Lowering& lowering, std::vector<int>& nodes) {
+  for (const bool pi : {false, true}) {
+    const ir::OutputDerivatives d =
+        numeric_path_derivatives(graph, lowering, control, state_inputs(model), pi);
+    nodes.push_back(
+        lowering.lower(pi ? control.numeric_path->theta : control.numeric_path->lambda));
+    nodes.insert(nodes.end(), d.gradient.begin(), d.gradient.end());
+    nodes.push_back(d.velocity);
+  }
+}
+
 // The nodes of h and dh/dq (row-major), then, with `with_outputs`, of every virtual
 // output's value, gradient and dq' Hess dq: lowered from the control stage's symbolic
 // derivatives, or by algorithmic differentiation of the lowered values when it formed none.
 std::vector<int> kinematics_nodes(const Model& model, const ControlQuantities& control,
                                   bool with_outputs, ir::Graph& graph, ir::Lowering& lowering) {
   std::vector<int> nodes;
+  if (with_outputs && control.numeric_path) {
+    nodes = kinematics_nodes(model, control, false, graph, lowering);
+    append_path_outputs(model, control, graph, lowering, nodes);
+    return nodes;
+  }
   if (control.symbolic_derivatives) {
     std::vector<ex> symbolic;
     append_matrix(symbolic, control.output);
@@ -63,7 +88,10 @@ std::vector<int> kinematics_nodes(const Model& model, const ControlQuantities& c
   return nodes;
 }
 
-std::vector<ex> symbols(const Model& model, bool with_q, bool with_dq) {
+// The inputs: parameters, q, dq, then the projection's results of a waypoint path
+// (NumericPath) with dq.
+std::vector<ex> symbols(const Model& model, const ControlQuantities& control, bool with_q,
+                        bool with_dq) {
   std::vector<ex> s;
   for (const auto& p : model.parameters) s.push_back(p.symbol);
   if (with_q) {
@@ -71,6 +99,9 @@ std::vector<ex> symbols(const Model& model, bool with_q, bool with_dq) {
   }
   if (with_dq) {
     for (const auto& x : model.dq) s.push_back(x);
+    if (control.numeric_path) {
+      for (const auto& [symbol, name] : control.numeric_path->inputs()) s.push_back(symbol);
+    }
   }
   return s;
 }
@@ -81,32 +112,34 @@ std::vector<ex> symbols(const Model& model, bool with_q, bool with_dq) {
 NumericFunction dynamics_function(const Model& model, const Mechanics& mech,
                                   const ControlQuantities& control, bool velocity_terms,
                                   const std::vector<ex>& rest, bool kinematics) {
-  return NumericFunction(symbols(model, true, velocity_terms), [&](ir::Graph& graph,
-                                                                   ir::Lowering& lowering) {
-    std::vector<int> nodes;
-    auto append = [&](const std::vector<int>& v) { nodes.insert(nodes.end(), v.begin(), v.end()); };
-    if (mech.rigid_body) {
-      NewtonEuler sweeps(graph, model, [&](const ex& e) { return lowering.lower(e); });
-      append(sweeps.mass_matrix());
-      if (velocity_terms) {
-        append(sweeps.coriolis_matrix());
-        append(sweeps.gravity_vector());
-        append(sweeps.dissipation_vector());
-      }
-    } else {
-      std::vector<ex> symbolic;
-      append_matrix(symbolic, mech.mass);
-      if (velocity_terms) {
-        append_matrix(symbolic, mech.coriolis);
-        append_matrix(symbolic, mech.gravity);
-        append_matrix(symbolic, mech.dissipation);
-      }
-      for (const ex& e : symbolic) nodes.push_back(lowering.lower(e));
-    }
-    for (const ex& e : rest) nodes.push_back(lowering.lower(e));
-    if (kinematics) append(kinematics_nodes(model, control, true, graph, lowering));
-    return nodes;
-  });
+  return NumericFunction(
+      symbols(model, control, true, velocity_terms), [&](ir::Graph& graph, ir::Lowering& lowering) {
+        std::vector<int> nodes;
+        auto append = [&](const std::vector<int>& v) {
+          nodes.insert(nodes.end(), v.begin(), v.end());
+        };
+        if (mech.rigid_body) {
+          NewtonEuler sweeps(graph, model, [&](const ex& e) { return lowering.lower(e); });
+          append(sweeps.mass_matrix());
+          if (velocity_terms) {
+            append(sweeps.coriolis_matrix());
+            append(sweeps.gravity_vector());
+            append(sweeps.dissipation_vector());
+          }
+        } else {
+          std::vector<ex> symbolic;
+          append_matrix(symbolic, mech.mass);
+          if (velocity_terms) {
+            append_matrix(symbolic, mech.coriolis);
+            append_matrix(symbolic, mech.gravity);
+            append_matrix(symbolic, mech.dissipation);
+          }
+          for (const ex& e : symbolic) nodes.push_back(lowering.lower(e));
+        }
+        for (const ex& e : rest) nodes.push_back(lowering.lower(e));
+        if (kinematics) append(kinematics_nodes(model, control, true, graph, lowering));
+        return nodes;
+      });
 }
 
 Eigen::MatrixXd take(const double*& cursor, long rows, long cols) {
@@ -133,14 +166,15 @@ std::optional<Eigen::MatrixXd> solve_mass(const Eigen::MatrixXd& M, const Eigen:
 
 Evaluator::Evaluator(const Model& model, const Mechanics& mech, const ControlQuantities& control)
     : model_(model), params_(model.parameter_values()) {
+  if (model.has_waypoints()) spline_.emplace(model.waypoints->points, model.closed);
   std::vector<ex> all;
   append_matrix(all, mech.input);
   all_ = dynamics_function(model, mech, control, true, all, true);
 
-  kinematics_ =
-      NumericFunction(symbols(model, true, false), [&](ir::Graph& graph, ir::Lowering& lowering) {
-        return kinematics_nodes(model, control, false, graph, lowering);
-      });
+  kinematics_ = NumericFunction(symbols(model, control, true, false),
+                                [&](ir::Graph& graph, ir::Lowering& lowering) {
+                                  return kinematics_nodes(model, control, false, graph, lowering);
+                                });
 
   std::vector<ex> act;
   append_matrix(act, mech.input);
@@ -150,11 +184,11 @@ Evaluator::Evaluator(const Model& model, const Mechanics& mech, const ControlQua
   append_matrix(path, control.constraint);
   append_matrix(path, control.constraint_jacobian);
   if (model.projection) path.push_back(model.projection->value);
-  std::vector<ex> path_inputs = symbols(model, false, false);
+  std::vector<ex> path_inputs = symbols(model, control, false, false);
   for (const auto& y : model.y) path_inputs.push_back(y);
   path_ = NumericFunction(path, path_inputs);
 
-  std::vector<ex> curve_inputs = symbols(model, false, false);
+  std::vector<ex> curve_inputs = symbols(model, control, false, false);
   curve_inputs.push_back(model.theta);
   std::vector<ex> curve;
   for (const auto& c : model.curve) curve.push_back(c.value);
@@ -167,10 +201,27 @@ std::vector<double> Evaluator::inputs_q(const Eigen::VectorXd& q) const {
   return in;
 }
 
-std::vector<double> Evaluator::inputs_qdq(const Eigen::VectorXd& q,
-                                          const Eigen::VectorXd& dq) const {
+std::vector<double> Evaluator::inputs_qdq(const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
+                                          PathResult* path) const {
   std::vector<double> in = inputs_q(q);
   in.insert(in.end(), dq.data(), dq.data() + dq.size());
+  if (spline_) {
+    // The projection of y = h(q) in NumericPath's order: lambda, theta, the gradients and
+    // Hessians in y (NaN where there is no smooth projection).
+    Eigen::VectorXd y;
+    Eigen::MatrixXd dh;
+    kinematics(q, y, dh);
+    PathLocal l{};
+    *path = spline_->project(y, l);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const bool ok = *path == PathResult::ok;
+    in.push_back(ok ? l.lambda : nan);
+    in.push_back(ok ? l.theta : nan);
+    for (const double* v : {l.grad_lambda, l.hess_lambda, l.grad_theta, l.hess_theta}) {
+      const int count = v == l.grad_lambda || v == l.grad_theta ? 2 : 4;
+      for (int i = 0; i < count; ++i) in.push_back(ok ? v[i] : nan);
+    }
+  }
   return in;
 }
 
@@ -183,9 +234,9 @@ std::vector<double> Evaluator::inputs_y(const Eigen::VectorXd& y) const {
 Evaluation Evaluator::evaluate(const Eigen::VectorXd& q, const Eigen::VectorXd& dq) const {
   const long n = static_cast<long>(model_.dof()), m = static_cast<long>(model_.inputs()),
              p = static_cast<long>(model_.outputs());
-  const std::vector<double> out = all_(inputs_qdq(q, dq));
-  const double* c = out.data();
   Evaluation e;
+  const std::vector<double> out = all_(inputs_qdq(q, dq, &e.path));
+  const double* c = out.data();
   e.q = q;
   e.dq = dq;
   e.M = take(c, n, n);
@@ -235,7 +286,7 @@ Evaluation Evaluator::evaluate(const Eigen::VectorXd& q, const Eigen::VectorXd& 
     e.xi[2 * i] = e.lambda[i];
     e.xi[2 * i + 1] = e.Lf_lambda[i];
   }
-  if (model_.projection) {
+  if (model_.has_projection()) {
     e.has_pi = true;
     read_output(e.pi, e.Lf_pi, e.Lf2_pi, e.LgLf_pi);
     e.eta << e.pi, e.Lf_pi;
@@ -261,7 +312,17 @@ std::optional<Eigen::MatrixXd> Evaluator::input_field(const Eigen::VectorXd& q) 
   return solve_mass(M, B);
 }
 
+std::optional<PathLocal> Evaluator::project(const Eigen::VectorXd& y) const {
+  PathLocal l{};
+  if (spline_->project(y, l) != PathResult::ok) return std::nullopt;
+  return l;
+}
+
 Eigen::VectorXd Evaluator::constraint(const Eigen::VectorXd& y) const {
+  if (spline_) {
+    const auto l = project(y);
+    return Eigen::VectorXd::Constant(1, l ? l->lambda : std::numeric_limits<double>::quiet_NaN());
+  }
   const long p = static_cast<long>(model_.outputs());
   const std::vector<double> out = path_(inputs_y(y));
   const double* c = out.data();
@@ -270,22 +331,44 @@ Eigen::VectorXd Evaluator::constraint(const Eigen::VectorXd& y) const {
 
 Eigen::MatrixXd Evaluator::constraint_jacobian(const Eigen::VectorXd& y) const {
   const long p = static_cast<long>(model_.outputs());
+  if (spline_) {
+    const auto l = project(y);
+    Eigen::MatrixXd j(1, p);
+    for (long i = 0; i < p; ++i)
+      j(0, i) = l ? l->grad_lambda[i] : std::numeric_limits<double>::quiet_NaN();
+    return j;
+  }
   const std::vector<double> out = path_(inputs_y(y));
   const double* c = out.data() + (p - 1);
   return take(c, p - 1, p);
 }
 
 std::optional<double> Evaluator::projection(const Eigen::VectorXd& y) const {
+  if (spline_) {
+    const auto l = project(y);
+    return l ? std::optional<double>(l->theta) : std::nullopt;
+  }
   if (!model_.projection) return std::nullopt;
   const std::vector<double> out = path_(inputs_y(y));
   return out.back();
 }
 
 Eigen::VectorXd Evaluator::curve(double theta) const {
+  if (spline_) return spline_->point(theta);
   std::vector<double> in = params_;
   in.push_back(theta);
   const std::vector<double> out = curve_(in);
   return Eigen::Map<const Eigen::VectorXd>(out.data(), static_cast<long>(out.size()));
+}
+
+double seed_spread(const Model& model, const Evaluator& ev, double fallback) {
+  if (ev.spline() == nullptr || model.seed.empty()) return fallback;
+  Eigen::VectorXd y;
+  Eigen::MatrixXd dh;
+  ev.kinematics(
+      Eigen::Map<const Eigen::VectorXd>(model.seed.data(), static_cast<long>(model.seed.size())), y,
+      dh);
+  return std::min(fallback, 0.4 * ev.spline()->tube_radius() / dh.colwise().norm().sum());
 }
 
 double value_at_parameters(const Model& model, const GiNaC::ex& e,

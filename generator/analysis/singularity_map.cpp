@@ -233,6 +233,11 @@ SingularityMap compute_singularity_map(const Model& model, const Evaluator& ev, 
     points.col(k) = ev.curve(a + (b - a) * k / (kCurvePoints - 1));
   choose_plane(map, model, points);
   const double half = choose_window(map, model, ev, points);
+  if (const WaypointSpline* spline = ev.spline()) {
+    for (const auto& w : spline->waypoints())
+      map.waypoints.push_back(
+          plane_coordinates(map, Eigen::Map<const Eigen::VectorXd>(w.data(), 2)));
+  }
   GridSweep(map, model, ev).run(points.col(0), half);
   return map;
 }
@@ -257,6 +262,9 @@ std::string map_data(const SingularityMap& map) {
 std::string map_path_data(const SingularityMap& map) {
   std::string s = "# u v\n";
   for (const auto& p : map.path) s += fmt::format("{:.9g} {:.9g}\n", p[0], p[1]);
+  // A waypoint path's points: gnuplot's second data block (index 1).
+  if (!map.waypoints.empty()) s += "\n\n# waypoints: u v\n";
+  for (const auto& p : map.waypoints) s += fmt::format("{:.9g} {:.9g}\n", p[0], p[1]);
   return s;
 }
 
@@ -276,13 +284,16 @@ std::string map_script(const SingularityMap& map, const std::string& title,
       "set title '(3.26): dh*g_v{7}'\n"
       "plot 'map.dat' using 1:2:(log10($3)) with image notitle, 'map.dat' using 1:($5 > 0 ? $2 "
       ": NaN) with points pt 7 ps 0.6 lc rgb 'black' title 'det changes sign', 'path.dat' "
-      "using 1:2 with lines lw 2 lc rgb 'blue' title 'path'\n"
+      "index 0 using 1:2 with lines lw 2 lc rgb 'blue' title 'path'{10}\n"
       "set title '(3.15): [dh*g_v | kappa]'\n"
-      "plot 'map.dat' using 1:2:(log10($4)) with image notitle, 'path.dat' using 1:2 with "
-      "lines lw 2 lc rgb 'blue' title 'path'\n"
+      "plot 'map.dat' using 1:2:(log10($4)) with image notitle, 'path.dat' index 0 using 1:2 "
+      "with lines lw 2 lc rgb 'blue' title 'path'{10}\n"
       "unset multiplot\n",
       png, title, kMapFailureRatio, map.u_min, map.u_max, map.v_min, map.v_max,
-      map.applies_3_26 ? "" : " (not applicable: m < p)", map.u_label, map.v_label);
+      map.applies_3_26 ? "" : " (not applicable: m < p)", map.u_label, map.v_label,
+      map.waypoints.empty() ? ""
+                            : ", 'path.dat' index 1 using 1:2 with points pt 6 ps 1.2 lc rgb "
+                              "'blue' title 'waypoints'");
 }
 
 }  // namespace pfgen

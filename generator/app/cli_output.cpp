@@ -102,6 +102,19 @@ std::string check_json(const CheckReport& r) {
   condition_json(w, r.condition_3_15);
   w.key("condition_3_26");
   condition_json(w, r.condition_3_26);
+  if (r.tube) {
+    w.key("waypoint_tube").begin_object();
+    w.key("radius").number(r.tube->radius);
+    w.key("smallest_radius_of_curvature").number(r.tube->curvature_radius);
+    w.key("seed_distance");
+    if (r.tube->seed_distance) {
+      w.number(*r.tube->seed_distance);
+    } else {
+      w.null();
+    }
+    w.key("ok").boolean(r.tube->ok());
+    w.end_object();
+  }
   w.key("along_path");
   if (!r.along_path) {
     w.null();
@@ -171,6 +184,18 @@ std::string check_text(const Model& model, const CheckReport& r) {
                    yes_no(r.tangential_feasible));
   s += condition_text("(3.15)", r.condition_3_15);
   s += condition_text("(3.26)", r.condition_3_26);
+  if (r.tube) {
+    s += fmt::format(
+        "waypoint path: tube of unique projection {:.6g} (smallest radius of curvature "
+        "{:.6g})\n",
+        r.tube->radius, r.tube->curvature_radius);
+    if (r.tube->seed_distance) {
+      s += fmt::format("  the seed's output is {:.6g} from the path: {}\n", *r.tube->seed_distance,
+                       r.tube->ok() ? "inside the tube"
+                                    : "FAILS, outside the tube (the controller starts only "
+                                      "inside it; move [check].seed closer)");
+    }
+  }
   if (!r.along_path) return s + r.along_path_note + "\n";
   const AlongPathResult& a = *r.along_path;
   s += fmt::format("along the path ({} samples, checked numerically):\n", a.samples);

@@ -37,15 +37,6 @@ Derivation derive_from_file(const std::string& path, const DerivationBudget& bud
   announce_stage("reading the model file");
   Derivation d{load_model(path), {}, {}};
   const GiNaC::matrix kinetic_mass = validate_model(d.model);
-  if (d.model.has_waypoints()) {
-    // The spline is fitted and checked by the loader; the derivation of lambda and pi from
-    // it (a numeric projection, templates/spline_path.inc) is not wired into the stages yet.
-    Diagnostics diag(d.model.file);
-    diag.error(d.model.waypoints->pos,
-               "[path].waypoints: the waypoints are valid, but this version of pfgen derives "
-               "controllers only for paths given by [path].constraint");
-    throw InputError(diag);
-  }
   clock.stage("load", times.load);
   announce_stage("deriving the mechanics (M, C, G, B)");
   d.mechanics =

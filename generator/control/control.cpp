@@ -64,6 +64,20 @@ class Composed : public GiNaC::map_function {
 
 }  // namespace
 
+std::vector<std::pair<GiNaC::realsymbol, std::string>> NumericPath::inputs() const {
+  std::vector<std::pair<GiNaC::realsymbol, std::string>> in = {{lambda, "path.lambda"},
+                                                               {theta, "path.theta"}};
+  auto add = [&](const std::vector<GiNaC::realsymbol>& v, const char* field) {
+    for (std::size_t i = 0; i < v.size(); ++i)
+      in.emplace_back(v[i], fmt::format("path.{}[{}]", field, i));
+  };
+  add(grad_lambda, "grad_lambda");
+  add(hess_lambda, "hess_lambda");
+  add(grad_theta, "grad_theta");
+  add(hess_theta, "hess_theta");
+  return in;
+}
+
 ControlQuantities derive_control(const Model& model) {
   ControlQuantities c;
   const unsigned p = static_cast<unsigned>(model.outputs());
@@ -101,12 +115,48 @@ ControlQuantities derive_control(const Model& model) {
     c.lambda.push_back(make_virtual_output(lambda, model.q, model.dq, c.symbolic_derivatives));
     c.lg_lambda_zero = c.lg_lambda_zero && lg_zero(lambda);
   }
+  if (model.has_waypoints()) {
+    NumericPath path;
+    for (unsigned i = 0; i < p; ++i) {
+      path.grad_lambda.emplace_back(fmt::format("path_grad_lambda{}", i));
+      path.grad_theta.emplace_back(fmt::format("path_grad_theta{}", i));
+      for (unsigned j = 0; j < p; ++j) {
+        path.hess_lambda.emplace_back(fmt::format("path_hess_lambda{}", i * p + j));
+        path.hess_theta.emplace_back(fmt::format("path_hess_theta{}", i * p + j));
+      }
+    }
+    // h depends on q alone, so Lg lambda = Lg pi = 0 whatever the path.
+    VirtualOutput lambda, pi;
+    lambda.value = path.lambda;
+    pi.value = path.theta;
+    c.lambda.push_back(lambda);
+    c.pi = pi;
+    c.lg_pi_zero = true;
+    c.numeric_path = path;
+    return c;
+  }
   if (model.projection) {
     const ex pi = Composed(y_to_h)(model.projection->value);
     c.pi = make_virtual_output(pi, model.q, model.dq, c.symbolic_derivatives);
     c.lg_pi_zero = lg_zero(pi);
   }
   return c;
+}
+
+ir::OutputDerivatives numeric_path_derivatives(ir::Graph& graph, ir::Lowering& lowering,
+                                               const ControlQuantities& control,
+                                               const ir::StateInputs& in, bool pi) {
+  const NumericPath& path = *control.numeric_path;
+  std::vector<ir::OutputDerivatives> h;
+  for (unsigned i = 0; i < control.output.rows(); ++i)
+    h.push_back(ir::output_derivatives(graph, lowering.lower(control.output(i, 0)), in));
+  auto nodes = [&](const std::vector<GiNaC::realsymbol>& v) {
+    std::vector<int> out;
+    for (const auto& x : v) out.push_back(lowering.lower(x));
+    return out;
+  };
+  return ir::composed_output_derivatives(graph, h, nodes(pi ? path.grad_theta : path.grad_lambda),
+                                         nodes(pi ? path.hess_theta : path.hess_lambda));
 }
 
 }  // namespace pfgen

@@ -150,6 +150,10 @@ class Emitter {
         diagonal_(!mech.rigid_body && is_diagonal(mech.mass)),
         mass_pattern_(mech.rigid_body ? dense_pattern(static_cast<unsigned>(m.dof())) : mech.mass),
         sketch_(sketch_matrix(m)) {
+    if (c.numeric_path) {
+      // The projection's results, read from the function's local PathLocal `path`.
+      for (const auto& [symbol, name] : c.numeric_path->inputs()) inputs_.add(symbol, name);
+    }
     const int parameters = static_cast<int>(m.parameters.size());
     state_ = StateInputs{parameters, parameters + static_cast<int>(dof_),
                          parameters + 2 * static_cast<int>(dof_), static_cast<int>(dof_)};
@@ -314,6 +318,62 @@ class Emitter {
     f.definition = fmt::format("{}{} {}({}) noexcept {{\n{}}}\n", comment, ret, name, sig(args),
                                without_unused(body));
     functions_.push_back(std::move(f));
+  }
+
+  // A function of the state that needs lambda or pi: for a waypoint path it takes the
+  // caller's PathState after the Params (docs/paths.md), and an overload with the
+  // signature of every other model starts from a global search instead (for tools and
+  // tests; firmware keeps a PathState, which makes the projection O(log segments)).
+  void add_state_function(const std::string& name, const std::string& args, const std::string& doc,
+                          const std::string& body, const ir::OpCounts& counts) {
+    if (!control_.numeric_path) {
+      add_function(name, "Status", "const Params& p, " + args, doc, body, counts);
+      return;
+    }
+    add_function(name, "Status", "const Params& p, PathState& s, " + args,
+                 doc + "; s: the projection's warm start, updated", body, counts);
+    const std::string out = args.substr(args.rfind('*') + 2);
+    std::string call = "p, s";
+    for (std::size_t at = 0; at != std::string::npos;) {
+      const std::size_t comma = args.find(',', at);
+      const std::string arg = args.substr(at, comma == std::string::npos ? comma : comma - at);
+      call += ", " + arg.substr(arg.rfind(' ') + 1);
+      at = comma == std::string::npos ? comma : comma + 1;
+    }
+    Function f;
+    f.name = name;
+    const std::string comment = wrapped_comment(
+        "As above, without a PathState: the projection starts from a global search over the "
+        "path's segments");
+    f.declaration =
+        fmt::format("{}Status {}({}) noexcept;\n", comment, name, sig("const Params& p, " + args));
+    f.definition = fmt::format(
+        "{0}Status {1}({2}) noexcept {{\n  PathState s{{}};\n  const Status found = "
+        "path_state_of(p, x, s);\n  if (found != Status::ok) {{\n    set_zero({3}, {4});\n"
+        "    return found;\n  }}\n  return {1}({5});\n}}\n",
+        comment, name, sig("const Params& p, " + args), out, size_of_output(out), call);
+    overloads_.push_back(std::move(f));
+  }
+
+  // The size of a state function's output array.
+  std::string size_of_output(const std::string& out) const {
+    static const std::map<std::string, std::string> kSizes = {{"xi", "kTransversal"},
+                                                              {"eta", "kTangential"},
+                                                              {"D", "kDecouplingRows * kInputs"},
+                                                              {"b", "kDecouplingRows"},
+                                                              {"u", "kInputs"}};
+    return kSizes.at(out);
+  }
+
+  // For a waypoint path: y = h(q) projected onto the spline from s (project_output), into
+  // the local `path` whose fields the block's code reads.
+  std::string path_prelude(const std::string& out, int count) const {
+    if (!control_.numeric_path) return "";
+    return fmt::format(
+        "  PathLocal path;\n  {{\n    const Status found = project_output(p, q, s, path);\n"
+        "    if (found != Status::ok) {{\n      set_zero({0}, {1});\n      return found;\n"
+        "    }}\n  }}\n",
+        out, sized(out, count));
   }
 
   // The entries of a function's output as nodes of its block.
@@ -508,6 +568,12 @@ class Emitter {
   // grad phi, Lf phi and dq' Hess(phi) dq of a virtual output: by algorithmic
   // differentiation of phi, or from the symbolic derivatives.
   OutputDerivatives output_pieces(CodeBlock& block, const VirtualOutput& v, bool differentiate) {
+    if (control_.numeric_path) {
+      return block.timed([&] {
+        return numeric_path_derivatives(block.graph(), block.lowering(), control_, state_,
+                                        &v != &control_.lambda[0]);
+      });
+    }
     if (differentiate) {
       return block.timed(
           [&] { return output_derivatives(block.graph(), block.node(v.value), state_); });
@@ -618,7 +684,114 @@ class Emitter {
 
   // sigma(theta), its derivative and the interval, so that firmware and the runtime can
   // place states on the path without the generator.
+  int spline_segments() const {
+    const std::size_t n = model_.waypoints->points.size();
+    return static_cast<int>(model_.closed ? n : n - 1);
+  }
+
+  // A waypoint path: the spline's tables, the projection (templates/spline_path.inc, the
+  // text pfgen's own checks compile), project_output for the state functions, and the API's
+  // PathState, init_path_state and path_point/path_tangent/path_interval.
+  void add_waypoint_path() {
+    const WaypointSpline spline(model_.waypoints->points, model_.closed);
+    auto table = [&](const std::vector<double>& v) {
+      std::string t;
+      for (std::size_t i = 0; i < v.size(); ++i)
+        t += (i % 4 == 0 ? "\n    " : " ") + lit(v[i]) + ",";
+      return t;
+    };
+    const bool f = options_.use_float;
+    path_definitions_ = fmt::format(
+        "namespace {{\n\n"
+        "// The spline through the model's {0} waypoints ({1}), in the chord length.\n"
+        "constexpr Scalar kPathKnots[{2} + 1] = {{{3}}};\n"
+        "constexpr Scalar kPathCoefficients[{2} * 2 * 4] = {{{4}}};\n\n"
+        "{5}\n"
+        "// The radius of the tube of unique projection (SplineTable::tube_radius).\n"
+        "constexpr SplineTable kSpline = {{{2}, 2, {6}, kPathKnots, kPathCoefficients, {9}}};\n"
+        "// Newton steps from a PathState (each at most one segment long), their tolerance\n"
+        "// relative to 1 + the length, and the smallest 1 - curvature * lambda accepted.\n"
+        "constexpr int kPathIterations = 16;\n"
+        "constexpr Scalar kPathTolerance = {7};\n"
+        "constexpr Scalar kPathTube = {8};\n\n"
+        "Status path_status(PathResult r) {{\n"
+        "  switch (r) {{\n"
+        "    case PathResult::ok:\n      return Status::ok;\n"
+        "    case PathResult::non_finite:\n      return Status::non_finite_input;\n"
+        "    case PathResult::not_converged:\n      return Status::path_not_converged;\n"
+        "    case PathResult::outside_tube:\n      return Status::outside_path_tube;\n"
+        "    case PathResult::beyond_end:\n      return Status::beyond_path_end;\n"
+        "  }}\n  return Status::path_not_converged;\n}}\n\n"
+        "// y = h(q) projected onto the spline by Newton's method from s.theta; s is updated\n"
+        "// only on success.\n"
+        "Status project_output(const Params& p, const Scalar* q, PathState& s, PathLocal& path) "
+        "{{\n"
+        "  Scalar y[kOutputs];\n"
+        "  const Status status = output(p, q, y);\n"
+        "  if (status != Status::ok) return status;\n"
+        "  if (!std::isfinite(s.theta)) return Status::non_finite_input;\n"
+        "  Scalar theta = spline_reduce(kSpline, s.theta);\n"
+        "  PathResult r = spline_newton(kSpline, y, theta, kPathIterations, kPathTolerance);\n"
+        "  if (r == PathResult::ok) r = spline_local(kSpline, y, theta, kPathTube, path);\n"
+        "  if (r != PathResult::ok) return path_status(r);\n"
+        "  s.theta = theta;\n  s.segment = spline_segment(kSpline, theta);\n"
+        "  return Status::ok;\n}}\n\n"
+        "// The PathState of the output at x, by a global search (the overloads without one).\n"
+        "Status path_state_of(const Params& p, const Scalar* x, PathState& s) {{\n"
+        "  if (!all_finite(x, kStates)) return Status::non_finite_input;\n"
+        "  Scalar y[kOutputs];\n"
+        "  const Status status = output(p, x, y);\n"
+        "  if (status != Status::ok) return status;\n"
+        "  return init_path_state(p, y, s);\n}}\n\n"
+        "}}  // namespace\n\n",
+        model_.waypoints->points.size(), model_.closed ? "closed, periodic" : "open, natural ends",
+        spline.segments(), table(spline.knots()), table(spline.coefficients()),
+        templates::kSplinePath, model_.closed ? "true" : "false", lit(f ? 1e-6 : 1e-13), lit(1e-3),
+        lit(spline.tube_radius()));
+    path_types_ =
+        "// A waypoint path's projection state (docs/paths.md): the parameter of the closest\n"
+        "// point found last, where the next projection starts, and its segment. One per\n"
+        "// controlled system, owned by the caller; init_path_state fills it.\n"
+        "struct PathState {\n  Scalar theta;\n  int segment;\n};\n\n";
+    path_types_ = sig(path_types_);
+    add_function("init_path_state", "Status", "const Params& p, const Scalar* y, PathState& s",
+                 "s for the output y (kOutputs): the closest point of the whole path (a global "
+                 "search, O(segments)); not ok (s zero) where y has no smooth projection",
+                 "  (void)p;\n  s = PathState{Scalar(0), 0};\n  if (!all_finite(y, kOutputs)) "
+                 "return Status::non_finite_input;\n  Scalar theta = Scalar(0);\n  PathResult r "
+                 "= spline_closest(kSpline, y, theta, kPathTolerance);\n  PathLocal local;\n  "
+                 "if (r == PathResult::ok) r = spline_local(kSpline, y, theta, kPathTube, "
+                 "local);\n  if (r != PathResult::ok) return path_status(r);\n  s.theta = "
+                 "theta;\n  s.segment = spline_segment(kSpline, theta);\n  return "
+                 "Status::ok;\n",
+                 ir::OpCounts{});
+    auto curve_function = [&](const std::string& name, const std::string& doc, int order) {
+      add_function(name, "bool", "const Params& p, Scalar theta, Scalar* y",
+                   doc +
+                       " on the spline, theta wrapped (closed) or clamped (open) into "
+                       "[0, length]; false (and zeros) for a theta that is not finite",
+                   fmt::format("  (void)p;\n  if (!std::isfinite(theta)) {{\n    set_zero(y, "
+                               "kOutputs);\n    return false;\n  }}\n  const Scalar t = "
+                               "spline_reduce(kSpline, theta);\n  Scalar d[8];\n  "
+                               "spline_derivatives(kSpline, spline_segment(kSpline, t), t, d);\n"
+                               "  y[0] = d[{0}];\n  y[1] = d[{1}];\n  return true;\n",
+                               2 * order, 2 * order + 1),
+                   ir::OpCounts{});
+    };
+    curve_function("path_point", "y = sigma(theta) (kOutputs)", 0);
+    curve_function("path_tangent", "d sigma / d theta (kOutputs)", 1);
+    add_function("path_interval", "bool", "const Params& p, Scalar* interval",
+                 "[begin, end] of the curve parameter (2): [0, the spline's length]",
+                 "  (void)p;\n  interval[0] = Scalar(0);\n  interval[1] = "
+                 "spline_length(kSpline);\n  return true;\n",
+                 ir::OpCounts{});
+  }
+
   void add_path() {
+    if (control_.numeric_path) {
+      add_waypoint_path();
+      return;
+    }
     FunctionInputs in = parameter_inputs(model_);
     in.add(model_.theta, "theta");
     // true = ok. Like every emitted function, never NaN: a non-finite theta, no curve, or
@@ -773,7 +946,9 @@ class Emitter {
       for (const auto* v : outs) {
         const int value = block.node(v->value);
         block.add_node(value);
-        if (control_.symbolic_derivatives) {
+        if (control_.numeric_path) {
+          block.add_node(output_pieces(block, *v, true).lie_f);
+        } else if (control_.symbolic_derivatives) {
           block.add(v->lie_f);
         } else {
           block.add_node(
@@ -783,13 +958,12 @@ class Emitter {
       std::vector<std::string> roots;
       ir::OpCounts counts;
       const int count = static_cast<int>(2 * outs.size());
-      std::string body = state_prelude(false, count, out);
+      std::string body = state_prelude(false, count, out) + path_prelude(out, count);
       body += block.code(roots, counts);
       for (std::size_t k = 0; k < roots.size(); ++k)
         body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
       body += finish(out, sized(out, count));
-      add_function(name, "Status", "const Params& p, const Scalar* x, Scalar* " + out, doc, body,
-                   counts);
+      add_state_function(name, "const Scalar* x, Scalar* " + out, doc, body, counts);
     };
     std::vector<const VirtualOutput*> lambdas;
     for (const auto& l : control_.lambda) lambdas.push_back(&l);
@@ -858,13 +1032,13 @@ class Emitter {
     pc.rows = decoupling_rows_;
     ir::OpCounts counts;
     const int count = static_cast<int>(decoupling_rows_ * input_count_);
-    std::string body = state_prelude(false, count, "D");
+    std::string body = state_prelude(false, count, "D") + path_prelude("D", count);
     body += pieces_code(pc, counts);
     body += solve_call("grad", decoupling_rows_, "D", count);
     body += decoupling_code(decoupling_rows_, "D");
     body += finish("D", sized("D", count));
-    add_function(
-        "decoupling_matrix", "Status", "const Params& p, const Scalar* x, Scalar* D",
+    add_state_function(
+        "decoupling_matrix", "const Scalar* x, Scalar* D",
         "Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi",
         body, counts);
   }
@@ -875,13 +1049,14 @@ class Emitter {
     pc.rows = decoupling_rows_;
     ir::OpCounts counts;
     const int count = static_cast<int>(decoupling_rows_);
-    std::string body = state_prelude(false, count, "b");
+    std::string body = state_prelude(false, count, "b") + path_prelude("b", count);
     body += pieces_code(pc, counts);
     body += solve_call("r", 1, "b", count);
     body += drift_code(decoupling_rows_, "b");
     body += finish("b", sized("b", count));
-    add_function("drift_terms", "Status", "const Params& p, const Scalar* x, Scalar* b",
-                 "Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi", body, counts);
+    add_state_function("drift_terms", "const Scalar* x, Scalar* b",
+                       "Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi", body,
+                       counts);
   }
 
   // Columns of the projector onto ker D that span it near the reference configuration.
@@ -916,6 +1091,11 @@ class Emitter {
         "  const Scalar* q = x;\n  const Scalar* dq = x + kDof;\n  (void)p;\n  (void)x;\n  "
         "(void)q;\n  (void)dq;\n",
         "Scalar", scalar());
+    if (control_.numeric_path) {
+      body +=
+          "  PathLocal path;\n  {\n    const Status found = project_output(p, q, s, path);\n"
+          "    if (found != Status::ok) return found;\n  }\n";
+    }
     body += pieces_code(pc, feedback_counts_);
     // LgLf phi_k = grad_k' M^-1 B and the M^-1 r part of Lf^2 phi_k both come from
     // Z = M^-1 grad' (M is symmetric): one solve with `rows` right-hand sides.
@@ -926,9 +1106,9 @@ class Emitter {
     internal_definitions_ += fmt::format(
         "// D (kFeedbackRows x kInputs) and b (kFeedbackRows) for feedback and "
         "transversal_feedback.\n"
-        "static Status feedback_terms(const Params& p, const {0}* x, {0}* D, {0}* b) noexcept {{\n"
-        "{1}}}\n\n",
-        scalar(), without_unused(body));
+        "static Status feedback_terms(const Params& p, {2}const {0}* x, {0}* D, {0}* b) noexcept "
+        "{{\n{1}}}\n\n",
+        scalar(), without_unused(body), control_.numeric_path ? "PathState& s, " : "");
   }
 
   void add_feedback(const std::string& name, unsigned rows, const std::string& doc) {
@@ -936,7 +1116,8 @@ class Emitter {
         "  if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {{\n    set_zero(u, kInputs);\n "
         "   return Status::non_finite_input;\n  }}\n");
     body += fmt::format("  {0} D[kFeedbackRows * kInputs];\n  {0} b[kFeedbackRows];\n", scalar());
-    body += "  Status status = feedback_terms(p, x, D, b);\n";
+    body += fmt::format("  Status status = feedback_terms(p, {}x, D, b);\n",
+                        control_.numeric_path ? "s, " : "");
     const std::vector<int> cols = kernel_columns(rows);
     std::string list;
     for (std::size_t i = 0; i < cols.size(); ++i) list += (i ? ", " : "") + std::to_string(cols[i]);
@@ -954,9 +1135,10 @@ class Emitter {
     }
     body += "  if (status != Status::ok) {\n    set_zero(u, kInputs);\n    return status;\n  }\n";
     body += finish("u", sized("u", static_cast<int>(input_count_)));
-    add_function(name, "Status", "const Params& p, const Scalar* x, const Scalar* v, Scalar* u",
-                 doc + (cols.empty() ? "" : fmt::format(" (kernel: projector columns {})", list)),
-                 body, feedback_counts_);
+    add_state_function(
+        name, "const Scalar* x, const Scalar* v, Scalar* u",
+        doc + (cols.empty() ? "" : fmt::format(" (kernel: projector columns {})", list)), body,
+        feedback_counts_);
   }
 
   std::string banner() const {
@@ -991,11 +1173,14 @@ class Emitter {
       to_array = "  (void)p;\n  (void)values;\n";
       names = "nullptr";
     }
-    for (const auto& f : functions_) {
-      declarations += f.declaration + "\n";
-      definitions += f.definition + "\n";
+    for (const auto* list : {&functions_, &overloads_}) {
+      for (const auto& f : *list) {
+        declarations += f.declaration + "\n";
+        definitions += f.definition + "\n";
+      }
     }
-    definitions = internal_definitions_ + definitions;
+    declarations = path_types_ + declarations;
+    definitions = path_definitions_ + internal_definitions_ + definitions;
     const TemplateValues values = {
         {"BANNER", banner()},
         {"CONSTANTS", constants()},
@@ -1056,6 +1241,8 @@ class Emitter {
         {"NAME", model_.name},
         {"SCALAR", scalar()},
         {"SEED", seed},
+        {"SPREAD",
+         format_literal(seed_spread(model_, Evaluator(model_, mechanics_, control_), 0.2), false)},
         {"HAS_SEED", model_.seed.empty() ? "false" : "true"},
         {"INTERVAL", interval_at_defaults()},
         {"SKETCH_AT_SEED", sketch_at_seed()},
@@ -1086,7 +1273,11 @@ class Emitter {
         {"int", "kParameters", std::to_string(independent_parameter_count()), "fields of Params"},
         {"bool", "kHasCurve", model_.has_curve() ? "true" : "false",
          "the model gives sigma(theta)"},
-        {"bool", "kPathClosed", model_.closed ? "true" : "false", "the curve is closed"}};
+        {"bool", "kPathClosed", model_.closed ? "true" : "false", "the curve is closed"},
+        {"bool", "kWaypointPath", control_.numeric_path ? "true" : "false",
+         "the path is a spline through waypoints (PathState)"},
+        {"int", "kPathSegments", std::to_string(model_.has_waypoints() ? spline_segments() : 0),
+         "the spline's segments (0: no waypoints)"}};
     std::vector<std::string> code;
     std::size_t width = 0;
     for (const auto& r : rows) {
@@ -1265,7 +1456,10 @@ class Emitter {
   std::optional<bool> differentiate_rhs_, differentiate_outputs_;
   unsigned decoupling_rows_ = 0, feedback_rows_ = 0;
   std::vector<Function> functions_;
+  std::vector<Function> overloads_;   // a waypoint path's functions without a PathState
   std::string internal_definitions_;  // functions of the .cpp only, before the API's
+  std::string path_definitions_;      // a waypoint path's tables and projection, before them
+  std::string path_types_;            // PathState, at the top of the header's declarations
   ir::OpCounts feedback_counts_;      // of feedback_terms, which both feedbacks call
 };
 

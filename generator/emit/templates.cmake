@@ -3,7 +3,7 @@
 set(text "// Generated from templates/ at build time.\n#pragma once\nnamespace pfgen::templates {\n")
 foreach(pair "kHeader;controller.hpp.in" "kSource;controller.cpp.in"
              "kSelfTest;controller_test.cpp.in" "kRunnerGtest;test_runner_gtest.in"
-             "kRunnerPlain;test_runner_plain.in")
+             "kRunnerPlain;test_runner_plain.in" "kSplinePath;spline_path.inc")
   list(GET pair 0 name)
   list(GET pair 1 file)
   file(READ "${SOURCE_DIR}/templates/${file}" content)

@@ -184,4 +184,31 @@ OutputDerivatives output_derivatives(Graph& graph, int phi, const StateInputs& i
   return d;
 }
 
+OutputDerivatives composed_output_derivatives(Graph& graph, const std::vector<OutputDerivatives>& h,
+                                              const std::vector<int>& gradient,
+                                              const std::vector<int>& hessian) {
+  const std::size_t p = h.size();
+  auto times = [&](int a, int b) { return graph.product(1.0, {{a, 1}, {b, 1}}); };
+  OutputDerivatives d;
+  const std::size_t n = p == 0 ? 0 : h[0].gradient.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<std::pair<double, int>> terms;
+    for (std::size_t j = 0; j < p; ++j)
+      terms.emplace_back(1.0, times(gradient[j], h[j].gradient[i]));
+    d.gradient.push_back(graph.linear(0.0, terms));
+  }
+  std::vector<std::pair<double, int>> lie, velocity;
+  for (std::size_t j = 0; j < p; ++j) {
+    lie.emplace_back(1.0, times(gradient[j], h[j].lie_f));
+    velocity.emplace_back(1.0, times(gradient[j], h[j].velocity));
+    for (std::size_t k = 0; k < p; ++k) {
+      velocity.emplace_back(
+          1.0, graph.product(1.0, {{hessian[j * p + k], 1}, {h[j].lie_f, 1}, {h[k].lie_f, 1}}));
+    }
+  }
+  d.lie_f = graph.linear(0.0, lie);
+  d.velocity = graph.linear(0.0, velocity);
+  return d;
+}
+
 }  // namespace pfgen::ir

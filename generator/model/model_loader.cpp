@@ -854,6 +854,10 @@ class Loader {
       problems->error(at, "[path].waypoints: " + problem->message);
       return;
     }
+    // The curve's parameter runs over the chord length, [0, length].
+    const double length = WaypointSpline(out.points, m_.closed).length();
+    m_.interval_begin = LocatedExpr{ex(0), out.pos, "[path].waypoints"};
+    m_.interval_end = LocatedExpr{GiNaC::numeric(length), out.pos, "[path].waypoints"};
     m_.waypoints = std::move(out);
   }
 

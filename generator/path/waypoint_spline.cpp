@@ -33,6 +33,22 @@ bool segments_meet(const Point& a, const Point& b, const Point& c, const Point& 
   return on(a, b, c, d1) || on(a, b, d, d2) || on(c, d, a, d3) || on(c, d, b, d4);
 }
 
+// Half the smallest distance between samples at least `separation` apart along the curve
+// (sample spacing `step`; periodic when closed). O(samples^2), samples capped by the caller.
+double half_gap(const std::vector<Eigen::Vector2d>& at, double step, double separation,
+                bool closed) {
+  const std::size_t n = at.size();
+  const auto apart = static_cast<std::size_t>(std::ceil(separation / step));
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + apart; j < n; ++j) {
+      if (closed && n - (j - i) < apart) continue;
+      best = std::min(best, (at[i] - at[j]).squaredNorm());
+    }
+  }
+  return std::sqrt(best) / 2;
+}
+
 }  // namespace
 
 std::optional<WaypointProblem> waypoint_problem(const std::vector<std::vector<double>>& points,
@@ -141,10 +157,20 @@ WaypointSpline::WaypointSpline(const std::vector<std::vector<double>>& points, b
       c[3] = (m1 - m0) / (6 * hk);
     }
   }
+  // The tube of unique projection, from 4000 samples (2 per segment for more segments)
+  // evenly spaced in theta; the table's radius is infinite while they are taken.
+  tube_radius_ = std::numeric_limits<double>::infinity();
+  const double radius = min_radius();
+  const int samples = std::max(2 * segments, 4000);
+  std::vector<Eigen::Vector2d> at;
+  const double step = length() / samples;
+  for (int i = 0; i < samples + (closed ? 0 : 1); ++i) at.push_back(point(step * i));
+  tube_radius_ = std::min(radius, half_gap(at, step, M_PI * radius, closed));
 }
 
 spline::SplineTable WaypointSpline::table() const {
-  return spline::SplineTable{segments(), dimension_, closed_, knots_.data(), coefficients_.data()};
+  return spline::SplineTable{segments(),    dimension_,           closed_,
+                             knots_.data(), coefficients_.data(), tube_radius_};
 }
 
 Eigen::VectorXd WaypointSpline::derivative(double theta, int order) const {

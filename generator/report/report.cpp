@@ -151,6 +151,22 @@ std::string state_space_section(const Model& m, const Evaluator& ev) {
 std::string virtual_outputs_section(const Model& m, const ControlQuantities& c) {
   std::string s;
   s += "## Virtual outputs\n\n";
+  if (c.numeric_path) {
+    // No expression s(y): the spline and the projection are numeric (docs/paths.md).
+    s += fmt::format(
+        "$$h(q) = {}$$\n\nThe path is the C2 cubic spline through the {} waypoints of the "
+        "model ({}, in the chord length). $\\lambda$ is the signed distance of $y = h(q)$ to it "
+        "and $\\pi = \\varpi(y) = \\theta^*(y)$ the position of the closest point; both, and "
+        "their gradient and Hessian in $y$, come from the emitted projection, and their Lie "
+        "derivatives from composing those with $h$: $\\nabla_q \\lambda = "
+        "(\\partial h/\\partial q)^T \\nabla_y \\lambda$, $L_f \\lambda = \\nabla_y "
+        "\\lambda \\cdot \\dot y$, $\\dot q^T \\nabla^2_q \\lambda\\, \\dot q = \\dot y^T "
+        "\\nabla^2_y \\lambda\\, \\dot y + \\nabla_y \\lambda \\cdot (\\dot q^T \\nabla^2_q h\\, "
+        "\\dot q)$.\n\n",
+        tex_matrix(c.output), m.waypoints->points.size(),
+        m.closed ? "closed, periodic" : "open, natural ends");
+    return s;
+  }
   s += fmt::format("$$h(q) = {}, \\qquad s(y) = {}$$\n\n", tex_matrix(c.output),
                    tex_matrix(c.constraint));
   auto virtual_output = [&](const char* name, const VirtualOutput& v) {
@@ -199,6 +215,17 @@ std::string conditions_section(const CheckReport& r) {
   s += condition_text("(3.26) (Theorem 3.3.5, tangential; with (3.15) equivalent to (3.22))",
                       r.condition_3_26);
   s += "\n";
+  if (r.tube) {
+    s += fmt::format(
+        "The waypoint path's tube of unique projection has radius {:.6g} (its smallest radius "
+        "of curvature is {:.6g}): the controller works for outputs closer to the path than "
+        "that.{}\n\n",
+        r.tube->radius, r.tube->curvature_radius,
+        r.tube->seed_distance
+            ? fmt::format(" The seed's output is {:.6g} from the path: **{}**.",
+                          *r.tube->seed_distance, r.tube->ok() ? "inside" : "outside (FAILS)")
+            : std::string());
+  }
   if (r.along_path) {
     const AlongPathResult& a = *r.along_path;
     s += fmt::format(

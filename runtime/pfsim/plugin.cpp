@@ -222,8 +222,13 @@ std::string model_file_hash(const std::string& model_path) {
   std::string hash = model_hash(bytes);
   try {
     const toml::table t = toml::parse(bytes, model_path);
+    // The files the model names are part of it, chained in the loader's order: the URDF,
+    // then a waypoint CSV (model_loader.cpp).
     if (auto urdf = t["robot"]["urdf"].value<std::string>()) {
       hash = model_hash_with(hash, read_bytes(fs::path(model_path).parent_path() / *urdf));
+    }
+    if (auto csv = t["path"]["waypoints"].value<std::string>()) {
+      hash = model_hash_with(hash, read_bytes(fs::path(model_path).parent_path() / *csv));
     }
   } catch (const toml::parse_error&) {
     // pfgen reports it when it generates the code.

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "five_bar.hpp"
+#include "five_bar_waypoints.hpp"
 #include "flexible_five_bar.hpp"
 #include "flexible_five_bar_computed.hpp"
 #include "pendubot_line.hpp"
@@ -122,11 +123,11 @@ struct Emitted {
 template <typename S>
 std::vector<Emitted<S>> emitted_models() {
   return {
-    PFGEN_EMITTED(five_bar, S), PFGEN_EMITTED(flexible_five_bar, S),
-        PFGEN_EMITTED(flexible_five_bar_computed, S), PFGEN_EMITTED(pendubot_line, S),
-        PFGEN_EMITTED(puck_circle, S), PFGEN_EMITTED(puck_one_force_circle, S),
-        PFGEN_EMITTED(puck_one_force_line, S), PFGEN_EMITTED(puck_rotation_line, S),
-        PFGEN_EMITTED(three_link_arm, S),
+    PFGEN_EMITTED(five_bar, S), PFGEN_EMITTED(five_bar_waypoints, S),
+        PFGEN_EMITTED(flexible_five_bar, S), PFGEN_EMITTED(flexible_five_bar_computed, S),
+        PFGEN_EMITTED(pendubot_line, S), PFGEN_EMITTED(puck_circle, S),
+        PFGEN_EMITTED(puck_one_force_circle, S), PFGEN_EMITTED(puck_one_force_line, S),
+        PFGEN_EMITTED(puck_rotation_line, S), PFGEN_EMITTED(three_link_arm, S),
 #if PFGEN_EMITTED_ROBOTS
         PFGEN_EMITTED(ur5_circle, S), PFGEN_EMITTED(panda_line, S),
 #endif

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "pfgen/app/cli.hpp"
@@ -35,10 +36,18 @@ Eigen::VectorXd RandomStates::vector(long n, double lo, double hi) {
 
 Eigen::VectorXd RandomStates::configuration(const Model& model) {
   const long n = static_cast<long>(model.dof());
+  // A waypoint path's outputs stay within its tube (seed_spread), once per model file.
+  static std::map<std::string, double> spreads;
+  if (model.has_waypoints() && !spreads.count(model.content_hash)) {
+    const Mechanics mechanics = derive_mechanics(model);
+    const ControlQuantities control = derive_control(model);
+    spreads[model.content_hash] = seed_spread(model, Evaluator(model, mechanics, control), 0.3);
+  }
+  const double spread = model.has_waypoints() ? spreads[model.content_hash] : 0.3;
   Eigen::VectorXd q(n);
   for (long i = 0; i < n; ++i) {
     q[i] = model.seed.empty() ? uniform(-1.5, 1.5)
-                              : model.seed[static_cast<std::size_t>(i)] + uniform(-0.3, 0.3);
+                              : model.seed[static_cast<std::size_t>(i)] + uniform(-spread, spread);
   }
   return q;
 }
@@ -101,8 +110,8 @@ namespace {
   return entries_near(a, b, rel, abs, false);
 }
 
-::testing::AssertionResult rows_near(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                                     double rel, double abs) {
+::testing::AssertionResult rows_near(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double rel,
+                                     double abs) {
   return entries_near(a, b, rel, abs, true);
 }
 

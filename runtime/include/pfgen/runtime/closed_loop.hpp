@@ -171,6 +171,14 @@ class Simulation {
       M::path_interval(p_, interval);
       if (sc_.tangential.period == 0.0) sc_.tangential.period = interval[1] - interval[0];
     }
+    if (M::kWaypointPath && !M::kPathClosed) {
+      // Beyond an open spline's ends there is no projection: stop before them.
+      double interval[2];
+      M::path_interval(p_, interval);
+      sc_.tangential.stops = true;
+      sc_.tangential.lower = interval[0];
+      sc_.tangential.upper = interval[1];
+    }
   }
 
   // The initial state of the scenario (plant and observer).
@@ -495,7 +503,10 @@ class Simulation {
     if (M::kTangential) sample.eta.assign(eta, eta + 2);
     sample.y.resize(M::kOutputs);
     M::output(plant_, x, sample.y.data());
-    sample.reference = sc_.tangential.reference(t);
+    // The reference the law used: an open waypoint path's speed is brought to zero at its ends.
+    sample.reference = sc_.tangential.mode == TangentialMode::kSpeed
+                           ? sc_.tangential.speed_reference(eta[0], t)
+                           : sc_.tangential.reference(t);
     double e = 0.0;
     for (int i = 0; i < kX; ++i) e += (x[i] - s[kX + i]) * (x[i] - s[kX + i]);
     sample.observer_error = std::sqrt(e);

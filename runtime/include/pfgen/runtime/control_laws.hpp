@@ -56,6 +56,19 @@ struct TangentialLaw {
   double k_position = 0.0, k_speed = 0.0;
   PiecewiseConstant reference;
   double period = 0.0;  // > 0 on a closed path: position errors are wrapped to one period
+  // An open path given by waypoints ends at [lower, upper] (its projection stops there):
+  // with `stops`, a speed reference is brought to zero over the last tenth of the way to
+  // the end it moves to, reaching zero a fiftieth of the length before it.
+  bool stops = false;
+  double lower = 0.0, upper = 0.0;
+
+  double speed_reference(double eta1, double t) const {
+    const double r = reference(t);
+    if (!stops || r == 0.0) return r;
+    const double length = upper - lower;
+    const double left = r > 0 ? upper - eta1 : eta1 - lower;
+    return r * std::clamp((left - 0.02 * length) / (0.1 * length), 0.0, 1.0);
+  }
 
   double position_error(double eta1, double t) const {
     double e = eta1 - reference(t);
@@ -65,12 +78,12 @@ struct TangentialLaw {
   double output(const double* eta, double t) const {
     if (mode == TangentialMode::kPosition)
       return -k_position * position_error(eta[0], t) - k_speed * eta[1];
-    return -k_speed * (eta[1] - reference(t));
+    return -k_speed * (eta[1] - speed_reference(eta[0], t));
   }
   // |pi - pi_ref| (position) or |Lf pi - speed_ref| (speed).
   double error(const double* eta, double t) const {
     return mode == TangentialMode::kPosition ? std::abs(position_error(eta[0], t))
-                                             : std::abs(eta[1] - reference(t));
+                                             : std::abs(eta[1] - speed_reference(eta[0], t));
   }
 };
 

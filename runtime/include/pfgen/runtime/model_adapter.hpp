@@ -15,7 +15,8 @@
                                           kTangential = NS::kTangential,                          \
                                           kFeedbackRows = NS::kFeedbackRows;                      \
     [[maybe_unused]] static constexpr bool kHasCurve = NS::kHasCurve,                             \
-                                           kPathClosed = NS::kPathClosed;                         \
+                                           kPathClosed = NS::kPathClosed,                         \
+                                           kWaypointPath = NS::kWaypointPath;                     \
     static int dynamics(const Params& p, const double* x, const double* u, double* xdot) {        \
       return static_cast<int>(NS::dynamics(p, x, u, xdot));                                       \
     }                                                                                             \

@@ -25,6 +25,16 @@ struct CheckReport {
   SymbolicCondition condition_3_26;
   std::optional<AlongPathResult> along_path;
   std::string along_path_note;  // why there is no along-path check
+  // A path given by waypoints: the tube of unique projection (WaypointSpline::tube_radius),
+  // the smallest radius of curvature, and how far the seed's output is from the path; the
+  // controller can start only inside the tube.
+  struct Tube {
+    double radius = 0.0;
+    double curvature_radius = 0.0;
+    std::optional<double> seed_distance;
+    bool ok() const { return !seed_distance || *seed_distance < radius; }
+  };
+  std::optional<Tube> tube;
 };
 
 struct CheckOptions {

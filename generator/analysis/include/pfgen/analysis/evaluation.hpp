@@ -10,6 +10,7 @@
 #include "pfgen/ir/numeric_function.hpp"
 #include "pfgen/mechanics/mechanics.hpp"
 #include "pfgen/model/model.hpp"
+#include "pfgen/path/waypoint_spline.hpp"
 
 namespace pfgen {
 
@@ -30,6 +31,9 @@ struct Evaluation {
   Eigen::RowVectorXd LgLf_pi;
   Eigen::Vector2d eta = Eigen::Vector2d::Zero();
   bool mass_singular = false;
+  // A waypoint path: whether y = h(q) has a smooth projection (lambda, pi and their Lie
+  // derivatives are NaN where not).
+  PathResult path = PathResult::ok;
 };
 
 class Evaluator {
@@ -49,14 +53,19 @@ class Evaluator {
   Eigen::MatrixXd constraint_jacobian(const Eigen::VectorXd& y) const;
   Eigen::VectorXd curve(double theta) const;
   std::optional<double> projection(const Eigen::VectorXd& y) const;
+  // A waypoint path's spline (nullptr for a path given by expressions).
+  const WaypointSpline* spline() const { return spline_ ? &*spline_ : nullptr; }
 
   const Model& model() const { return model_; }
 
  private:
   std::vector<double> inputs_q(const Eigen::VectorXd& q) const;
-  std::vector<double> inputs_qdq(const Eigen::VectorXd& q, const Eigen::VectorXd& dq) const;
+  std::vector<double> inputs_qdq(const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
+                                 PathResult* path) const;
+  std::optional<PathLocal> project(const Eigen::VectorXd& y) const;  // waypoints only
   std::vector<double> inputs_y(const Eigen::VectorXd& y) const;
 
+  std::optional<WaypointSpline> spline_;
   Model model_;  // a copy (expressions are shared handles), so no lifetime coupling
   std::vector<double> params_;
   NumericFunction all_;         // (params, q, dq) -> everything of `evaluate`
@@ -65,6 +74,11 @@ class Evaluator {
   NumericFunction path_;        // (params, y) -> s, ds/dy, varpi
   NumericFunction curve_;       // (params, theta) -> sigma
 };
+
+// How far (in each coordinate) random configurations around the seed may spread for tests:
+// `fallback`, or for a waypoint path no more than keeps the output within 40% of its tube
+// of unique projection (to first order: the sum of dh/dq's column norms at the seed).
+double seed_spread(const Model& model, const Evaluator& ev, double fallback);
 
 // Solves M X = R for X; nullopt when M is numerically singular.
 std::optional<Eigen::MatrixXd> solve_mass(const Eigen::MatrixXd& M, const Eigen::MatrixXd& R);

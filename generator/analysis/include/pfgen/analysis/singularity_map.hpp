@@ -28,7 +28,8 @@ struct SingularityMap {
   std::vector<double> ratio_3_26, ratio_3_15;
   // Points next to a sign change of det(dh*g_v) (m = p) on one inverse-kinematics branch.
   std::vector<bool> crossing_3_26;
-  std::vector<Eigen::Vector2d> path;  // the curve in plane coordinates
+  std::vector<Eigen::Vector2d> path;       // the curve in plane coordinates
+  std::vector<Eigen::Vector2d> waypoints;  // a waypoint path's points, likewise
   int reachable_count = 0, failing_3_26 = 0, failing_3_15 = 0;
   bool applies_3_26 = false;  // m >= p
 };

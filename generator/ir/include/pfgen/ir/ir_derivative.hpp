@@ -42,6 +42,16 @@ struct OutputDerivatives {
 
 OutputDerivatives output_derivatives(Graph& graph, int phi, const StateInputs& in);
 
+// The same pieces for phi(q) = Phi(h(q)) where Phi is known only at y = h(q), by its
+// gradient (p nodes) and Hessian (p x p, row-major) there -- a path given by waypoints,
+// whose projection is numeric (docs/paths.md). With y' = dh/dq dq and
+// a_j = dq' Hess(h_j) dq (the output's own pieces, `h`):
+//   grad phi = dh/dq' grad Phi,  Lf phi = grad Phi . y',
+//   dq' Hess(phi) dq = y'' Hess(Phi) y' + grad Phi . a.
+OutputDerivatives composed_output_derivatives(Graph& graph, const std::vector<OutputDerivatives>& h,
+                                              const std::vector<int>& gradient,
+                                              const std::vector<int>& hessian);
+
 // The input indices first .. first + count - 1.
 std::vector<int> input_range(int first, int count);
 // Seeds moving q along dq (the time derivative at fixed dq), for `tangent`.

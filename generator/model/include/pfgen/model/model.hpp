@@ -81,10 +81,10 @@ struct Model {
   SymbolList y;  // y1 .. yp, the names the path expressions use
   GiNaC::realsymbol theta;
   std::string theta_name = "theta";
-  std::vector<LocatedExpr> constraint;    // s(y), p - 1 entries
-  std::optional<LocatedExpr> projection;  // varpi(y)
-  std::vector<LocatedExpr> curve;         // sigma(theta), p entries or empty
-  std::optional<LocatedExpr> interval_begin;
+  std::vector<LocatedExpr> constraint;        // s(y), p - 1 entries
+  std::optional<LocatedExpr> projection;      // varpi(y)
+  std::vector<LocatedExpr> curve;             // sigma(theta), p entries or empty
+  std::optional<LocatedExpr> interval_begin;  // of curve; [0, length] for waypoints
   std::optional<LocatedExpr> interval_end;
   bool closed = false;
   // [path].waypoints (docs/paths.md): a path given by points, through which a spline is
@@ -130,8 +130,9 @@ struct Model {
   std::size_t dof() const { return q.size(); }
   std::size_t inputs() const { return u.size(); }
   std::size_t outputs() const { return output.size(); }
-  bool has_projection() const { return projection.has_value(); }
-  bool has_curve() const { return !curve.empty(); }
+  // A waypoint path has both: theta* is its projection and the spline its curve.
+  bool has_projection() const { return projection.has_value() || waypoints.has_value(); }
+  bool has_curve() const { return !curve.empty() || waypoints.has_value(); }
   bool has_waypoints() const { return waypoints.has_value(); }
   // The chain's joints (one per coordinate); empty without [robot].
   const std::vector<ChainJoint>& robot_joints() const;

@@ -60,6 +60,11 @@ class WaypointSpline {
   // the parameter where it is reached.
   double min_radius(double* at = nullptr) const;
 
+  // The radius of the tube of unique projection (SplineTable::tube_radius): the smallest
+  // radius of curvature, and half the smallest distance between samples of the curve that
+  // are at least pi times that radius apart along it (closer ones are one arc).
+  double tube_radius() const { return tube_radius_; }
+
   // The closest point over the whole curve (spline_closest) and the derivatives there;
   // `tube` as for spline_local.
   PathResult project(const Eigen::VectorXd& y, PathLocal& local, double tube = 1e-3) const;
@@ -70,6 +75,7 @@ class WaypointSpline {
   std::vector<std::vector<double>> waypoints_;
   std::vector<double> knots_;
   std::vector<double> coefficients_;
+  double tube_radius_ = 0.0;
 };
 
 // What a PathResult means, for messages.
