@@ -132,9 +132,10 @@ TEST(WaypointSplineTest, DerivativesMatchFiniteDifferences) {
   const spline::SplineTable table = s.table();
   auto local_at = [&](const Eigen::Vector2d& y, double warm) {
     PathLocal l{};
-    double theta = warm;
-    EXPECT_EQ(spline::spline_newton(table, y.data(), theta, 50, 1e-15), PathResult::ok);
-    EXPECT_EQ(spline::spline_local(table, y.data(), theta, 1e-3, l), PathResult::ok);
+    double theta = warm, d[8];
+    int segment = 0;
+    EXPECT_EQ(spline::spline_newton(table, y.data(), theta, segment, 50, 1e-15, d), PathResult::ok);
+    EXPECT_EQ(spline::spline_local(table, y.data(), theta, d, 1e-3, l), PathResult::ok);
     return l;
   };
   const double h = 1e-6;
@@ -168,14 +169,16 @@ TEST(WaypointSplineTest, WarmStartEqualsGlobalSearchAlongATrajectory) {
   const Eigen::Vector2d y0 = s.point(0.5) + Eigen::Vector2d(0.01, 0.02);
   ASSERT_EQ(s.project(y0, start), PathResult::ok);
   double theta = start.theta;
-  int checked = 0;
+  int segment = 0, checked = 0;
   // Twice around, wobbling across the path; a step of 5 mm per control period.
   for (int k = 1; k < 2 * 1600; ++k) {
     const double t = std::fmod(0.5 + 0.005 * k, s.length());
     const Eigen::Vector2d tangent = s.derivative(t, 1).normalized();
     const Eigen::Vector2d y =
         s.point(t) + 0.05 * std::sin(0.01 * k) * Eigen::Vector2d(-tangent.y(), tangent.x());
-    ASSERT_EQ(spline::spline_newton(table, y.data(), theta, 8, 1e-13), PathResult::ok) << k;
+    double d[8];
+    ASSERT_EQ(spline::spline_newton(table, y.data(), theta, segment, 8, 1e-13, d), PathResult::ok)
+        << k;
     PathLocal global{};
     ASSERT_EQ(s.project(y, global), PathResult::ok);
     const double gap = std::abs(theta - global.theta);
@@ -198,7 +201,9 @@ TEST(WaypointSplineTest, TheProjectionRefusesWhereItIsNotSmooth) {
   double theta = at;
   const spline::SplineTable table = s.table();
   const Eigen::Vector2d centre = s.point(at) + side * radius * n;
-  spline::spline_newton(table, centre.data(), theta, 50, 1e-13);
+  double d[8];
+  int segment = 0;
+  spline::spline_newton(table, centre.data(), theta, segment, 50, 1e-13, d);
   EXPECT_EQ(spline::spline_local(table, centre.data(), theta, 1e-3, local),
             PathResult::outside_tube);
   const Eigen::Vector2d nan(NAN, 0.0);

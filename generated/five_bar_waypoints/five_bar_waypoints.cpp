@@ -307,9 +307,25 @@ inline int spline_segment(const SplineTable& s, Scalar theta) {
 inline Scalar spline_reduce(const SplineTable& s, Scalar theta) {
   const Scalar length = spline_length(s);
   if (!s.closed) return theta < Scalar(0) ? Scalar(0) : (theta > length ? length : theta);
-  theta = std::fmod(theta, length);
+  // One lap off is what a step or a warm start gives; fmod only for more.
+  if (theta >= length) theta -= length;
   if (theta < Scalar(0)) theta += length;
+  if (!(theta >= Scalar(0) && theta < length)) {
+    theta = std::fmod(theta, length);
+    if (theta < Scalar(0)) theta += length;
+  }
   return theta >= length ? Scalar(0) : theta;
+}
+
+// The segment holding theta (in range), looked for first at `hint` and its neighbours (the
+// segment of the previous projection), then by binary search.
+inline int spline_segment_near(const SplineTable& s, Scalar theta, int hint) {
+  for (int k = hint - 1; k <= hint + 1; ++k) {
+    if (k >= 0 && k < s.segments && s.knots[k] <= theta &&
+        (theta < s.knots[k + 1] || k == s.segments - 1))
+      return k;
+  }
+  return spline_segment(s, theta);
 }
 
 // sigma and its first three derivatives at theta (in range) on segment k: d[order * 2 + i].
@@ -324,51 +340,55 @@ inline void spline_derivatives(const SplineTable& s, int k, Scalar theta, Scalar
   }
 }
 
-// Newton's method on F(theta) = (y - sigma(theta)).sigma'(theta) from theta, at most
-// `iterations` steps, each at most one segment long; Gauss-Newton (D replaced by t.t)
-// where D is not clearly positive, so that every step goes downhill in the distance.
-inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& theta,
-                                int iterations, Scalar tolerance) {
+// Halley's method on F(theta) = (y - sigma(theta)).sigma'(theta) from theta (`segment` its
+// segment's hint), at most `iterations` steps, each at most one segment long. With
+// F' = -D, D = t.t - r.a, and F'' = -E, E = 3 t.a - r.j, the step 2 F D / (2 D^2 + F E)
+// converges cubically (Newton's F / D where that denominator is small); Gauss-Newton's
+// F / t.t where D is not clearly positive, so that every step goes downhill in the
+// distance. On success theta is the last point evaluated (its step was within the
+// tolerance), segment its segment and d (8 entries) sigma's derivatives there.
+inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& theta, int& segment,
+                                int iterations, Scalar tolerance, Scalar* d) {
   const Scalar length = spline_length(s);
   for (int it = 0; it < iterations; ++it) {
-    const int k = spline_segment(s, theta);
-    Scalar d[8];
+    const int k = spline_segment_near(s, theta, segment);
     spline_derivatives(s, k, theta, d);
     const Scalar r0 = y[0] - d[0], r1 = y[1] - d[1];
     const Scalar tt = d[2] * d[2] + d[3] * d[3];
     const Scalar f = r0 * d[2] + r1 * d[3];
-    Scalar D = tt - (r0 * d[4] + r1 * d[5]);
-    if (!(D > Scalar(0.1) * tt)) D = tt;
-    Scalar step = f / D;
+    const Scalar D = tt - (r0 * d[4] + r1 * d[5]);
+    Scalar step = f / tt;
+    if (D > Scalar(0.1) * tt) {
+      const Scalar e = Scalar(3) * (d[2] * d[4] + d[3] * d[5]) - (r0 * d[6] + r1 * d[7]);
+      const Scalar denominator = Scalar(2) * D * D + f * e;
+      step = denominator > D * D ? Scalar(2) * f * D / denominator : f / D;
+    }
     const Scalar h = s.knots[k + 1] - s.knots[k];
     if (step > h) step = h;
     if (step < -h) step = -h;
     if (!std::isfinite(step)) return PathResult::non_finite;
+    segment = k;
+    if (std::abs(step) <= tolerance * (Scalar(1) + length)) return PathResult::ok;
     const Scalar next = theta + step;
-    const bool settled = std::abs(step) <= tolerance * (Scalar(1) + length);
-    if (!s.closed && !settled && (next < Scalar(0) || next > length)) {
+    if (!s.closed && (next < Scalar(0) || next > length)) {
       // At an end, the distance still falling beyond it: the closest point is that end.
       if (theta == (next < Scalar(0) ? Scalar(0) : length)) return PathResult::beyond_end;
     }
     theta = spline_reduce(s, next);
-    if (settled) return PathResult::ok;
   }
   return PathResult::not_converged;
 }
 
-// The virtual outputs' values and derivatives at a converged theta (see PathLocal); not ok
-// outside the tube of unique projection (SplineTable::tube_radius) or where less than the
-// fraction `tube` of the local radius of curvature is left between y and the centre of
-// curvature (1 - curvature * lambda <= tube).
-inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar theta, Scalar tube,
-                               PathLocal& out) {
-  const int k = spline_segment(s, theta);
-  Scalar d[8];
-  spline_derivatives(s, k, theta, d);
+// The virtual outputs' values and derivatives at a converged theta, from the derivatives d
+// spline_newton left there (see PathLocal); not ok outside the tube of unique projection
+// (SplineTable::tube_radius) or where less than the fraction `tube` of the local radius of
+// curvature is left between y and the centre of curvature (1 - curvature * lambda <= tube).
+inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar theta, const Scalar* d,
+                               Scalar tube, PathLocal& out) {
   const Scalar r0 = y[0] - d[0], r1 = y[1] - d[1];
   const Scalar tt = d[2] * d[2] + d[3] * d[3];
-  const Scalar norm = std::sqrt(tt);
-  const Scalar n0 = -d[3] / norm, n1 = d[2] / norm;
+  const Scalar inverse_norm = Scalar(1) / std::sqrt(tt);
+  const Scalar n0 = -d[3] * inverse_norm, n1 = d[2] * inverse_norm;
   const Scalar ra = r0 * d[4] + r1 * d[5], rj = r0 * d[6] + r1 * d[7];
   const Scalar ta = d[2] * d[4] + d[3] * d[5];
   const Scalar an = d[4] * n0 + d[5] * n1;
@@ -382,15 +402,25 @@ inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar the
   const Scalar t[2] = {d[2], d[3]}, a[2] = {d[4], d[5]};
   out.grad_lambda[0] = n0;
   out.grad_lambda[1] = n1;
-  const Scalar c = (Scalar(3) * ta - rj) / D;
+  const Scalar inverse_d = Scalar(1) / D;
+  const Scalar c = (Scalar(3) * ta - rj) * inverse_d;
+  const Scalar h_lambda = -out.curvature * inverse_d, h_theta = inverse_d * inverse_d;
   for (int i = 0; i < 2; ++i) {
-    out.grad_theta[i] = t[i] / D;
+    out.grad_theta[i] = t[i] * inverse_d;
     for (int j = 0; j < 2; ++j) {
-      out.hess_lambda[i * 2 + j] = -an * t[i] * t[j] / (tt * D);
-      out.hess_theta[i * 2 + j] = (a[i] * t[j] + t[i] * a[j] - c * t[i] * t[j]) / (D * D);
+      out.hess_lambda[i * 2 + j] = h_lambda * t[i] * t[j];
+      out.hess_theta[i * 2 + j] = (a[i] * t[j] + t[i] * a[j] - c * t[i] * t[j]) * h_theta;
     }
   }
   return PathResult::ok;
+}
+
+// The same where nothing is known about theta but that it converged.
+inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar theta, Scalar tube,
+                               PathLocal& out) {
+  Scalar d[8];
+  spline_derivatives(s, spline_segment(s, theta), theta, d);
+  return spline_local(s, y, theta, d, tube, out);
 }
 
 // The closest point over the whole curve: the best of a few samples per segment, then
@@ -410,7 +440,9 @@ inline PathResult spline_closest(const SplineTable& s, const Scalar* y, Scalar& 
       if (best < Scalar(0) || e < best) best = e, theta = at;
     }
   }
-  return spline_newton(s, y, theta, 64, tolerance);
+  int segment = spline_segment(s, theta);
+  Scalar d[8];
+  return spline_newton(s, y, theta, segment, 64, tolerance, d);
 }
 
 // The radius of the tube of unique projection (SplineTable::tube_radius).
@@ -445,11 +477,14 @@ Status project_output(const Params& p, const Scalar* q, PathState& s, PathLocal&
   if (status != Status::ok) return status;
   if (!std::isfinite(s.theta)) return Status::non_finite_input;
   Scalar theta = spline_reduce(kSpline, s.theta);
-  PathResult r = spline_newton(kSpline, y, theta, kPathIterations, kPathTolerance);
-  if (r == PathResult::ok) r = spline_local(kSpline, y, theta, kPathTube, path);
+  int segment = s.segment;
+  Scalar d[8];
+  PathResult r =
+      spline_newton(kSpline, y, theta, segment, kPathIterations, kPathTolerance, d);
+  if (r == PathResult::ok) r = spline_local(kSpline, y, theta, d, kPathTube, path);
   if (r != PathResult::ok) return path_status(r);
   s.theta = theta;
-  s.segment = spline_segment(kSpline, theta);
+  s.segment = segment;
   return Status::ok;
 }
 
