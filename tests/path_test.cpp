@@ -217,6 +217,17 @@ TEST(WaypointSplineTest, TheProjectionRefusesWhereItIsNotSmooth) {
   EXPECT_EQ(o.project(beyond, local), PathResult::beyond_end);
 }
 
+TEST(WaypointSplineTest, AStraightPathHasAFiniteTubeAndExactDistances) {
+  // Collinear points: no curvature anywhere, so the tube is bounded only by the length.
+  const WaypointSpline s({{0, 0}, {0.1, 0.05}, {0.3, 0.15}, {0.4, 0.2}}, false);
+  EXPECT_DOUBLE_EQ(s.tube_radius(), 10 * s.length());
+  PathLocal local{};
+  ASSERT_EQ(s.project(Eigen::Vector2d(0.2, 0.3), local), PathResult::ok);
+  // The distance of (0.2, 0.3) to the line y = x / 2, on its left.
+  EXPECT_NEAR(local.lambda, (0.3 - 0.1) / std::sqrt(1.25), 1e-12);
+  EXPECT_NEAR(local.hess_lambda[0], 0.0, 1e-12);
+}
+
 TEST(WaypointSplineTest, ACircleIsInterpolatedToFourthOrder) {
   // The largest distance of the spline from the circle it samples, for n = 16, 32, 64: the
   // error of a cubic spline falls as h^4, 16 times for each halving.

@@ -38,6 +38,9 @@ bool segments_meet(const Point& a, const Point& b, const Point& c, const Point& 
 double half_gap(const std::vector<Eigen::Vector2d>& at, double step, double separation,
                 bool closed) {
   const std::size_t n = at.size();
+  // Pairs this far apart along the curve: none when that is the whole curve (a straight
+  // path has an infinite radius of curvature).
+  if (!(separation / step < static_cast<double>(n))) return std::numeric_limits<double>::infinity();
   const auto apart = static_cast<std::size_t>(std::ceil(separation / step));
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
@@ -165,7 +168,9 @@ WaypointSpline::WaypointSpline(const std::vector<std::vector<double>>& points, b
   std::vector<Eigen::Vector2d> at;
   const double step = length() / samples;
   for (int i = 0; i < samples + (closed ? 0 : 1); ++i) at.push_back(point(step * i));
-  tube_radius_ = std::min(radius, half_gap(at, step, M_PI * radius, closed));
+  // Finite, for the emitted constant: a straight open path's tube is unbounded, and ten
+  // times its length is as good as that.
+  tube_radius_ = std::min({radius, half_gap(at, step, M_PI * radius, closed), 10 * length()});
 }
 
 spline::SplineTable WaypointSpline::table() const {
