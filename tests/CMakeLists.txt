@@ -41,7 +41,7 @@ target_link_libraries(robot_kdl_test PRIVATE PkgConfig::KDL PkgConfig::URDFDOM p
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.
 set(PFGEN_MODELS five_bar five_bar_waypoints flexible_five_bar flexible_five_bar_computed pendubot_line puck_circle puck_one_force_circle
-                 puck_one_force_line puck_rotation_line three_link_arm)
+                 puck_one_force_line puck_rotation_line three_link_arm three_link_arm_seam)
 # The corrupted-copy test recompiles a model once per emitted function: the small models.
 set(pfgen_model_files)
 foreach(model ${PFGEN_MODELS})
@@ -52,7 +52,7 @@ endforeach()
 # arithmetic that ASan has nothing to say about (tests/emitted/emitted_models.hpp).
 set(pfgen_large_models)
 if(NOT PFGEN_SANITIZE)
-  set(pfgen_large_models ur5_circle panda_line)
+  set(pfgen_large_models ur5_circle ur5_seam panda_line)
   list(APPEND PFGEN_MODELS ${pfgen_large_models})
 endif()
 

@@ -13,6 +13,9 @@
 
 #include "five_bar.hpp"
 #include "flexible_five_bar.hpp"
+#if !PFGEN_SANITIZE
+#include "ur5_seam.hpp"  // the robots' code is in the Release suite only
+#endif
 #include "pfgen/runtime/model_adapter.hpp"
 #include "scenario_loader.hpp"
 #include "test_support.hpp"
@@ -26,6 +29,9 @@ namespace {
 
 PFGEN_RUNTIME_MODEL(five_bar);
 PFGEN_RUNTIME_MODEL(flexible_five_bar);
+#if !PFGEN_SANITIZE
+PFGEN_RUNTIME_MODEL(ur5_seam);
+#endif
 
 using runtime::Sample;
 using runtime::Scenario;
@@ -151,6 +157,28 @@ TEST(AllocationFreeTest, SteppingTheClosedLoopDoesNotAllocate) {
   }
   EXPECT_EQ(allocations, 0);
   EXPECT_EQ(summary.steps, 3000);
+}
+#endif
+
+#if !PFGEN_SANITIZE
+TEST(SpacePathTest, TheUr5FollowsItsWeldSeamFromWaypointsToItsEnd) {
+  // p = 3 on a spline through 28 points (models/ur5_seam.toml): both transversal
+  // components (along the frame's normals) converge from a start 4 mm off the seam, and the
+  // tool stops before the open seam's end instead of running off it.
+  const Scenario s = scenario<ur5_seam_model>("seam");
+  runtime::Summary summary;
+  const auto samples = simulate<ur5_seam_model>(s, &summary);
+  ASSERT_TRUE(summary.ok()) << (summary.failure ? summary.failure->reason : "");
+  EXPECT_EQ(summary.fallback_steps, 0);
+  EXPECT_GT(max_lambda(samples, 0.0, 0.0), 1e-3);  // it did start off the seam
+  EXPECT_LT(summary.max_abs_lambda, 1e-6);         // both components, after the settle time
+  double interval[2];
+  ASSERT_TRUE(ur5_seam::path_interval(ur5_seam::Params{}, interval));
+  double furthest = 0;
+  for (const auto& sample : samples) furthest = std::max(furthest, sample.eta[0]);
+  EXPECT_GT(furthest, 0.8 * interval[1]);  // it went most of the way
+  EXPECT_LT(furthest, interval[1]);        // and stopped before the end
+  EXPECT_LT(std::abs(samples.back().eta[1]), 1e-3);  // at rest
 }
 #endif
 

@@ -342,12 +342,21 @@ const std::map<std::string, SingularPose>& singular_poses() {
         "(3.15) failure), which no state with double coordinates lands on"}},
       {"models/puck_rotation_line.toml", {{}, 0, "none: LgLf lambda = (1/M, 0) is constant"}},
       {"models/three_link_arm.toml", {{0.3, 0.0, 0.0}, 3, "the stretched arm: dh has rank 1"}},
+      // Stretched, the tip is 0.9 m from the base, beyond the seam's start (beyond_path_end).
+      {"models/three_link_arm_seam.toml",
+       {{0.3, 0.0, 0.0}, 7, "the stretched arm (dh has rank 1), its tip beyond the seam's start"}},
       // The tool at the circle's centre (cx, cy, cz), found by Gauss-Newton on `output`.
       {"models/ur5_circle.toml",
        {{-0.057054913549971796, -1.1729476284171461, 1.9844870909038137, 2.3818116829528804,
          -1.2014218031271513, 0.3},
         3,
         "the tool at the circle's centre: grad lambda_1 = 0"}},
+      // The same pose: the seam's centre of curvature is 0.1 m from it, outside its tube.
+      {"models/ur5_seam.toml",
+       {{-0.057054913549971796, -1.1729476284171461, 1.9844870909038137, 2.3818116829528804,
+         -1.2014218031271513, 0.3},
+        6,
+        "the tool at the seam's centre of curvature, outside its tube (outside_path_tube)"}},
       {"models/panda_line.toml",
        {{},
         0,
@@ -393,8 +402,7 @@ TEST(GeneratedCodeFaultTest, EveryModelHasItsFaultsListed) {
     // pendubot_line's projection, varpi = y1, and panda_line's, y2, are defined everywhere;
     // a waypoint path's is refused outside its tube (tests/waypoint_emitted_test.cpp).
     const bool defined_everywhere = e.file == "models/pendubot_line.toml" ||
-                                    e.file == "models/panda_line.toml" ||
-                                    e.file == "models/five_bar_waypoints.toml";
+                                    e.file == "models/panda_line.toml" || e.waypoint_path;
     EXPECT_EQ(projection_singularity(e, params).has_value() || defined_everywhere, e.tangential > 0)
         << "list where the model's projection is undefined";
   }
@@ -478,9 +486,13 @@ TEST(GeneratedCodeFaultTest, DegenerateParametersGiveAStatusAndFiniteOutputs) {
     Eigen::VectorXd x = Eigen::VectorXd::Constant(e.states, 0.3);
     const auto status = call_everything(e, zero, x);
     EXPECT_EQ(status.at("dynamics"), 2);  // singular_mass_matrix
-    // A waypoint path's projection comes first: with zero lengths y = 0, the clover's
-    // centre, outside its tube (outside_path_tube).
-    EXPECT_EQ(status.at("feedback"), e.file == "models/five_bar_waypoints.toml" ? 6 : 2);
+    // A waypoint path's projection comes first (for the five-bar's zero lengths y = 0, the
+    // clover's centre, outside its tube: outside_path_tube): its status is feedback's.
+    const int projection = status.at("transversal_coordinates");
+    EXPECT_EQ(status.at("feedback"), e.waypoint_path && projection != 0 ? projection : 2);
+    if (e.file == "models/five_bar_waypoints.toml") {
+      EXPECT_EQ(projection, 6);
+    }
     EXPECT_EQ(status.at("mass_matrix"), 0);  // M = 0 itself is a finite answer
   }
 }

@@ -97,7 +97,7 @@ Expected oracle(const testing::Derived& d, const std::vector<double>& params,
     const WaypointSpline spline(model.waypoints->points, model.closed);
     EXPECT_EQ(spline.project(e.y.col(0), local), PathResult::ok);
     const unsigned p = control.output.rows();
-    GiNaC::ex ydot[2];
+    GiNaC::ex ydot[3];
     for (unsigned j = 0; j < p; ++j) {
       ydot[j] = 0;
       for (unsigned i = 0; i < model.dof(); ++i)
@@ -121,7 +121,10 @@ Expected oracle(const testing::Derived& d, const std::vector<double>& params,
       }
       return v;
     };
-    control.lambda = {chain(local.lambda, local.grad_lambda, local.hess_lambda)};
+    control.lambda.clear();
+    for (unsigned k = 0; k + 1 < p; ++k)
+      control.lambda.push_back(
+          chain(local.lambda[k], local.grad_lambda + k * p, local.hess_lambda + k * p * p));
     control.pi = chain(local.theta, local.grad_theta, local.hess_theta);
   }
   // f_v = M^-1 (-C dq - dR/ddq - G), g_v = M^-1 B: numerically, as (3.10) defines them.
@@ -165,17 +168,28 @@ TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
     testing::RandomStates rng(1512);
     const int n = e.dof, m = e.inputs, p = e.outputs, rows = e.decoupling_rows;
     for (int set = 0; set < 2; ++set) {
-      // The defaults, then every parameter scaled by a factor in [0.8, 1.2].
+      // The defaults, then every parameter scaled by a factor in [0.8, 1.2] ([0.98, 1.02] for
+      // a waypoint path: the path does not scale with the links, and a 20% longer arm puts
+      // the tip beyond the ends of an open one).
       std::vector<double> params = d.model.parameter_values();
+      const double scale = e.waypoint_path ? 0.02 : 0.2;
       if (set == 1) {
-        for (double& v : params) v *= rng.uniform(0.8, 1.2);
+        for (double& v : params) v *= rng.uniform(1 - scale, 1 + scale);
       }
       for (int k = 0; k < 3; ++k) {
         SCOPED_TRACE("parameter set " + std::to_string(set) + ", state " + std::to_string(k));
-        const Eigen::VectorXd q = rng.configuration(d.model);
+        Eigen::VectorXd q = rng.configuration(d.model);
         const Eigen::VectorXd dq = rng.vector(n, -1, 1);
         Eigen::VectorXd x(2 * n);
         x << q, dq;
+        // configuration() keeps a waypoint path's output projecting at the default
+        // parameters; scaled ones move it, past an open path's end too: draw again.
+        for (int again = 0; again < 20 && e.waypoint_path; ++again) {
+          std::vector<double> xi(static_cast<std::size_t>(e.transversal));
+          if (e.transversal_coordinates(params.data(), x.data(), xi.data()) == 0) break;
+          q = rng.configuration(d.model);
+          x << q, dq;
+        }
         const Expected want = oracle(d, params, q, dq);
         std::vector<double> M(n * n), C(n * n), G(n), D(n), B(n * m), y(p), J(p * n),
             xi(e.transversal), eta(2), dm(rows * m), b(rows);
@@ -211,12 +225,12 @@ TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
       }
     }
   }
-  // 10 models of models/, the UR5 of models/ (not in the sanitized build) and 4 built at
-  // test time.
+  // 11 models of models/, the two UR5 models of models/ (not in the sanitized build) and 4
+  // built at test time.
 #if PFGEN_SANITIZE
-  constexpr int kModels = 14;
-#else
   constexpr int kModels = 15;
+#else
+  constexpr int kModels = 17;
 #endif
   EXPECT_EQ(checked, 6 * kModels);
 }

@@ -120,9 +120,9 @@ TEST(WaypointSplineTest, SignedDistanceEqualsBruteForce) {
     const Eigen::Vector2d y = s.point(t) + o * normal;
     PathLocal local{};
     ASSERT_EQ(s.project(y, local), PathResult::ok);
-    EXPECT_NEAR(std::abs(local.lambda), brute_force_distance(s, y), 1e-10);
+    EXPECT_NEAR(std::abs(local.lambda[0]), brute_force_distance(s, y), 1e-10);
     // The normal is the tangent turned left: the offset's sign is lambda's.
-    EXPECT_NEAR(local.lambda, o, 1e-9);
+    EXPECT_NEAR(local.lambda[0], o, 1e-9);
     EXPECT_NEAR(local.theta, t, 1e-7);
   }
 }
@@ -132,10 +132,11 @@ TEST(WaypointSplineTest, DerivativesMatchFiniteDifferences) {
   const spline::SplineTable table = s.table();
   auto local_at = [&](const Eigen::Vector2d& y, double warm) {
     PathLocal l{};
-    double theta = warm, d[8];
+    double theta = warm, d[12];
     int segment = 0;
-    EXPECT_EQ(spline::spline_newton(table, y.data(), theta, segment, 50, 1e-15, d), PathResult::ok);
-    EXPECT_EQ(spline::spline_local(table, y.data(), theta, d, 1e-3, l), PathResult::ok);
+    EXPECT_EQ(spline::spline_newton<2>(table, y.data(), theta, segment, 50, 1e-15, d),
+              PathResult::ok);
+    EXPECT_EQ(spline::spline_local<2>(table, y.data(), theta, segment, d, 1e-3, l), PathResult::ok);
     return l;
   };
   const double h = 1e-6;
@@ -147,7 +148,7 @@ TEST(WaypointSplineTest, DerivativesMatchFiniteDifferences) {
       Eigen::Vector2d e = Eigen::Vector2d::Zero();
       e[i] = h;
       const PathLocal plus = local_at(y + e, t), minus = local_at(y - e, t);
-      EXPECT_NEAR(l.grad_lambda[i], (plus.lambda - minus.lambda) / (2 * h), 1e-8);
+      EXPECT_NEAR(l.grad_lambda[i], (plus.lambda[0] - minus.lambda[0]) / (2 * h), 1e-8);
       EXPECT_NEAR(l.grad_theta[i], (plus.theta - minus.theta) / (2 * h), 1e-7);
       for (int j = 0; j < 2; ++j) {
         EXPECT_NEAR(l.hess_lambda[i * 2 + j],
@@ -176,8 +177,8 @@ TEST(WaypointSplineTest, WarmStartEqualsGlobalSearchAlongATrajectory) {
     const Eigen::Vector2d tangent = s.derivative(t, 1).normalized();
     const Eigen::Vector2d y =
         s.point(t) + 0.05 * std::sin(0.01 * k) * Eigen::Vector2d(-tangent.y(), tangent.x());
-    double d[8];
-    ASSERT_EQ(spline::spline_newton(table, y.data(), theta, segment, 8, 1e-13, d), PathResult::ok)
+    double d[12];
+    ASSERT_EQ(spline::spline_newton<2>(table, y.data(), theta, segment, 8, 1e-13, d), PathResult::ok)
         << k;
     PathLocal global{};
     ASSERT_EQ(s.project(y, global), PathResult::ok);
@@ -201,10 +202,10 @@ TEST(WaypointSplineTest, TheProjectionRefusesWhereItIsNotSmooth) {
   double theta = at;
   const spline::SplineTable table = s.table();
   const Eigen::Vector2d centre = s.point(at) + side * radius * n;
-  double d[8];
+  double d[12];
   int segment = 0;
-  spline::spline_newton(table, centre.data(), theta, segment, 50, 1e-13, d);
-  EXPECT_EQ(spline::spline_local(table, centre.data(), theta, 1e-3, local),
+  spline::spline_newton<2>(table, centre.data(), theta, segment, 50, 1e-13, d);
+  EXPECT_EQ(spline::spline_local<2>(table, centre.data(), theta, 1e-3, local),
             PathResult::outside_tube);
   const Eigen::Vector2d nan(NAN, 0.0);
   EXPECT_EQ(s.project(nan, local), PathResult::non_finite);
@@ -224,7 +225,7 @@ TEST(WaypointSplineTest, AStraightPathHasAFiniteTubeAndExactDistances) {
   PathLocal local{};
   ASSERT_EQ(s.project(Eigen::Vector2d(0.2, 0.3), local), PathResult::ok);
   // The distance of (0.2, 0.3) to the line y = x / 2, on its left.
-  EXPECT_NEAR(local.lambda, (0.3 - 0.1) / std::sqrt(1.25), 1e-12);
+  EXPECT_NEAR(local.lambda[0], (0.3 - 0.1) / std::sqrt(1.25), 1e-12);
   EXPECT_NEAR(local.hess_lambda[0], 0.0, 1e-12);
 }
 
@@ -262,8 +263,8 @@ TEST(WaypointSplineTest, BadWaypointsAreNamed) {
             "0: the last waypoint repeats the first: a closed path joins them itself (leave out "
             "point 5)");
   EXPECT_EQ(problem({{0, 0}, {1, 0}, {1}, {0, 1}}, false), "2: waypoint 3 has 1 numbers, not 2");
-  EXPECT_EQ(problem({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, false),
-            "0: waypoints in three dimensions are not supported yet (p must be 2)");
+  EXPECT_EQ(problem({{0, 0, 0}, {1, 0, 0}, {1, 1}, {0, 1, 0}}, false),
+            "2: waypoint 3 has 2 numbers, not 3");
   // A bow tie crosses itself; as an open path it is allowed.
   const Points bow = {{0, 0}, {1, 1}, {1, 0}, {0, 1}};
   EXPECT_EQ(problem(bow, true),
@@ -273,6 +274,197 @@ TEST(WaypointSplineTest, BadWaypointsAreNamed) {
   Points many(kMaxWaypoints + 1, {0, 0});
   EXPECT_EQ(problem(many, false),
             "10000: 10001 waypoints are more than the 10000 pfgen emits (thin the path out)");
+}
+
+// ---- paths in space (p = 3) ----------------------------------------------------------------
+
+// A seam over a saddle (open) and a wavy loop (closed), in metres.
+Points saddle_seam() {
+  Points p;
+  for (int k = 0; k < 28; ++k) {
+    const double phi = k * M_PI / 18;
+    p.push_back({0.5 + 0.1 * std::cos(phi), 0.1 + 0.1 * std::sin(phi),
+                 0.3 + 0.02 * std::sin(2 * phi)});
+  }
+  return p;
+}
+
+Points wavy_loop() {
+  Points p;
+  for (int k = 0; k < 30; ++k) {
+    const double phi = 2 * M_PI * k / 30;
+    p.push_back({0.2 * std::cos(phi) + 0.03 * std::cos(3 * phi), 0.15 * std::sin(phi),
+                 0.05 * std::sin(3 * phi) + 0.02 * std::cos(phi)});
+  }
+  return p;
+}
+
+// The frame (spline_frame) at theta: n1, n2 and their derivatives, f[(order * 2 + i) * 3].
+std::array<double, 18> frame_at(const WaypointSpline& s, double theta) {
+  const spline::SplineTable table = s.table();
+  const double t = spline::spline_reduce(table, theta);
+  const int k = spline::spline_segment(table, t);
+  double d[12];
+  std::array<double, 18> f{};
+  spline::spline_derivatives<3>(table, k, t, d);
+  EXPECT_TRUE(spline::spline_frame(table, k, t, d, f.data()));
+  return f;
+}
+
+Eigen::Vector3d column(const std::array<double, 18>& f, int order, int i) {
+  return Eigen::Vector3d(f[(order * 2 + i) * 3], f[(order * 2 + i) * 3 + 1],
+                         f[(order * 2 + i) * 3 + 2]);
+}
+
+TEST(SpacePathTest, TheFrameIsOrthonormalSmoothAndHardlyTurnsAboutTheTangent) {
+  for (const bool closed : {false, true}) {
+    SCOPED_TRACE(closed ? "closed" : "open");
+    const WaypointSpline s(closed ? wavy_loop() : saddle_seam(), closed);
+    ASSERT_FALSE(s.frame_problem());
+    const double h = 1e-6;
+    double worst_twist = 0;
+    for (int i = 0; i <= 400; ++i) {
+      // Off the knots, where the second derivative jumps (as sigma''' does).
+      const double theta = s.length() * (0.0005 + 0.999 * (i + 0.37) / 401);
+      const auto f = frame_at(s, theta), plus = frame_at(s, theta + h),
+                 minus = frame_at(s, theta - h);
+      const Eigen::Vector3d t = s.derivative(theta, 1);
+      for (int k = 0; k < 2; ++k) {
+        const Eigen::Vector3d n = column(f, 0, k);
+        EXPECT_NEAR(n.norm(), 1.0, 1e-12);
+        EXPECT_NEAR(n.dot(t), 0.0, 1e-12);
+        // The first and second derivatives against central differences.
+        EXPECT_LT((column(f, 1, k) - (column(plus, 0, k) - column(minus, 0, k)) / (2 * h)).norm(),
+                  1e-7)
+            << theta;
+        EXPECT_LT((column(f, 2, k) - (column(plus, 1, k) - column(minus, 1, k)) / (2 * h)).norm(),
+                  1e-5);
+      }
+      EXPECT_NEAR(column(f, 0, 0).dot(column(f, 0, 1)), 0.0, 1e-12);
+      // n2 = t x n1 / |t|: a right-handed frame (t, n1, n2).
+      EXPECT_NEAR(t.normalized().cross(column(f, 0, 0)).dot(column(f, 0, 1)), 1.0, 1e-12);
+      // Rotation about the tangent per unit length, n2 . n1'.
+      worst_twist = std::max(worst_twist, std::abs(column(f, 0, 1).dot(column(f, 1, 0))));
+    }
+    // Open: only the interpolation between the rotation-minimizing knots turns it. Closed:
+    // also the holonomy spread over the loop.
+    EXPECT_LT(worst_twist, closed ? 0.2 : 0.03);
+    // At the knots, from either side, the frame and its derivative are the same (C1); a
+    // closed path's frame closes.
+    for (int k = 1; k <= s.segments() - (closed ? 0 : 1); ++k) {
+      const double at = s.knots()[static_cast<std::size_t>(k)];
+      const auto left = frame_at(s, at - 1e-12), right = frame_at(s, at + 1e-12);
+      for (int order = 0; order < 2; ++order) {
+        for (int i = 0; i < 2; ++i)
+          EXPECT_LT((column(left, order, i) - column(right, order, i)).norm(), 1e-8) << k;
+      }
+    }
+  }
+}
+
+TEST(SpacePathTest, ProjectionAndDerivativesMatchOffsetsAndFiniteDifferences) {
+  for (const bool closed : {false, true}) {
+    SCOPED_TRACE(closed ? "closed" : "open");
+    const WaypointSpline s(closed ? wavy_loop() : saddle_seam(), closed);
+    auto local_at = [&](const Eigen::Vector3d& y) {
+      PathLocal l{};
+      EXPECT_EQ(s.project(y, l), PathResult::ok);
+      return l;
+    };
+    const double h = 1e-6;
+    for (const double fraction : {0.11, 0.37, 0.52, 0.83}) {
+      const double theta = fraction * s.length();
+      const auto f = frame_at(s, theta);
+      const double o1 = 0.012, o2 = -0.007;
+      const Eigen::Vector3d y = s.point(theta) + o1 * column(f, 0, 0) + o2 * column(f, 0, 1);
+      const PathLocal l = local_at(y);
+      // The offsets along the normals are lambda; theta* is where they were taken.
+      EXPECT_NEAR(l.lambda[0], o1, 1e-12);
+      EXPECT_NEAR(l.lambda[1], o2, 1e-12);
+      EXPECT_NEAR(l.theta, theta, 1e-11);
+      for (int i = 0; i < 3; ++i) {
+        Eigen::Vector3d e = Eigen::Vector3d::Zero();
+        e[i] = h;
+        const PathLocal plus = local_at(y + e), minus = local_at(y - e);
+        EXPECT_NEAR(l.grad_theta[i], (plus.theta - minus.theta) / (2 * h), 1e-7);
+        for (int j = 0; j < 3; ++j)
+          EXPECT_NEAR(l.hess_theta[i * 3 + j],
+                      (plus.grad_theta[j] - minus.grad_theta[j]) / (2 * h), 1e-5);
+        for (int k = 0; k < 2; ++k) {
+          EXPECT_NEAR(l.grad_lambda[k * 3 + i], (plus.lambda[k] - minus.lambda[k]) / (2 * h), 1e-8);
+          for (int j = 0; j < 3; ++j)
+            EXPECT_NEAR(l.hess_lambda[k * 9 + i * 3 + j],
+                        (plus.grad_lambda[k * 3 + j] - minus.grad_lambda[k * 3 + j]) / (2 * h),
+                        1e-5);
+        }
+      }
+      for (int k = 0; k < 2; ++k) {
+        for (int i = 0; i < 3; ++i) {
+          for (int j = 0; j < i; ++j)
+            EXPECT_NEAR(l.hess_lambda[k * 9 + i * 3 + j], l.hess_lambda[k * 9 + j * 3 + i], 1e-9);
+        }
+      }
+      // The distance against dense sampling.
+      double best = INFINITY;
+      for (int i = 0; i <= 100000; ++i)
+        best = std::min(best, (s.point(s.length() * i / 100000) - y).norm());
+      EXPECT_NEAR(std::hypot(l.lambda[0], l.lambda[1]), best, 1e-8);
+      EXPECT_LE(std::hypot(l.lambda[0], l.lambda[1]), best + 1e-15);
+    }
+  }
+}
+
+TEST(SpacePathTest, APlanarPathInSpaceProjectsAsInThePlane) {
+  // The blob at height 0.3: its frame's first normal is the plane's normal z exactly (the
+  // world axis least aligned with the tangent, and rotation-minimizing for a plane curve),
+  // so lambda = (height above the plane, minus the planar signed distance).
+  const Points flat = blob(24);
+  Points raised;
+  for (const auto& w : flat) raised.push_back({w[0], w[1], 0.3});
+  const WaypointSpline plane(flat, true), space(raised, true);
+  EXPECT_NEAR(space.tube_radius(), plane.tube_radius(), 1e-12);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> where(-0.3, 0.3), up(-0.05, 0.05);
+  for (int trial = 0; trial < 30; ++trial) {
+    const Eigen::Vector2d y2(where(rng), where(rng));
+    const Eigen::Vector3d y3(y2.x(), y2.y(), 0.3 + up(rng));
+    PathLocal l2{}, l3{};
+    const PathResult r2 = plane.project(y2, l2);
+    ASSERT_EQ(space.project(y3, l3), r2) << trial;
+    if (r2 != PathResult::ok) continue;
+    EXPECT_NEAR(l3.theta, l2.theta, 1e-10);
+    EXPECT_NEAR(l3.lambda[0], y3.z() - 0.3, 1e-12);
+    EXPECT_NEAR(l3.lambda[1], -l2.lambda[0], 1e-10);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(l3.grad_lambda[3 + i], -l2.grad_lambda[i], 1e-10);
+      for (int j = 0; j < 2; ++j)
+        EXPECT_NEAR(l3.hess_lambda[9 + i * 3 + j], -l2.hess_lambda[i * 2 + j], 1e-8);
+    }
+    EXPECT_NEAR(l3.grad_lambda[2], 1.0, 1e-12);
+  }
+}
+
+TEST(SpacePathTest, BadSpacePathsAreNamed) {
+  auto problem = [](const Points& p, bool closed) {
+    const auto r = waypoint_problem(p, closed);
+    return r ? std::to_string(r->index) + ": " + r->message : std::string("none");
+  };
+  // A closed polygon in space whose segments 1 and 3 cross at (0.5, 0.5, 0).
+  EXPECT_EQ(problem({{0, 0, 0}, {1, 1, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0.5, 1}}, true),
+            "2: the closed path crosses itself: the segment from waypoint 1 meets the one from "
+            "waypoint 3");
+  // Lifted out of the plane, they pass each other: allowed.
+  EXPECT_EQ(problem({{0, 0, 0}, {1, 1, 0}, {1, 0, 0.1}, {0, 1, 0.1}, {0, 0.5, 1}}, true), "none");
+  EXPECT_EQ(problem({{0, 0, 0, 0}, {1, 0, 0, 0}, {1, 1, 0, 0}, {0, 1, 0, 0}}, false),
+            "0: waypoints are points in the plane or in space (2 or 3 outputs), not 4");
+  // A U-turn within one segment, in the plane of the frame's first normal, and one out of
+  // it: the normal interpolated between the knots stays well away from the tangent (the
+  // loader's frame_problem refusal is a guard, not a limit met in practice).
+  for (const Points& hairpin : {Points{{0, 0, 0}, {1, 0, 0}, {1, 0, 0.01}, {0, 0, 0.01}},
+                                Points{{0, 0, 0}, {1, 0, 0}, {1.02, 0.01, 0}, {0, 0.02, 0.5}}}) {
+    EXPECT_FALSE(waypoint_problem(hairpin, false));
+    EXPECT_FALSE(WaypointSpline(hairpin, false).frame_problem());
+  }
 }
 
 // ---- a model on a waypoint path against the same path given analytically ---------------

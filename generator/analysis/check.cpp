@@ -70,10 +70,7 @@ CheckReport check_model(const Model& model, const Mechanics& mech, const Control
       ev.kinematics(Eigen::Map<const Eigen::VectorXd>(model.seed.data(),
                                                       static_cast<long>(model.seed.size())),
                     y, dh);
-      double theta = 0.0;
-      const spline::SplineTable table = spline->table();
-      if (spline::spline_closest(table, y.data(), theta, 1e-13) != PathResult::non_finite)
-        tube.seed_distance = (y - spline->point(theta)).norm();
+      if (const auto d = spline->distance(y)) tube.seed_distance = *d;
     }
     r.tube = tube;
   }

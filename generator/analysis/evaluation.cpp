@@ -31,11 +31,13 @@ ir::StateInputs state_inputs(const Model& model) {
 // projection's results (inputs after dq) composed with h.
 void append_path_outputs(const Model& model, const ControlQuantities& control, ir::Graph& graph,
                          ir::Lowering& lowering, std::vector<int>& nodes) {
-  for (const bool pi : {false, true}) {
-    const ir::OutputDerivatives d =
-        numeric_path_derivatives(graph, lowering, control, state_inputs(model), pi);
-    nodes.push_back(
-        lowering.lower(pi ? control.numeric_path->theta : control.numeric_path->lambda));
+  const NumericPath& path = *control.numeric_path;
+  for (int component = 0; component <= static_cast<int>(path.lambda.size()); ++component) {
+    const bool pi = component == static_cast<int>(path.lambda.size());
+    const ir::OutputDerivatives d = numeric_path_derivatives(graph, lowering, control,
+                                                             state_inputs(model),
+                                                             pi ? kPathPi : component);
+    nodes.push_back(lowering.lower(pi ? path.theta : path.lambda[static_cast<std::size_t>(component)]));
     nodes.insert(nodes.end(), d.gradient.begin(), d.gradient.end());
     nodes.push_back(d.velocity);
   }
@@ -215,10 +217,14 @@ std::vector<double> Evaluator::inputs_qdq(const Eigen::VectorXd& q, const Eigen:
     *path = spline_->project(y, l);
     const double nan = std::numeric_limits<double>::quiet_NaN();
     const bool ok = *path == PathResult::ok;
-    in.push_back(ok ? l.lambda : nan);
+    const int p = static_cast<int>(y.size());
+    for (int i = 0; i + 1 < p; ++i) in.push_back(ok ? l.lambda[i] : nan);
     in.push_back(ok ? l.theta : nan);
-    for (const double* v : {l.grad_lambda, l.hess_lambda, l.grad_theta, l.hess_theta}) {
-      const int count = v == l.grad_lambda || v == l.grad_theta ? 2 : 4;
+    const std::pair<const double*, int> fields[] = {{l.grad_lambda, (p - 1) * p},
+                                                    {l.hess_lambda, (p - 1) * p * p},
+                                                    {l.grad_theta, p},
+                                                    {l.hess_theta, p * p}};
+    for (const auto& [v, count] : fields) {
       for (int i = 0; i < count; ++i) in.push_back(ok ? v[i] : nan);
     }
   }
@@ -319,11 +325,14 @@ std::optional<PathLocal> Evaluator::project(const Eigen::VectorXd& y) const {
 }
 
 Eigen::VectorXd Evaluator::constraint(const Eigen::VectorXd& y) const {
+  const long p = static_cast<long>(model_.outputs());
   if (spline_) {
     const auto l = project(y);
-    return Eigen::VectorXd::Constant(1, l ? l->lambda : std::numeric_limits<double>::quiet_NaN());
+    Eigen::VectorXd s(p - 1);
+    for (long i = 0; i + 1 < p; ++i)
+      s[i] = l ? l->lambda[i] : std::numeric_limits<double>::quiet_NaN();
+    return s;
   }
-  const long p = static_cast<long>(model_.outputs());
   const std::vector<double> out = path_(inputs_y(y));
   const double* c = out.data();
   return take(c, p - 1, 1);
@@ -333,9 +342,11 @@ Eigen::MatrixXd Evaluator::constraint_jacobian(const Eigen::VectorXd& y) const {
   const long p = static_cast<long>(model_.outputs());
   if (spline_) {
     const auto l = project(y);
-    Eigen::MatrixXd j(1, p);
-    for (long i = 0; i < p; ++i)
-      j(0, i) = l ? l->grad_lambda[i] : std::numeric_limits<double>::quiet_NaN();
+    Eigen::MatrixXd j(p - 1, p);
+    for (long k = 0; k + 1 < p; ++k) {
+      for (long i = 0; i < p; ++i)
+        j(k, i) = l ? l->grad_lambda[k * p + i] : std::numeric_limits<double>::quiet_NaN();
+    }
     return j;
   }
   const std::vector<double> out = path_(inputs_y(y));

@@ -236,7 +236,7 @@ SingularityMap compute_singularity_map(const Model& model, const Evaluator& ev, 
   if (const WaypointSpline* spline = ev.spline()) {
     for (const auto& w : spline->waypoints())
       map.waypoints.push_back(
-          plane_coordinates(map, Eigen::Map<const Eigen::VectorXd>(w.data(), 2)));
+          plane_coordinates(map, Eigen::Map<const Eigen::VectorXd>(w.data(), static_cast<long>(w.size()))));
   }
   GridSweep(map, model, ev).run(points.col(0), half);
   return map;

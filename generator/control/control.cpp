@@ -65,8 +65,10 @@ class Composed : public GiNaC::map_function {
 }  // namespace
 
 std::vector<std::pair<GiNaC::realsymbol, std::string>> NumericPath::inputs() const {
-  std::vector<std::pair<GiNaC::realsymbol, std::string>> in = {{lambda, "path.lambda"},
-                                                               {theta, "path.theta"}};
+  std::vector<std::pair<GiNaC::realsymbol, std::string>> in;
+  for (std::size_t i = 0; i < lambda.size(); ++i)
+    in.emplace_back(lambda[i], fmt::format("path.lambda[{}]", i));
+  in.emplace_back(theta, "path.theta");
   auto add = [&](const std::vector<GiNaC::realsymbol>& v, const char* field) {
     for (std::size_t i = 0; i < v.size(); ++i)
       in.emplace_back(v[i], fmt::format("path.{}[{}]", field, i));
@@ -117,19 +119,27 @@ ControlQuantities derive_control(const Model& model) {
   }
   if (model.has_waypoints()) {
     NumericPath path;
-    for (unsigned i = 0; i < p; ++i) {
-      path.grad_lambda.emplace_back(fmt::format("path_grad_lambda{}", i));
-      path.grad_theta.emplace_back(fmt::format("path_grad_theta{}", i));
-      for (unsigned j = 0; j < p; ++j) {
-        path.hess_lambda.emplace_back(fmt::format("path_hess_lambda{}", i * p + j));
-        path.hess_theta.emplace_back(fmt::format("path_hess_theta{}", i * p + j));
+    for (unsigned k = 0; k + 1 < p; ++k) {
+      path.lambda.emplace_back(fmt::format("path_lambda{}", k));
+      for (unsigned i = 0; i < p; ++i) {
+        path.grad_lambda.emplace_back(fmt::format("path_grad_lambda{}", k * p + i));
+        for (unsigned j = 0; j < p; ++j)
+          path.hess_lambda.emplace_back(fmt::format("path_hess_lambda{}", (k * p + i) * p + j));
       }
     }
+    for (unsigned i = 0; i < p; ++i) {
+      path.grad_theta.emplace_back(fmt::format("path_grad_theta{}", i));
+      for (unsigned j = 0; j < p; ++j)
+        path.hess_theta.emplace_back(fmt::format("path_hess_theta{}", i * p + j));
+    }
     // h depends on q alone, so Lg lambda = Lg pi = 0 whatever the path.
-    VirtualOutput lambda, pi;
-    lambda.value = path.lambda;
+    for (const auto& l : path.lambda) {
+      VirtualOutput lambda;
+      lambda.value = l;
+      c.lambda.push_back(lambda);
+    }
+    VirtualOutput pi;
     pi.value = path.theta;
-    c.lambda.push_back(lambda);
     c.pi = pi;
     c.lg_pi_zero = true;
     c.numeric_path = path;
@@ -145,18 +155,22 @@ ControlQuantities derive_control(const Model& model) {
 
 ir::OutputDerivatives numeric_path_derivatives(ir::Graph& graph, ir::Lowering& lowering,
                                                const ControlQuantities& control,
-                                               const ir::StateInputs& in, bool pi) {
+                                               const ir::StateInputs& in, int component) {
   const NumericPath& path = *control.numeric_path;
+  const bool pi = component == kPathPi;
+  const std::size_t p = control.output.rows();
   std::vector<ir::OutputDerivatives> h;
   for (unsigned i = 0; i < control.output.rows(); ++i)
     h.push_back(ir::output_derivatives(graph, lowering.lower(control.output(i, 0)), in));
-  auto nodes = [&](const std::vector<GiNaC::realsymbol>& v) {
+  // The `count` symbols of v from `first` (all of them for pi).
+  auto nodes = [&](const std::vector<GiNaC::realsymbol>& v, std::size_t count) {
+    const std::size_t first = pi ? 0 : static_cast<std::size_t>(component) * count;
     std::vector<int> out;
-    for (const auto& x : v) out.push_back(lowering.lower(x));
+    for (std::size_t i = first; i < first + count; ++i) out.push_back(lowering.lower(v[i]));
     return out;
   };
-  return ir::composed_output_derivatives(graph, h, nodes(pi ? path.grad_theta : path.grad_lambda),
-                                         nodes(pi ? path.hess_theta : path.hess_lambda));
+  return ir::composed_output_derivatives(graph, h, nodes(pi ? path.grad_theta : path.grad_lambda, p),
+                                         nodes(pi ? path.hess_theta : path.hess_lambda, p * p));
 }
 
 }  // namespace pfgen

@@ -570,8 +570,11 @@ class Emitter {
   OutputDerivatives output_pieces(CodeBlock& block, const VirtualOutput& v, bool differentiate) {
     if (control_.numeric_path) {
       return block.timed([&] {
-        return numeric_path_derivatives(block.graph(), block.lowering(), control_, state_,
-                                        &v != &control_.lambda[0]);
+        const auto it = std::find_if(control_.lambda.begin(), control_.lambda.end(),
+                                     [&](const VirtualOutput& l) { return &l == &v; });
+        return numeric_path_derivatives(
+            block.graph(), block.lowering(), control_, state_,
+            it == control_.lambda.end() ? kPathPi : static_cast<int>(it - control_.lambda.begin()));
       });
     }
     if (differentiate) {
@@ -701,14 +704,24 @@ class Emitter {
       return t;
     };
     const bool f = options_.use_float;
+    const int p = spline.dimension();
+    // p = 3: the frame's normal and its derivative at every knot (spline_frame).
+    std::string frame_table;
+    if (p == 3) {
+      frame_table = fmt::format(
+          "// The frame's first normal u and du/dtheta at every knot (SplineTable::frame).\n"
+          "constexpr Scalar kPathFrame[({} + 1) * 6] = {{{}}};\n",
+          spline.segments(), table(spline.frame()));
+    }
     path_definitions_ = fmt::format(
         "namespace {{\n\n"
         "// The spline through the model's {0} waypoints ({1}), in the chord length.\n"
         "constexpr Scalar kPathKnots[{2} + 1] = {{{3}}};\n"
-        "constexpr Scalar kPathCoefficients[{2} * 2 * 4] = {{{4}}};\n\n"
+        "constexpr Scalar kPathCoefficients[{2} * kOutputs * 4] = {{{4}}};\n{10}\n"
         "{5}\n"
         "// The radius of the tube of unique projection (SplineTable::tube_radius).\n"
-        "constexpr SplineTable kSpline = {{{2}, 2, {6}, kPathKnots, kPathCoefficients, {9}}};\n"
+        "constexpr SplineTable kSpline = {{{2}, kOutputs, {6}, kPathKnots, kPathCoefficients, "
+        "{11}, {9}}};\n"
         "// Newton steps from a PathState (each at most one segment long), their tolerance\n"
         "// relative to 1 + the length, and the smallest 1 - curvature * lambda accepted.\n"
         "constexpr int kPathIterations = 16;\n"
@@ -732,10 +745,11 @@ class Emitter {
         "  if (!std::isfinite(s.theta)) return Status::non_finite_input;\n"
         "  Scalar theta = spline_reduce(kSpline, s.theta);\n"
         "  int segment = s.segment;\n"
-        "  Scalar d[8];\n"
-        "  PathResult r =\n"
-        "      spline_newton(kSpline, y, theta, segment, kPathIterations, kPathTolerance, d);\n"
-        "  if (r == PathResult::ok) r = spline_local(kSpline, y, theta, d, kPathTube, path);\n"
+        "  Scalar d[12];\n"
+        "  PathResult r = spline_newton<kOutputs>(kSpline, y, theta, segment, kPathIterations,\n"
+        "                                         kPathTolerance, d);\n"
+        "  if (r == PathResult::ok)\n"
+        "    r = spline_local<kOutputs>(kSpline, y, theta, segment, d, kPathTube, path);\n"
         "  if (r != PathResult::ok) return path_status(r);\n"
         "  s.theta = theta;\n  s.segment = segment;\n"
         "  return Status::ok;\n}}\n\n"
@@ -750,7 +764,7 @@ class Emitter {
         model_.waypoints->points.size(), model_.closed ? "closed, periodic" : "open, natural ends",
         spline.segments(), table(spline.knots()), table(spline.coefficients()),
         templates::kSplinePath, model_.closed ? "true" : "false", lit(f ? 1e-6 : 1e-13), lit(1e-3),
-        lit(spline.tube_radius()));
+        lit(spline.tube_radius()), frame_table, p == 3 ? "kPathFrame" : "nullptr");
     path_types_ =
         "// A waypoint path's projection state (docs/paths.md): the parameter of the closest\n"
         "// point found last, where the next projection starts, and its segment. One per\n"
@@ -762,9 +776,9 @@ class Emitter {
                  "search, O(segments)); not ok (s zero) where y has no smooth projection",
                  "  (void)p;\n  s = PathState{Scalar(0), 0};\n  if (!all_finite(y, kOutputs)) "
                  "return Status::non_finite_input;\n  Scalar theta = Scalar(0);\n  PathResult r "
-                 "= spline_closest(kSpline, y, theta, kPathTolerance);\n  PathLocal local;\n  "
-                 "if (r == PathResult::ok) r = spline_local(kSpline, y, theta, kPathTube, "
-                 "local);\n  if (r != PathResult::ok) return path_status(r);\n  s.theta = "
+                 "= spline_closest<kOutputs>(kSpline, y, theta, kPathTolerance);\n  PathLocal "
+                 "local;\n  if (r == PathResult::ok) r = spline_local<kOutputs>(kSpline, y, "
+                 "theta, kPathTube, local);\n  if (r != PathResult::ok) return path_status(r);\n  s.theta = "
                  "theta;\n  s.segment = spline_segment(kSpline, theta);\n  return "
                  "Status::ok;\n",
                  ir::OpCounts{});
@@ -775,10 +789,11 @@ class Emitter {
                        "[0, length]; false (and zeros) for a theta that is not finite",
                    fmt::format("  (void)p;\n  if (!std::isfinite(theta)) {{\n    set_zero(y, "
                                "kOutputs);\n    return false;\n  }}\n  const Scalar t = "
-                               "spline_reduce(kSpline, theta);\n  Scalar d[8];\n  "
-                               "spline_derivatives(kSpline, spline_segment(kSpline, t), t, d);\n"
-                               "  y[0] = d[{0}];\n  y[1] = d[{1}];\n  return true;\n",
-                               2 * order, 2 * order + 1),
+                               "spline_reduce(kSpline, theta);\n  Scalar d[12];\n  "
+                               "spline_derivatives<kOutputs>(kSpline, spline_segment(kSpline, "
+                               "t), t, d);\n  for (int i = 0; i < kOutputs; ++i) y[i] = "
+                               "d[{0} + i];\n  return true;\n",
+                               3 * order),
                    ir::OpCounts{});
     };
     curve_function("path_point", "y = sigma(theta) (kOutputs)", 0);

@@ -854,8 +854,19 @@ class Loader {
       problems->error(at, "[path].waypoints: " + problem->message);
       return;
     }
+    const WaypointSpline spline(out.points, m_.closed);
+    if (const auto k = spline.frame_problem()) {
+      const std::size_t i = static_cast<std::size_t>(*k);
+      problems->error(positions.empty() ? out.pos : positions[std::min(i, positions.size() - 1)],
+                      fmt::format("[path].waypoints: the path turns too sharply between "
+                                  "waypoints {} and {} for its frame (the normal carried from "
+                                  "the waypoints comes within 30 degrees of the tangent): add "
+                                  "waypoints there",
+                                  i + 1, (i + 1) % out.points.size() + 1));
+      return;
+    }
     // The curve's parameter runs over the chord length, [0, length].
-    const double length = WaypointSpline(out.points, m_.closed).length();
+    const double length = spline.length();
     m_.interval_begin = LocatedExpr{ex(0), out.pos, "[path].waypoints"};
     m_.interval_end = LocatedExpr{GiNaC::numeric(length), out.pos, "[path].waypoints"};
     m_.waypoints = std::move(out);

@@ -155,8 +155,7 @@ std::string virtual_outputs_section(const Model& m, const ControlQuantities& c) 
     // No expression s(y): the spline and the projection are numeric (docs/paths.md).
     s += fmt::format(
         "$$h(q) = {}$$\n\nThe path is the C2 cubic spline through the {} waypoints of the "
-        "model ({}, in the chord length). $\\lambda$ is the signed distance of $y = h(q)$ to it "
-        "and $\\pi = \\varpi(y) = \\theta^*(y)$ the position of the closest point; both, and "
+        "model ({}, in the chord length). {} and $\\pi = \\varpi(y) = \\theta^*(y)$ the position of the closest point; both, and "
         "their gradient and Hessian in $y$, come from the emitted projection, and their Lie "
         "derivatives from composing those with $h$: $\\nabla_q \\lambda = "
         "(\\partial h/\\partial q)^T \\nabla_y \\lambda$, $L_f \\lambda = \\nabla_y "
@@ -164,7 +163,12 @@ std::string virtual_outputs_section(const Model& m, const ControlQuantities& c) 
         "\\nabla^2_y \\lambda\\, \\dot y + \\nabla_y \\lambda \\cdot (\\dot q^T \\nabla^2_q h\\, "
         "\\dot q)$.\n\n",
         tex_matrix(c.output), m.waypoints->points.size(),
-        m.closed ? "closed, periodic" : "open, natural ends");
+        m.closed ? "closed, periodic" : "open, natural ends",
+        m.outputs() == 2
+            ? "$\\lambda$ is the signed distance of $y = h(q)$ to it"
+            : "$\\lambda = (\\lambda_1, \\lambda_2)$ are the components of $y - \\sigma(\\theta^*)$ "
+              "along the two normals of the path's frame (nearly rotation-minimizing, "
+              "docs/paths.md)");
     return s;
   }
   s += fmt::format("$$h(q) = {}, \\qquad s(y) = {}$$\n\n", tex_matrix(c.output),

@@ -16,12 +16,14 @@
 #include "puck_one_force_line.hpp"
 #include "puck_rotation_line.hpp"
 #include "three_link_arm.hpp"
+#include "three_link_arm_seam.hpp"
 // The robots' code is built in the Release suite only, and in double only
 // (tests/CMakeLists.txt); the float test defines PFGEN_EMITTED_FLOAT.
 #if !PFGEN_SANITIZE && !PFGEN_EMITTED_FLOAT
 #define PFGEN_EMITTED_ROBOTS 1
 #include "panda_line.hpp"
 #include "ur5_circle.hpp"
+#include "ur5_seam.hpp"
 #else
 #define PFGEN_EMITTED_ROBOTS 0
 #endif
@@ -41,6 +43,7 @@ struct Emitted {
   std::string file;
   int dof, inputs, outputs, states, transversal, tangential, decoupling_rows, feedback_rows,
       parameters;
+  bool waypoint_path;  // lambda and pi from a projection onto a spline (PathState overloads)
   std::vector<std::string> parameter_names;
   std::vector<S> parameter_defaults;  // Params{} through params_to_array
   QFn mass_matrix, gravity_vector, input_matrix, output, output_jacobian;
@@ -65,6 +68,7 @@ struct Emitted {
     e.decoupling_rows = NS::kDecouplingRows;                                                       \
     e.feedback_rows = NS::kFeedbackRows;                                                           \
     e.parameters = NS::kParameters;                                                                \
+    e.waypoint_path = NS::kWaypointPath;                                                           \
     for (int i = 0; i < NS::kParameters; ++i) e.parameter_names.push_back(NS::kParameterNames[i]); \
     e.parameter_defaults.resize(NS::kParameters);                                                  \
     NS::params_to_array(NS::Params{}, e.parameter_defaults.data());                                \
@@ -128,8 +132,9 @@ std::vector<Emitted<S>> emitted_models() {
         PFGEN_EMITTED(pendubot_line, S), PFGEN_EMITTED(puck_circle, S),
         PFGEN_EMITTED(puck_one_force_circle, S), PFGEN_EMITTED(puck_one_force_line, S),
         PFGEN_EMITTED(puck_rotation_line, S), PFGEN_EMITTED(three_link_arm, S),
+        PFGEN_EMITTED(three_link_arm_seam, S),
 #if PFGEN_EMITTED_ROBOTS
-        PFGEN_EMITTED(ur5_circle, S), PFGEN_EMITTED(panda_line, S),
+        PFGEN_EMITTED(ur5_circle, S), PFGEN_EMITTED(ur5_seam, S), PFGEN_EMITTED(panda_line, S),
 #endif
   };
 }

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -34,20 +35,56 @@ Eigen::VectorXd RandomStates::vector(long n, double lo, double hi) {
   return v;
 }
 
+namespace {
+
+// A waypoint model's own copy with its evaluator: how far from the seed configurations may
+// go (seed_spread) and whether an output projects onto the path.
+struct WaypointSampling {
+  Model model;
+  Mechanics mechanics;
+  ControlQuantities control;
+  std::unique_ptr<Evaluator> evaluator;
+  double spread = 0.3;
+
+  bool projects(const Eigen::VectorXd& q) const {
+    Eigen::VectorXd y;
+    Eigen::MatrixXd dh;
+    evaluator->kinematics(q, y, dh);
+    return !std::isnan(evaluator->constraint(y)[0]);  // NaN: no projection
+  }
+};
+
+const WaypointSampling& waypoint_sampling(const Model& model) {
+  static std::map<std::string, std::unique_ptr<WaypointSampling>> cache;
+  auto& entry = cache[model.content_hash];
+  if (!entry) {
+    entry = std::make_unique<WaypointSampling>();
+    entry->model = model;
+    entry->mechanics = derive_mechanics(entry->model);
+    entry->control = derive_control(entry->model);
+    entry->evaluator =
+        std::make_unique<Evaluator>(entry->model, entry->mechanics, entry->control);
+    entry->spread = seed_spread(entry->model, *entry->evaluator, 0.3);
+  }
+  return *entry;
+}
+
+}  // namespace
+
 Eigen::VectorXd RandomStates::configuration(const Model& model) {
   const long n = static_cast<long>(model.dof());
-  // A waypoint path's outputs stay within its tube (seed_spread), once per model file.
-  static std::map<std::string, double> spreads;
-  if (model.has_waypoints() && !spreads.count(model.content_hash)) {
-    const Mechanics mechanics = derive_mechanics(model);
-    const ControlQuantities control = derive_control(model);
-    spreads[model.content_hash] = seed_spread(model, Evaluator(model, mechanics, control), 0.3);
-  }
-  const double spread = model.has_waypoints() ? spreads[model.content_hash] : 0.3;
+  // A waypoint path's outputs stay within its tube (seed_spread), and the configuration is
+  // drawn again (up to 50 times) where the output has no projection: beyond an open path's
+  // ends, where a seed at the start puts half the draws.
+  const WaypointSampling* waypoints = model.has_waypoints() ? &waypoint_sampling(model) : nullptr;
+  const double spread = waypoints ? waypoints->spread : 0.3;
   Eigen::VectorXd q(n);
-  for (long i = 0; i < n; ++i) {
-    q[i] = model.seed.empty() ? uniform(-1.5, 1.5)
-                              : model.seed[static_cast<std::size_t>(i)] + uniform(-spread, spread);
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    for (long i = 0; i < n; ++i) {
+      q[i] = model.seed.empty() ? uniform(-1.5, 1.5)
+                                : model.seed[static_cast<std::size_t>(i)] + uniform(-spread, spread);
+    }
+    if (!waypoints || waypoints->projects(q)) break;
   }
   return q;
 }

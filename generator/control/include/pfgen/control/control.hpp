@@ -28,14 +28,17 @@ struct VirtualOutput {
   GiNaC::ex velocity_term;
 };
 
-// A path given by waypoints (docs/paths.md) has no expression s(y): lambda (the signed
-// distance) and pi = theta* (the position along it) are computed numerically by projecting
-// y = h(q) onto the spline (templates/spline_path.inc). These symbols stand for the
-// projection's results -- the values and their gradient and Hessian (row-major) in y -- as
-// inputs of the emitted and evaluated expressions, which compose them with h
-// (ir::composed_output_derivatives).
+// A path given by waypoints (docs/paths.md) has no expression s(y): lambda (its p - 1
+// transversal components: the signed distance for p = 2, the distances along the frame's
+// two normals for p = 3) and pi = theta* (the position along it) are computed numerically
+// by projecting y = h(q) onto the spline (templates/spline_path.inc). These symbols stand
+// for the projection's results -- the values and their gradient and Hessian (row-major) in
+// y -- as inputs of the emitted and evaluated expressions, which compose them with h
+// (ir::composed_output_derivatives). Component i's gradient starts at i * p of
+// grad_lambda, its Hessian at i * p * p of hess_lambda, as in PathLocal.
 struct NumericPath {
-  GiNaC::realsymbol lambda{"path_lambda"}, theta{"path_theta"};
+  std::vector<GiNaC::realsymbol> lambda;
+  GiNaC::realsymbol theta{"path_theta"};
   std::vector<GiNaC::realsymbol> grad_lambda, hess_lambda, grad_theta, hess_theta;
   // All of them in this order, with the names of the emitted PathLocal fields.
   std::vector<std::pair<GiNaC::realsymbol, std::string>> inputs() const;
@@ -57,7 +60,7 @@ struct ControlQuantities {
   // virtual outputs' gradient, lie_f and velocity_term are left empty (0 x 0, 0) and every
   // consumer differentiates the lowered value on the IR graph (ir::output_derivatives).
   bool symbolic_derivatives = true;
-  // Set for a path given by waypoints: lambda[0].value and pi->value are then the symbols
+  // Set for a path given by waypoints: lambda[i].value and pi->value are then the symbols
   // numeric_path->lambda and ->theta, with no derivatives (they come from the projection).
   std::optional<NumericPath> numeric_path;
 };
@@ -67,11 +70,12 @@ VirtualOutput make_virtual_output(const GiNaC::ex& value, const SymbolList& q, c
 
 ControlQuantities derive_control(const Model& model);
 
-// The pieces of lambda (or, with `pi`, of pi) of a waypoint path on a graph whose inputs are
-// a state's (`in`) and NumericPath's symbols: h's own pieces composed with the projection's
-// gradient and Hessian (ir::composed_output_derivatives).
+// The pieces of lambda's component `component` (or, for kPathPi, of pi) of a waypoint path
+// on a graph whose inputs are a state's (`in`) and NumericPath's symbols: h's own pieces
+// composed with the projection's gradient and Hessian (ir::composed_output_derivatives).
+inline constexpr int kPathPi = -1;
 ir::OutputDerivatives numeric_path_derivatives(ir::Graph& graph, ir::Lowering& lowering,
                                                const ControlQuantities& control,
-                                               const ir::StateInputs& in, bool pi);
+                                               const ir::StateInputs& in, int component);
 
 }  // namespace pfgen
