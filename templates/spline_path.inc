@@ -126,8 +126,11 @@ inline void spline_derivatives(const SplineTable& s, int k, Scalar theta, Scalar
 // F' = -D, D = t.t - r.a, and F'' = -E, E = 3 t.a - r.j, the step 2 F D / (2 D^2 + F E)
 // converges cubically (Newton's F / D where that denominator is small); Gauss-Newton's
 // F / t.t where D is not clearly positive, so that every step goes downhill in the
-// distance. On success theta is the last point evaluated (its step was within the
-// tolerance), segment its segment and d (12 entries) sigma's derivatives there.
+// distance. Halley's error after a step s is about C s^3 with
+// C = F''^2 / (4 F'^2) - F''' / (6 F'), F''' = -(3 a.a + 4 t.j) (sigma'''' = 0 on a segment):
+// once ten times that bound is within the tolerance the step is the last. On success theta
+// is where the iteration stopped, segment its segment and d (12 entries) sigma's
+// derivatives there.
 template <int P>
 inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& theta, int& segment,
                                 int iterations, Scalar tolerance, Scalar* d) {
@@ -140,29 +143,46 @@ inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& t
     const Scalar tt = spline_dot<P>(d + 3, d + 3);
     const Scalar f = spline_dot<P>(r, d + 3);
     const Scalar D = tt - spline_dot<P>(r, d + 6);
-    Scalar step = f / tt;
+    Scalar step = f / tt, error = Scalar(-1);  // error: Halley's bound on the next error
     if (D > Scalar(0.1) * tt) {
       const Scalar e = Scalar(3) * spline_dot<P>(d + 3, d + 6) - spline_dot<P>(r, d + 9);
       const Scalar denominator = Scalar(2) * D * D + f * e;
-      step = denominator > D * D ? Scalar(2) * f * D / denominator : f / D;
+      if (denominator > D * D) {
+        step = Scalar(2) * f * D / denominator;
+        const Scalar g =
+            Scalar(3) * spline_dot<P>(d + 6, d + 6) + Scalar(4) * spline_dot<P>(d + 3, d + 9);
+        error = Scalar(10) * (e * e / (Scalar(4) * D * D) + std::abs(g) / (Scalar(6) * D)) *
+                std::abs(step * step * step);
+      } else {
+        step = f / D;
+      }
     }
     const Scalar h = s.knots[k + 1] - s.knots[k];
+    const bool clamped = step > h || step < -h;
     if (step > h) step = h;
     if (step < -h) step = -h;
     if (!std::isfinite(step)) return PathResult::non_finite;
     segment = k;
-    if (std::abs(step) <= tolerance * (Scalar(1) + length)) return PathResult::ok;
+    const Scalar tol = tolerance * (Scalar(1) + length);
+    if (std::abs(step) <= tol) return PathResult::ok;
     const Scalar next = theta + step;
     if (!s.closed && (next < Scalar(0) || next > length)) {
       // At an end, the distance still falling beyond it: the closest point is that end.
       if (theta == (next < Scalar(0) ? Scalar(0) : length)) return PathResult::beyond_end;
     }
     theta = spline_reduce(s, next);
+    if (!clamped && error >= Scalar(0) && error <= tol && theta == next) {
+      // Converged with this step: sigma's derivatives where it ends.
+      segment = spline_segment_near(s, theta, k);
+      spline_derivatives<P>(s, segment, theta, d);
+      return PathResult::ok;
+    }
   }
   return PathResult::not_converged;
 }
 
-inline void spline_cross(const Scalar* a, const Scalar* b, Scalar* out) {
+// [[maybe_unused]]: a p = 2 controller has no frame.
+[[maybe_unused]] inline void spline_cross(const Scalar* a, const Scalar* b, Scalar* out) {
   out[0] = a[1] * b[2] - a[2] * b[1];
   out[1] = a[2] * b[0] - a[0] * b[2];
   out[2] = a[0] * b[1] - a[1] * b[0];
@@ -176,7 +196,8 @@ inline void spline_cross(const Scalar* a, const Scalar* b, Scalar* out) {
 // n2 = t / |t| x n1. False where u comes within 30 degrees of t (|u - z t| <= 1/2): pfgen
 // refuses a path where that happens on the curve, so this guards against divisions by zero
 // off it.
-inline bool spline_frame(const SplineTable& s, int k, Scalar theta, const Scalar* d, Scalar* f) {
+[[maybe_unused]] inline bool spline_frame(const SplineTable& s, int k, Scalar theta,
+                                          const Scalar* d, Scalar* f) {
   const Scalar h = s.knots[k + 1] - s.knots[k];
   const Scalar x = (theta - s.knots[k]) / h, x2 = x * x, x3 = x2 * x;
   const Scalar b[3][4] = {
@@ -258,11 +279,12 @@ inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar the
       out.hess_theta[i * P + j] =
           (a[i] * t[j] + t[i] * a[j] - c * t[i] * t[j]) * inverse_d * inverse_d;
   }
-  const Scalar distance = std::sqrt(spline_dot<P>(r, r));
+  Scalar distance;  // |r|: for p = 2 r is along n, so |lambda|
   if constexpr (P == 2) {
     const Scalar inverse_norm = Scalar(1) / std::sqrt(tt);
     const Scalar n[2] = {-t[1] * inverse_norm, t[0] * inverse_norm};
     out.lambda[0] = spline_dot<2>(r, n);
+    distance = std::abs(out.lambda[0]);
     out.curvature = spline_dot<2>(a, n) / tt;
     const Scalar h_lambda = -out.curvature * inverse_d;
     for (int i = 0; i < 2; ++i) {
@@ -270,6 +292,7 @@ inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar the
       for (int j = 0; j < 2; ++j) out.hess_lambda[i * 2 + j] = h_lambda * t[i] * t[j];
     }
   } else {
+    distance = std::sqrt(spline_dot<3>(r, r));
     Scalar txa[3];
     spline_cross(t, a, txa);
     out.curvature = std::sqrt(spline_dot<3>(txa, txa)) / (tt * std::sqrt(tt));

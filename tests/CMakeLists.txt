@@ -174,6 +174,12 @@ foreach(model ${PFGEN_MODELS})
     target_compile_options(self_${variant}_${model}_test PRIVATE ${PFGEN_EMITTED_WARNINGS})
   endforeach()
 endforeach()
+# Issue 20.3: seeded at full stretch, the self-test finds its path states from where check
+# reached the path.
+pfgen_add_controller(self_plain_two_link_ellipse ${PROJECT_SOURCE_DIR}/tests/models/two_link_ellipse.toml
+                     TESTS plain)
+target_compile_options(self_plain_two_link_ellipse PRIVATE ${PFGEN_EMITTED_WARNINGS})
+target_compile_options(self_plain_two_link_ellipse_test PRIVATE ${PFGEN_EMITTED_WARNINGS})
 pfgen_add_controller(self_plain_float_flexible_five_bar ${PROJECT_SOURCE_DIR}/models/flexible_five_bar.toml
                      SCALAR float TESTS plain)
 add_test(NAME emitted_self_tests_fail_on_corrupted_code

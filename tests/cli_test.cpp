@@ -86,6 +86,22 @@ TEST(CliTest, EvalBadOptionsExitWith2) {
   EXPECT_EQ(run_pfgen({"frobnicate"}, out, err), 2);
 }
 
+TEST(CliTest, CheckSaysWhereItReachedThePathAndOnWhichBranch) {
+  // Issue 20.3: the two-link arm seeded at full stretch (q2 = 0, where dh has rank 1).
+  // check's damped inverse kinematics reaches the ellipse's start on the elbow-down branch
+  // (a trust region keeps it from landing turns away), and says so; the emitted self-test
+  // continues from the same configuration (self_plain_two_link_ellipse_test runs it).
+  std::string out, err;
+  ASSERT_EQ(run_pfgen({"check", "tests/models/two_link_ellipse.toml"}, out, err), 0) << err;
+  EXPECT_NE(out.find("  starts at theta = 0 with q = (1.02632, -1.21619) (reached from "
+                     "[check].seed)\n"),
+            std::string::npos)
+      << out;
+  ASSERT_EQ(run_pfgen({"check", "tests/models/two_link_ellipse.toml", "--json"}, out, err), 0);
+  EXPECT_NE(out.find("\"start\": {"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"q\": [1.0263187909632243, -1.2161889227679905]"), std::string::npos) << out;
+}
+
 TEST(CliTest, CheckJsonHasTheContractKeys) {
   std::string out, err;
   ASSERT_EQ(run_pfgen({"check", "models/five_bar.toml", "--json"}, out, err), 0) << err;
@@ -226,8 +242,7 @@ TEST(CliTest, ARobotModelFromItsUrdfPassesCheckAndGenerates) {
   // The UR5 from its URDF (models/ur5_circle.toml): the along-path check holds at every
   // sample, and the emitted controller is written.
   std::string out, err;
-  ASSERT_EQ(
-      run_pfgen({"check", "models/ur5_circle.toml", "--require", "tangential"}, out, err), 0)
+  ASSERT_EQ(run_pfgen({"check", "models/ur5_circle.toml", "--require", "tangential"}, out, err), 0)
       << err;
   EXPECT_NE(out.find("N = 6 coordinates, m = 6 inputs, p = 3 outputs"), std::string::npos) << out;
   EXPECT_NE(out.find("(3.15) transversal: holds"), std::string::npos) << out;
@@ -235,8 +250,7 @@ TEST(CliTest, ARobotModelFromItsUrdfPassesCheckAndGenerates) {
   EXPECT_NE(out.find("joint limits: respected"), std::string::npos) << out;
   const std::string dir = ::testing::TempDir() + "pfgen_ur5_generate";
   std::filesystem::remove_all(dir);
-  ASSERT_EQ(run_pfgen({"generate", "models/ur5_circle.toml", "-o", dir, "--quiet"}, out, err),
-            0)
+  ASSERT_EQ(run_pfgen({"generate", "models/ur5_circle.toml", "-o", dir, "--quiet"}, out, err), 0)
       << err;
   const std::string header = testing::read_file(dir + "/ur5_circle.hpp");
   EXPECT_NE(header.find("double wrist_3_link_m = 0.1879;"), std::string::npos);
@@ -282,8 +296,7 @@ TEST(CliTest, ThePendubotFromItsUrdfFailsTransversalityWhereItsOneInputIsTangent
 TEST(CliTest, TheRedundantPandaFromItsUrdfHoldsBothConditionsOnItsLine) {
   // Seven joints, p = 3: a kernel of dimension 4 for the tangential inputs.
   std::string out, err;
-  ASSERT_EQ(
-      run_pfgen({"check", "models/panda_line.toml", "--require", "tangential"}, out, err), 0)
+  ASSERT_EQ(run_pfgen({"check", "models/panda_line.toml", "--require", "tangential"}, out, err), 0)
       << err << out;
   EXPECT_NE(out.find("N = 7 coordinates, m = 7 inputs, p = 3 outputs"), std::string::npos) << out;
   EXPECT_NE(out.find("joint limits: respected"), std::string::npos) << out;
@@ -415,12 +428,27 @@ TEST(CliTest, AnUnreachablePathHasNoMarginAndSaysWhy) {
   const int text_status = run_pfgen({"check", model}, out, err);
   const std::string text_out = out;
   const int json_status = run_pfgen({"check", model, "--json"}, out, err);
+  const std::string json_out = out;
+  // generate writes the controller, and warns (issue 20.4).
+  const std::string dir = ::testing::TempDir() + "pfgen_unreachable_arm_code";
+  std::filesystem::remove_all(dir);
+  const int generate_status = run_pfgen({"generate", model, "-o", dir}, out, err);
   std::filesystem::remove(model);
+  EXPECT_EQ(generate_status, 0) << err;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/limited_arm.cpp"));
+  EXPECT_NE(err.find(": warning: inverse kinematics reaches no point of the path from "
+                     "[check].seed: the controller is written, but the path may be out of "
+                     "reach (pfgen check lists where)\n"),
+            std::string::npos)
+      << err;
+  std::filesystem::remove_all(dir);
+  out = json_out;
   ASSERT_EQ(text_status, 0) << err;
   EXPECT_NE(text_out.find("no configuration on the path was reached"), std::string::npos)
       << text_out;
   ASSERT_EQ(json_status, 0) << err;
   EXPECT_NE(out.find("\"min_margin_3_15\": null"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"start\": null"), std::string::npos) << out;  // no branch taken
   EXPECT_NE(out.find("\"transversal_ok\": false"), std::string::npos) << out;
   EXPECT_EQ(out.find("\"inverse_kinematics_failures\": []"), std::string::npos) << out;
 }

@@ -172,6 +172,9 @@ TEST(SpacePathTest, TheUr5FollowsItsWeldSeamFromWaypointsToItsEnd) {
   EXPECT_EQ(summary.fallback_steps, 0);
   EXPECT_GT(max_lambda(samples, 0.0, 0.0), 1e-3);  // it did start off the seam
   EXPECT_LT(summary.max_abs_lambda, 1e-6);         // both components, after the settle time
+  // Within the URDF's joint speed limits (3.15 rad/s) and effort limits, as on the bench.
+  EXPECT_LT(summary.max_abs_dq, 3.15);
+  EXPECT_EQ(summary.saturated_steps, 0);
   double interval[2];
   ASSERT_TRUE(ur5_seam::path_interval(ur5_seam::Params{}, interval));
   double furthest = 0;

@@ -56,6 +56,10 @@ TEST(ReportTest, EveryModelGetsAReportAndASingularityMap) {
           "(3.15)", "(3.26)", "Along the path, at "}) {
       EXPECT_NE(md.find(section), std::string::npos) << section;
     }
+    // f, g and the decoupling matrix where the path starts (issue 20.2: the five-bar's
+    // seed is the circle's centre, where pi is singular), not at the seed.
+    EXPECT_NE(md.find("At the path's start, "), std::string::npos);
+    EXPECT_EQ(md.find("At the seed"), std::string::npos);
     EXPECT_GT(fs::file_size(dir + "/singularity_map.png"), 5000u);
     EXPECT_GT(map_counts(md)[0], 100);  // a region around the path is reached
     // The content, not only the headings: the along-path verdict and margin are check's,

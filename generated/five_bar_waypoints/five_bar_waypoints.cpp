@@ -23,8 +23,8 @@
 //   tangential_coordinates   17 ops (3 add, 10 mul, 0 div, 4 call)
 //   decoupling_matrix        20 ops (4 add, 12 mul, 0 div, 4 call)
 //   drift_terms              70 ops (18 add, 48 mul, 0 div, 4 call)
-//   feedback                 70 ops (18 add, 48 mul, 0 div, 4 call)
-//   transversal_feedback     70 ops (18 add, 48 mul, 0 div, 4 call)
+//   feedback                 76 ops (22 add, 50 mul, 0 div, 4 call)
+//   transversal_feedback     76 ops (22 add, 50 mul, 0 div, 4 call)
 
 #include "five_bar_waypoints.hpp"
 
@@ -365,8 +365,11 @@ inline void spline_derivatives(const SplineTable& s, int k, Scalar theta, Scalar
 // F' = -D, D = t.t - r.a, and F'' = -E, E = 3 t.a - r.j, the step 2 F D / (2 D^2 + F E)
 // converges cubically (Newton's F / D where that denominator is small); Gauss-Newton's
 // F / t.t where D is not clearly positive, so that every step goes downhill in the
-// distance. On success theta is the last point evaluated (its step was within the
-// tolerance), segment its segment and d (12 entries) sigma's derivatives there.
+// distance. Halley's error after a step s is about C s^3 with
+// C = F''^2 / (4 F'^2) - F''' / (6 F'), F''' = -(3 a.a + 4 t.j) (sigma'''' = 0 on a segment):
+// once ten times that bound is within the tolerance the step is the last. On success theta
+// is where the iteration stopped, segment its segment and d (12 entries) sigma's
+// derivatives there.
 template <int P>
 inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& theta, int& segment,
                                 int iterations, Scalar tolerance, Scalar* d) {
@@ -379,29 +382,46 @@ inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& t
     const Scalar tt = spline_dot<P>(d + 3, d + 3);
     const Scalar f = spline_dot<P>(r, d + 3);
     const Scalar D = tt - spline_dot<P>(r, d + 6);
-    Scalar step = f / tt;
+    Scalar step = f / tt, error = Scalar(-1);  // error: Halley's bound on the next error
     if (D > Scalar(0.1) * tt) {
       const Scalar e = Scalar(3) * spline_dot<P>(d + 3, d + 6) - spline_dot<P>(r, d + 9);
       const Scalar denominator = Scalar(2) * D * D + f * e;
-      step = denominator > D * D ? Scalar(2) * f * D / denominator : f / D;
+      if (denominator > D * D) {
+        step = Scalar(2) * f * D / denominator;
+        const Scalar g =
+            Scalar(3) * spline_dot<P>(d + 6, d + 6) + Scalar(4) * spline_dot<P>(d + 3, d + 9);
+        error = Scalar(10) * (e * e / (Scalar(4) * D * D) + std::abs(g) / (Scalar(6) * D)) *
+                std::abs(step * step * step);
+      } else {
+        step = f / D;
+      }
     }
     const Scalar h = s.knots[k + 1] - s.knots[k];
+    const bool clamped = step > h || step < -h;
     if (step > h) step = h;
     if (step < -h) step = -h;
     if (!std::isfinite(step)) return PathResult::non_finite;
     segment = k;
-    if (std::abs(step) <= tolerance * (Scalar(1) + length)) return PathResult::ok;
+    const Scalar tol = tolerance * (Scalar(1) + length);
+    if (std::abs(step) <= tol) return PathResult::ok;
     const Scalar next = theta + step;
     if (!s.closed && (next < Scalar(0) || next > length)) {
       // At an end, the distance still falling beyond it: the closest point is that end.
       if (theta == (next < Scalar(0) ? Scalar(0) : length)) return PathResult::beyond_end;
     }
     theta = spline_reduce(s, next);
+    if (!clamped && error >= Scalar(0) && error <= tol && theta == next) {
+      // Converged with this step: sigma's derivatives where it ends.
+      segment = spline_segment_near(s, theta, k);
+      spline_derivatives<P>(s, segment, theta, d);
+      return PathResult::ok;
+    }
   }
   return PathResult::not_converged;
 }
 
-inline void spline_cross(const Scalar* a, const Scalar* b, Scalar* out) {
+// [[maybe_unused]]: a p = 2 controller has no frame.
+[[maybe_unused]] inline void spline_cross(const Scalar* a, const Scalar* b, Scalar* out) {
   out[0] = a[1] * b[2] - a[2] * b[1];
   out[1] = a[2] * b[0] - a[0] * b[2];
   out[2] = a[0] * b[1] - a[1] * b[0];
@@ -415,7 +435,8 @@ inline void spline_cross(const Scalar* a, const Scalar* b, Scalar* out) {
 // n2 = t / |t| x n1. False where u comes within 30 degrees of t (|u - z t| <= 1/2): pfgen
 // refuses a path where that happens on the curve, so this guards against divisions by zero
 // off it.
-inline bool spline_frame(const SplineTable& s, int k, Scalar theta, const Scalar* d, Scalar* f) {
+[[maybe_unused]] inline bool spline_frame(const SplineTable& s, int k, Scalar theta,
+                                          const Scalar* d, Scalar* f) {
   const Scalar h = s.knots[k + 1] - s.knots[k];
   const Scalar x = (theta - s.knots[k]) / h, x2 = x * x, x3 = x2 * x;
   const Scalar b[3][4] = {
@@ -497,11 +518,12 @@ inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar the
       out.hess_theta[i * P + j] =
           (a[i] * t[j] + t[i] * a[j] - c * t[i] * t[j]) * inverse_d * inverse_d;
   }
-  const Scalar distance = std::sqrt(spline_dot<P>(r, r));
+  Scalar distance;  // |r|: for p = 2 r is along n, so |lambda|
   if constexpr (P == 2) {
     const Scalar inverse_norm = Scalar(1) / std::sqrt(tt);
     const Scalar n[2] = {-t[1] * inverse_norm, t[0] * inverse_norm};
     out.lambda[0] = spline_dot<2>(r, n);
+    distance = std::abs(out.lambda[0]);
     out.curvature = spline_dot<2>(a, n) / tt;
     const Scalar h_lambda = -out.curvature * inverse_d;
     for (int i = 0; i < 2; ++i) {
@@ -509,6 +531,7 @@ inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar the
       for (int j = 0; j < 2; ++j) out.hess_lambda[i * 2 + j] = h_lambda * t[i] * t[j];
     }
   } else {
+    distance = std::sqrt(spline_dot<3>(r, r));
     Scalar txa[3];
     spline_cross(t, a, txa);
     out.curvature = std::sqrt(spline_dot<3>(txa, txa)) / (tt * std::sqrt(tt));
@@ -592,12 +615,10 @@ Status path_status(PathResult r) {
   return Status::path_not_converged;
 }
 
-// y = h(q) projected onto the spline by Newton's method from s.theta; s is updated
-// only on success.
-Status project_output(const Params& p, const Scalar* q, PathState& s, PathLocal& path) {
-  Scalar y[kOutputs];
-  const Status status = output(p, q, y);
-  if (status != Status::ok) return status;
+// y projected onto the spline by Halley's method from s.theta; s is updated only on
+// success.
+Status project_path(const Scalar* y, PathState& s, PathLocal& path) {
+  if (!all_finite(y, kOutputs)) return Status::non_finite_result;
   if (!std::isfinite(s.theta)) return Status::non_finite_input;
   Scalar theta = spline_reduce(kSpline, s.theta);
   int segment = s.segment;
@@ -610,6 +631,14 @@ Status project_output(const Params& p, const Scalar* q, PathState& s, PathLocal&
   s.theta = theta;
   s.segment = segment;
   return Status::ok;
+}
+
+// The same for y = h(q).
+Status project_output(const Params& p, const Scalar* q, PathState& s, PathLocal& path) {
+  Scalar y[kOutputs];
+  const Status status = output(p, q, y);
+  if (status != Status::ok) return status;
+  return project_path(y, s, path);
 }
 
 // The PathState of the output at x, by a global search (the overloads without one).
@@ -627,11 +656,6 @@ Status path_state_of(const Params& p, const Scalar* x, PathState& s) {
 static Status feedback_terms(const Params& p, PathState& s, const double* x, double* D, double* b) noexcept {
   const double* q = x;
   const double* dq = x + kDof;
-  PathLocal path;
-  {
-    const Status found = project_output(p, q, s, path);
-    if (found != Status::ok) return found;
-  }
   double M[kDof * kDof];
   double r[kDof];
   double grad[4];
@@ -642,18 +666,12 @@ static Status feedback_terms(const Params& p, PathState& s, const double* x, dou
   const double t3 = -t2;
   const double t4 = std::sin(q[0]);
   const double t5 = -p.l1 * t4;
-  const double t6 = path.grad_lambda[0] * t5;
   const double t7 = std::cos(q[0]);
   const double t8 = t7 * p.l1;
-  const double t9 = t8 * path.grad_lambda[1];
-  const double t10 = t6 + t9;
   const double t11 = std::sin(q[1]);
   const double t12 = p.l4 * t11;
-  const double t13 = path.grad_lambda[0] * t12;
   const double t14 = std::cos(q[1]);
   const double t15 = -t14 * p.l4;
-  const double t16 = t15 * path.grad_lambda[1];
-  const double t17 = t13 + t16;
   const double t18 = dq[1] * t14;
   const double t19 = p.l4 * t18;
   const double t20 = t7 * dq[0];
@@ -664,23 +682,39 @@ static Status feedback_terms(const Params& p, PathState& s, const double* x, dou
   const double t25 = -dq[1] * t11;
   const double t26 = p.l4 * t25;
   const double t27 = t24 - t26;
-  const double t28 = path.hess_lambda[1] * t22 * t27;
   const double t29 = t23 * dq[0];
   const double t30 = p.l1 * t29;
   const double t31 = dq[1] * t25;
   const double t32 = p.l4 * t31;
   const double t33 = t30 - t32;
-  const double t34 = t33 * path.grad_lambda[1];
   const double t35 = t22 * t22;
-  const double t36 = t35 * path.hess_lambda[3];
-  const double t37 = t22 * t27 * path.hess_lambda[2];
   const double t38 = t27 * t27;
-  const double t39 = path.hess_lambda[0] * t38;
   const double t40 = -t20 * dq[0];
   const double t41 = p.l1 * t40;
   const double t42 = -dq[1] * t18;
   const double t43 = p.l4 * t42;
   const double t44 = t41 - t43;
+  const double t60 = t14 * p.l4;
+  const double t61 = -t60 + t8 - p.l4;
+  const double t62 = p.l1 * t4;
+  const double t63 = -t12 - p.l1 + t62;
+  const double y[kOutputs] = {t61, t63};
+  PathLocal path;
+  {
+    const Status found = project_path(y, s, path);
+    if (found != Status::ok) return found;
+  }
+  const double t6 = path.grad_lambda[0] * t5;
+  const double t9 = t8 * path.grad_lambda[1];
+  const double t10 = t6 + t9;
+  const double t13 = path.grad_lambda[0] * t12;
+  const double t16 = t15 * path.grad_lambda[1];
+  const double t17 = t13 + t16;
+  const double t28 = path.hess_lambda[1] * t22 * t27;
+  const double t34 = t33 * path.grad_lambda[1];
+  const double t36 = t35 * path.hess_lambda[3];
+  const double t37 = t22 * t27 * path.hess_lambda[2];
+  const double t39 = path.hess_lambda[0] * t38;
   const double t45 = path.grad_lambda[0] * t44;
   const double t46 = t28 + t34 + t36 + t37 + t39 + t45;
   const double t47 = t5 * path.grad_theta[0];
@@ -1312,7 +1346,7 @@ Status drift_terms(const Params& p, PathState& s, const double* x, double* b) no
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D; s: the projection's
-// warm start, updated. Expressions after CSE: 70 ops (18 add, 48 mul, 0 div, 4 call).
+// warm start, updated. Expressions after CSE: 76 ops (22 add, 50 mul, 0 div, 4 call).
 Status feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
@@ -1336,7 +1370,7 @@ Status feedback(const Params& p, PathState& s, const double* x, const double* v,
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
 // rows (kernel: projector columns 1); s: the projection's warm start, updated. Expressions after
-// CSE: 70 ops (18 add, 48 mul, 0 div, 4 call).
+// CSE: 76 ops (22 add, 50 mul, 0 div, 4 call).
 Status transversal_feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);

@@ -23,8 +23,8 @@
 //   tangential_coordinates   17 ops (3 add, 10 mul, 0 div, 4 call)
 //   decoupling_matrix        20 ops (4 add, 12 mul, 0 div, 4 call)
 //   drift_terms              70 ops (18 add, 48 mul, 0 div, 4 call)
-//   feedback                 70 ops (18 add, 48 mul, 0 div, 4 call)
-//   transversal_feedback     70 ops (18 add, 48 mul, 0 div, 4 call)
+//   feedback                 76 ops (22 add, 50 mul, 0 div, 4 call)
+//   transversal_feedback     76 ops (22 add, 50 mul, 0 div, 4 call)
 
 #pragma once
 
@@ -184,13 +184,13 @@ Status drift_terms(const Params& p, PathState& s, const double* x, double* b) no
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D; s: the projection's
-// warm start, updated. Expressions after CSE: 70 ops (18 add, 48 mul, 0 div, 4 call).
+// warm start, updated. Expressions after CSE: 76 ops (22 add, 50 mul, 0 div, 4 call).
 Status feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
 // rows (kernel: projector columns 1); s: the projection's warm start, updated. Expressions after
-// CSE: 70 ops (18 add, 48 mul, 0 div, 4 call).
+// CSE: 76 ops (22 add, 50 mul, 0 div, 4 call).
 Status transversal_feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept;
 
 // As above, without a PathState: the projection starts from a global search over the path's

@@ -346,8 +346,11 @@ inline void spline_derivatives(const SplineTable& s, int k, Scalar theta, Scalar
 // F' = -D, D = t.t - r.a, and F'' = -E, E = 3 t.a - r.j, the step 2 F D / (2 D^2 + F E)
 // converges cubically (Newton's F / D where that denominator is small); Gauss-Newton's
 // F / t.t where D is not clearly positive, so that every step goes downhill in the
-// distance. On success theta is the last point evaluated (its step was within the
-// tolerance), segment its segment and d (12 entries) sigma's derivatives there.
+// distance. Halley's error after a step s is about C s^3 with
+// C = F''^2 / (4 F'^2) - F''' / (6 F'), F''' = -(3 a.a + 4 t.j) (sigma'''' = 0 on a segment):
+// once ten times that bound is within the tolerance the step is the last. On success theta
+// is where the iteration stopped, segment its segment and d (12 entries) sigma's
+// derivatives there.
 template <int P>
 inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& theta, int& segment,
                                 int iterations, Scalar tolerance, Scalar* d) {
@@ -360,29 +363,46 @@ inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& t
     const Scalar tt = spline_dot<P>(d + 3, d + 3);
     const Scalar f = spline_dot<P>(r, d + 3);
     const Scalar D = tt - spline_dot<P>(r, d + 6);
-    Scalar step = f / tt;
+    Scalar step = f / tt, error = Scalar(-1);  // error: Halley's bound on the next error
     if (D > Scalar(0.1) * tt) {
       const Scalar e = Scalar(3) * spline_dot<P>(d + 3, d + 6) - spline_dot<P>(r, d + 9);
       const Scalar denominator = Scalar(2) * D * D + f * e;
-      step = denominator > D * D ? Scalar(2) * f * D / denominator : f / D;
+      if (denominator > D * D) {
+        step = Scalar(2) * f * D / denominator;
+        const Scalar g =
+            Scalar(3) * spline_dot<P>(d + 6, d + 6) + Scalar(4) * spline_dot<P>(d + 3, d + 9);
+        error = Scalar(10) * (e * e / (Scalar(4) * D * D) + std::abs(g) / (Scalar(6) * D)) *
+                std::abs(step * step * step);
+      } else {
+        step = f / D;
+      }
     }
     const Scalar h = s.knots[k + 1] - s.knots[k];
+    const bool clamped = step > h || step < -h;
     if (step > h) step = h;
     if (step < -h) step = -h;
     if (!std::isfinite(step)) return PathResult::non_finite;
     segment = k;
-    if (std::abs(step) <= tolerance * (Scalar(1) + length)) return PathResult::ok;
+    const Scalar tol = tolerance * (Scalar(1) + length);
+    if (std::abs(step) <= tol) return PathResult::ok;
     const Scalar next = theta + step;
     if (!s.closed && (next < Scalar(0) || next > length)) {
       // At an end, the distance still falling beyond it: the closest point is that end.
       if (theta == (next < Scalar(0) ? Scalar(0) : length)) return PathResult::beyond_end;
     }
     theta = spline_reduce(s, next);
+    if (!clamped && error >= Scalar(0) && error <= tol && theta == next) {
+      // Converged with this step: sigma's derivatives where it ends.
+      segment = spline_segment_near(s, theta, k);
+      spline_derivatives<P>(s, segment, theta, d);
+      return PathResult::ok;
+    }
   }
   return PathResult::not_converged;
 }
 
-inline void spline_cross(const Scalar* a, const Scalar* b, Scalar* out) {
+// [[maybe_unused]]: a p = 2 controller has no frame.
+[[maybe_unused]] inline void spline_cross(const Scalar* a, const Scalar* b, Scalar* out) {
   out[0] = a[1] * b[2] - a[2] * b[1];
   out[1] = a[2] * b[0] - a[0] * b[2];
   out[2] = a[0] * b[1] - a[1] * b[0];
@@ -396,7 +416,8 @@ inline void spline_cross(const Scalar* a, const Scalar* b, Scalar* out) {
 // n2 = t / |t| x n1. False where u comes within 30 degrees of t (|u - z t| <= 1/2): pfgen
 // refuses a path where that happens on the curve, so this guards against divisions by zero
 // off it.
-inline bool spline_frame(const SplineTable& s, int k, Scalar theta, const Scalar* d, Scalar* f) {
+[[maybe_unused]] inline bool spline_frame(const SplineTable& s, int k, Scalar theta,
+                                          const Scalar* d, Scalar* f) {
   const Scalar h = s.knots[k + 1] - s.knots[k];
   const Scalar x = (theta - s.knots[k]) / h, x2 = x * x, x3 = x2 * x;
   const Scalar b[3][4] = {
@@ -478,11 +499,12 @@ inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar the
       out.hess_theta[i * P + j] =
           (a[i] * t[j] + t[i] * a[j] - c * t[i] * t[j]) * inverse_d * inverse_d;
   }
-  const Scalar distance = std::sqrt(spline_dot<P>(r, r));
+  Scalar distance;  // |r|: for p = 2 r is along n, so |lambda|
   if constexpr (P == 2) {
     const Scalar inverse_norm = Scalar(1) / std::sqrt(tt);
     const Scalar n[2] = {-t[1] * inverse_norm, t[0] * inverse_norm};
     out.lambda[0] = spline_dot<2>(r, n);
+    distance = std::abs(out.lambda[0]);
     out.curvature = spline_dot<2>(a, n) / tt;
     const Scalar h_lambda = -out.curvature * inverse_d;
     for (int i = 0; i < 2; ++i) {
@@ -490,6 +512,7 @@ inline PathResult spline_local(const SplineTable& s, const Scalar* y, Scalar the
       for (int j = 0; j < 2; ++j) out.hess_lambda[i * 2 + j] = h_lambda * t[i] * t[j];
     }
   } else {
+    distance = std::sqrt(spline_dot<3>(r, r));
     Scalar txa[3];
     spline_cross(t, a, txa);
     out.curvature = std::sqrt(spline_dot<3>(txa, txa)) / (tt * std::sqrt(tt));
@@ -573,12 +596,10 @@ Status path_status(PathResult r) {
   return Status::path_not_converged;
 }
 
-// y = h(q) projected onto the spline by Newton's method from s.theta; s is updated
-// only on success.
-Status project_output(const Params& p, const Scalar* q, PathState& s, PathLocal& path) {
-  Scalar y[kOutputs];
-  const Status status = output(p, q, y);
-  if (status != Status::ok) return status;
+// y projected onto the spline by Halley's method from s.theta; s is updated only on
+// success.
+Status project_path(const Scalar* y, PathState& s, PathLocal& path) {
+  if (!all_finite(y, kOutputs)) return Status::non_finite_result;
   if (!std::isfinite(s.theta)) return Status::non_finite_input;
   Scalar theta = spline_reduce(kSpline, s.theta);
   int segment = s.segment;
@@ -591,6 +612,14 @@ Status project_output(const Params& p, const Scalar* q, PathState& s, PathLocal&
   s.theta = theta;
   s.segment = segment;
   return Status::ok;
+}
+
+// The same for y = h(q).
+Status project_output(const Params& p, const Scalar* q, PathState& s, PathLocal& path) {
+  Scalar y[kOutputs];
+  const Status status = output(p, q, y);
+  if (status != Status::ok) return status;
+  return project_path(y, s, path);
 }
 
 // The PathState of the output at x, by a global search (the overloads without one).
@@ -608,11 +637,6 @@ Status path_state_of(const Params& p, const Scalar* x, PathState& s) {
 static Status feedback_terms(const Params& p, PathState& s, const double* x, double* D, double* b) noexcept {
   const double* q = x;
   const double* dq = x + kDof;
-  PathLocal path;
-  {
-    const Status found = project_output(p, q, s, path);
-    if (found != Status::ok) return found;
-  }
   double M[kDof * kDof];
   double r[kDof];
   double grad[6];
@@ -739,18 +763,9 @@ static Status feedback_terms(const Params& p, PathState& s, const double* x, dou
   const double t119 = dq[2] * p.b3;
   const double t120 = p.g0 * p.m3 * t23;
   const double t121 = t115 - t118 - t119 - t120;
-  const double t122 = path.grad_lambda[1] * t25;
   const double t123 = t30 + t48;
   const double t124 = -t3 * p.l1;
   const double t125 = t123 + t124;
-  const double t126 = path.grad_lambda[0] * t125;
-  const double t127 = t122 + t126;
-  const double t128 = path.grad_lambda[1] * t24;
-  const double t129 = t123 * path.grad_lambda[0];
-  const double t130 = t128 + t129;
-  const double t131 = path.grad_lambda[0] * t48;
-  const double t132 = path.grad_lambda[1] * t23;
-  const double t133 = t131 + t132;
   const double t134 = -t3 * dq[0];
   const double t135 = t134 * p.l1;
   const double t136 = dq[1] + dq[0];
@@ -761,7 +776,6 @@ static Status feedback_terms(const Params& p, PathState& s, const double* x, dou
   const double t141 = t140 * p.l3;
   const double t142 = t135 + t138 + t141;
   const double t143 = t142 * t142;
-  const double t144 = path.hess_lambda[0] * t143;
   const double t145 = dq[0] * t9;
   const double t146 = t145 * p.l1;
   const double t147 = t136 * t7;
@@ -769,7 +783,6 @@ static Status feedback_terms(const Params& p, PathState& s, const double* x, dou
   const double t149 = t22 * t139;
   const double t150 = p.l3 * t149;
   const double t151 = t146 + t148 + t150;
-  const double t152 = t151 * t142 * path.hess_lambda[2];
   const double t153 = -t145 * dq[0];
   const double t154 = t153 * p.l1;
   const double t155 = -t136 * t147;
@@ -777,9 +790,7 @@ static Status feedback_terms(const Params& p, PathState& s, const double* x, dou
   const double t157 = -t139 * t149;
   const double t158 = p.l3 * t157;
   const double t159 = t154 + t156 + t158;
-  const double t160 = path.grad_lambda[0] * t159;
   const double t161 = t151 * t151;
-  const double t162 = t161 * path.hess_lambda[3];
   const double t163 = t136 * t137;
   const double t164 = p.l2 * t163;
   const double t165 = t140 * t139;
@@ -787,6 +798,25 @@ static Status feedback_terms(const Params& p, PathState& s, const double* x, dou
   const double t167 = dq[0] * t134;
   const double t168 = t167 * p.l1;
   const double t169 = t164 + t166 + t168;
+  const double y[kOutputs] = {t25, t20};
+  PathLocal path;
+  {
+    const Status found = project_path(y, s, path);
+    if (found != Status::ok) return found;
+  }
+  const double t122 = path.grad_lambda[1] * t25;
+  const double t126 = path.grad_lambda[0] * t125;
+  const double t127 = t122 + t126;
+  const double t128 = path.grad_lambda[1] * t24;
+  const double t129 = t123 * path.grad_lambda[0];
+  const double t130 = t128 + t129;
+  const double t131 = path.grad_lambda[0] * t48;
+  const double t132 = path.grad_lambda[1] * t23;
+  const double t133 = t131 + t132;
+  const double t144 = path.hess_lambda[0] * t143;
+  const double t152 = t151 * t142 * path.hess_lambda[2];
+  const double t160 = path.grad_lambda[0] * t159;
+  const double t162 = t161 * path.hess_lambda[3];
   const double t170 = path.grad_lambda[1] * t169;
   const double t171 = t151 * t142 * path.hess_lambda[1];
   const double t172 = t144 + t152 + t160 + t162 + t170 + t171;

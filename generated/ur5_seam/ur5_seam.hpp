@@ -23,8 +23,8 @@
 //   tangential_coordinates   239 ops (84 add, 145 mul, 0 div, 10 call)
 //   decoupling_matrix        1065 ops (428 add, 625 mul, 0 div, 12 call)
 //   drift_terms              2362 ops (994 add, 1356 mul, 0 div, 12 call)
-//   feedback                 2362 ops (994 add, 1356 mul, 0 div, 12 call)
-//   transversal_feedback     2362 ops (994 add, 1356 mul, 0 div, 12 call)
+//   feedback                 2409 ops (1012 add, 1385 mul, 0 div, 12 call)
+//   transversal_feedback     2409 ops (1012 add, 1385 mul, 0 div, 12 call)
 
 #pragma once
 
@@ -256,14 +256,14 @@ Status drift_terms(const Params& p, PathState& s, const double* x, double* b) no
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector
-// columns 1, 4, 5); s: the projection's warm start, updated. Expressions after CSE: 2362 ops (994
-// add, 1356 mul, 0 div, 12 call).
+// columns 1, 4, 5); s: the projection's warm start, updated. Expressions after CSE: 2409 ops (1012
+// add, 1385 mul, 0 div, 12 call).
 Status feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
 // rows (kernel: projector columns 0, 1, 4, 5); s: the projection's warm start, updated. Expressions
-// after CSE: 2362 ops (994 add, 1356 mul, 0 div, 12 call).
+// after CSE: 2409 ops (1012 add, 1385 mul, 0 div, 12 call).
 Status transversal_feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept;
 
 // As above, without a PathState: the projection starts from a global search over the path's

@@ -184,11 +184,17 @@ class AlongPathCheck {
       result_.max_constraint_residual =
           std::max(result_.max_constraint_residual, ev_.constraint(target).cwiseAbs().maxCoeff());
       const auto follow = [this](double t) { return curve(t); };
+      // Until the first sample is reached, every solve starts from the seed (what
+      // find_path_start does).
       IkResult r =
           have_prev ? ik_.follow(q_prev, theta_prev, theta, follow) : ik_.solve(q_prev, target);
       if (!r.converged) {
         result_.ik_failures.push_back(theta);
         continue;
+      }
+      if (!have_prev) {
+        result_.start_theta = theta;
+        result_.start_q = r.q;
       }
       q_prev = r.q;
       theta_prev = theta;
@@ -300,6 +306,23 @@ class AlongPathCheck {
 
 AlongPathResult check_along_path(const Model& model, const Evaluator& ev) {
   return AlongPathCheck(model, ev).run();
+}
+
+std::optional<PathStart> find_path_start(const Model& model, const Evaluator& ev) {
+  if (model.seed.empty() || !model.has_curve()) return std::nullopt;
+  const double begin = value_at_parameters(model, model.interval_begin->value, ev.parameters());
+  const double end = value_at_parameters(model, model.interval_end->value, ev.parameters());
+  const InverseKinematics ik([&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y,
+                                   Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
+                             free_coordinates(model.dof(), model.hold));
+  const Eigen::VectorXd seed =
+      Eigen::Map<const Eigen::VectorXd>(model.seed.data(), static_cast<long>(model.dof()));
+  // The samples and the solves of AlongPathCheck::sample_the_path before its first success.
+  for (const double theta : sample_points(begin, end, model.samples, model.closed)) {
+    const IkResult r = ik.solve(seed, ev.curve(theta));
+    if (r.converged) return PathStart{theta, r.q};
+  }
+  return std::nullopt;
 }
 
 }  // namespace pfgen

@@ -17,6 +17,7 @@ namespace {
 constexpr int kMaxIterations = 200;
 constexpr double kTolerance = 1e-12;  // relative to 1 + |target|
 constexpr int kMaxSubdivisionDepth = 8;
+constexpr double kMaxStep = 0.5;  // the longest step in the coordinates (rad or m)
 }  // namespace
 
 IkResult InverseKinematics::solve(const Eigen::VectorXd& start,
@@ -41,7 +42,10 @@ IkResult InverseKinematics::solve(const Eigen::VectorXd& start,
     bool improved = false;
     for (int tries = 0; tries < 30 && !improved; ++tries) {
       const Eigen::MatrixXd damped = jtj + (mu * scale) * Eigen::MatrixXd::Identity(k, k);
-      const Eigen::VectorXd step = -damped.ldlt().solve(jtr);
+      Eigen::VectorXd step = -damped.ldlt().solve(jtr);
+      // A trust region: near a singular pose the lightly damped step along the lost
+      // direction is huge, and the solution lands turns away on some other branch.
+      if (step.norm() > kMaxStep) step *= kMaxStep / step.norm();
       Eigen::VectorXd q = result.q;
       for (long c = 0; c < k; ++c) q[free_[static_cast<std::size_t>(c)]] += step[c];
       Eigen::VectorXd y2;

@@ -544,7 +544,12 @@ int derive(const Options& o, std::ostream& cout, std::ostream& cerr, DerivedOutp
       options.use_float = o.scalar == "float";
       options.generator_version = PFGEN_VERSION;
       if (o.tests_given) options.tests = o.tests == "plain" ? SelfTest::plain : SelfTest::gtest;
-      result.files = generate_from_file(o.model_path, options, times, progress, o.budget);
+      std::vector<std::string> warnings;
+      result.files =
+          generate_from_file(o.model_path, options, times, progress, o.budget, &warnings);
+      for (const std::string& w : warnings) {
+        if (!o.quiet) cerr << o.shown_model() << ": warning: " << display_text(w) << "\n";
+      }
       return kExitOk;
     }
     const Derivation d = derive_from_file(o.model_path, o.budget, times, progress);

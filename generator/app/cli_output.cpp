@@ -130,6 +130,16 @@ std::string check_json(const CheckReport& r) {
     w.key("transversal_ok").boolean(a.transversal_ok);
     w.key("tangential_ok").boolean(a.tangential_ok);
     w.key("joint_limits_ok").boolean(a.joint_limits_ok);
+    // Where the inverse kinematics first reached the path from the seed: the branch taken.
+    w.key("start");
+    if (a.start_theta) {
+      w.begin_object();
+      w.key("theta").number(*a.start_theta);
+      w.key("q").vector(a.start_q);
+      w.end_object();
+    } else {
+      w.null();
+    }
     // No margin at all when no sample was reached (the inverse-kinematics failures say why).
     w.key("min_margin_3_15");
     if (a.reached > 0) {
@@ -199,6 +209,14 @@ std::string check_text(const Model& model, const CheckReport& r) {
   if (!r.along_path) return s + r.along_path_note + "\n";
   const AlongPathResult& a = *r.along_path;
   s += fmt::format("along the path ({} samples, checked numerically):\n", a.samples);
+  if (a.start_theta) {
+    // The margins depend on the branch the inverse kinematics took from the seed.
+    std::string q;
+    for (long i = 0; i < a.start_q.size(); ++i)
+      q += fmt::format("{}{:.6g}", i ? ", " : "", a.start_q[i]);
+    s += fmt::format("  starts at {} = {:.6g} with q = ({}) (reached from [check].seed)\n",
+                     model.theta_name, *a.start_theta, q);
+  }
   if (a.reached == 0) {
     s += "  (3.15) transversal: FAILS, no configuration on the path was reached (inverse "
          "kinematics failed at every sample)\n";

@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include "pfgen/analysis/along_path.hpp"
+#include "pfgen/analysis/evaluation.hpp"
 #include "pfgen/common/child_process.hpp"
 #include "pfgen/control/control.hpp"
 #include "pfgen/mechanics/mechanics.hpp"
@@ -55,9 +57,18 @@ Derivation derive_from_file(const std::string& path, const DerivationBudget& bud
 
 GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options,
                                   StageTimes& times, const ProgressFn& progress,
-                                  const DerivationBudget& budget) {
+                                  const DerivationBudget& budget,
+                                  std::vector<std::string>* warnings) {
   const auto start = Clock::now();
   const Derivation d = derive_from_file(path, budget, times, progress);
+  if (warnings && !d.model.seed.empty() && d.model.has_curve()) {
+    announce_stage("looking for the path from [check].seed");
+    if (!find_path_start(d.model, Evaluator(d.model, d.mechanics, d.control))) {
+      warnings->push_back(
+          "inverse kinematics reaches no point of the path from [check].seed: the controller "
+          "is written, but the path may be out of reach (pfgen check lists where)");
+    }
+  }
   const auto emit_start = Clock::now();
   EmitStats stats;
   EmitOptions with_stats = options;

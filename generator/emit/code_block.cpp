@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "pfgen/ir/ir_sharing.hpp"
 
@@ -43,18 +45,33 @@ long CodeBlock::unshared_ops(const std::vector<int>& extra) const {
 }
 
 std::string CodeBlock::code(std::vector<std::string>& root_text, ir::OpCounts& counts) {
+  std::string late_code;
+  std::string out = code(
+      root_text, counts, [](int) { return false; }, late_code);
+  return out + late_code;
+}
+
+std::string CodeBlock::code(std::vector<std::string>& root_text, ir::OpCounts& counts,
+                            const std::function<bool(int input)>& late, std::string& late_code) {
   const std::vector<int> roots = timed([&] { return ir::share_partial_terms(graph_, roots_); });
   const std::vector<int> order = ir::schedule(graph_, roots);
   counts = ir::count_ops(graph_, order);
   std::map<int, std::string> names;
+  std::set<int> depends_late;  // in schedule order, a node's operands come before it
   std::string out;
+  late_code.clear();
   const char* scalar = use_float_ ? "float" : "double";
   int next = 0;
   for (int id : order) {
     const ir::Node& n = graph_.node(id);
+    if (n.op == ir::Op::kInput && late(n.input)) depends_late.insert(id);
     if (n.op == ir::Op::kConst || n.op == ir::Op::kInput) continue;
+    const bool is_late =
+        std::any_of(n.args.begin(), n.args.end(), [&](int a) { return depends_late.count(a) > 0; });
+    if (is_late) depends_late.insert(id);
     const std::string name = fmt::format("t{}", next++);
-    out += fmt::format("  const {} {} = {};\n", scalar, name, expression(n, names));
+    (is_late ? late_code : out) +=
+        fmt::format("  const {} {} = {};\n", scalar, name, expression(n, names));
     names[id] = name;
   }
   root_text.clear();

@@ -19,6 +19,7 @@
 #include <sstream>
 #include <string_view>
 
+#include "pfgen/analysis/along_path.hpp"
 #include "pfgen/analysis/evaluation.hpp"
 #include "pfgen/common/folder_output.hpp"
 #include "pfgen/common/text_safety.hpp"
@@ -452,6 +453,10 @@ class Emitter {
     bool mass = false, input = false, rhs_with_u = false, rhs_free = false, grads = false,
          velocity = false;
     unsigned rows = 0;  // number of virtual outputs used (lambda_1.., then pi)
+    // A waypoint path: the statement run when the projection fails. y = h(q) is then
+    // computed in the block and projected between its parts (CodeBlock::code), so that
+    // the trigonometry of q is evaluated once.
+    std::string on_projection_failure;
   };
 
   std::vector<const VirtualOutput*> outputs(unsigned rows) const {
@@ -527,8 +532,30 @@ class Emitter {
         if (pc.velocity) put_node(fmt::format("vel[{}]", k), d.velocity);
       }
     }
+    std::vector<int> y_roots;
+    const bool project = control_.numeric_path && !pc.on_projection_failure.empty();
+    for (unsigned i = 0; project && i < control_.output.rows(); ++i)
+      y_roots.push_back(block.add(control_.output(i, 0)));
     std::vector<std::string> roots;
-    std::string code = block.code(roots, counts);
+    std::string code;
+    if (!project) {
+      code = block.code(roots, counts);
+    } else {
+      std::string after;
+      code = block.code(
+          roots, counts,
+          [&](int input) {
+            return inputs_.names[static_cast<std::size_t>(input)].rfind("path.", 0) == 0;
+          },
+          after);
+      std::string y;
+      for (int r : y_roots) y += (y.empty() ? "" : ", ") + roots[static_cast<std::size_t>(r)];
+      code += fmt::format(
+          "  const {} y[kOutputs] = {{{}}};\n  PathLocal path;\n  {{\n    const Status found = "
+          "project_path(y, s, path);\n    if (found != Status::ok) {}\n  }}\n",
+          scalar(), y, pc.on_projection_failure);
+      code += after;
+    }
     for (const auto& [target, index] : assignments) {
       code += fmt::format("  {} = {};\n", target, roots[static_cast<std::size_t>(index)]);
     }
@@ -735,13 +762,10 @@ class Emitter {
         "    case PathResult::outside_tube:\n      return Status::outside_path_tube;\n"
         "    case PathResult::beyond_end:\n      return Status::beyond_path_end;\n"
         "  }}\n  return Status::path_not_converged;\n}}\n\n"
-        "// y = h(q) projected onto the spline by Newton's method from s.theta; s is updated\n"
-        "// only on success.\n"
-        "Status project_output(const Params& p, const Scalar* q, PathState& s, PathLocal& path) "
-        "{{\n"
-        "  Scalar y[kOutputs];\n"
-        "  const Status status = output(p, q, y);\n"
-        "  if (status != Status::ok) return status;\n"
+        "// y projected onto the spline by Halley's method from s.theta; s is updated only on\n"
+        "// success.\n"
+        "Status project_path(const Scalar* y, PathState& s, PathLocal& path) {{\n"
+        "  if (!all_finite(y, kOutputs)) return Status::non_finite_result;\n"
         "  if (!std::isfinite(s.theta)) return Status::non_finite_input;\n"
         "  Scalar theta = spline_reduce(kSpline, s.theta);\n"
         "  int segment = s.segment;\n"
@@ -753,6 +777,13 @@ class Emitter {
         "  if (r != PathResult::ok) return path_status(r);\n"
         "  s.theta = theta;\n  s.segment = segment;\n"
         "  return Status::ok;\n}}\n\n"
+        "// The same for y = h(q).\n"
+        "Status project_output(const Params& p, const Scalar* q, PathState& s, PathLocal& path) "
+        "{{\n"
+        "  Scalar y[kOutputs];\n"
+        "  const Status status = output(p, q, y);\n"
+        "  if (status != Status::ok) return status;\n"
+        "  return project_path(y, s, path);\n}}\n\n"
         "// The PathState of the output at x, by a global search (the overloads without one).\n"
         "Status path_state_of(const Params& p, const Scalar* x, PathState& s) {{\n"
         "  if (!all_finite(x, kStates)) return Status::non_finite_input;\n"
@@ -771,17 +802,18 @@ class Emitter {
         "// controlled system, owned by the caller; init_path_state fills it.\n"
         "struct PathState {\n  Scalar theta;\n  int segment;\n};\n\n";
     path_types_ = sig(path_types_);
-    add_function("init_path_state", "Status", "const Params& p, const Scalar* y, PathState& s",
-                 "s for the output y (kOutputs): the closest point of the whole path (a global "
-                 "search, O(segments)); not ok (s zero) where y has no smooth projection",
-                 "  (void)p;\n  s = PathState{Scalar(0), 0};\n  if (!all_finite(y, kOutputs)) "
-                 "return Status::non_finite_input;\n  Scalar theta = Scalar(0);\n  PathResult r "
-                 "= spline_closest<kOutputs>(kSpline, y, theta, kPathTolerance);\n  PathLocal "
-                 "local;\n  if (r == PathResult::ok) r = spline_local<kOutputs>(kSpline, y, "
-                 "theta, kPathTube, local);\n  if (r != PathResult::ok) return path_status(r);\n  s.theta = "
-                 "theta;\n  s.segment = spline_segment(kSpline, theta);\n  return "
-                 "Status::ok;\n",
-                 ir::OpCounts{});
+    add_function(
+        "init_path_state", "Status", "const Params& p, const Scalar* y, PathState& s",
+        "s for the output y (kOutputs): the closest point of the whole path (a global "
+        "search, O(segments)); not ok (s zero) where y has no smooth projection",
+        "  (void)p;\n  s = PathState{Scalar(0), 0};\n  if (!all_finite(y, kOutputs)) "
+        "return Status::non_finite_input;\n  Scalar theta = Scalar(0);\n  PathResult r "
+        "= spline_closest<kOutputs>(kSpline, y, theta, kPathTolerance);\n  PathLocal "
+        "local;\n  if (r == PathResult::ok) r = spline_local<kOutputs>(kSpline, y, "
+        "theta, kPathTube, local);\n  if (r != PathResult::ok) return path_status(r);\n  s.theta = "
+        "theta;\n  s.segment = spline_segment(kSpline, theta);\n  return "
+        "Status::ok;\n",
+        ir::OpCounts{});
     auto curve_function = [&](const std::string& name, const std::string& doc, int order) {
       add_function(name, "bool", "const Params& p, Scalar theta, Scalar* y",
                    doc +
@@ -1109,11 +1141,7 @@ class Emitter {
         "  const Scalar* q = x;\n  const Scalar* dq = x + kDof;\n  (void)p;\n  (void)x;\n  "
         "(void)q;\n  (void)dq;\n",
         "Scalar", scalar());
-    if (control_.numeric_path) {
-      body +=
-          "  PathLocal path;\n  {\n    const Status found = project_output(p, q, s, path);\n"
-          "    if (found != Status::ok) return found;\n  }\n";
-    }
+    pc.on_projection_failure = "return found;";
     body += pieces_code(pc, feedback_counts_);
     // LgLf phi_k = grad_k' M^-1 B and the M^-1 r part of Lf^2 phi_k both come from
     // Z = M^-1 grad' (M is symmetric): one solve with `rows` right-hand sides.
@@ -1244,6 +1272,14 @@ class Emitter {
     for (unsigned i = 0; i < dof_; ++i) {
       seed += (i ? ", " : "") + format_literal(model_.seed.empty() ? 0.0 : model_.seed[i], false);
     }
+    // The configuration check's inverse kinematics starts the path from (the seed if none).
+    const Evaluator evaluator(model_, mechanics_, control_);
+    const std::optional<PathStart> path_start = find_path_start(model_, evaluator);
+    std::string start;
+    for (unsigned i = 0; i < dof_; ++i) {
+      const double v = path_start ? path_start->q[i] : (model_.seed.empty() ? 0.0 : model_.seed[i]);
+      start += (i ? ", " : "") + format_literal(v, false);
+    }
     const std::string flags = "-std=c++17 -O2 -Wall -Wextra -Wpedantic -Werror";
     TemplateValues values = {
         {"INCLUDES", gtest ? "#include <gtest/gtest.h>\n\n" : ""},
@@ -1259,8 +1295,8 @@ class Emitter {
         {"NAME", model_.name},
         {"SCALAR", scalar()},
         {"SEED", seed},
-        {"SPREAD",
-         format_literal(seed_spread(model_, Evaluator(model_, mechanics_, control_), 0.2), false)},
+        {"PATH_START", start},
+        {"SPREAD", format_literal(seed_spread(model_, evaluator, 0.2), false)},
         {"HAS_SEED", model_.seed.empty() ? "false" : "true"},
         {"INTERVAL", interval_at_defaults()},
         {"SKETCH_AT_SEED", sketch_at_seed()},
@@ -1330,7 +1366,8 @@ class Emitter {
   // The sketch's points at the seed (zeros without one) and the default parameters, for the
   // self-test; "0.0" without a sketch.
   std::string sketch_at_seed() const {
-    if (sketch_.rows() == 0) return lit(0.0);
+    if (sketch_.rows() == 0)
+      return format_literal(0.0, false);  // a double table, whatever Scalar is
     // Numerically on the IR (a robot's frames share subtrees that GiNaC's subs would walk
     // once per path through them).
     std::vector<GiNaC::ex> inputs, outputs;
@@ -1345,7 +1382,7 @@ class Emitter {
     }
     const std::vector<double> points = NumericFunction(outputs, inputs)(values);
     std::string out;
-    for (double v : points) out += (out.empty() ? "" : ", ") + lit(v);
+    for (double v : points) out += (out.empty() ? "" : ", ") + format_literal(v, false);
     return out;
   }
 

@@ -119,7 +119,7 @@ std::string mechanics_section(const Mechanics& mech) {
   return s;
 }
 
-std::string state_space_section(const Model& m, const Evaluator& ev) {
+std::string state_space_section(const Model& m, const Evaluator& ev, const CheckReport& r) {
   std::string s;
   s += "## State space (3.10)\n\n";
   s += "$$f(x) = \\begin{bmatrix} \\dot q \\\\ M^{-1}(q)\\,(-C \\dot q - \\partial R/\\partial "
@@ -127,11 +127,20 @@ std::string state_space_section(const Model& m, const Evaluator& ev) {
        "\\end{bmatrix}$$\n\n";
   s += "M⁻¹ is not expanded symbolically (it swells beyond small systems); the emitted code "
        "solves with M numerically (LDLᵀ).";
-  if (!m.seed.empty()) {
+  // On the path, where the decoupling matrix means something (the seed is only where the
+  // inverse kinematics starts, and may be far from the path: the five-bar's is the circle's
+  // centre, where pi is singular).
+  const bool on_path = r.along_path && r.along_path->start_theta;
+  if (on_path || !m.seed.empty()) {
     Eigen::VectorXd q(static_cast<long>(m.dof()));
     for (std::size_t i = 0; i < m.dof(); ++i) q[static_cast<long>(i)] = m.seed[i];
+    if (on_path) q = r.along_path->start_q;
     const Evaluation e = ev.evaluate(q, Eigen::VectorXd::Zero(q.size()));
-    s += " At the seed $q = " + numbers(q.transpose()) + "^T$, $\\dot q = 0$:\n\n";
+    s += on_path ? fmt::format(
+                       " At the path's start, {} = {:.6g} (the configuration the inverse "
+                       "kinematics reached from the seed), $q = {}^T$, $\\dot q = 0$:\n\n",
+                       m.theta_name, *r.along_path->start_theta, numbers(q.transpose()))
+                 : " At the seed $q = " + numbers(q.transpose()) + "^T$, $\\dot q = 0$:\n\n";
     s += fmt::format("$$f = {}^T, \\quad g = {}$$\n\n", numbers(e.f.transpose()), numbers(e.g));
     s += fmt::format(
         "$$\\text{{decoupling matrix (3.4)/(3.24)}}: \\; {}$$\n\n",
@@ -155,7 +164,8 @@ std::string virtual_outputs_section(const Model& m, const ControlQuantities& c) 
     // No expression s(y): the spline and the projection are numeric (docs/paths.md).
     s += fmt::format(
         "$$h(q) = {}$$\n\nThe path is the C2 cubic spline through the {} waypoints of the "
-        "model ({}, in the chord length). {} and $\\pi = \\varpi(y) = \\theta^*(y)$ the position of the closest point; both, and "
+        "model ({}, in the chord length). {} and $\\pi = \\varpi(y) = \\theta^*(y)$ the position "
+        "of the closest point; both, and "
         "their gradient and Hessian in $y$, come from the emitted projection, and their Lie "
         "derivatives from composing those with $h$: $\\nabla_q \\lambda = "
         "(\\partial h/\\partial q)^T \\nabla_y \\lambda$, $L_f \\lambda = \\nabla_y "
@@ -164,11 +174,11 @@ std::string virtual_outputs_section(const Model& m, const ControlQuantities& c) 
         "\\dot q)$.\n\n",
         tex_matrix(c.output), m.waypoints->points.size(),
         m.closed ? "closed, periodic" : "open, natural ends",
-        m.outputs() == 2
-            ? "$\\lambda$ is the signed distance of $y = h(q)$ to it"
-            : "$\\lambda = (\\lambda_1, \\lambda_2)$ are the components of $y - \\sigma(\\theta^*)$ "
-              "along the two normals of the path's frame (nearly rotation-minimizing, "
-              "docs/paths.md)");
+        m.outputs() == 2 ? "$\\lambda$ is the signed distance of $y = h(q)$ to it"
+                         : "$\\lambda = (\\lambda_1, \\lambda_2)$ are the components of $y - "
+                           "\\sigma(\\theta^*)$ "
+                           "along the two normals of the path's frame (nearly rotation-minimizing, "
+                           "docs/paths.md)");
     return s;
   }
   s += fmt::format("$$h(q) = {}, \\qquad s(y) = {}$$\n\n", tex_matrix(c.output),
@@ -287,7 +297,7 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
                             const std::optional<SingularityMap>& map,
                             const std::string& generator_version) {
   return header_section(d.model, generator_version) + model_section(d.model, r) +
-         mechanics_section(d.mechanics) + state_space_section(d.model, ev) +
+         mechanics_section(d.mechanics) + state_space_section(d.model, ev, r) +
          virtual_outputs_section(d.model, d.control) + conditions_section(r) +
          map_section(d.model, map);
 }

@@ -35,9 +35,22 @@ struct AlongPathResult {
   std::vector<PathFailure> failures;
   std::vector<double> ik_failures;       // curve parameters where the path was not reached
   double max_constraint_residual = 0.0;  // max |s(sigma(theta))| over the samples
+  // The first sample the inverse kinematics reached from the seed: where the check (and
+  // the emitted self-test, which starts there) begins, and so the branch it takes.
+  std::optional<double> start_theta;
+  Eigen::VectorXd start_q;
 };
 
 AlongPathResult check_along_path(const Model& model, const Evaluator& evaluator);
+
+// The configuration at which check_along_path starts: inverse kinematics from [check].seed
+// to the first of its samples it reaches, nullopt when it reaches none (or the model has no
+// seed or curve). The emitted self-test starts its states on the path from it.
+struct PathStart {
+  double theta = 0.0;
+  Eigen::VectorXd q;
+};
+std::optional<PathStart> find_path_start(const Model& model, const Evaluator& evaluator);
 
 // Margins of (3.15) and (3.26) at configuration q (see docs/cli.md).
 struct PointMargins {

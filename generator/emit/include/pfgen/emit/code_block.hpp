@@ -6,6 +6,7 @@
 #include <ginac/ginac.h>
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <string>
 #include <utility>
@@ -78,6 +79,11 @@ class CodeBlock {
 
   // Statements computing every root; fills the text of each root's value.
   std::string code(std::vector<std::string>& root_text, ir::OpCounts& counts);
+  // The same in two parts: the statements that depend on no input for which `late(input)`
+  // holds are returned, the others go to `late_code` (for values the caller computes
+  // between the two from the first part's roots: a waypoint path's projection of y = h(q)).
+  std::string code(std::vector<std::string>& root_text, ir::OpCounts& counts,
+                   const std::function<bool(int input)>& late, std::string& late_code);
 
  private:
   std::string operand(int id, const std::map<int, std::string>& names) const;
