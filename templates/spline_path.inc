@@ -41,7 +41,7 @@ enum class PathResult : int {
 // to t (p = 2: n = t / |t| turned by +90 degrees; p = 3: the frame of spline_frame). As
 // t.n_i = 0 everywhere,
 //   grad lambda_i = n_i + (r.n_i') g,
-//   Hess lambda_i = n_i' g' + g n_i'' + (r.n_i'' - t.n_i') g g' + (r.n_i') Hess theta*,
+//   Hess lambda_i = n_i' g^T + g n_i'^T + (r.n_i'' - t.n_i') g g^T + (r.n_i') Hess theta*,
 // which for p = 2 (n' = -kappa t) is Hess lambda = -kappa t t' / D, kappa = a.n / t.t.
 // Arrays hold p = 3; p = 2 uses their first entries. Component i of grad_lambda starts at
 // i * p, of hess_lambda at i * p * p; Hessians are row-major p x p.
@@ -128,7 +128,8 @@ inline void spline_derivatives(const SplineTable& s, int k, Scalar theta, Scalar
 // F / t.t where D is not clearly positive, so that every step goes downhill in the
 // distance. Halley's error after a step s is about C s^3 with
 // C = F''^2 / (4 F'^2) - F''' / (6 F'), F''' = -(3 a.a + 4 t.j) (sigma'''' = 0 on a segment):
-// once ten times that bound is within the tolerance the step is the last. On success theta
+// once ten times that bound is within the tolerance, and the step stays on its segment, it
+// is the last. On success theta
 // is where the iteration stopped, segment its segment and d (12 entries) sigma's
 // derivatives there.
 template <int P>
@@ -151,8 +152,12 @@ inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& t
         step = Scalar(2) * f * D / denominator;
         const Scalar g =
             Scalar(3) * spline_dot<P>(d + 6, d + 6) + Scalar(4) * spline_dot<P>(d + 3, d + 9);
-        error = Scalar(10) * (e * e / (Scalar(4) * D * D) + std::abs(g) / (Scalar(6) * D)) *
-                std::abs(step * step * step);
+        // With the next term of the series too, F'''' = -10 a.j (sigma is a cubic on the
+        // segment), for a step so long that it matters.
+        const Scalar s3 = std::abs(step * step * step);
+        error = Scalar(10) * s3 *
+                (e * e / (Scalar(4) * D * D) + std::abs(g) / (Scalar(6) * D) +
+                 Scalar(10) * std::abs(spline_dot<P>(d + 6, d + 9) * step) / (Scalar(24) * D));
       } else {
         step = f / D;
       }
@@ -171,10 +176,12 @@ inline PathResult spline_newton(const SplineTable& s, const Scalar* y, Scalar& t
       if (theta == (next < Scalar(0) ? Scalar(0) : length)) return PathResult::beyond_end;
     }
     theta = spline_reduce(s, next);
-    if (!clamped && error >= Scalar(0) && error <= tol && theta == next) {
+    // The bound holds where F is the one polynomial of segment k: a step onto another
+    // segment (where sigma''' jumps) is checked by one more evaluation.
+    if (!clamped && error >= Scalar(0) && error <= tol && theta == next && s.knots[k] <= next &&
+        next <= s.knots[k + 1]) {
       // Converged with this step: sigma's derivatives where it ends.
-      segment = spline_segment_near(s, theta, k);
-      spline_derivatives<P>(s, segment, theta, d);
+      spline_derivatives<P>(s, k, theta, d);
       return PathResult::ok;
     }
   }

@@ -174,12 +174,15 @@ foreach(model ${PFGEN_MODELS})
     target_compile_options(self_${variant}_${model}_test PRIVATE ${PFGEN_EMITTED_WARNINGS})
   endforeach()
 endforeach()
-# Issue 20.3: seeded at full stretch, the self-test finds its path states from where check
-# reached the path.
-pfgen_add_controller(self_plain_two_link_ellipse ${PROJECT_SOURCE_DIR}/tests/models/two_link_ellipse.toml
-                     TESTS plain)
-target_compile_options(self_plain_two_link_ellipse PRIVATE ${PFGEN_EMITTED_WARNINGS})
-target_compile_options(self_plain_two_link_ellipse_test PRIVATE ${PFGEN_EMITTED_WARNINGS})
+# Issue 20.3: the self-test finds its path states from where check reached the path, seeded
+# at full stretch (two_link_ellipse) or with the path's begin out of reach
+# (two_link_partial_line).
+foreach(model two_link_ellipse two_link_partial_line)
+  pfgen_add_controller(self_plain_${model} ${PROJECT_SOURCE_DIR}/tests/models/${model}.toml
+                       TESTS plain)
+  target_compile_options(self_plain_${model} PRIVATE ${PFGEN_EMITTED_WARNINGS})
+  target_compile_options(self_plain_${model}_test PRIVATE ${PFGEN_EMITTED_WARNINGS})
+endforeach()
 pfgen_add_controller(self_plain_float_flexible_five_bar ${PROJECT_SOURCE_DIR}/models/flexible_five_bar.toml
                      SCALAR float TESTS plain)
 add_test(NAME emitted_self_tests_fail_on_corrupted_code

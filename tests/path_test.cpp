@@ -178,7 +178,8 @@ TEST(WaypointSplineTest, WarmStartEqualsGlobalSearchAlongATrajectory) {
     const Eigen::Vector2d y =
         s.point(t) + 0.05 * std::sin(0.01 * k) * Eigen::Vector2d(-tangent.y(), tangent.x());
     double d[12];
-    ASSERT_EQ(spline::spline_newton<2>(table, y.data(), theta, segment, 8, 1e-13, d), PathResult::ok)
+    ASSERT_EQ(spline::spline_newton<2>(table, y.data(), theta, segment, 8, 1e-13, d),
+              PathResult::ok)
         << k;
     PathLocal global{};
     ASSERT_EQ(s.project(y, global), PathResult::ok);
@@ -187,6 +188,32 @@ TEST(WaypointSplineTest, WarmStartEqualsGlobalSearchAlongATrajectory) {
     ++checked;
   }
   EXPECT_EQ(checked, 3199);
+}
+
+TEST(WaypointSplineTest, AStepAcrossAKnotIsEvaluatedBeforeItIsAccepted) {
+  // Halley's error bound is that of one segment's polynomial, and the third derivative of
+  // sigma jumps at a knot. From a warm start on one side of every knot to an output whose
+  // closest point is just past it, the warm-started projection equals the global search.
+  const WaypointSpline s(blob(24), true);
+  const spline::SplineTable table = s.table();
+  for (int k = 1; k < s.segments(); ++k) {
+    const double knot = s.knots()[static_cast<std::size_t>(k)];
+    for (const double past : {1e-7, 1e-5, 1e-3}) {
+      const Eigen::Vector2d t = s.derivative(knot + past, 1).normalized();
+      const Eigen::Vector2d y = s.point(knot + past) + 0.02 * Eigen::Vector2d(-t.y(), t.x());
+      double theta = knot - 2 * past, d[12];
+      int segment = k - 1;
+      ASSERT_EQ(spline::spline_newton<2>(table, y.data(), theta, segment, 16, 1e-13, d),
+                PathResult::ok);
+      PathLocal warm{}, global{};
+      ASSERT_EQ(spline::spline_local<2>(table, y.data(), theta, segment, d, 1e-3, warm),
+                PathResult::ok);
+      ASSERT_EQ(s.project(y, global), PathResult::ok);
+      EXPECT_NEAR(warm.theta, global.theta, 1e-12) << k << " " << past;
+      EXPECT_NEAR(warm.lambda[0], global.lambda[0], 1e-14) << k << " " << past;
+      EXPECT_NEAR(warm.grad_theta[0], global.grad_theta[0], 1e-10) << k << " " << past;
+    }
+  }
 }
 
 TEST(WaypointSplineTest, TheProjectionRefusesWhereItIsNotSmooth) {
@@ -283,8 +310,8 @@ Points saddle_seam() {
   Points p;
   for (int k = 0; k < 28; ++k) {
     const double phi = k * M_PI / 18;
-    p.push_back({0.5 + 0.1 * std::cos(phi), 0.1 + 0.1 * std::sin(phi),
-                 0.3 + 0.02 * std::sin(2 * phi)});
+    p.push_back(
+        {0.5 + 0.1 * std::cos(phi), 0.1 + 0.1 * std::sin(phi), 0.3 + 0.02 * std::sin(2 * phi)});
   }
   return p;
 }
@@ -388,8 +415,8 @@ TEST(SpacePathTest, ProjectionAndDerivativesMatchOffsetsAndFiniteDifferences) {
         const PathLocal plus = local_at(y + e), minus = local_at(y - e);
         EXPECT_NEAR(l.grad_theta[i], (plus.theta - minus.theta) / (2 * h), 1e-7);
         for (int j = 0; j < 3; ++j)
-          EXPECT_NEAR(l.hess_theta[i * 3 + j],
-                      (plus.grad_theta[j] - minus.grad_theta[j]) / (2 * h), 1e-5);
+          EXPECT_NEAR(l.hess_theta[i * 3 + j], (plus.grad_theta[j] - minus.grad_theta[j]) / (2 * h),
+                      1e-5);
         for (int k = 0; k < 2; ++k) {
           EXPECT_NEAR(l.grad_lambda[k * 3 + i], (plus.lambda[k] - minus.lambda[k]) / (2 * h), 1e-8);
           for (int j = 0; j < 3; ++j)

@@ -1296,6 +1296,8 @@ class Emitter {
         {"SCALAR", scalar()},
         {"SEED", seed},
         {"PATH_START", start},
+        {"PATH_START_FOUND", path_start ? "true" : "false"},
+        {"PATH_START_THETA", format_literal(path_start ? path_start->theta : 0.0, false)},
         {"SPREAD", format_literal(seed_spread(model_, evaluator, 0.2), false)},
         {"HAS_SEED", model_.seed.empty() ? "false" : "true"},
         {"INTERVAL", interval_at_defaults()},

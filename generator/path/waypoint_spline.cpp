@@ -48,24 +48,33 @@ double segment_distance(const Point& a, const Point& b, const Point& c, const Po
 }
 
 // Half the smallest distance between samples at least `separation` apart along the curve
-// (sample spacing `step`; periodic when closed). The samples sorted by x, pairs are only
-// compared while their x differ by less than the best distance so far.
+// (sample spacing `step`; periodic when closed). The samples sorted along one coordinate,
+// pairs are only compared while that coordinate differs by less than the best distance.
 double half_gap(const std::vector<Point>& at, double step, double separation, bool closed) {
   const std::size_t n = at.size();
   // Pairs this far apart along the curve: none when that is the whole curve (a straight
   // path has an infinite radius of curvature).
   if (!(separation / step < static_cast<double>(n))) return std::numeric_limits<double>::infinity();
   const auto apart = static_cast<std::size_t>(std::ceil(separation / step));
+  // Along the coordinate the samples spread most (a path in the plane x = const would make
+  // x useless).
+  Point lo = at[0], hi = at[0];
+  for (const Point& p : at) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  Eigen::Index axis = 0;
+  (hi - lo).maxCoeff(&axis);
   std::vector<std::size_t> order(n);
   for (std::size_t i = 0; i < n; ++i) order[i] = i;
   std::sort(order.begin(), order.end(),
-            [&](std::size_t i, std::size_t j) { return at[i].x() < at[j].x(); });
+            [&](std::size_t i, std::size_t j) { return at[i][axis] < at[j][axis]; });
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t a = 0; a < n; ++a) {
     const Point& pa = at[order[a]];
     for (std::size_t b = a + 1; b < n; ++b) {
       const Point& pb = at[order[b]];
-      const double dx = pb.x() - pa.x();
+      const double dx = pb[axis] - pa[axis];
       if (dx * dx >= best) break;
       const std::size_t i = std::min(order[a], order[b]), j = std::max(order[a], order[b]);
       if (j - i < apart || (closed && n - (j - i) < apart)) continue;
@@ -251,7 +260,8 @@ void WaypointSpline::fit_frame() {
       t1.normalize();
       const Point v1 = x1 - x;
       const double c1 = v1.dot(v1);
-      const Point rl = r - (2 / c1) * v1.dot(r) * v1, tl = tangent - (2 / c1) * v1.dot(tangent) * v1;
+      const Point rl = r - (2 / c1) * v1.dot(r) * v1,
+                  tl = tangent - (2 / c1) * v1.dot(tangent) * v1;
       const Point v2 = t1 - tl;
       const double c2 = v2.dot(v2);
       r = c2 > 0 ? Point(rl - (2 / c2) * v2.dot(rl) * v2) : rl;
@@ -299,9 +309,12 @@ std::optional<int> WaypointSpline::frame_problem() const {
 }
 
 spline::SplineTable WaypointSpline::curve_table() const {
-  return spline::SplineTable{segments(),           dimension_,
-                             closed_,              knots_.data(),
-                             coefficients_.data(), frame_.empty() ? nullptr : frame_.data(),
+  return spline::SplineTable{segments(),
+                             dimension_,
+                             closed_,
+                             knots_.data(),
+                             coefficients_.data(),
+                             frame_.empty() ? nullptr : frame_.data(),
                              std::numeric_limits<double>::infinity()};
 }
 
