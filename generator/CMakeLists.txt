@@ -36,7 +36,8 @@ pfgen_stage(robot SOURCES robot/urdf_chain.cpp robot/chain_lagrangian.cpp
 target_link_libraries(pfgen_robot PUBLIC PkgConfig::GINAC)
 pfgen_stage(model
   SOURCES model/exact_double.cpp model/expression_parser.cpp model/cpp_names.cpp model/model.cpp
-          model/model_loader.cpp model/robot_section.cpp model/waypoint_file.cpp
+          model/model_loader.cpp model/parameter_plausibility.cpp model/robot_section.cpp
+          model/waypoint_file.cpp
   DEPENDS common path robot PRIVATE_LIBS tomlplusplus::tomlplusplus)
 target_link_libraries(pfgen_model PUBLIC PkgConfig::GINAC)
 pfgen_stage(symbolic

@@ -453,5 +453,94 @@ TEST(CliTest, AnUnreachablePathHasNoMarginAndSaysWhy) {
   EXPECT_EQ(out.find("\"inverse_kinematics_failures\": []"), std::string::npos) << out;
 }
 
+// Issue 20.6: the two-link ellipse arm with its parameters changed as a typo would.
+std::string two_link_with(const std::vector<std::pair<std::string, std::string>>& edits) {
+  std::string text = testing::read_file(testing::source_path("tests/models/two_link_ellipse.toml"));
+  for (const auto& [from, to] : edits) {
+    const std::size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  }
+  return text;
+}
+
+TEST(CliTest, ANegativeMassOrLengthIsAWarningAtItsValue) {
+  // M stays positive definite (m1 = -0.05 beside m2 = 0.5 away from full stretch): the
+  // model is usable, and every command says where the suspicious numbers are.
+  const std::string model = ::testing::TempDir() + "pfgen_negative_mass.toml";
+  testing::write_file(model, two_link_with({{"m1 = 1.0", "m1 = -0.05"},
+                                            {"l2 = 0.3", "l2 = -0.3"},
+                                            {"seed = [0.5, 0]", "seed = [0.5, 1.0]"}}));
+  const std::string m1 = model +
+                         ":9:6: warning: parameter m1 = -0.05 is negative, but named "
+                         "like a mass, which is positive (the model is used as written)\n";
+  const std::string l2 = model +
+                         ":12:6: warning: parameter l2 = -0.3 is negative, but named "
+                         "like a length, which is positive (the model is used as written)\n";
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", model}, out, err), 0) << err;
+  EXPECT_EQ(err, m1 + l2);
+  EXPECT_NE(out.find("(3.15) transversal: holds"), std::string::npos) << out;
+  EXPECT_EQ(run_pfgen({"eval", model, "--q", "0.5,1"}, out, err), 0) << err;
+  EXPECT_EQ(err, m1 + l2);
+  EXPECT_EQ(run_pfgen({"check", model, "--quiet"}, out, err), 0) << err;
+  EXPECT_EQ(err, "");
+  const std::string dir = ::testing::TempDir() + "pfgen_negative_mass_code";
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(run_pfgen({"generate", model, "-o", dir}, out, err), 0) << err;
+  EXPECT_EQ(err.find(m1 + l2), 0u) << err;
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove(model);
+}
+
+TEST(CliTest, ANegativeMassThatMakesMIndefinitePointsAtTheParameter) {
+  // At full stretch the second link's part of M is singular: any negative m1 makes M
+  // indefinite there. The error names the parameter at its value, beside the kinetic energy.
+  const std::string model = ::testing::TempDir() + "pfgen_indefinite_mass.toml";
+  testing::write_file(model, two_link_with({{"m1 = 1.0", "m1 = -0.5"}}));
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", model}, out, err), 2);
+  std::filesystem::remove(model);
+  EXPECT_EQ(out, "");
+  EXPECT_NE(err.find(model + ":9:6: error: parameter m1 = -0.5 makes the mass matrix of "
+                             "[lagrangian].kinetic indefinite at q = (0.5, 0); with m1 = 0.5 it "
+                             "is positive definite\n"),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find(model + ":22:11: error: the mass matrix of [lagrangian].kinetic is not "
+                             "positive definite at the configuration [check].seed = (0.5, 0)\n"),
+            std::string::npos)
+      << err;
+}
+
+TEST(CliTest, NegativeDampingFailsCheckAlongThePath) {
+  // R = 1/2 (b1 dq1^2 + b2 dq2^2) with b1 < 0 adds energy at every configuration.
+  const std::string model = ::testing::TempDir() + "pfgen_negative_damping.toml";
+  testing::write_file(
+      model,
+      two_link_with({{"b = 0.08\n", "b = 0.08\nb1 = -0.05\nb2 = 0.1\n"},
+                     {"[inputs]", "dissipation = \"1/2*b1*dq1^2 + 1/2*b2*dq2^2\"\n\n[inputs]"}}));
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", model}, out, err), 0) << err;
+  EXPECT_NE(out.find("  dissipation: NEGATIVE, R < 0 for some velocity (the damping adds "
+                     "energy)\n"),
+            std::string::npos)
+      << out;
+  // D = diag(b1, b2): its smallest eigenvalue is b1.
+  EXPECT_NE(out.find("  fails (dissipation: smallest eigenvalue -0.05) at theta = 0: "),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("(3.15) transversal: holds"), std::string::npos) << out;
+  EXPECT_EQ(run_pfgen({"check", model, "--require", "transversal"}, out, err), 1);
+  EXPECT_EQ(run_pfgen({"check", model, "--json"}, out, err), 0);
+  std::filesystem::remove(model);
+  EXPECT_NE(out.find("\"dissipation_ok\": false"), std::string::npos) << out;
+  std::smatch margin;
+  ASSERT_TRUE(std::regex_search(
+      out, margin, std::regex(R"re("condition": "dissipation",\s*"margin": ([-0-9.e]+))re")))
+      << out;
+  EXPECT_NEAR(std::stod(margin[1]), -0.05, 1e-15);
+}
+
 }  // namespace
 }  // namespace pfgen

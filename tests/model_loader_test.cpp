@@ -12,6 +12,7 @@
 
 #include "pfgen/mechanics/model_validation.hpp"
 #include "pfgen/model/cpp_names.hpp"
+#include "pfgen/model/parameter_plausibility.hpp"
 #include "test_support.hpp"
 
 namespace pfgen {
@@ -123,6 +124,18 @@ constraint = ["y1 - y2"]
 // (injection, names, numbers), each with a comment saying which item it is;
 // tests/hostile_urdfs: [robot] models whose URDF (in urdf/) cannot be used; tests/bad_waypoints:
 // waypoint paths that cannot be used, whose CSV errors name the CSV (next to the model).
+TEST(ModelLoaderTest, ParameterNamesSayWhichMustBePositive) {
+  for (const char* mass : {"m", "m1", "m_tip", "M", "M22", "mass", "Mass2"})
+    EXPECT_EQ(physical_kind(mass), "mass") << mass;
+  for (const char* length : {"l", "l1", "L2", "lc1", "length", "len_3"})
+    EXPECT_EQ(physical_kind(length), "length") << length;
+  for (const char* inertia : {"I", "I1", "J2", "Izz", "Ixx_1", "inertia"})
+    EXPECT_EQ(physical_kind(inertia), "inertia") << inertia;
+  // Names that may well be negative: offsets, angles, semi-axes, products of inertia, damping.
+  for (const char* other : {"cx", "a", "b", "b1", "r", "phi", "Ixy", "mu", "lambda", "g0", "h"})
+    EXPECT_EQ(physical_kind(other), std::nullopt) << other;
+}
+
 TEST(ModelLoaderTest, BadModelsGetTheirExactDiagnosticsAndExitStatus2) {
   int count = 0;
   std::vector<std::filesystem::directory_entry> entries;

@@ -55,8 +55,14 @@ PointMargins point_margins(const Model& model, const Evaluator& ev, const Eigen:
   Eigen::MatrixXd dh;
   ev.kinematics(q, y, dh);
   const auto gv = ev.input_field(q);
-  if (!gv) {
-    pm.mass_invertible = false;
+  // A mass matrix that is not positive definite is no mechanical system (a negative mass):
+  // the conditions are moot there.
+  const Eigen::VectorXd mass_eigenvalues =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(ev.mass(q), Eigen::EigenvaluesOnly)
+          .eigenvalues();
+  pm.min_mass_eigenvalue = mass_eigenvalues[0];
+  if (!gv || !(mass_eigenvalues[0] > 0)) {
+    pm.mass_positive_definite = false;
     return pm;
   }
   const Eigen::MatrixXd a = dh * *gv;
@@ -159,11 +165,23 @@ class AlongPathCheck {
     }
   }
 
+  // Negative damping adds energy: R = 1/2 dq' D dq < 0 for some velocity.
+  void add_dissipation_failure(double theta, const Eigen::VectorXd& q, int sample) {
+    const Eigen::MatrixXd d = ev_.damping(q);
+    if (!d.allFinite() || d.isZero(0.0)) return;
+    const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
+                                0.5 * (d + d.transpose()), Eigen::EigenvaluesOnly)
+                                .eigenvalues()[0];
+    if (!(smallest < -kRankTolerance * d.norm())) return;
+    add_failure(theta, q, "dissipation", smallest, sample);
+    result_.dissipation_ok = false;
+  }
+
   // A configuration where M is singular or the path is not a regular level set: its own
   // failure kinds, and no margins. True when it was one.
   bool add_degenerate(double theta, const Eigen::VectorXd& q, const PointMargins& pm, int sample) {
-    if (!pm.mass_invertible) {
-      add_failure(theta, q, "mass_matrix", 0.0, sample);
+    if (!pm.mass_positive_definite) {
+      add_failure(theta, q, "mass_matrix", pm.min_mass_eigenvalue, sample);
       return true;
     }
     if (!pm.regular_path) {
@@ -201,6 +219,7 @@ class AlongPathCheck {
       have_prev = true;
       ++result_.reached;
       add_joint_limit_failures(theta, r.q, index);
+      add_dissipation_failure(theta, r.q, index);
       const PointMargins pm = point_margins(model_, ev_, r.q, tangent(theta), length_);
       if (add_degenerate(theta, r.q, pm, index)) continue;
       Sample s{theta, r.q, pm, failed(pm.margin_3_15, pm.scale_3_15), false};
@@ -236,7 +255,7 @@ class AlongPathCheck {
       mid = point_margins(model_, ev_, q_mid, tangent(t_mid), length_);
       // A singular M or an irregular path between the samples has no determinant to follow:
       // it is the failure found there.
-      if (!mid.mass_invertible || !mid.regular_path) break;
+      if (!mid.mass_positive_definite || !mid.regular_path) break;
       if ((det(mid) > 0) == (d0 > 0)) {
         t0 = t_mid;
         q0 = q_mid;
@@ -282,7 +301,8 @@ class AlongPathCheck {
     bool transversal_fail = !result_.ik_failures.empty();
     bool tangential_fail = model_.inputs() < model_.outputs();
     for (const auto& f : result_.failures) {
-      if (f.condition == "joint_limit") continue;  // its own verdict, joint_limits_ok
+      // Their own verdicts: joint_limits_ok, dissipation_ok.
+      if (f.condition == "joint_limit" || f.condition == "dissipation") continue;
       if (f.condition != "3.26") transversal_fail = true;
       if (f.condition == "3.26") tangential_fail = true;
     }

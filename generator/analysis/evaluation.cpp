@@ -34,10 +34,10 @@ void append_path_outputs(const Model& model, const ControlQuantities& control, i
   const NumericPath& path = *control.numeric_path;
   for (int component = 0; component <= static_cast<int>(path.lambda.size()); ++component) {
     const bool pi = component == static_cast<int>(path.lambda.size());
-    const ir::OutputDerivatives d = numeric_path_derivatives(graph, lowering, control,
-                                                             state_inputs(model),
-                                                             pi ? kPathPi : component);
-    nodes.push_back(lowering.lower(pi ? path.theta : path.lambda[static_cast<std::size_t>(component)]));
+    const ir::OutputDerivatives d = numeric_path_derivatives(
+        graph, lowering, control, state_inputs(model), pi ? kPathPi : component);
+    nodes.push_back(
+        lowering.lower(pi ? path.theta : path.lambda[static_cast<std::size_t>(component)]));
     nodes.insert(nodes.end(), d.gradient.begin(), d.gradient.end());
     nodes.push_back(d.velocity);
   }
@@ -316,6 +316,22 @@ std::optional<Eigen::MatrixXd> Evaluator::input_field(const Eigen::VectorXd& q) 
   const Eigen::MatrixXd M = take(c, n, n);
   const Eigen::MatrixXd B = take(c, n, m);
   return solve_mass(M, B);
+}
+
+Eigen::MatrixXd Evaluator::mass(const Eigen::VectorXd& q) const {
+  const long n = static_cast<long>(model_.dof());
+  const std::vector<double> out = actuation_(inputs_q(q));
+  const double* c = out.data();
+  return take(c, n, n);
+}
+
+Eigen::MatrixXd Evaluator::damping(const Eigen::VectorXd& q) const {
+  const long n = static_cast<long>(model_.dof());
+  const Eigen::VectorXd at_rest = evaluate(q, Eigen::VectorXd::Zero(n)).dissipation;
+  Eigen::MatrixXd d(n, n);
+  for (long j = 0; j < n; ++j)
+    d.col(j) = evaluate(q, Eigen::VectorXd::Unit(n, j)).dissipation - at_rest;
+  return d;
 }
 
 std::optional<PathLocal> Evaluator::project(const Eigen::VectorXd& y) const {

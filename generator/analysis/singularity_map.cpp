@@ -177,7 +177,7 @@ class GridSweep {
     const Eigen::VectorXd tangent = map_.axis_u;  // only its sign matters to kappa
     const PointMargins pm =
         point_margins(model_, ev_, solutions_[k], tangent, map_.u_max - map_.u_min);
-    if (!pm.mass_invertible) return;
+    if (!pm.mass_positive_definite) return;
     if (pm.margin_3_26) {
       map_.ratio_3_26[k] = *pm.margin_3_26 / std::max(pm.scale_3_26, 1e-300);
       det_sign_[k] = (pm.det_3_26 > 0) - (pm.det_3_26 < 0);
@@ -235,8 +235,8 @@ SingularityMap compute_singularity_map(const Model& model, const Evaluator& ev, 
   const double half = choose_window(map, model, ev, points);
   if (const WaypointSpline* spline = ev.spline()) {
     for (const auto& w : spline->waypoints())
-      map.waypoints.push_back(
-          plane_coordinates(map, Eigen::Map<const Eigen::VectorXd>(w.data(), static_cast<long>(w.size()))));
+      map.waypoints.push_back(plane_coordinates(
+          map, Eigen::Map<const Eigen::VectorXd>(w.data(), static_cast<long>(w.size()))));
   }
   GridSweep(map, model, ev).run(points.col(0), half);
   return map;

@@ -486,8 +486,9 @@ bool required_property_holds(const Options& o, const CheckReport& report, std::o
                            : report.transversal_feasible);
   const SymbolicCondition& c = tangential ? report.condition_3_26 : report.condition_3_15;
   if (report.along_path) {
-    // A path the robot can only follow beyond its joint limits is not followed.
-    return holds && report.along_path->joint_limits_ok &&
+    // A path the robot can only follow beyond its joint limits is not followed; a model
+    // whose damping adds energy is not a robot.
+    return holds && report.along_path->joint_limits_ok && report.along_path->dissipation_ok &&
            (tangential ? report.along_path->tangential_ok : report.along_path->transversal_ok);
   }
   if (!o.quiet) {
@@ -525,6 +526,11 @@ int derived_report(const Options& o, const Derivation& d, const Evaluator& evalu
   return kExitOk;
 }
 
+void print_warnings(const Options& o, const std::vector<Diagnostic>& warnings, std::ostream& cerr) {
+  if (o.quiet) return;
+  for (const Diagnostic& w : warnings) cerr << format_diagnostic(o.model_path, w, "warning");
+}
+
 // The subcommand's work, in the child; its exit status. Errors are reported on `cerr`.
 int derive(const Options& o, std::ostream& cout, std::ostream& cerr, DerivedOutput& result) {
   StageTimes times;
@@ -544,15 +550,14 @@ int derive(const Options& o, std::ostream& cout, std::ostream& cerr, DerivedOutp
       options.use_float = o.scalar == "float";
       options.generator_version = PFGEN_VERSION;
       if (o.tests_given) options.tests = o.tests == "plain" ? SelfTest::plain : SelfTest::gtest;
-      std::vector<std::string> warnings;
+      std::vector<Diagnostic> warnings;
       result.files =
           generate_from_file(o.model_path, options, times, progress, o.budget, &warnings);
-      for (const std::string& w : warnings) {
-        if (!o.quiet) cerr << o.shown_model() << ": warning: " << display_text(w) << "\n";
-      }
+      print_warnings(o, warnings, cerr);
       return kExitOk;
     }
     const Derivation d = derive_from_file(o.model_path, o.budget, times, progress);
+    print_warnings(o, d.model.warnings, cerr);
     // Lowering for evaluation may meet a number double cannot hold: the model's error.
     try {
       announce_stage("preparing the numeric evaluation");

@@ -130,6 +130,7 @@ std::string check_json(const CheckReport& r) {
     w.key("transversal_ok").boolean(a.transversal_ok);
     w.key("tangential_ok").boolean(a.tangential_ok);
     w.key("joint_limits_ok").boolean(a.joint_limits_ok);
+    w.key("dissipation_ok").boolean(a.dissipation_ok);
     // Where the inverse kinematics first reached the path from the seed: the branch taken.
     w.key("start");
     if (a.start_theta) {
@@ -231,6 +232,9 @@ std::string check_text(const Model& model, const CheckReport& r) {
   if (!model.robot_joints().empty()) {
     s += fmt::format("  joint limits: {}\n", a.joint_limits_ok ? "respected" : "EXCEEDED");
   }
+  if (!a.dissipation_ok) {
+    s += "  dissipation: NEGATIVE, R < 0 for some velocity (the damping adds energy)\n";
+  }
   constexpr std::size_t kMaxListed = 10;
   for (std::size_t k = 0; k < a.failures.size(); ++k) {
     const PathFailure& f = a.failures[k];
@@ -242,10 +246,12 @@ std::string check_text(const Model& model, const CheckReport& r) {
     std::string y, q;
     for (long i = 0; i < f.y.size(); ++i) y += fmt::format("{}{:.6g}", i ? ", " : "", f.y[i]);
     for (long i = 0; i < f.q.size(); ++i) q += fmt::format("{}{:.6g}", i ? ", " : "", f.q[i]);
-    const std::string what = f.joint.empty()
-                                 ? f.condition
-                                 : fmt::format("{}: {} beyond its limit by {:.3g}", f.condition,
-                                               display_text(f.joint), f.margin);
+    std::string what = f.condition;
+    if (!f.joint.empty()) {
+      what += fmt::format(": {} beyond its limit by {:.3g}", display_text(f.joint), f.margin);
+    } else if (f.condition == "mass_matrix" || f.condition == "dissipation") {
+      what += fmt::format(": smallest eigenvalue {:.3g}", f.margin);
+    }
     s += fmt::format("  fails ({}) at {} = {:.9g}: y = ({}), q = ({})\n", what, model.theta_name,
                      f.theta, y, q);
   }

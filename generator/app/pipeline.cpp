@@ -58,15 +58,17 @@ Derivation derive_from_file(const std::string& path, const DerivationBudget& bud
 GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options,
                                   StageTimes& times, const ProgressFn& progress,
                                   const DerivationBudget& budget,
-                                  std::vector<std::string>* warnings) {
+                                  std::vector<Diagnostic>* warnings) {
   const auto start = Clock::now();
   const Derivation d = derive_from_file(path, budget, times, progress);
+  if (warnings) warnings->insert(warnings->end(), d.model.warnings.begin(), d.model.warnings.end());
   if (warnings && !d.model.seed.empty() && d.model.has_curve()) {
     announce_stage("looking for the path from [check].seed");
     if (!find_path_start(d.model, Evaluator(d.model, d.mechanics, d.control))) {
-      warnings->push_back(
+      warnings->push_back(Diagnostic{
+          d.model.check_pos,
           "inverse kinematics reaches no point of the path from [check].seed: the controller "
-          "is written, but the path may be out of reach (pfgen check lists where)");
+          "is written, but the path may be out of reach (pfgen check lists where)"});
     }
   }
   const auto emit_start = Clock::now();

@@ -23,12 +23,16 @@ std::string Diagnostics::format() const {
     if (la != lb) return la < lb;
     return a.pos.column < b.pos.column;
   });
+  std::string out;
+  for (const auto& d : sorted) out += format_diagnostic(file_, d, "error");
+  return out;
+}
+
+std::string format_diagnostic(const std::string& file, const Diagnostic& d, const char* kind) {
   std::ostringstream out;
-  for (const auto& d : sorted) {
-    out << display_text(file_);
-    if (d.pos.line > 0) out << ':' << d.pos.line << ':' << d.pos.column;
-    out << ": error: " << d.message << '\n';
-  }
+  out << display_text(file);
+  if (d.pos.line > 0) out << ':' << d.pos.line << ':' << d.pos.column;
+  out << ": " << kind << ": " << display_text(d.message) << '\n';
   return out.str();
 }
 

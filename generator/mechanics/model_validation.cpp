@@ -233,6 +233,32 @@ void check_mass_symmetric(const Model& model, Diagnostics& diag) {
 // M at a probe's point; nullopt where an entry is not finite.
 using MassAt = std::function<std::optional<Eigen::MatrixXd>(const Probe&)>;
 
+// A negative parameter whose sign alone makes M indefinite at the probe's point (with its
+// magnitude M is positive definite there): the error is the parameter's, and is put there.
+void blame_negative_parameters(const Model& model, const MassAt& mass_at, const Probe& probe,
+                               const std::string& what, Diagnostics& diag) {
+  for (const Parameter& p : model.parameters) {
+    if (!(p.value < 0) || p.pos.line == 0) continue;
+    Probe flipped = probe;
+    GiNaC::exmap values;
+    for (const Parameter& other : model.parameters) {
+      // Parameters defined by others (I1 = m1*l1^2/12) follow the flipped value.
+      double v = &other == &p ? -p.value : other.value;
+      if (other.is_derived()) {
+        const ex e = GiNaC::evalf(other.definition.subs(values));
+        if (GiNaC::is_a<GiNaC::numeric>(e)) v = GiNaC::ex_to<GiNaC::numeric>(e).to_double();
+      }
+      values[other.symbol] = v;
+      flipped.set(other.symbol, v);
+    }
+    const auto m = mass_at(flipped);
+    if (!m || !positive_definite(*m)) continue;
+    diag.error(p.pos, fmt::format("parameter {} = {:.6g} makes {} indefinite at q = ({}); with "
+                                  "{} = {:.6g} it is positive definite",
+                                  p.name, p.value, what, format_q(model, probe), p.name, -p.value));
+  }
+}
+
 void check_mass_positive(const Model& model, const MassAt& mass_at, SourcePos pos,
                          const std::string& what, Diagnostics& diag) {
   Probe probe(model);
@@ -244,17 +270,18 @@ void check_mass_positive(const Model& model, const MassAt& mass_at, SourcePos po
       diag.error(pos, fmt::format("{} is not positive definite at the configuration "
                                   "[check].seed = ({})",
                                   what, format_q(model, probe)));
+      blame_negative_parameters(model, mass_at, probe, what, diag);
     }
     return;
   }
-  std::string last;
   for (int point = 0; point < kProbePoints; ++point) {
     probe.next();
     auto m = mass_at(probe);
     if (m && positive_definite(*m)) return;
-    last = format_q(model, probe);
   }
-  diag.error(pos, fmt::format("{} is not positive definite (e.g. at q = ({}))", what, last));
+  diag.error(pos, fmt::format("{} is not positive definite (e.g. at q = ({}))", what,
+                              format_q(model, probe)));
+  blame_negative_parameters(model, mass_at, probe, what, diag);
 }
 
 MassAt symbolic_mass(const GiNaC::matrix& mass) {

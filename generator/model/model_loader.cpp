@@ -20,6 +20,7 @@
 #include "pfgen/model/cpp_names.hpp"
 #include "pfgen/model/exact_double.hpp"
 #include "pfgen/model/expression_parser.hpp"
+#include "pfgen/model/parameter_plausibility.hpp"
 #include "pfgen/model/waypoint_file.hpp"
 #include "pfgen/path/waypoint_spline.hpp"
 #include "robot_section.hpp"
@@ -68,6 +69,7 @@ class Loader {
     load_name(root);
     load_description(root);
     load_parameters(root);
+    warn_implausible_parameters(m_);
     const bool robot = root.get("robot") != nullptr;
     if (robot) {
       load_robot(root);
@@ -402,6 +404,7 @@ class Loader {
       }
       if (definition) {
         param.definition = *definition;
+        param.pos = text->pos;
         evaluate_parameter(param, text->pos);
       }
       earlier.add(name, param.symbol, NameKind::kParameter);

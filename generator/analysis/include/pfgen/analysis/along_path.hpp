@@ -16,10 +16,14 @@ namespace pfgen {
 struct PathFailure {
   double theta = 0.0;
   Eigen::VectorXd y, q;
-  std::string condition;  // "3.15", "3.26", "path_regularity", "mass_matrix", "joint_limit"
-  double margin = 0.0;    // for joint_limit: how far (rad or m) the joint is beyond its limit
-  std::string joint;      // for joint_limit: the URDF joint
-  int sample = -1;        // index of the failing sample; -1 for a zero located between samples
+  // "3.15", "3.26", "path_regularity", "mass_matrix" (M singular or not positive definite),
+  // "dissipation" (R < 0 for some velocity), "joint_limit"
+  std::string condition;
+  // for mass_matrix and dissipation: the smallest eigenvalue of M or of D's symmetric part;
+  // for joint_limit: how far (rad or m) the joint is beyond its limit
+  double margin = 0.0;
+  std::string joint;  // for joint_limit: the URDF joint
+  int sample = -1;    // index of the failing sample; -1 for a zero located between samples
 };
 
 struct AlongPathResult {
@@ -30,6 +34,8 @@ struct AlongPathResult {
   // Every configuration of the inverse kinematics inside the URDF's position limits (true
   // for a model without [robot]).
   bool joint_limits_ok = true;
+  // R >= 0 (dissipation_matrix positive semidefinite) at every configuration reached.
+  bool dissipation_ok = true;
   double min_margin_3_15 = 0.0;
   std::optional<double> min_margin_3_26;
   std::vector<PathFailure> failures;
@@ -55,7 +61,8 @@ std::optional<PathStart> find_path_start(const Model& model, const Evaluator& ev
 // Margins of (3.15) and (3.26) at configuration q (see docs/cli.md).
 struct PointMargins {
   bool regular_path = true;
-  bool mass_invertible = true;
+  bool mass_positive_definite = true;
+  double min_mass_eigenvalue = 0.0;
   double margin_3_15 = 0.0, scale_3_15 = 0.0;
   std::optional<double> margin_3_26;
   double scale_3_26 = 0.0;

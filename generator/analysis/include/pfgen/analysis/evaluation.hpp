@@ -49,6 +49,11 @@ class Evaluator {
   void kinematics(const Eigen::VectorXd& q, Eigen::VectorXd& y, Eigen::MatrixXd& dh) const;
   // g_v = M^-1 B at q; nullopt when M is singular there.
   std::optional<Eigen::MatrixXd> input_field(const Eigen::VectorXd& q) const;
+  Eigen::MatrixXd mass(const Eigen::VectorXd& q) const;
+  // D(q) = d dissipation / d dq (by unit velocities: exact for damping linear in dq, as
+  // from a Rayleigh function R = 1/2 dq' D(q) dq); R >= 0 for every velocity where its
+  // symmetric part is positive semidefinite.
+  Eigen::MatrixXd damping(const Eigen::VectorXd& q) const;
   Eigen::VectorXd constraint(const Eigen::VectorXd& y) const;
   Eigen::MatrixXd constraint_jacobian(const Eigen::VectorXd& y) const;
   Eigen::VectorXd curve(double theta) const;

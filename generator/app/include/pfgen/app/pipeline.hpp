@@ -26,11 +26,12 @@ using ProgressFn = std::function<void(const std::string& stage, double elapsed)>
 Derivation derive_from_file(const std::string& path, const DerivationBudget& budget,
                             StageTimes& times, const ProgressFn& progress = nullptr);
 
-// `warnings` (when given) receives what the user should hear before flashing the code: a
-// path no point of which check's inverse kinematics reaches from [check].seed.
+// `warnings` (when given) receives what the user should hear before flashing the code: the
+// model's own (Model::warnings) and a path no point of which check's inverse kinematics
+// reaches from [check].seed.
 GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options,
                                   StageTimes& times, const ProgressFn& progress = nullptr,
                                   const DerivationBudget& budget = {},
-                                  std::vector<std::string>* warnings = nullptr);
+                                  std::vector<Diagnostic>* warnings = nullptr);
 
 }  // namespace pfgen

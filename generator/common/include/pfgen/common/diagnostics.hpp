@@ -20,6 +20,10 @@ struct Diagnostic {
   std::string message;
 };
 
+// "FILE:LINE:COL: KIND: MESSAGE" (no position when pos.line == 0), one line; the file name
+// and the message pass through display_text.
+std::string format_diagnostic(const std::string& file, const Diagnostic& d, const char* kind);
+
 // Collects every error of one input file so that they can be reported together. The file
 // name and the messages pass through display_text (text_safety.hpp): the user's text they
 // quote (keys, names, paths) cannot add lines or control the terminal.

@@ -29,6 +29,7 @@ struct Parameter {
   GiNaC::ex definition;  // a number, or an expression in earlier parameters
   GiNaC::numeric exact;  // its value, exact where the definition is rational
   double value = 0.0;    // the double nearest to `exact` (the default in emitted Params)
+  SourcePos pos = {};    // of its value in the file; none for a [robot] chain's
 
   // Defined by other parameters (`I1 = "m1*l1^2/12"`): emitted code computes it from them
   // instead of holding a field that could go stale.
@@ -52,6 +53,9 @@ struct Model {
   std::string content_hash;  // model_hash of the file (and a robot's URDF), 16 hex digits
   std::string name;
   std::string description;
+  // What the loader found suspicious but usable (a negative mass, say): printed by every
+  // command as FILE:LINE:COL: warning: ..., not an error.
+  std::vector<Diagnostic> warnings;
 
   std::vector<Parameter> parameters;
   SymbolList q;
