@@ -48,6 +48,25 @@ TEST_F(CanonicalPrintTest, TrigonometricIdentitiesCombineTerms) {
             "a");
 }
 
+TEST_F(CanonicalPrintTest, SinSquaredPlusCosSquaredIsOneWhereverItHides) {
+  // Issue 20.7: a - a cos^2 = a sin^2, and the identity inside a perfect square of an
+  // angle difference, which no pair of terms shows.
+  EXPECT_EQ(canonical_string(combine_trig(4 * a - 4 * a * GiNaC::pow(cos(q2), 2))),
+            "4*a*sin(q2)^2");
+  const ex s1 = sin(q1), c1 = cos(q1), s12 = sin(q1 + q2), c12 = cos(q1 + q2);
+  const ex square = 2 * c1 * c12 * s1 * s12 - GiNaC::pow(c1 * s12, 2) - GiNaC::pow(c12 * s1, 2);
+  EXPECT_EQ(canonical_string(reduce_trig(square + GiNaC::pow(sin(q2), 2), true)), "0");
+  EXPECT_EQ(canonical_string(reduce_trig(square + GiNaC::pow(sin(q2), 2), false)), "0");
+  EXPECT_EQ(canonical_string(simplify_condition(a / (square * b - M))), "-a/(M+b*sin(q2)^2)");
+  EXPECT_EQ(canonical_string(simplify_for_display(a * GiNaC::pow(s12, 2) + a * GiNaC::pow(c12, 2))),
+            "a");
+  // Two terms whose rests agree only once expanded merge to sin(x - x) = 0: both go (this
+  // divided by a zero coefficient before).
+  EXPECT_EQ(canonical_string(simplify_condition(sin(q1) * cos(q1) * (a + b) * b -
+                                                cos(q1) * sin(q1) * (a * b + b * b))),
+            "0");
+}
+
 TEST_F(CanonicalPrintTest, DeterminantOfTheFiveBarSimplifies) {
   const ex det =
       (-a * sin(q1) / M) * (-b * cos(q2) / (2 * M)) - (b * sin(q2) / (2 * M)) * (a * cos(q1) / M);

@@ -37,23 +37,92 @@ TEST(ConditionsTest, FiveBarDeterminantSymbolicAndAtRandomStates) {
   }
 }
 
-// m > p without a symbolic g_v (the three-link arm's M is dense): (3.15) is still decided
-// through (3.26) (Remark 3.3.1), and its form says so; issue 20.8.
-TEST(ConditionsTest, FormsOfARedundantArmMatchTheDocsWithoutASymbolicForm) {
+// The value of a printed condition at configuration q (parameters at their defaults).
+double printed_value(const Model& model, const std::string& text, const Eigen::VectorXd& q) {
+  EXPECT_EQ(text.find("*-"), std::string::npos);  // GiNaC's parser misreads a*-b+c
+  GiNaC::symtab names;
+  GiNaC::exmap values;
+  for (const auto& p : model.parameters) {
+    names[p.name] = p.symbol;
+    values[p.symbol] = p.value;
+  }
+  for (std::size_t i = 0; i < model.dof(); ++i) {
+    names[model.q[i].get_name()] = model.q[i];
+    values[model.q[i]] = q[static_cast<long>(i)];
+  }
+  GiNaC::parser reader(names);
+  reader.strict = true;
+  const GiNaC::ex v = GiNaC::evalf(reader(text).subs(values));
+  return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+}
+
+// Issue 20.7: the three-link arm's M is dense (3 x 3). g_v = adj(M) B / det(M) and the
+// Cauchy–Binet sum give det((dh g_v)(dh g_v)') symbolically within the default budget, equal
+// to the numeric Gram determinant at random configurations; (3.15) is decided through (3.26)
+// (Remark 3.3.1), and its form says so (issue 20.8).
+TEST(ConditionsTest, TheRedundantArmsDenseMassMatrixGetsASymbolicCondition) {
   Derived d = testing::derive("models/three_link_arm.toml");
   ASSERT_EQ(d.model.inputs(), 3u);
   ASSERT_EQ(d.model.outputs(), 2u);
   const auto [c315, c326] = symbolic_conditions(d.model, d.mechanics, d.control);
-  EXPECT_FALSE(c326.expression.has_value());
+  ASSERT_TRUE(c326.expression.has_value()) << c326.note;
   EXPECT_EQ(c326.form, "det((dh*g_v)*(dh*g_v)')");
   EXPECT_EQ(c315.form, "det((dh*g_v)*(dh*g_v)')");
+  EXPECT_EQ(c315.expression, c326.expression);
   EXPECT_TRUE(c315.sufficient_only);
+  // det(M) = l1^2 l2^2 l3^2 m3 (m1 m2 + m1 m3 sin(q3)^2 + m2 (m2 + m3) sin(q2)^2), in its
+  // smallest form: every sin^2 + cos^2 of the expanded adjugate has gone.
+  EXPECT_NE(c326.expression->find("(m1*m2+m1*m3*sin(q3)^2+m2*m3*sin(q2)^2+m2^2*sin(q2)^2)^2"),
+            std::string::npos)
+      << *c326.expression;
+  EXPECT_LT(c326.expression->size(), 600u) << *c326.expression;
+  RandomStates rng(7);
+  for (int k = 0; k < 20; ++k) {
+    const Eigen::VectorXd q = rng.vector(3, -M_PI, M_PI);
+    const Evaluation e = d.evaluator->evaluate(q, Eigen::VectorXd::Zero(3));
+    const Eigen::MatrixXd a = e.dh * e.g.bottomRows(3);
+    const double expected = (a * a.transpose()).determinant();
+    EXPECT_NEAR(printed_value(d.model, *c326.expression, q), expected, 1e-9 * std::abs(expected))
+        << q.transpose();
+  }
   // m = p - 1: the kappa form, and (3.15) is not only sufficient.
   Derived one = testing::derive("models/puck_one_force_circle.toml");
   const auto [o315, o326] = symbolic_conditions(one.model, one.mechanics, one.control);
   EXPECT_EQ(o315.form, "det([dh*g_v | kappa])");
   EXPECT_FALSE(o315.sufficient_only);
   EXPECT_FALSE(o326.applies);
+}
+
+TEST(ConditionsTest, DisplayedDeterminantsUseSinSquaredPlusCosSquared) {
+  // The two-link arm: det(M) = l1^2 l2^2 m2 (m1 + m2 sin(q2)^2), not five products of sines
+  // and cosines of q1 and q1 + q2.
+  Derived d = testing::derive("tests/models/two_link_ellipse.toml");
+  const auto [c315, c326] = symbolic_conditions(d.model, d.mechanics, d.control);
+  ASSERT_TRUE(c326.expression.has_value());
+  EXPECT_EQ(*c326.expression, "sin(q2)/((m1+m2*sin(q2)^2)*l1*l2*m2)");
+  // The spatial arm (3 x 3 M, m = p = 3).
+  Derived s = testing::derive("tests/models/spatial_arm.toml");
+  const auto [s315, s326] = symbolic_conditions(s.model, s.mechanics, s.control);
+  ASSERT_TRUE(s326.expression.has_value());
+  EXPECT_NE(s326.expression->find("(m2+m3*sin(q3)^2)"), std::string::npos) << *s326.expression;
+  RandomStates rng(8);
+  for (int k = 0; k < 10; ++k) {
+    const Eigen::VectorXd q2 = rng.vector(2, -M_PI, M_PI);
+    EXPECT_NEAR(printed_value(d.model, *c326.expression, q2), det_dh_gv(d, q2),
+                1e-10 * std::abs(det_dh_gv(d, q2)));
+    const Eigen::VectorXd q3 = rng.vector(3, -M_PI, M_PI);
+    EXPECT_NEAR(printed_value(s.model, *s326.expression, q3), det_dh_gv(s, q3),
+                1e-10 * std::abs(det_dh_gv(s, q3)));
+  }
+}
+
+TEST(ConditionsTest, ALargerDenseMassMatrixSaysWhyThereIsNoSymbolicForm) {
+  Derived d = testing::derive("tests/models/chain4_equations.toml");
+  const auto [c315, c326] = symbolic_conditions(d.model, d.mechanics, d.control);
+  EXPECT_FALSE(c326.expression.has_value());
+  EXPECT_EQ(c326.note,
+            "M is dense and has more than 3 rows: no symbolic form of g_v = M^-1 B is attempted; "
+            "checked numerically only");
 }
 
 TEST(ConditionsTest, SymbolicFormIsTheSameInSeparateRuns) {

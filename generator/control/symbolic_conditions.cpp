@@ -19,34 +19,80 @@ namespace {
 // Expressions larger than this many nodes are not simplified or printed.
 constexpr std::size_t kMaxSymbolicSize = 20000;
 
-// g_v = M^-1 B symbolically, or nullopt when that is not attempted.
-std::optional<matrix> symbolic_input_field(const Mechanics& mech) {
+// Largest dense M whose adjugate is formed: its entries are minors of order n - 1, which
+// swell quickly beyond (GINAC-NOTES: symbolic inverses explode), and the budget
+// (--symbolic-timeout) stops what still grows too far.
+constexpr unsigned kMaxAdjugateDof = 3;
+
+// g_v = M^-1 B symbolically as numerator / denominator, or nullopt when not attempted.
+struct InputField {
+  matrix numerator;
+  ex denominator = 1;
+};
+
+// adj(M), by cofactors: M^-1 = adj(M) / det(M) without a symbolic division in every entry.
+matrix adjugate(const matrix& mass) {
+  const unsigned n = mass.rows();
+  matrix adj(n, n);
+  if (n == 1) {
+    adj(0, 0) = 1;
+    return adj;
+  }
+  for (unsigned i = 0; i < n; ++i) {
+    for (unsigned j = 0; j < n; ++j) {
+      matrix minor(n - 1, n - 1);
+      for (unsigned r = 0, mr = 0; r < n; ++r) {
+        if (r == i) continue;
+        for (unsigned c = 0, mc = 0; c < n; ++c) {
+          if (c != j) minor(mr, mc++) = mass(r, c);
+        }
+        ++mr;
+      }
+      // Cofactor C_ij goes to adj(j, i).
+      adj(j, i) = ((i + j) % 2 ? -1 : 1) * minor.determinant();
+    }
+  }
+  return adj;
+}
+
+std::optional<InputField> symbolic_input_field(const Mechanics& mech) {
   if (!mech.has_symbolic_dynamics()) return std::nullopt;  // a [robot] chain's sweeps only
   const unsigned n = mech.mass.rows(), m = mech.input.cols();
-  matrix gv(n, m);
+  InputField gv{matrix(n, m)};
   if (is_diagonal(mech.mass)) {
     for (unsigned i = 0; i < n; ++i) {
-      for (unsigned j = 0; j < m; ++j) gv(i, j) = mech.input(i, j) / mech.mass(i, i);
+      for (unsigned j = 0; j < m; ++j) gv.numerator(i, j) = mech.input(i, j) / mech.mass(i, i);
     }
     return gv;
   }
-  // A dense symbolic solve swells beyond small cases (GINAC-NOTES: a 3 x 3 pendulum mass
-  // matrix does not invert in 500 s); attempt it only for M with few coupling entries,
-  // such as the arrowhead M of a flexible link.
+  // M with few coupling entries, such as the arrowhead M of a flexible link: a direct solve.
   unsigned coupling = 0;
   for (unsigned i = 0; i < n; ++i) {
     for (unsigned j = 0; j < n; ++j) coupling += i != j && !mech.mass(i, j).is_zero();
   }
-  if (n > 2 && coupling > 2 * (n - 1)) return std::nullopt;
-  matrix vars(n, m);
-  for (unsigned i = 0; i < n; ++i) {
-    for (unsigned j = 0; j < m; ++j) vars(i, j) = GiNaC::symbol(fmt::format("x{}_{}", i, j));
+  if (n <= 2 || coupling <= 2 * (n - 1)) {
+    matrix vars(n, m);
+    for (unsigned i = 0; i < n; ++i) {
+      for (unsigned j = 0; j < m; ++j) vars(i, j) = GiNaC::symbol(fmt::format("x{}_{}", i, j));
+    }
+    gv.numerator = mech.mass.solve(vars, mech.input, GiNaC::solve_algo::gauss);
+    return gv;
   }
-  return mech.mass.solve(vars, mech.input, GiNaC::solve_algo::gauss);
+  if (n > kMaxAdjugateDof) return std::nullopt;
+  // Each piece brought to its smallest form first (sin^2 + cos^2 = 1 shrinks the minors of a
+  // chain's M a lot), so that the products stay small.
+  const matrix adj = adjugate(mech.mass);
+  matrix small_adj(n, n);
+  for (unsigned i = 0; i < n; ++i) {
+    for (unsigned j = 0; j < n; ++j) small_adj(i, j) = simplify_for_display(adj(i, j));
+  }
+  gv.numerator = small_adj.mul(mech.input);
+  gv.denominator = simplify_for_display(mech.mass.determinant());
+  return gv;
 }
 
 // Fills `c` from a determinant: simplified, printed, or a note when too large.
-void describe_determinant(const ex& det, SymbolicCondition& c) {
+void describe_determinant(const ex& det, SymbolicCondition& c, bool simplified_already = false) {
   // Memoized on shared nodes, so the exact count is cheap even for a huge determinant.
   constexpr std::size_t kCountAll = std::numeric_limits<std::size_t>::max() - 1;
   if (const std::size_t size = expression_size(det, kCountAll); size > kMaxSymbolicSize) {
@@ -54,7 +100,7 @@ void describe_determinant(const ex& det, SymbolicCondition& c) {
         fmt::format("symbolic form too large to print ({} nodes); checked numerically only", size);
     return;
   }
-  const ex simplified = simplify_condition(det);
+  const ex simplified = simplified_already ? det : simplify_condition(det);
   if (simplified.is_zero()) {
     c.identically_zero = true;
     c.expression = "0";
@@ -67,6 +113,40 @@ void describe_determinant(const ex& det, SymbolicCondition& c) {
     return;
   }
   c.expression = canonical_string(simplified);
+}
+
+// The p x p submatrices of the p x m matrix a, one per choice of p of its columns.
+std::vector<matrix> column_subsets(const matrix& a) {
+  const unsigned p = a.rows(), m = a.cols();
+  std::vector<matrix> out;
+  std::vector<unsigned> pick(p);
+  for (unsigned i = 0; i < p; ++i) pick[i] = i;
+  while (true) {
+    matrix sub(p, p);
+    for (unsigned r = 0; r < p; ++r) {
+      for (unsigned c = 0; c < p; ++c) sub(r, c) = a(r, pick[c]);
+    }
+    out.push_back(sub);
+    // The next p-subset in lexicographic order.
+    int k = static_cast<int>(p) - 1;
+    while (k >= 0 && pick[static_cast<unsigned>(k)] == m - p + static_cast<unsigned>(k)) --k;
+    if (k < 0) return out;
+    ++pick[static_cast<unsigned>(k)];
+    for (unsigned j = static_cast<unsigned>(k) + 1; j < p; ++j) pick[j] = pick[j - 1] + 1;
+  }
+}
+
+// det(A A') for A = a / d (p x m, m > p) by the Cauchy–Binet formula: the sum over the
+// p-column subsets S of det(A_S)^2, each minor simplified on its own. The expanded product
+// A A' of a chain's g_v is far larger (504486 nodes for the three-link arm, against a few
+// hundred for this sum).
+ex gram_determinant(const matrix& a, const ex& d) {
+  ex sum = 0;
+  for (const matrix& sub : column_subsets(a)) {
+    const ex minor = simplify_condition(sub.determinant() / GiNaC::pow(d, a.rows()));
+    if (!minor.is_zero()) sum += GiNaC::pow(minor, 2);
+  }
+  return sum;
 }
 
 // kappa spanning ker(ds/dy): kappa_i = det([ds/dy; e_i']), so that (ds/dy) kappa = 0.
@@ -128,14 +208,24 @@ std::pair<SymbolicCondition, SymbolicCondition> symbolic_conditions(
   if (!c315.applies && !c326.applies) return {c315, c326};
   const auto gv = symbolic_input_field(mech);
   if (!gv) {
-    c315.note = c326.note =
-        "M is dense: no symbolic form of g_v = M^-1 B is attempted; checked numerically only";
+    c315.note = c326.note = fmt::format(
+        "M is dense and has more than {} rows: no symbolic form of g_v = M^-1 B is attempted; "
+        "checked numerically only",
+        kMaxAdjugateDof);
     return {c315, c326};
   }
-  const matrix a = control.output_jacobian.mul(*gv);
-  if (c326.applies) {
-    describe_determinant(m == p ? a.determinant() : a.mul(a.transpose()).determinant(), c326);
+  // dh*g_v = a / d with d = det(M) (or 1): a determinant of k columns of it is det(...) / d^k.
+  matrix a = control.output_jacobian.mul(gv->numerator);
+  // The adjugate's products, each in its smallest form before the minors multiply them.
+  if (!gv->denominator.is_equal(1)) {
+    for (unsigned i = 0; i < a.rows(); ++i) {
+      for (unsigned j = 0; j < a.cols(); ++j) a(i, j) = simplify_for_display(a(i, j));
+    }
   }
+
+  const ex& d = gv->denominator;
+  if (c326.applies && m == p) describe_determinant(a.determinant() / GiNaC::pow(d, p), c326);
+  if (c326.applies && m > p) describe_determinant(gram_determinant(a, d), c326, true);
   if (m + 1 == p) {
     GiNaC::exmap y_to_h;
     for (std::size_t i = 0; i < p; ++i) y_to_h[model.y[i]] = model.output[i].value;
@@ -143,9 +233,9 @@ std::pair<SymbolicCondition, SymbolicCondition> symbolic_conditions(
     matrix full(static_cast<unsigned>(p), static_cast<unsigned>(p));
     for (unsigned i = 0; i < p; ++i) {
       for (unsigned j = 0; j < m; ++j) full(i, j) = a(i, j);
-      full(i, static_cast<unsigned>(m)) = kappa(i, 0).subs(y_to_h);
+      full(i, static_cast<unsigned>(m)) = d * kappa(i, 0).subs(y_to_h);
     }
-    describe_determinant(full.determinant(), c315);
+    describe_determinant(full.determinant() / GiNaC::pow(d, m), c315);
   } else if (c315.applies) {
     // m >= p: where dh*g_v has rank p, (3.15) holds for every path (Remark 3.3.1).
     if (c326.identically_zero) {

@@ -10,6 +10,7 @@
 #include "pfgen/common/child_process.hpp"
 #include "pfgen/common/folder_output.hpp"
 #include "pfgen/common/text_safety.hpp"
+#include "pfgen/symbolic/condition_simplify.hpp"
 #include "pfgen/symbolic/expression_size.hpp"
 
 namespace pfgen {
@@ -26,10 +27,18 @@ std::string tex(const ex& e) {
   return os.str();
 }
 
+// An entry as shown: with sin^2 + cos^2 = 1 and the angle-sum identities applied when it is
+// small enough for that to be quick (M of a two-link arm: l1^2 sin(q1)^2 + l1^2 cos(q1)^2
+// is l1^2).
+ex displayed(const ex& e) {
+  constexpr std::size_t kSimplifiedNodes = 2000;
+  return expression_size(e, kSimplifiedNodes) <= kSimplifiedNodes ? simplify_for_display(e) : e;
+}
+
 std::string tex_matrix(const GiNaC::matrix& m) {
   std::string s = "\\begin{bmatrix}";
   for (unsigned i = 0; i < m.rows(); ++i) {
-    for (unsigned j = 0; j < m.cols(); ++j) s += (j ? " & " : "") + tex(m(i, j));
+    for (unsigned j = 0; j < m.cols(); ++j) s += (j ? " & " : "") + tex(displayed(m(i, j)));
     s += i + 1 < m.rows() ? " \\\\ " : "";
   }
   return s + "\\end{bmatrix}";

@@ -1,9 +1,12 @@
 #include "pfgen/symbolic/condition_simplify.hpp"
 
+#include <algorithm>
+#include <limits>
 #include <map>
 #include <vector>
 
 #include "pfgen/symbolic/canonical_print.hpp"
+#include "pfgen/symbolic/expression_size.hpp"
 
 namespace pfgen {
 
@@ -60,6 +63,18 @@ ex product_except(const Term& t, std::size_t skip1, std::size_t skip2) {
   return p;
 }
 
+// Terms `keep` and `drop` become the one term `merged`; both go when it is zero (sin(x - x)
+// from two terms whose rests are equal only once expanded).
+void merge_pair(std::vector<Term>& terms, std::size_t keep, std::size_t drop, const ex& merged) {
+  if (merged.is_zero()) {
+    terms.erase(terms.begin() + static_cast<long>(std::max(keep, drop)));
+    terms.erase(terms.begin() + static_cast<long>(std::min(keep, drop)));
+    return;
+  }
+  terms[keep] = split_term(merged);
+  terms.erase(terms.begin() + static_cast<long>(drop));
+}
+
 // One application of an identity to a pair of terms; true when something changed.
 bool combine_once(std::vector<Term>& terms) {
   const std::size_t none = static_cast<std::size_t>(-1);
@@ -81,10 +96,27 @@ bool combine_once(std::vector<Term>& terms) {
             continue;
           const ex rest = product_except(s, i, none);
           if (!(rest - product_except(t, j, none)).expand().is_zero()) continue;
-          Term merged = split_term(s.coefficient * rest);
-          terms[a] = merged;
-          terms.erase(terms.begin() + static_cast<long>(b));
+          merge_pair(terms, a, b, s.coefficient * rest);
           return true;
+        }
+      }
+      // a R - a R cos(x)^2 = a R sin(x)^2 (and with sin and cos exchanged): t is s times
+      // one squared factor, with the opposite coefficient.
+      if (ratio.is_equal(-1)) {
+        for (const auto& [small, large] : {std::pair<std::size_t, std::size_t>{a, b}, {b, a}}) {
+          const Term& u = terms[small];
+          const Term& v = terms[large];
+          if (v.factors.size() != u.factors.size() + 1) continue;
+          for (std::size_t j = 0; j < v.factors.size(); ++j) {
+            ex x;
+            const char k = trig_kind(v.factors[j], x);
+            if (k != 'S' && k != 'C') continue;
+            if (!(product_except(v, j, none) - product_except(u, none, none)).expand().is_zero())
+              continue;
+            const ex other = GiNaC::pow(k == 'S' ? GiNaC::cos(x) : GiNaC::sin(x), 2);
+            merge_pair(terms, small, large, u.coefficient * product_except(u, none, none) * other);
+            return true;
+          }
         }
       }
       // Pairs of first-power sin/cos factors with arguments {x, y} in both terms.
@@ -115,8 +147,7 @@ bool combine_once(std::vector<Term>& terms) {
               } else {
                 continue;
               }
-              terms[a] = split_term(s.coefficient * rest * replacement);
-              terms.erase(terms.begin() + static_cast<long>(b));
+              merge_pair(terms, a, b, s.coefficient * rest * replacement);
               return true;
             }
           }
@@ -159,17 +190,80 @@ class AtomMap {
   Mapper mapper_{*this};
 };
 
+ex smallest_expanded(const ex& e);
+
+// Each factor in its smallest expanded form (smallest_expanded): the factors of one product may
+// each want a different one (sin(q3) stays, m2 + m3 sin(q3)^2 comes from a reduced form).
 ex combine_factors(const ex& e) {
   if (GiNaC::is_a<GiNaC::mul>(e)) {
     ex p = 1;
     for (std::size_t i = 0; i < e.nops(); ++i) p *= combine_factors(e.op(i));
     return p;
   }
-  if (GiNaC::is_a<GiNaC::power>(e)) return GiNaC::pow(combine_trig(e.op(0)), e.op(1));
-  return combine_trig(e);
+  if (GiNaC::is_a<GiNaC::power>(e)) return GiNaC::pow(smallest_expanded(e.op(0)), e.op(1));
+  return smallest_expanded(e);
 }
 
+// sin and cos of sums and integer multiples written in sines and cosines of the single
+// angles: sin(q1+q2) = sin(q1)cos(q2) + cos(q1)sin(q2), sin(2q) = 2 sin(q)cos(q).
+struct ExpandAngles : GiNaC::map_function {
+  ex operator()(const ex& e) override {
+    const ex mapped = e.nops() == 0 ? e : e.map(*this);
+    if (!is_call(mapped, "sin") && !is_call(mapped, "cos")) return mapped;
+    return angle(mapped.op(0), is_call(mapped, "sin"));
+  }
+  // sin(x) (sine) or cos(x), expanded.
+  ex angle(const ex& x, bool sine) {
+    if (GiNaC::is_a<GiNaC::add>(x) && x.nops() > 1) {
+      const ex first = x.op(0), rest = x - x.op(0);
+      const ex s1 = angle(first, true), c1 = angle(first, false);
+      const ex s2 = angle(rest, true), c2 = angle(rest, false);
+      return sine ? s1 * c2 + c1 * s2 : c1 * c2 - s1 * s2;
+    }
+    if (GiNaC::is_a<GiNaC::mul>(x) && GiNaC::is_a<GiNaC::numeric>(x.op(x.nops() - 1))) {
+      const GiNaC::numeric k = GiNaC::ex_to<GiNaC::numeric>(x.op(x.nops() - 1));
+      const ex base = x / k;
+      if (k.is_integer() && k.is_negative()) return sine ? -angle(-x, true) : angle(-x, false);
+      if (k.is_integer() && k > 1 && k <= 6) {
+        const ex one = angle(base, true), one_c = angle(base, false);
+        const ex rest_s = angle(base * (k - 1), true), rest_c = angle(base * (k - 1), false);
+        return sine ? one * rest_c + one_c * rest_s : one_c * rest_c - one * rest_s;
+      }
+    }
+    return sine ? GiNaC::sin(x) : GiNaC::cos(x);
+  }
+};
+
+// The polynomial e (expanded) with every even power of sin(x) replaced through
+// sin(x)^2 = 1 - cos(x)^2 (or cos through sin when `keep_sine`): a canonical form modulo
+// sin^2 + cos^2 = 1, in which such identities cancel.
+struct ReducePythagoras : GiNaC::map_function {
+  explicit ReducePythagoras(bool keep) : keep_sine(keep) {}
+  ex operator()(const ex& e) override {
+    if (GiNaC::is_a<GiNaC::power>(e) && GiNaC::is_a<GiNaC::numeric>(e.op(1)) &&
+        GiNaC::ex_to<GiNaC::numeric>(e.op(1)).is_pos_integer() &&
+        is_call(e.op(0), keep_sine ? "cos" : "sin")) {
+      const int k = GiNaC::ex_to<GiNaC::numeric>(e.op(1)).to_int();
+      const ex x = e.op(0).op(0);
+      const ex other = keep_sine ? GiNaC::sin(x) : GiNaC::cos(x);
+      return GiNaC::pow(1 - GiNaC::pow(other, 2), k / 2) * GiNaC::pow(e.op(0), k % 2);
+    }
+    return e.nops() == 0 ? e : e.map(*this);
+  }
+  bool keep_sine;
+};
+
+// The shape of simplify_condition on one input: rational normal form with function calls
+// as atoms, factors of numerator and denominator, identities inside each factor.
+ex factor_and_combine(const ex& e);
+
 }  // namespace
+
+ex reduce_trig(const ex& e, bool keep_sine) {
+  ExpandAngles expand;
+  ReducePythagoras reduce(keep_sine);
+  return reduce(expand(e).expand()).expand();
+}
 
 ex combine_trig(const ex& e) {
   const ex expanded = e.expand();
@@ -187,13 +281,65 @@ ex combine_trig(const ex& e) {
   return sum;
 }
 
-ex simplify_condition(const ex& e) {
+namespace {
+
+ex factor_and_combine(const ex& e) {
   AtomMap atoms;
   const ex rational = GiNaC::normal(atoms.to_symbols(e));
   const ex nd = GiNaC::numer_denom(rational);
   const ex numerator = atoms.from_symbols(GiNaC::factor(nd.op(0), GiNaC::factor_options::all));
   const ex denominator = atoms.from_symbols(GiNaC::factor(nd.op(1), GiNaC::factor_options::all));
   return combine_factors(numerator) / combine_factors(denominator);
+}
+
+// The smallest of the candidates as printed (the first on a tie).
+ex smallest(const std::vector<ex>& candidates) {
+  constexpr std::size_t kCountAll = std::numeric_limits<std::size_t>::max() - 1;
+  ex best = candidates.front();
+  std::size_t best_size = expression_size(best, kCountAll);
+  for (std::size_t i = 1; i < candidates.size(); ++i) {
+    const std::size_t size = expression_size(candidates[i], kCountAll);
+    if (size < best_size) {
+      best = candidates[i];
+      best_size = size;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+ex simplify_condition(const ex& e) {
+  // As written, and in the two canonical forms modulo sin^2 + cos^2 = 1 (which cancel
+  // what the pairwise identities cannot see, such as
+  // 2 c1 c12 s1 s12 - c1^2 s12^2 - c12^2 s1^2 = -sin(q2)^2).
+  // The factorization of the expression as written (sines and cosines of sums as atoms) can
+  // take minutes where the reduced forms take milliseconds (a minor of the three-link arm's
+  // decoupling matrix: over 100 s against 5 ms), so it is tried only on small inputs.
+  constexpr std::size_t kDirectNodes = 1000;
+  std::vector<ex> candidates = {factor_and_combine(reduce_trig(e, true)),
+                                factor_and_combine(reduce_trig(e, false))};
+  if (candidates.front().is_zero()) return candidates.front();
+  if (expression_size(e, kDirectNodes) <= kDirectNodes) {
+    candidates.insert(candidates.begin(), factor_and_combine(e));
+  }
+  return smallest(candidates);
+}
+
+namespace {
+
+// The expanded candidates only: a factor as GiNaC's factor() returns it is nested in an order
+// that follows memory addresses (GINAC-NOTES), so it could win on size in one run and lose
+// in the next.
+ex smallest_expanded(const ex& e) {
+  return smallest(
+      {combine_trig(e), combine_trig(reduce_trig(e, true)), combine_trig(reduce_trig(e, false))});
+}
+
+}  // namespace
+
+ex simplify_for_display(const ex& e) {
+  return smallest({e, smallest_expanded(e)});
 }
 
 }  // namespace pfgen
