@@ -14,10 +14,11 @@ using testing::matrices_near;
 using testing::RandomStates;
 
 const char* const kModels[] = {
-    "models/five_bar.toml",           "models/flexible_five_bar.toml",
-    "models/three_link_arm.toml",     "models/puck_one_force_circle.toml",
-    "models/puck_rotation_line.toml", "tests/models/spatial_arm.toml",
-    "tests/models/acrobot.toml",      "bench/models/chain6.toml"};
+    "models/five_bar.toml", "models/flexible_five_bar.toml", "models/three_link_arm.toml",
+    "models/puck_one_force_circle.toml", "models/puck_rotation_line.toml",
+    "tests/models/spatial_arm.toml", "tests/models/acrobot.toml", "bench/models/chain6.toml",
+    // Sets of dimension 2 (docs/sets.md): lambda has one component, pi two.
+    "tests/models/spatial_arm_sphere.toml", "tests/models/spatial_arm_plane.toml"};
 
 class LieDerivativeTest : public ::testing::TestWithParam<const char*> {
  protected:
@@ -42,8 +43,8 @@ TEST_P(LieDerivativeTest, LambdaAndPiDerivativesMatchDifferencesAlongFAndG) {
   const double h = 1e-6, rel = 1e-6;
   auto lambda = [](const Evaluation& e) -> Eigen::VectorXd { return e.lambda; };
   auto lf_lambda = [](const Evaluation& e) -> Eigen::VectorXd { return e.Lf_lambda; };
-  auto pi = [](const Evaluation& e) { return Eigen::VectorXd::Constant(1, e.pi); };
-  auto lf_pi = [](const Evaluation& e) { return Eigen::VectorXd::Constant(1, e.Lf_pi); };
+  auto pi = [](const Evaluation& e) -> Eigen::VectorXd { return e.pi; };
+  auto lf_pi = [](const Evaluation& e) -> Eigen::VectorXd { return e.Lf_pi; };
   for (int k = 0; k < 6; ++k) {
     Eigen::VectorXd x(2 * n);
     x << rng.configuration(m), rng.vector(n, -1, 1);
@@ -57,15 +58,19 @@ TEST_P(LieDerivativeTest, LambdaAndPiDerivativesMatchDifferencesAlongFAndG) {
           matrices_near(e.LgLf_lambda.col(j), along(x, e.g.col(j), lf_lambda, h), rel, 1e-9))
           << k;
     }
-    if (!m.has_projection()) continue;
-    EXPECT_NEAR(e.Lf_pi, along(x, e.f, pi, h)[0], rel * (1 + std::abs(e.Lf_pi)));
-    EXPECT_NEAR(e.Lf2_pi, along(x, e.f, lf_pi, h)[0], rel * (1 + std::abs(e.Lf2_pi)));
-    for (long j = 0; j < nu; ++j) {
-      EXPECT_NEAR(e.LgLf_pi[j], along(x, e.g.col(j), lf_pi, h)[0],
-                  rel * (1 + std::abs(e.LgLf_pi[j])));
+    ASSERT_EQ(e.lambda.size(), static_cast<long>(m.outputs() - m.set_dimension()));
+    if (!e.has_pi) continue;
+    ASSERT_EQ(e.pi.size(), static_cast<long>(m.set_dimension()));
+    for (long i = 0; i < e.pi.size(); ++i) {
+      EXPECT_NEAR(e.Lf_pi[i], along(x, e.f, pi, h)[i], rel * (1 + std::abs(e.Lf_pi[i]))) << i;
+      EXPECT_NEAR(e.Lf2_pi[i], along(x, e.f, lf_pi, h)[i], rel * (1 + std::abs(e.Lf2_pi[i]))) << i;
+      for (long j = 0; j < nu; ++j) {
+        EXPECT_NEAR(e.LgLf_pi(i, j), along(x, e.g.col(j), lf_pi, h)[i],
+                    rel * (1 + std::abs(e.LgLf_pi(i, j))));
+      }
+      EXPECT_EQ(e.eta[2 * i], e.pi[i]);
+      EXPECT_EQ(e.eta[2 * i + 1], e.Lf_pi[i]);
     }
-    EXPECT_EQ(e.eta[0], e.pi);
-    EXPECT_EQ(e.eta[1], e.Lf_pi);
   }
 }
 
@@ -84,7 +89,7 @@ TEST(ControlTest, FiveBarLambdaIsTheThesisExpression) {
     EXPECT_NEAR(e.lambda[0], expected, 1e-15);
     const double y1 = l1 * std::cos(q[0]) - l4 * std::cos(q[1]) - l4;
     const double y2 = l1 * std::sin(q[0]) - l4 * std::sin(q[1]) - l1;
-    EXPECT_NEAR(e.pi, r * std::atan2(y2, y1), 1e-15);
+    EXPECT_NEAR(e.pi[0], r * std::atan2(y2, y1), 1e-15);
   }
 }
 

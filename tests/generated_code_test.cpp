@@ -106,7 +106,7 @@ TEST_P(GeneratedCodeTest, MatchesTheGeneratorsEvaluation) {
     const Eigen::VectorXd c = coordinates(x);
     EXPECT_TRUE(matrices_near(c.head(e_.transversal), ev.xi, rel, 1e-14)) << k;
     if (e_.tangential) {
-      EXPECT_TRUE(matrices_near(c.tail(2), Eigen::VectorXd(ev.eta), rel, 1e-14)) << k;
+      EXPECT_TRUE(matrices_near(c.tail(2), ev.eta, rel, 1e-14)) << k;
     }
     const int rows = e_.decoupling_rows;
     std::vector<double> dm(rows * m), b(rows);
@@ -117,8 +117,8 @@ TEST_P(GeneratedCodeTest, MatchesTheGeneratorsEvaluation) {
     d_expected.topRows(p - 1) = ev.LgLf_lambda;
     b_expected.head(p - 1) = ev.Lf2_lambda;
     if (rows == p) {
-      d_expected.row(p - 1) = ev.LgLf_pi;
-      b_expected[p - 1] = ev.Lf2_pi;
+      d_expected.row(p - 1) = ev.LgLf_pi.row(0);
+      b_expected[p - 1] = ev.Lf2_pi[0];
     }
     EXPECT_TRUE(testing::rows_near(as_matrix(dm, rows, m), d_expected, rel, 1e-14)) << k;
     EXPECT_TRUE(matrices_near(as_matrix(b, rows, 1), b_expected, rel, 1e-13)) << k;

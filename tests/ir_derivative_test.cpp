@@ -172,7 +172,7 @@ TEST_P(EmittedDerivativesTest, AgreeWithTheSymbolicRoute) {
   }
   std::vector<const VirtualOutput*> outputs;
   for (const auto& l : d.control.lambda) outputs.push_back(&l);
-  if (d.control.pi) outputs.push_back(&*d.control.pi);
+  for (const auto& pi : d.control.pi) outputs.push_back(&pi);
   for (const VirtualOutput* o : outputs) {
     const OutputDerivatives od = output_derivatives(g, low.lower(o->value), state);
     for (int i = 0; i < n; ++i) {

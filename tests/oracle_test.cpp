@@ -85,7 +85,7 @@ Expected oracle(const testing::Derived& d, const std::vector<double>& params,
         control.output_jacobian(i, j) = control.output(i, 0).diff(model.q[j]);
     }
     for (auto& l : control.lambda) l = make_virtual_output(l.value, model.q, model.dq);
-    if (control.pi) control.pi = make_virtual_output(control.pi->value, model.q, model.dq);
+    for (auto& pi : control.pi) pi = make_virtual_output(pi.value, model.q, model.dq);
   }
   e.y = evaluated(control.output, values);
   e.J = evaluated(control.output_jacobian, values);
@@ -125,7 +125,7 @@ Expected oracle(const testing::Derived& d, const std::vector<double>& params,
     for (unsigned k = 0; k + 1 < p; ++k)
       control.lambda.push_back(
           chain(local.lambda[k], local.grad_lambda + k * p, local.hess_lambda + k * p * p));
-    control.pi = chain(local.theta, local.grad_theta, local.hess_theta);
+    control.pi = {chain(local.theta, local.grad_theta, local.hess_theta)};
   }
   // f_v = M^-1 (-C dq - dR/ddq - G), g_v = M^-1 B: numerically, as (3.10) defines them.
   const Eigen::LDLT<Eigen::MatrixXd> solve(e.M);
@@ -133,7 +133,7 @@ Expected oracle(const testing::Derived& d, const std::vector<double>& params,
   const Eigen::MatrixXd g_v = solve.solve(e.B);
   std::vector<const VirtualOutput*> outputs;
   for (const auto& l : control.lambda) outputs.push_back(&l);
-  if (control.pi) outputs.push_back(&*control.pi);
+  for (const auto& pi : control.pi) outputs.push_back(&pi);
   const long rows = static_cast<long>(outputs.size());
   e.xi.resize(2 * rows, 1);
   e.decoupling.resize(rows, static_cast<long>(model.inputs()));

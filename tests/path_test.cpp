@@ -577,7 +577,7 @@ TEST(WaypointModelTest, ASplineThroughTheCircleConvergesToTheAnalyticModel) {
       da << a.LgLf_lambda, a.LgLf_pi;
       db << b.LgLf_lambda, b.LgLf_pi * scale;
       e[3] = std::max(e[3], (da - db).cwiseAbs().maxCoeff());
-      const double gap = std::remainder(a.pi - b.pi * scale, 2 * M_PI * 0.05);
+      const double gap = std::remainder(a.pi[0] - b.pi[0] * scale, 2 * M_PI * 0.05);
       e[4] = std::max(e[4], std::abs(gap));
     }
     errors.push_back(e);

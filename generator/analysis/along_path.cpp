@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include "pfgen/analysis/inverse_kinematics.hpp"
@@ -29,10 +30,11 @@ std::vector<double> sample_points(double a, double b, int samples, bool closed) 
 
 bool regular_level_set(const Evaluator& ev, const Eigen::VectorXd& y, const Eigen::MatrixXd& s,
                        double length_scale) {
-  const long p = y.size();
+  const long p = y.size(), rows = s.rows();
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(s);
   const Eigen::VectorXd sv = svd.singularValues();
-  if (!(sv.size() == p - 1 && sv[p - 2] > 1e-10 * std::max(sv[0], 1e-300))) return false;
+  if (!(rows >= 1 && sv.size() == rows && sv[rows - 1] > 1e-10 * std::max(sv[0], 1e-300)))
+    return false;
   // How fast ds changes over the path's length: a gradient that is small beside it is a
   // rounding error of zero (s = y2^3 - y1^3 at the origin, s = f^2 all along f = 0), which
   // the ratio of ds's own singular values cannot tell for p = 2.
@@ -44,11 +46,29 @@ bool regular_level_set(const Evaluator& ev, const Eigen::VectorXd& y, const Eige
         std::max(change, (ev.constraint_jacobian(y + e) - ev.constraint_jacobian(y - e)).norm() /
                              (2 * h) * length_scale);
   }
-  return sv[p - 2] > kRankTolerance * (sv[0] + change);
+  return sv[rows - 1] > kRankTolerance * (sv[0] + change);
+}
+
+// An orthonormal basis of ker(ds/dy) (the last c right singular vectors of s), rotated onto
+// the curve's tangents: Gram–Schmidt of their projections, so that it moves continuously
+// over the set (the singular vectors of a repeated singular value need not).
+Eigen::MatrixXd kernel_basis(const Eigen::MatrixXd& s, const Eigen::MatrixXd& tangents) {
+  const long c = tangents.cols();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(s, Eigen::ComputeFullV);
+  const Eigen::MatrixXd v = svd.matrixV().rightCols(c);
+  Eigen::MatrixXd k = v * (v.transpose() * tangents);
+  for (long j = 0; j < c; ++j) {
+    for (long i = 0; i < j; ++i) k.col(j) -= k.col(i).dot(k.col(j)) * k.col(i);
+    const double norm = k.col(j).norm();
+    // A degenerate parameterization (a pole of a sphere): the singular vector instead.
+    k.col(j) = norm > 1e-12 * (1 + tangents.col(j).norm()) ? Eigen::VectorXd(k.col(j) / norm)
+                                                           : Eigen::VectorXd(v.col(j));
+  }
+  return k;
 }
 
 PointMargins point_margins(const Model& model, const Evaluator& ev, const Eigen::VectorXd& q,
-                           const Eigen::VectorXd& tangent, double length_scale) {
+                           const Eigen::MatrixXd& tangents, double length_scale) {
   const long m = static_cast<long>(model.inputs()), p = static_cast<long>(model.outputs());
   PointMargins pm;
   Eigen::VectorXd y;
@@ -71,15 +91,24 @@ PointMargins point_margins(const Model& model, const Evaluator& ev, const Eigen:
     pm.regular_path = false;
     return pm;
   }
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd_s(s, Eigen::ComputeFullV);
-  Eigen::VectorXd kappa = svd_s.matrixV().col(p - 1);
-  if (kappa.dot(tangent) < 0) kappa = -kappa;
-  Eigen::MatrixXd ak(p, m + 1);
-  ak << a, kappa;
+  // (3.15), generalized to a set of dimension c (docs/sets.md): rank [dh g_v | K] = p with K
+  // an orthonormal basis of ker(ds/dy); K = kappa, the unit tangent, on a path.
+  const long c = tangents.cols();
+  Eigen::MatrixXd kernel;
+  if (c == 1) {
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd_s(s, Eigen::ComputeFullV);
+    Eigen::VectorXd kappa = svd_s.matrixV().col(p - 1);
+    if (kappa.dot(tangents.col(0)) < 0) kappa = -kappa;
+    kernel = kappa;
+  } else {
+    kernel = kernel_basis(s, tangents);
+  }
+  Eigen::MatrixXd ak(p, m + c);
+  ak << a, kernel;
   const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(ak).singularValues();
   pm.scale_3_15 = sv[0];
-  pm.margin_3_15 = m + 1 >= p ? sv[p - 1] : 0.0;
-  if (m + 1 == p) pm.det_3_15 = ak.determinant();
+  pm.margin_3_15 = m + c >= p ? sv[p - 1] : 0.0;
+  if (m + c == p) pm.det_3_15 = ak.determinant();
   if (m >= p) {
     const Eigen::VectorXd sva = Eigen::JacobiSVD<Eigen::MatrixXd>(a).singularValues();
     pm.margin_3_26 = sva[p - 1];
@@ -106,14 +135,21 @@ class AlongPathCheck {
                   Eigen::MatrixXd& dh) { ev.kinematics(q, y, dh); },
             free_coordinates(model.dof(), model.hold)),
         step_(1e-6 * std::max(1.0, end_ - begin_)),
-        length_(path_extent()) {
+        length_(model.set_parameters.size() > 1 ? 1.0 : path_extent()) {
     result_.samples = model.samples;
     result_.min_margin_3_15 = std::numeric_limits<double>::infinity();
   }
 
   AlongPathResult run() {
-    sample_the_path();
-    bisect_sign_changes();
+    if (model_.set_parameters.size() > 1) {
+      result_.set_dimension = model_.set_parameters.size();
+      make_grid();
+      sample_the_grid();
+      bisect_grid();
+    } else {
+      sample_the_path();
+      bisect_sign_changes();
+    }
     return finish();
   }
 
@@ -143,52 +179,91 @@ class AlongPathCheck {
   }
   static bool failed(double margin, double scale) { return !(margin > kRankTolerance * scale); }
 
+  // at: the curve's parameters (theta alone on a path).
+  void add_failure(const Eigen::VectorXd& at, const Eigen::VectorXd& q,
+                   const std::string& condition, double margin, int sample) {
+    PathFailure f;
+    f.theta = at[0];
+    f.parameters = at;
+    Eigen::MatrixXd dh;
+    ev_.kinematics(q, f.y, dh);
+    f.q = q;
+    f.condition = condition;
+    f.margin = margin;
+    f.sample = sample;
+    result_.failures.push_back(f);
+  }
   void add_failure(double theta, const Eigen::VectorXd& q, const std::string& condition,
                    double margin, int sample) {
-    Eigen::VectorXd y;
-    Eigen::MatrixXd dh;
-    ev_.kinematics(q, y, dh);
-    result_.failures.push_back(PathFailure{theta, y, q, condition, margin, "", sample});
+    add_failure(Eigen::VectorXd::Constant(1, theta), q, condition, margin, sample);
   }
 
   // A configuration the robot cannot take: a joint beyond the URDF's position limits.
-  void add_joint_limit_failures(double theta, const Eigen::VectorXd& q, int sample) {
+  void add_joint_limit_failures(const Eigen::VectorXd& at, const Eigen::VectorXd& q, int sample) {
     for (std::size_t i = 0; i < model_.robot_joints().size(); ++i) {
       const ChainJoint& j = model_.robot_joints()[i];
       if (!j.lower || !j.upper) continue;
       const double v = q[static_cast<long>(i)];
       const double beyond = std::max(*j.lower - v, v - *j.upper);
       if (!(beyond > 0)) continue;
-      add_failure(theta, q, "joint_limit", beyond, sample);
+      add_failure(at, q, "joint_limit", beyond, sample);
       result_.failures.back().joint = j.name;
       result_.joint_limits_ok = false;
     }
   }
 
   // Negative damping adds energy: R = 1/2 dq' D dq < 0 for some velocity.
-  void add_dissipation_failure(double theta, const Eigen::VectorXd& q, int sample) {
+  void add_dissipation_failure(const Eigen::VectorXd& at, const Eigen::VectorXd& q, int sample) {
     const Eigen::MatrixXd d = ev_.damping(q);
     if (!d.allFinite() || d.isZero(0.0)) return;
     const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
                                 0.5 * (d + d.transpose()), Eigen::EigenvaluesOnly)
                                 .eigenvalues()[0];
     if (!(smallest < -kRankTolerance * d.norm())) return;
-    add_failure(theta, q, "dissipation", smallest, sample);
+    add_failure(at, q, "dissipation", smallest, sample);
     result_.dissipation_ok = false;
   }
 
   // A configuration where M is singular or the path is not a regular level set: its own
   // failure kinds, and no margins. True when it was one.
-  bool add_degenerate(double theta, const Eigen::VectorXd& q, const PointMargins& pm, int sample) {
+  bool add_degenerate(const Eigen::VectorXd& at, const Eigen::VectorXd& q, const PointMargins& pm,
+                      int sample) {
     if (!pm.mass_positive_definite) {
-      add_failure(theta, q, "mass_matrix", pm.min_mass_eigenvalue, sample);
+      add_failure(at, q, "mass_matrix", pm.min_mass_eigenvalue, sample);
       return true;
     }
     if (!pm.regular_path) {
-      add_failure(theta, q, "path_regularity", 0.0, sample);
+      add_failure(at, q, "path_regularity", 0.0, sample);
       return true;
     }
     return false;
+  }
+  bool add_degenerate(double theta, const Eigen::VectorXd& q, const PointMargins& pm, int sample) {
+    return add_degenerate(Eigen::VectorXd::Constant(1, theta), q, pm, sample);
+  }
+
+  // The margins' verdicts at a reached point of a path or set: its failures, and whether
+  // (3.15) and (3.26) failed there.
+  struct Verdict {
+    bool degenerate = false, failed_3_15 = false, failed_3_26 = false;
+  };
+  Verdict judge(const Eigen::VectorXd& at, const Eigen::VectorXd& q, const PointMargins& pm,
+                int sample) {
+    Verdict v;
+    if (add_degenerate(at, q, pm, sample)) {
+      v.degenerate = true;
+      return v;
+    }
+    v.failed_3_15 = failed(pm.margin_3_15, pm.scale_3_15);
+    result_.min_margin_3_15 = std::min(result_.min_margin_3_15, pm.margin_3_15);
+    if (v.failed_3_15) add_failure(at, q, "3.15", pm.margin_3_15, sample);
+    if (pm.margin_3_26) {
+      result_.min_margin_3_26 =
+          std::min(result_.min_margin_3_26.value_or(INFINITY), *pm.margin_3_26);
+      v.failed_3_26 = failed(*pm.margin_3_26, pm.scale_3_26);
+      if (v.failed_3_26) add_failure(at, q, "3.26", *pm.margin_3_26, sample);
+    }
+    return v;
   }
 
   void sample_the_path() {
@@ -218,41 +293,206 @@ class AlongPathCheck {
       theta_prev = theta;
       have_prev = true;
       ++result_.reached;
-      add_joint_limit_failures(theta, r.q, index);
-      add_dissipation_failure(theta, r.q, index);
+      const Eigen::VectorXd at = Eigen::VectorXd::Constant(1, theta);
+      add_joint_limit_failures(at, r.q, index);
+      add_dissipation_failure(at, r.q, index);
       const PointMargins pm = point_margins(model_, ev_, r.q, tangent(theta), length_);
-      if (add_degenerate(theta, r.q, pm, index)) continue;
-      Sample s{theta, r.q, pm, failed(pm.margin_3_15, pm.scale_3_15), false};
-      result_.min_margin_3_15 = std::min(result_.min_margin_3_15, pm.margin_3_15);
-      if (s.failed_3_15) add_failure(theta, r.q, "3.15", pm.margin_3_15, index);
-      if (pm.margin_3_26) {
-        result_.min_margin_3_26 =
-            std::min(result_.min_margin_3_26.value_or(INFINITY), *pm.margin_3_26);
-        s.failed_3_26 = failed(*pm.margin_3_26, pm.scale_3_26);
-        if (s.failed_3_26) add_failure(theta, r.q, "3.26", *pm.margin_3_26, index);
-      }
-      samples_.push_back(s);
+      const Verdict v = judge(at, r.q, pm, index);
+      if (v.degenerate) continue;
+      samples_.push_back(Sample{theta, r.q, pm, v.failed_3_15, v.failed_3_26});
     }
+  }
+
+  // ---- a set of dimension c > 1 (docs/sets.md): a grid over the parameters' box ----------
+
+  // One point of the grid: its parameters and, once reached, its sample.
+  struct GridPoint {
+    Eigen::VectorXd at;
+    std::optional<Sample> sample;
+    bool reached = false;
+  };
+
+  // The grid's axes (samples per parameter; a closed parameter leaves out its end, which is
+  // its begin) and its points, the first parameter fastest.
+  void make_grid() {
+    const std::size_t c = model_.set_parameters.size();
+    const int n = model_.samples;
+    for (const Model::SetParameter& sp : model_.set_parameters) {
+      const double a = value_at_parameters(model_, sp.begin->value, ev_.parameters());
+      const double b = value_at_parameters(model_, sp.end->value, ev_.parameters());
+      lo_.push_back(a);
+      period_.push_back(b - a);
+      axes_.push_back(sample_points(a, b, n, sp.closed));
+    }
+    std::size_t total = 1;
+    for (std::size_t k = 0; k < c; ++k) {
+      stride_.push_back(total);
+      total *= axes_[k].size();
+    }
+    for (std::size_t index = 0; index < total; ++index) {
+      GridPoint g;
+      g.at.resize(static_cast<long>(c));
+      for (std::size_t k = 0; k < c; ++k) g.at[static_cast<long>(k)] = axes_[k][digit(index, k)];
+      grid_.push_back(g);
+    }
+    Eigen::VectorXd lo = curve_at(grid_.front().at), hi = lo;
+    for (const GridPoint& g : grid_) {
+      const Eigen::VectorXd y = curve_at(g.at);
+      lo = lo.cwiseMin(y);
+      hi = hi.cwiseMax(y);
+    }
+    const double d = (hi - lo).norm();
+    length_ = std::isfinite(d) && d > 0 ? d : 1.0;
+  }
+  std::size_t digit(std::size_t index, std::size_t k) const {
+    return (index / stride_[k]) % axes_[k].size();
+  }
+  // The neighbour one step up axis k (wrapping on a closed parameter), or nullopt.
+  std::optional<std::size_t> next_along(std::size_t index, std::size_t k) const {
+    const std::size_t d = digit(index, k), n = axes_[k].size();
+    if (d + 1 < n) return index + stride_[k];
+    if (model_.set_parameters[k].closed && n > 2) return index - d * stride_[k];
+    return std::nullopt;
+  }
+
+  Eigen::VectorXd curve_at(const Eigen::VectorXd& at) const { return ev_.curve(at); }
+  // d sigma / d parameters (p x c), by central differences.
+  Eigen::MatrixXd tangents_at(const Eigen::VectorXd& at) const {
+    Eigen::MatrixXd t(static_cast<long>(model_.outputs()), at.size());
+    for (long k = 0; k < at.size(); ++k) {
+      const double h = 1e-6 * std::max(1.0, period_[static_cast<std::size_t>(k)]);
+      const Eigen::VectorXd e = Eigen::VectorXd::Unit(at.size(), k) * h;
+      t.col(k) = (curve_at(at + e) - curve_at(at - e)) / (2 * h);
+    }
+    return t;
+  }
+  // The straight line in parameter space from `from` to `to` (t in [0, 1]), on the curve;
+  // `to` is shifted by a period where a closed parameter wraps around.
+  Eigen::VectorXd unwrapped(const Eigen::VectorXd& from, Eigen::VectorXd to) const {
+    for (long k = 0; k < to.size(); ++k) {
+      if (to[k] < from[k] && model_.set_parameters[static_cast<std::size_t>(k)].closed)
+        to[k] += period_[static_cast<std::size_t>(k)];
+    }
+    return to;
+  }
+  Eigen::VectorXd wrapped(Eigen::VectorXd at) const {
+    for (long k = 0; k < at.size(); ++k) {
+      const std::size_t i = static_cast<std::size_t>(k);
+      if (model_.set_parameters[i].closed && at[k] >= lo_[i] + period_[i]) at[k] -= period_[i];
+    }
+    return at;
+  }
+
+  // Every grid point, the inverse kinematics continued from a reached neighbour (the one
+  // before it along the first parameter it has one along), or from the seed.
+  void sample_the_grid() {
+    const Eigen::VectorXd seed =
+        Eigen::Map<const Eigen::VectorXd>(model_.seed.data(), static_cast<long>(model_.dof()));
+    for (std::size_t index = 0; index < grid_.size(); ++index) {
+      GridPoint& g = grid_[index];
+      const Eigen::VectorXd target = curve_at(g.at);
+      result_.max_constraint_residual =
+          std::max(result_.max_constraint_residual, ev_.constraint(target).cwiseAbs().maxCoeff());
+      const GridPoint* from = nullptr;
+      for (std::size_t k = 0; k < stride_.size() && from == nullptr; ++k) {
+        if (digit(index, k) > 0 && grid_[index - stride_[k]].reached)
+          from = &grid_[index - stride_[k]];
+      }
+      IkResult r;
+      if (from != nullptr) {
+        const Eigen::VectorXd a = from->at, b = g.at;
+        r = ik_.follow(from->sample->q, 0.0, 1.0,
+                       [&](double t) { return curve_at(a + t * (b - a)); });
+      } else {
+        r = ik_.solve(seed, target);
+      }
+      if (!r.converged) {
+        result_.ik_failures.push_back(g.at[0]);
+        result_.ik_failure_points.push_back(g.at);
+        continue;
+      }
+      if (!result_.start_theta) {
+        result_.start_theta = g.at[0];
+        result_.start_parameters = g.at;
+        result_.start_q = r.q;
+      }
+      ++result_.reached;
+      const int sample = static_cast<int>(index);
+      add_joint_limit_failures(g.at, r.q, sample);
+      add_dissipation_failure(g.at, r.q, sample);
+      const PointMargins pm = point_margins(model_, ev_, r.q, tangents_at(g.at), length_);
+      const Verdict v = judge(g.at, r.q, pm, sample);
+      // A degenerate point is reached (its neighbours continue from it) but has no margins.
+      g.reached = true;
+      g.sample =
+          Sample{g.at[0], r.q, pm, v.failed_3_15 || v.degenerate, v.failed_3_26 || v.degenerate};
+    }
+  }
+
+  // Sign changes of the square determinants between neighbours along each grid line,
+  // located by bisection on the segment between them.
+  void bisect_grid() {
+    const bool square_315 = model_.inputs() + model_.set_parameters.size() == model_.outputs();
+    const bool square_326 = model_.inputs() == model_.outputs();
+    for (std::size_t index = 0; index < grid_.size(); ++index) {
+      if (!grid_[index].reached) continue;
+      for (std::size_t k = 0; k < stride_.size(); ++k) {
+        const auto next = next_along(index, k);
+        if (!next || !grid_[*next].reached) continue;
+        const Sample& lo = *grid_[index].sample;
+        const Sample& hi = *grid_[*next].sample;
+        if (square_315 && !lo.failed_3_15 && !hi.failed_3_15 &&
+            lo.margins.det_3_15 * hi.margins.det_3_15 < 0) {
+          refine_segment(grid_[index], grid_[*next], true);
+        }
+        if (square_326 && !lo.failed_3_26 && !hi.failed_3_26 &&
+            lo.margins.det_3_26 * hi.margins.det_3_26 < 0) {
+          refine_segment(grid_[index], grid_[*next], false);
+        }
+      }
+    }
+  }
+
+  void refine_segment(const GridPoint& lo, const GridPoint& hi, bool for_315) {
+    const Eigen::VectorXd a = lo.at, b = unwrapped(lo.at, hi.at);
+    const auto line = [a, b](double t) -> Eigen::VectorXd { return a + t * (b - a); };
+    bisect(
+        0.0, 1.0, *lo.sample, for_315, line, [&](double t) { return tangents_at(line(t)); },
+        [&](double t) { return wrapped(line(t)); });
   }
 
   // A square determinant that changes sign between two samples vanishes in between even
   // when no sample lands on the zero: locate it by bisection.
   void refine(const Sample& lo, const Sample& hi, bool for_315) {
+    double t1 = hi.theta;
+    if (t1 < lo.theta) t1 += end_ - begin_;  // wrap-around pair of a closed curve
+    bisect(
+        lo.theta, t1, lo, for_315, [](double t) { return Eigen::VectorXd::Constant(1, t); },
+        [this](double t) { return Eigen::MatrixXd(tangent(t)); },
+        [this](double t) {
+          return Eigen::VectorXd::Constant(1, t > end_ ? t - (end_ - begin_) : t);
+        });
+  }
+
+  // Bisection on t in [t0, t1], the curve's parameters line(t), from the sample `lo` at t0;
+  // the zero found is a failure at place(t) (or the degenerate point that stopped it).
+  void bisect(double t0, double t1, const Sample& lo, bool for_315,
+              const std::function<Eigen::VectorXd(double)>& line,
+              const std::function<Eigen::MatrixXd(double)>& tangents_of,
+              const std::function<Eigen::VectorXd(double)>& place) {
     auto det = [&](const PointMargins& pm) { return for_315 ? pm.det_3_15 : pm.det_3_26; };
-    double t0 = lo.theta, t1 = hi.theta;
-    if (t1 < t0) t1 += end_ - begin_;  // wrap-around pair of a closed curve
     Eigen::VectorXd q0 = lo.q;
     const double d0 = det(lo.margins);
     PointMargins mid = lo.margins;
     Eigen::VectorXd q_mid = q0;
     double t_mid = t0;
-    const auto follow = [this](double t) { return curve(t); };
+    const auto follow = [&](double t) { return ev_.curve(line(t)); };
     for (int it = 0; it < 50; ++it) {
       t_mid = 0.5 * (t0 + t1);
       IkResult r = ik_.follow(q0, t0, t_mid, follow);
       if (!r.converged) return;
       q_mid = r.q;
-      mid = point_margins(model_, ev_, q_mid, tangent(t_mid), length_);
+      mid = point_margins(model_, ev_, q_mid, tangents_of(t_mid), length_);
       // A singular M or an irregular path between the samples has no determinant to follow:
       // it is the failure found there.
       if (!mid.mass_positive_definite || !mid.regular_path) break;
@@ -263,15 +503,15 @@ class AlongPathCheck {
         t1 = t_mid;
       }
     }
-    const double theta = t_mid > end_ ? t_mid - (end_ - begin_) : t_mid;
-    if (add_degenerate(theta, q_mid, mid, -1)) return;
+    const Eigen::VectorXd at = place(t_mid);
+    if (add_degenerate(at, q_mid, mid, -1)) return;
     if (for_315) {
       result_.min_margin_3_15 = std::min(result_.min_margin_3_15, mid.margin_3_15);
-      add_failure(theta, q_mid, "3.15", mid.margin_3_15, -1);
+      add_failure(at, q_mid, "3.15", mid.margin_3_15, -1);
     } else if (mid.margin_3_26) {
       result_.min_margin_3_26 =
           std::min(result_.min_margin_3_26.value_or(INFINITY), *mid.margin_3_26);
-      add_failure(theta, q_mid, "3.26", *mid.margin_3_26, -1);
+      add_failure(at, q_mid, "3.26", *mid.margin_3_26, -1);
     }
   }
 
@@ -316,9 +556,15 @@ class AlongPathCheck {
   const double begin_, end_;
   const std::vector<double> thetas_;
   const InverseKinematics ik_;
-  const double step_;    // of the central difference for the curve's tangent
-  const double length_;  // path_extent()
+  const double step_;  // of the central difference for the curve's tangent
+  double length_;      // path_extent(), or a set's extent (make_grid)
   std::vector<Sample> samples_;
+  // A set's grid (make_grid): per parameter its lowest value, period (end - begin) and
+  // samples; the index stride of each parameter; the points.
+  std::vector<double> lo_, period_;
+  std::vector<std::vector<double>> axes_;
+  std::vector<std::size_t> stride_;
+  std::vector<GridPoint> grid_;
   AlongPathResult result_;
 };
 
@@ -330,6 +576,12 @@ AlongPathResult check_along_path(const Model& model, const Evaluator& ev) {
 
 std::optional<PathStart> find_path_start(const Model& model, const Evaluator& ev) {
   if (model.seed.empty() || !model.has_curve()) return std::nullopt;
+  if (model.set_parameters.size() > 1) {
+    // A set: where its grid check starts (the first grid point reached from the seed).
+    const AlongPathResult r = check_along_path(model, ev);
+    if (!r.start_theta) return std::nullopt;
+    return PathStart{*r.start_theta, r.start_q};
+  }
   const double begin = value_at_parameters(model, model.interval_begin->value, ev.parameters());
   const double end = value_at_parameters(model, model.interval_end->value, ev.parameters());
   const InverseKinematics ik([&ev](const Eigen::VectorXd& q, Eigen::VectorXd& y,

@@ -30,10 +30,13 @@ CheckReport check_model(const Model& model, const Mechanics& mech, const Control
   r.inputs = model.inputs();
   r.outputs = model.outputs();
   r.states = 2 * r.dof;
-  r.manifold_dim = r.states - 2 * (r.outputs - 1);
+  // lambda has p - c components on a set of dimension c (c = 1 for a path, docs/sets.md):
+  // the transversal subsystem has 2(p - c) states, the tangential one 2c.
+  r.set_dimension = model.set_dimension();
+  r.manifold_dim = r.states - 2 * (r.outputs - r.set_dimension);
   r.relative_degree = control.lg_lambda_zero;
-  r.transversal_feasible = r.inputs + 1 >= r.outputs;
-  r.tangential_feasible = r.inputs + 1 > r.outputs;
+  r.transversal_feasible = r.inputs + r.set_dimension >= r.outputs;
+  r.tangential_feasible = r.inputs >= r.outputs;
 
   // The symbolic forms are a nicety: a model whose determinant explodes is still checked
   // numerically along the path, so this child gets its own, shorter time limit.
@@ -55,7 +58,7 @@ CheckReport check_model(const Model& model, const Mechanics& mech, const Control
         symbolic_stop_note(symbolic.outcome, options.symbolic_timeout_seconds, options.memory_mib);
     r.condition_3_15 = SymbolicCondition{};
     r.condition_3_26 = SymbolicCondition{};
-    r.condition_3_15.applies = r.inputs + 1 >= r.outputs;
+    r.condition_3_15.applies = r.inputs + r.set_dimension >= r.outputs;
     r.condition_3_26.applies = r.inputs >= r.outputs;
     r.condition_3_15.note = r.condition_3_26.note = note;
   }

@@ -60,7 +60,7 @@ std::vector<int> kinematics_nodes(const Model& model, const ControlQuantities& c
     append_matrix(symbolic, control.output_jacobian);
     if (with_outputs) {
       for (const auto& l : control.lambda) append_output(symbolic, l);
-      if (control.pi) append_output(symbolic, *control.pi);
+      for (const auto& pi : control.pi) append_output(symbolic, pi);
     }
     for (const ex& e : symbolic) nodes.push_back(lowering.lower(e));
     return nodes;
@@ -79,7 +79,7 @@ std::vector<int> kinematics_nodes(const Model& model, const ControlQuantities& c
   if (!with_outputs) return nodes;
   std::vector<const VirtualOutput*> outputs;
   for (const auto& l : control.lambda) outputs.push_back(&l);
-  if (control.pi) outputs.push_back(&*control.pi);
+  for (const auto& pi : control.pi) outputs.push_back(&pi);
   for (const VirtualOutput* v : outputs) {
     const int phi = lowering.lower(v->value);
     const ir::OutputDerivatives d = ir::output_derivatives(graph, phi, state);
@@ -167,7 +167,10 @@ std::optional<Eigen::MatrixXd> solve_mass(const Eigen::MatrixXd& M, const Eigen:
 }
 
 Evaluator::Evaluator(const Model& model, const Mechanics& mech, const ControlQuantities& control)
-    : model_(model), params_(model.parameter_values()) {
+    : lambda_count_(control.lambda.size()),
+      pi_count_(control.pi.size()),
+      model_(model),
+      params_(model.parameter_values()) {
   if (model.has_waypoints()) spline_.emplace(model.waypoints->points, model.closed);
   std::vector<ex> all;
   append_matrix(all, mech.input);
@@ -191,7 +194,8 @@ Evaluator::Evaluator(const Model& model, const Mechanics& mech, const ControlQua
   path_ = NumericFunction(path, path_inputs);
 
   std::vector<ex> curve_inputs = symbols(model, control, false, false);
-  curve_inputs.push_back(model.theta);
+  for (const auto& sp : model.set_parameters) curve_inputs.push_back(sp.symbol);
+  if (model.set_parameters.empty()) curve_inputs.push_back(model.theta);
   std::vector<ex> curve;
   for (const auto& c : model.curve) curve.push_back(c.value);
   curve_ = NumericFunction(curve, curve_inputs);
@@ -280,23 +284,27 @@ Evaluation Evaluator::evaluate(const Eigen::VectorXd& q, const Eigen::VectorXd& 
     lf2 = velocity_term + grad.col(0).dot(fv);
     lglf = grad.col(0).transpose() * gv;
   };
-  e.lambda.resize(p - 1);
-  e.Lf_lambda.resize(p - 1);
-  e.Lf2_lambda.resize(p - 1);
-  e.LgLf_lambda.resize(p - 1, m);
-  e.xi.resize(2 * (p - 1));
-  for (long i = 0; i + 1 < p; ++i) {
-    Eigen::RowVectorXd row;
-    read_output(e.lambda[i], e.Lf_lambda[i], e.Lf2_lambda[i], row);
-    e.LgLf_lambda.row(i) = row;
-    e.xi[2 * i] = e.lambda[i];
-    e.xi[2 * i + 1] = e.Lf_lambda[i];
-  }
-  if (model_.has_projection()) {
-    e.has_pi = true;
-    read_output(e.pi, e.Lf_pi, e.Lf2_pi, e.LgLf_pi);
-    e.eta << e.pi, e.Lf_pi;
-  }
+  // count outputs in turn: their values, Lie derivatives, LgLf rows and the coordinates
+  // (value, Lf value) of each (xi for lambda, eta for pi).
+  auto read_outputs = [&](long count, Eigen::VectorXd& value, Eigen::VectorXd& lf,
+                          Eigen::VectorXd& lf2, Eigen::MatrixXd& lglf, Eigen::VectorXd& coords) {
+    value.resize(count);
+    lf.resize(count);
+    lf2.resize(count);
+    lglf.resize(count, m);
+    coords.resize(2 * count);
+    for (long i = 0; i < count; ++i) {
+      Eigen::RowVectorXd row;
+      read_output(value[i], lf[i], lf2[i], row);
+      lglf.row(i) = row;
+      coords[2 * i] = value[i];
+      coords[2 * i + 1] = lf[i];
+    }
+  };
+  read_outputs(static_cast<long>(lambda_count_), e.lambda, e.Lf_lambda, e.Lf2_lambda, e.LgLf_lambda,
+               e.xi);
+  e.has_pi = pi_count_ > 0;
+  read_outputs(static_cast<long>(pi_count_), e.pi, e.Lf_pi, e.Lf2_pi, e.LgLf_pi, e.eta);
   return e;
 }
 
@@ -351,7 +359,7 @@ Eigen::VectorXd Evaluator::constraint(const Eigen::VectorXd& y) const {
   }
   const std::vector<double> out = path_(inputs_y(y));
   const double* c = out.data();
-  return take(c, p - 1, 1);
+  return take(c, static_cast<long>(lambda_count_), 1);
 }
 
 Eigen::MatrixXd Evaluator::constraint_jacobian(const Eigen::VectorXd& y) const {
@@ -366,8 +374,9 @@ Eigen::MatrixXd Evaluator::constraint_jacobian(const Eigen::VectorXd& y) const {
     return j;
   }
   const std::vector<double> out = path_(inputs_y(y));
-  const double* c = out.data() + (p - 1);
-  return take(c, p - 1, p);
+  const long rows = static_cast<long>(lambda_count_);
+  const double* c = out.data() + rows;
+  return take(c, rows, p);
 }
 
 std::optional<double> Evaluator::projection(const Eigen::VectorXd& y) const {
@@ -382,8 +391,13 @@ std::optional<double> Evaluator::projection(const Eigen::VectorXd& y) const {
 
 Eigen::VectorXd Evaluator::curve(double theta) const {
   if (spline_) return spline_->point(theta);
+  return curve(Eigen::VectorXd::Constant(1, theta));
+}
+
+Eigen::VectorXd Evaluator::curve(const Eigen::VectorXd& parameters) const {
+  if (spline_) return spline_->point(parameters[0]);
   std::vector<double> in = params_;
-  in.push_back(theta);
+  in.insert(in.end(), parameters.data(), parameters.data() + parameters.size());
   const std::vector<double> out = curve_(in);
   return Eigen::Map<const Eigen::VectorXd>(out.data(), static_cast<long>(out.size()));
 }

@@ -566,6 +566,7 @@ int derive(const Options& o, std::ostream& cout, std::ostream& cerr, DerivedOutp
         case Options::Command::eval:
           return derived_eval(o, d, evaluator, cout, cerr);
         case Options::Command::report:
+          refuse_sets("report", d.model);
           return derived_report(o, d, evaluator, result);
         default:
           return derived_check(o, d, evaluator, cout, cerr);

@@ -51,8 +51,7 @@ bool all_finite(const Evaluation& e) {
                 ok(e.dh) && ok(e.f) && ok(e.g) && ok(e.lambda) && ok(e.Lf_lambda) &&
                 ok(e.Lf2_lambda) && ok(e.LgLf_lambda);
   if (e.has_pi) {
-    finite = finite && std::isfinite(e.pi) && std::isfinite(e.Lf_pi) && std::isfinite(e.Lf2_pi) &&
-             e.LgLf_pi.allFinite();
+    finite = finite && ok(e.pi) && ok(e.Lf_pi) && ok(e.Lf2_pi) && ok(e.LgLf_pi);
   }
   return finite;
 }
@@ -76,12 +75,20 @@ std::string eval_json(const Evaluation& e) {
   w.key("Lf2_lambda").vector(e.Lf2_lambda);
   w.key("LgLf_lambda").matrix(e.LgLf_lambda);
   w.key("xi").vector(e.xi);
-  if (e.has_pi) {
-    w.key("pi").number(e.pi);
-    w.key("Lf_pi").number(e.Lf_pi);
-    w.key("Lf2_pi").number(e.Lf2_pi);
-    w.key("LgLf_pi").vector(e.LgLf_pi);
-    w.key("eta").vector(Eigen::VectorXd(e.eta));
+  if (e.has_pi && e.pi.size() == 1) {
+    // A path: pi is a number (and LgLf_pi a row), as before sets existed.
+    w.key("pi").number(e.pi[0]);
+    w.key("Lf_pi").number(e.Lf_pi[0]);
+    w.key("Lf2_pi").number(e.Lf2_pi[0]);
+    w.key("LgLf_pi").vector(Eigen::RowVectorXd(e.LgLf_pi.row(0)));
+    w.key("eta").vector(e.eta);
+  } else if (e.has_pi) {
+    // A set of dimension c: c components, LgLf_pi c x m.
+    w.key("pi").vector(e.pi);
+    w.key("Lf_pi").vector(e.Lf_pi);
+    w.key("Lf2_pi").vector(e.Lf2_pi);
+    w.key("LgLf_pi").matrix(e.LgLf_pi);
+    w.key("eta").vector(e.eta);
   }
   w.end_object();
   return w.str();
@@ -121,7 +128,10 @@ std::string check_json(const CheckReport& r) {
     w.key("along_path_note").string(r.along_path_note);
   } else {
     const AlongPathResult& a = *r.along_path;
+    const bool set = a.set_dimension > 1;
     w.begin_object();
+    // A set of dimension c > 1 (docs/sets.md) says so; a path's keys are as they were.
+    if (set) w.key("set_dimension").integer(static_cast<long>(a.set_dimension));
     w.key("samples").integer(a.samples);
     w.key("reached").integer(a.reached);
     w.key("checked").string(
@@ -136,6 +146,7 @@ std::string check_json(const CheckReport& r) {
     if (a.start_theta) {
       w.begin_object();
       w.key("theta").number(*a.start_theta);
+      if (set) w.key("parameters").vector(a.start_parameters);
       w.key("q").vector(a.start_q);
       w.end_object();
     } else {
@@ -158,6 +169,7 @@ std::string check_json(const CheckReport& r) {
     for (const auto& f : a.failures) {
       w.begin_object();
       w.key("theta").number(f.theta);
+      if (set) w.key("parameters").vector(f.parameters);
       w.key("y").vector(f.y);
       w.key("q").vector(f.q);
       w.key("condition").string(f.condition);
@@ -173,7 +185,11 @@ std::string check_json(const CheckReport& r) {
     }
     w.end_array();
     w.key("inverse_kinematics_failures").begin_array();
-    for (double t : a.ik_failures) w.number(t);
+    if (set) {
+      for (const Eigen::VectorXd& at : a.ik_failure_points) w.vector(at);
+    } else {
+      for (double t : a.ik_failures) w.number(t);
+    }
     w.end_array();
     w.key("max_constraint_residual").number(a.max_constraint_residual);
     w.end_object();
@@ -189,10 +205,14 @@ std::string check_text(const Model& model, const CheckReport& r) {
   s += fmt::format("path following manifold: dimension n* = {}\n", r.manifold_dim);
   s += fmt::format("vector relative degree {{2,...,2}} of lambda (Lg lambda = 0): {}\n",
                    yes_no(r.relative_degree));
-  s += fmt::format("transverse feedback linearization feasible (m >= p-1): {}\n",
-                   yes_no(r.transversal_feasible));
-  s += fmt::format("tangential linearization feasible (m > p-1): {}\n",
-                   yes_no(r.tangential_feasible));
+  if (r.set_dimension > 1) {
+    s += fmt::format("a set of dimension c = {}: lambda has p-c = {} components, pi {}\n",
+                     r.set_dimension, r.outputs - r.set_dimension, r.set_dimension);
+  }
+  s += fmt::format("transverse feedback linearization feasible (m >= p-{}): {}\n",
+                   r.set_dimension > 1 ? "c" : "1", yes_no(r.transversal_feasible));
+  s += fmt::format("tangential linearization feasible ({}): {}\n",
+                   r.set_dimension > 1 ? "m >= p" : "m > p-1", yes_no(r.tangential_feasible));
   s += condition_text("(3.15)", r.condition_3_15);
   s += condition_text("(3.26)", r.condition_3_26);
   if (r.tube) {
@@ -209,18 +229,40 @@ std::string check_text(const Model& model, const CheckReport& r) {
   }
   if (!r.along_path) return s + r.along_path_note + "\n";
   const AlongPathResult& a = *r.along_path;
-  s += fmt::format("along the path ({} samples, checked numerically):\n", a.samples);
+  // "theta = 0.5" on a path; "u = 0.5, v = 1.2" on a set.
+  const auto at = [&](double theta, const Eigen::VectorXd& parameters) {
+    if (a.set_dimension == 1) return fmt::format("{} = {:.6g}", model.theta_name, theta);
+    std::string t;
+    for (long i = 0; i < parameters.size(); ++i) {
+      t += fmt::format("{}{} = {:.6g}", i ? ", " : "",
+                       model.set_parameters[static_cast<std::size_t>(i)].name, parameters[i]);
+    }
+    return t;
+  };
+  if (a.set_dimension == 1) {
+    s += fmt::format("along the path ({} samples, checked numerically):\n", a.samples);
+  } else {
+    std::string grid;
+    for (std::size_t k = 0; k < a.set_dimension; ++k)
+      grid += fmt::format("{}{}", k ? " x " : "", a.samples);
+    s += fmt::format(
+        "over the set of dimension {} (a {} grid of its parameters, checked "
+        "numerically):\n",
+        a.set_dimension, grid);
+  }
   if (a.start_theta) {
     // The margins depend on the branch the inverse kinematics took from the seed.
     std::string q;
     for (long i = 0; i < a.start_q.size(); ++i)
       q += fmt::format("{}{:.6g}", i ? ", " : "", a.start_q[i]);
-    s += fmt::format("  starts at {} = {:.6g} with q = ({}) (reached from [check].seed)\n",
-                     model.theta_name, *a.start_theta, q);
+    s += fmt::format("  starts at {} with q = ({}) (reached from [check].seed)\n",
+                     at(*a.start_theta, a.start_parameters), q);
   }
   if (a.reached == 0) {
-    s += "  (3.15) transversal: FAILS, no configuration on the path was reached (inverse "
-         "kinematics failed at every sample)\n";
+    s += fmt::format(
+        "  (3.15) transversal: FAILS, no configuration on the {} was reached "
+        "(inverse kinematics failed at every sample)\n",
+        a.set_dimension == 1 ? "path" : "set");
   } else {
     s += fmt::format("  (3.15) transversal: {}, smallest margin {:.6g}\n",
                      a.transversal_ok ? "holds" : "FAILS", a.min_margin_3_15);
@@ -252,14 +294,17 @@ std::string check_text(const Model& model, const CheckReport& r) {
     } else if (f.condition == "mass_matrix" || f.condition == "dissipation") {
       what += fmt::format(": smallest eigenvalue {:.3g}", f.margin);
     }
-    s += fmt::format("  fails ({}) at {} = {:.9g}: y = ({}), q = ({})\n", what, model.theta_name,
-                     f.theta, y, q);
+    const std::string where = a.set_dimension == 1
+                                  ? fmt::format("{} = {:.9g}", model.theta_name, f.theta)
+                                  : at(f.theta, f.parameters);
+    s += fmt::format("  fails ({}) at {}: y = ({}), q = ({})\n", what, where, y, q);
   }
   if (!a.ik_failures.empty()) {
-    s += fmt::format(
-        "  inverse kinematics failed to reach the path at {} sample(s), first at {} = "
-        "{:.9g}\n",
-        a.ik_failures.size(), model.theta_name, a.ik_failures.front());
+    const std::string first =
+        a.set_dimension == 1 ? fmt::format("{} = {:.9g}", model.theta_name, a.ik_failures.front())
+                             : at(0.0, a.ik_failure_points.front());
+    s += fmt::format("  inverse kinematics failed to reach the {} at {} sample(s), first at {}\n",
+                     a.set_dimension == 1 ? "path" : "set", a.ik_failures.size(), first);
   }
   if (a.max_constraint_residual > 1e-8) {
     s += fmt::format("  warning: the curve leaves s(y) = 0 (max |s(sigma(theta))| = {:.3g})\n",

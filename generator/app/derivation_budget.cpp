@@ -35,7 +35,7 @@ std::size_t derived_size(const Mechanics& mechanics, const ControlQuantities& co
   for (unsigned i = 0; i < control.output.nops(); ++i) add_value(control.output.op(i));
   std::vector<const VirtualOutput*> outputs;
   for (const auto& l : control.lambda) outputs.push_back(&l);
-  if (control.pi) outputs.push_back(&*control.pi);
+  for (const auto& pi : control.pi) outputs.push_back(&pi);
   for (const VirtualOutput* v : outputs) {
     add_value(v->value);
     add(v->lie_f);

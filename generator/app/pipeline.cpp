@@ -1,5 +1,7 @@
 #include "pfgen/app/pipeline.hpp"
 
+#include <fmt/format.h>
+
 #include <chrono>
 
 #include "pfgen/analysis/along_path.hpp"
@@ -33,6 +35,16 @@ class StageClock {
 
 }  // namespace
 
+void refuse_sets(const char* command, const Model& model) {
+  if (model.set_dimension() == 1) return;
+  Diagnostics d(model.file);
+  d.error(model.constraint.empty() ? SourcePos{} : model.constraint.front().pos,
+          fmt::format("a set of dimension c = {} (docs/sets.md): pfgen {} does not handle sets "
+                      "of dimension above 1 yet; pfgen check and pfgen eval do",
+                      model.set_dimension(), command));
+  throw InputError(d);
+}
+
 Derivation derive_from_file(const std::string& path, const DerivationBudget& budget,
                             StageTimes& times, const ProgressFn& progress) {
   StageClock clock(progress);
@@ -61,6 +73,7 @@ GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& op
                                   std::vector<Diagnostic>* warnings) {
   const auto start = Clock::now();
   const Derivation d = derive_from_file(path, budget, times, progress);
+  refuse_sets("generate", d.model);
   if (warnings) warnings->insert(warnings->end(), d.model.warnings.begin(), d.model.warnings.end());
   if (warnings && !d.model.seed.empty() && d.model.has_curve()) {
     announce_stage("looking for the path from [check].seed");

@@ -140,15 +140,16 @@ ControlQuantities derive_control(const Model& model) {
     }
     VirtualOutput pi;
     pi.value = path.theta;
-    c.pi = pi;
+    c.pi = {pi};
     c.lg_pi_zero = true;
     c.numeric_path = path;
     return c;
   }
-  if (model.projection) {
-    const ex pi = Composed(y_to_h)(model.projection->value);
-    c.pi = make_virtual_output(pi, model.q, model.dq, c.symbolic_derivatives);
-    c.lg_pi_zero = lg_zero(pi);
+  c.lg_pi_zero = !model.projections.empty();
+  for (const LocatedExpr& projection : model.projections) {
+    const ex pi = Composed(y_to_h)(projection.value);
+    c.pi.push_back(make_virtual_output(pi, model.q, model.dq, c.symbolic_derivatives));
+    c.lg_pi_zero = c.lg_pi_zero && lg_zero(pi);
   }
   return c;
 }
@@ -169,7 +170,8 @@ ir::OutputDerivatives numeric_path_derivatives(ir::Graph& graph, ir::Lowering& l
     for (std::size_t i = first; i < first + count; ++i) out.push_back(lowering.lower(v[i]));
     return out;
   };
-  return ir::composed_output_derivatives(graph, h, nodes(pi ? path.grad_theta : path.grad_lambda, p),
+  return ir::composed_output_derivatives(graph, h,
+                                         nodes(pi ? path.grad_theta : path.grad_lambda, p),
                                          nodes(pi ? path.hess_theta : path.hess_lambda, p * p));
 }
 

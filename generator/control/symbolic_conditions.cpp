@@ -191,16 +191,17 @@ bool read_condition(const std::string& data, std::size_t& at, SymbolicCondition&
 
 std::pair<SymbolicCondition, SymbolicCondition> symbolic_conditions(
     const Model& model, const Mechanics& mech, const ControlQuantities& control) {
-  const std::size_t m = model.inputs(), p = model.outputs();
+  const std::size_t m = model.inputs(), p = model.outputs(), c = model.set_dimension();
   SymbolicCondition c315, c326;
   c326.form = m == p ? "det(dh*g_v)" : "det((dh*g_v)*(dh*g_v)')";
   // m >= p: (3.15) is decided through (3.26) (Remark 3.3.1), with or without a symbolic form.
-  c315.form = m + 1 == p ? "det([dh*g_v | kappa])" : c326.form;
+  c315.form = m + c == p ? (c == 1 ? "det([dh*g_v | kappa])" : "det([dh*g_v | K])") : c326.form;
   c315.sufficient_only = m >= p;
-  c315.applies = m + 1 >= p;
+  c315.applies = m + c >= p;
   c326.applies = m >= p;
   if (!c315.applies) {
-    c315.note = "m < p - 1: the inputs cannot span the directions transverse to the path";
+    c315.note = c == 1 ? "m < p - 1: the inputs cannot span the directions transverse to the path"
+                       : "m < p - c: the inputs cannot span the directions transverse to the set";
   }
   if (!c326.applies) {
     c326.note = "m < p: dh*g_v cannot have rank p";
@@ -226,7 +227,12 @@ std::pair<SymbolicCondition, SymbolicCondition> symbolic_conditions(
   const ex& d = gv->denominator;
   if (c326.applies && m == p) describe_determinant(a.determinant() / GiNaC::pow(d, p), c326);
   if (c326.applies && m > p) describe_determinant(gram_determinant(a, d), c326, true);
-  if (m + 1 == p) {
+  if (m + c == p && c > 1) {
+    // K, an orthonormal basis of ker(ds/dy), has no canonical symbolic form for c > 1.
+    c315.note =
+        "a set of dimension c > 1: (3.15) with K, a basis of ker(ds/dy), is checked "
+        "numerically only";
+  } else if (m + 1 == p) {
     GiNaC::exmap y_to_h;
     for (std::size_t i = 0; i < p; ++i) y_to_h[model.y[i]] = model.output[i].value;
     const matrix kappa = kernel_vector(control.constraint_jacobian);

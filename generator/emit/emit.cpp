@@ -462,7 +462,7 @@ class Emitter {
   std::vector<const VirtualOutput*> outputs(unsigned rows) const {
     std::vector<const VirtualOutput*> v;
     for (const auto& l : control_.lambda) v.push_back(&l);
-    if (control_.pi) v.push_back(&*control_.pi);
+    for (const auto& pi : control_.pi) v.push_back(&pi);
     v.resize(rows);
     return v;
   }
@@ -1024,9 +1024,9 @@ class Emitter {
     // Always emitted so that code can be written for any model; without a projection
     // kTangential is 0 and nothing is written.
     std::vector<const VirtualOutput*> pis;
-    if (control_.pi) pis.push_back(&*control_.pi);
+    for (const auto& pi : control_.pi) pis.push_back(&pi);
     coordinates("tangential_coordinates",
-                control_.pi
+                !control_.pi.empty()
                     ? "eta = (pi, Lf pi) (kTangential), pi = varpi(h(q))"
                     : "eta: the model has no projection (kTangential = 0), nothing is written",
                 pis, "eta");
@@ -1120,7 +1120,8 @@ class Emitter {
     const Evaluation e = ev.evaluate(q, Eigen::VectorXd::Zero(dof_));
     Eigen::MatrixXd d(rows, input_count_);
     for (unsigned k = 0; k < rows; ++k)
-      d.row(k) = k < output_count_ - 1 ? Eigen::RowVectorXd(e.LgLf_lambda.row(k)) : e.LgLf_pi;
+      d.row(k) = k < output_count_ - 1 ? Eigen::RowVectorXd(e.LgLf_lambda.row(k))
+                                       : Eigen::RowVectorXd(e.LgLf_pi.row(k - (output_count_ - 1)));
     Eigen::MatrixXd projector = Eigen::MatrixXd::Identity(input_count_, input_count_);
     if (d.allFinite()) projector -= d.transpose() * (d * d.transpose()).ldlt().solve(d);
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(projector);

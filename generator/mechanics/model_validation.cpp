@@ -362,57 +362,96 @@ void check_forces(const Model& model, Diagnostics& diag) {
 }
 
 void check_interval(const Model& model, Diagnostics& diag) {
-  if (!model.interval_begin || !model.interval_end) return;
   Probe probe(model);
   probe.next();
-  auto a = probe.value(model.interval_begin->value);
-  auto b = probe.value(model.interval_end->value);
-  if (!a) diag.error(model.interval_begin->pos, "[path].interval[0] is not a finite real number");
-  if (!b) diag.error(model.interval_end->pos, "[path].interval[1] is not a finite real number");
-  if (a && b && !(*a < *b)) {
-    diag.error(model.interval_begin->pos, "[path].interval must satisfy begin < end");
+  for (std::size_t i = 0; i < model.set_parameters.size(); ++i) {
+    const Model::SetParameter& sp = model.set_parameters[i];
+    if (!sp.begin || !sp.end) continue;
+    const std::string where = model.set_parameters.size() == 1
+                                  ? "[path].interval"
+                                  : fmt::format("[path].interval[{}]", i);
+    auto a = probe.value(sp.begin->value);
+    auto b = probe.value(sp.end->value);
+    if (!a) diag.error(sp.begin->pos, where + "[0] is not a finite real number");
+    if (!b) diag.error(sp.end->pos, where + "[1] is not a finite real number");
+    if (a && b && !(*a < *b)) diag.error(sp.begin->pos, where + " must satisfy begin < end");
   }
 }
 
-// The path must be a regular level set where the curve runs (ds/dy of full rank p - 1:
+// The points where the curve is sampled: 64 along a path, an 8-per-parameter grid over a
+// set's box (the end of a closed parameter left out: it is its begin).
+std::vector<std::vector<double>> curve_samples(const Model& model, const Probe& probe) {
+  const std::size_t c = model.set_parameters.size();
+  const int per = c == 1 ? 64 : 8;
+  std::vector<std::vector<double>> axes;
+  for (const Model::SetParameter& sp : model.set_parameters) {
+    const auto a = probe.value(sp.begin->value);
+    const auto b = probe.value(sp.end->value);
+    if (!a || !b || !(*a < *b)) return {};  // reported by check_interval
+    std::vector<double> axis;
+    for (int i = 0; i < per; ++i) axis.push_back(*a + (*b - *a) * i / (sp.closed ? per : per - 1));
+    axes.push_back(axis);
+  }
+  std::vector<std::vector<double>> points{{}};
+  for (const auto& axis : axes) {
+    std::vector<std::vector<double>> next;
+    for (const auto& point : points) {
+      for (const double v : axis) {
+        next.push_back(point);
+        next.back().push_back(v);
+      }
+    }
+    points = std::move(next);
+  }
+  return points;
+}
+
+// "theta = 0.5" on a path, "u = 0.5, v = 1.2" on a set.
+std::string at_parameters(const Model& model, const std::vector<double>& values) {
+  std::string s;
+  for (std::size_t i = 0; i < values.size(); ++i)
+    s += fmt::format("{}{} = {:.6g}", i ? ", " : "", model.set_parameters[i].name, values[i]);
+  return s;
+}
+
+// The set must be a regular level set where the curve runs (ds/dy of full rank p - c:
 // otherwise the transversal output lambda = s o h has no well-defined relative degree,
-// Section 3.1) and the curve must lie on it. Checked at sample points of the interval.
+// Section 3.1) and the curve must lie on it. Checked at sample points of the parameters' box.
 void check_path(const Model& model, Diagnostics& diag) {
-  if (!model.has_curve() || !model.interval_begin || !model.interval_end) return;
-  if (model.curve.size() != model.y.size() || model.constraint.size() + 1 != model.y.size()) return;
-  const std::size_t p = model.y.size(), rows = model.constraint.size();
+  if (!model.has_curve() || model.set_parameters.empty()) return;
+  for (const auto& sp : model.set_parameters) {
+    if (!sp.begin || !sp.end) return;
+  }
+  const std::size_t p = model.y.size(), rows = model.constraint.size(),
+                    c = model.set_parameters.size();
+  if (model.curve.size() != p || rows + c != p) return;
   GiNaC::exmap on_curve;
   for (std::size_t k = 0; k < p; ++k) on_curve[model.y[k]] = model.curve[k].value;
   std::vector<ex> exprs, symbols;
-  for (const auto& c : model.curve) exprs.push_back(c.value);
-  for (const auto& c : model.constraint) {
-    exprs.push_back(c.value.subs(on_curve));
+  for (const auto& e : model.curve) exprs.push_back(e.value);
+  for (const auto& e : model.constraint) {
+    exprs.push_back(e.value.subs(on_curve));
     for (std::size_t k = 0; k < p; ++k)
-      exprs.push_back(derivative(c.value, model.y[k]).subs(on_curve));
+      exprs.push_back(derivative(e.value, model.y[k]).subs(on_curve));
   }
   for (const auto& par : model.parameters) symbols.push_back(par.symbol);
-  symbols.push_back(model.theta);
+  for (const auto& sp : model.set_parameters) symbols.push_back(sp.symbol);
   const NumericFunction f(exprs, symbols);
   std::vector<double> in;
   for (const auto& par : model.parameters) in.push_back(par.value);
-  in.push_back(0.0);
   Probe probe(model);
   probe.next();
-  const auto a = probe.value(model.interval_begin->value);
-  const auto b = probe.value(model.interval_end->value);
-  if (!a || !b || !(*a < *b)) return;  // reported by check_interval
-  constexpr int kSamples = 64;
   std::vector<double> out(exprs.size());
-  for (int i = 0; i < kSamples; ++i) {
-    const double theta = *a + (*b - *a) * i / (model.closed ? kSamples : kSamples - 1);
-    in.back() = theta;
+  for (const std::vector<double>& point : curve_samples(model, probe)) {
+    in.resize(model.parameters.size());
+    in.insert(in.end(), point.begin(), point.end());
     f.evaluate(in.data(), out.data());
     const Eigen::Map<const Eigen::VectorXd> y(out.data(), static_cast<long>(p));
     std::string where;
     for (std::size_t k = 0; k < p; ++k) where += fmt::format("{}{:.6g}", k ? ", " : "", y[k]);
+    const std::string at = at_parameters(model, point);
     if (!y.allFinite()) {
-      diag.error(model.curve[0].pos,
-                 fmt::format("[path].curve is not finite at {} = {:.6g}", model.theta_name, theta));
+      diag.error(model.curve[0].pos, fmt::format("[path].curve is not finite at {}", at));
       return;
     }
     Eigen::VectorXd s(static_cast<long>(rows));
@@ -425,8 +464,8 @@ void check_path(const Model& model, Diagnostics& diag) {
     if (!s.allFinite() || !ds.allFinite()) {
       diag.error(model.constraint[0].pos,
                  fmt::format("[path].constraint or its gradient is not finite on the curve at "
-                             "{} = {:.6g} (y = ({}))",
-                             model.theta_name, theta, where));
+                             "{} (y = ({}))",
+                             at, where));
       return;
     }
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(ds);
@@ -434,11 +473,11 @@ void check_path(const Model& model, Diagnostics& diag) {
     const double scale = std::max(1.0, y.norm());
     if (sigma[sigma.size() - 1] <= 1e-9 * std::max(1.0, sigma[0])) {
       diag.error(model.constraint[0].pos,
-                 fmt::format("[path].constraint is not regular on the curve: {} at {} = {:.6g} "
-                             "(y = ({})); the path must be a regular level set",
+                 fmt::format("[path].constraint is not regular on the curve: {} at {} (y = ({})); "
+                             "the {} must be a regular level set",
                              rows == 1 ? std::string("its gradient vanishes")
                                        : fmt::format("ds/dy has rank below {}", rows),
-                             model.theta_name, theta, where));
+                             at, where, c == 1 ? "path" : "set"));
       return;
     }
     // |s| / smallest singular value bounds the distance from y to the level set, to
@@ -446,9 +485,9 @@ void check_path(const Model& model, Diagnostics& diag) {
     const double distance = s.norm() / sigma[sigma.size() - 1];
     if (distance > 1e-6 * scale) {
       diag.error(model.curve[0].pos,
-                 fmt::format("[path].curve leaves [path].constraint: at {} = {:.6g}, y = ({}) is "
+                 fmt::format("[path].curve leaves [path].constraint: at {}, y = ({}) is "
                              "{:.3g} away from s(y) = 0",
-                             model.theta_name, theta, where, distance));
+                             at, where, distance));
       return;
     }
   }

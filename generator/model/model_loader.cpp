@@ -730,65 +730,187 @@ class Loader {
       }
       path_scope.add(name, m_.y.back(), NameKind::kOutput);
     }
-    if (auto name = string_at(*t, "parameter", "[path].parameter", false)) {
-      const SourcePos ppos = pos_of(*t->get("parameter"));
-      if (!is_identifier(*name) || unusable_name_reason(*name, NameUse::kUnemitted) ||
-          is_reserved_expression_name(*name)) {
-        diag_.error(ppos, fmt::format("[path].parameter \"{}\" is not a usable identifier", *name));
-      } else if (path_scope.find(*name) != nullptr) {
-        diag_.error(ppos, fmt::format("[path].parameter \"{}\" is already declared", *name));
-      }
-      m_.theta_name = *name;
-    }
-    m_.theta = GiNaC::realsymbol(m_.theta_name);
-    path_scope.add(m_.theta_name, m_.theta, NameKind::kCurveParameter);
+    // The path's names (outputs, then the set's parameters) are in scope until the end.
     std::swap(scope_, path_scope);
     const std::string y_text = fmt::format("parameters and the outputs y1..y{}", p);
     const unsigned py = NameKind::kParameter | NameKind::kOutput;
     if (const toml::node* w = t->get("waypoints")) {
-      load_closed(*t);
+      add_set_parameters(nullptr, 1);  // [path].parameter does not go with waypoints
+      load_closed(*t, 1);
       load_waypoints(*w, *t, p);
       std::swap(scope_, path_scope);
       return;
     }
-    {
-      auto s = expression_list(*t, "constraint", "[path].constraint", py, y_text, true,
-                               static_cast<long>(p) - 1, "p - 1 constraints");
-      if (s) m_.constraint = *s;
+    // c = p - (number of constraints): 1 for a path, more for a surface (docs/sets.md).
+    std::size_t c = 1;
+    if (auto s = expression_list(*t, "constraint", "[path].constraint", py, y_text, true, -1, "")) {
+      const std::size_t k = s->size();
+      if (k == 0 || k >= p) {
+        diag_.error(pos_of(*t->get("constraint")),
+                    p == 2 ? fmt::format("[path].constraint has {} entr{}, expected 1 (p - 1 "
+                                         "constraints)",
+                                         k, k == 1 ? "y" : "ies")
+                           : fmt::format("[path].constraint has {} entr{}, expected 1 to {} (p - "
+                                         "c constraints for a set of dimension c)",
+                                         k, k == 1 ? "y" : "ies", p - 1));
+        // c is unknown: the rest of [path] cannot be judged against it.
+        add_set_parameters(nullptr, 1);
+        std::swap(scope_, path_scope);
+        return;
+      }
+      m_.constraint = *s;
+      c = p - k;
     }
-    m_.projection = expression_at(*t, "projection", "[path].projection", py, y_text, false);
-    if (t->get("curve") != nullptr && p >= 2) {
-      auto c = expression_list(*t, "curve", "[path].curve",
-                               NameKind::kParameter | NameKind::kCurveParameter,
-                               "parameters and the curve parameter " + m_.theta_name, true,
-                               static_cast<long>(p), "one per output");
-      if (c) m_.curve = *c;
+    const bool named = add_set_parameters(t, c);
+    load_projection(*t, c, py, y_text);
+    std::string names;
+    for (const auto& sp : m_.set_parameters) names += (names.empty() ? "" : ", ") + sp.name;
+    // With refused parameter names the curve's names are unknown: not read (no cascade of
+    // "unknown name" errors).
+    if (t->get("curve") != nullptr && p >= 2 && named) {
+      auto curve = expression_list(
+          *t, "curve", "[path].curve", NameKind::kParameter | NameKind::kCurveParameter,
+          fmt::format("parameters and the curve parameter{} {}", c == 1 ? "" : "s", names), true,
+          static_cast<long>(p), "one per output");
+      if (curve) m_.curve = *curve;
     }
     if (const toml::node* iv = t->get("interval")) {
-      if (!iv->is_array() || iv->as_array()->size() != 2) {
-        diag_.error(pos_of(*iv),
-                    "[path].interval must be an array of two expressions [begin, end]");
-      } else {
-        m_.interval_begin = expression((*iv->as_array())[0], "[path].interval[0]",
-                                       static_cast<unsigned>(NameKind::kParameter), "parameters");
-        m_.interval_end = expression((*iv->as_array())[1], "[path].interval[1]",
-                                     static_cast<unsigned>(NameKind::kParameter), "parameters");
-      }
+      load_intervals(*iv, c);
     } else if (t->get("curve") != nullptr) {
       diag_.error(pos_of(*t->get("curve")), "[path].interval is required with [path].curve");
     }
-    load_closed(*t);
+    load_closed(*t, c);
     std::swap(scope_, path_scope);
   }
 
-  void load_closed(const toml::table& t) {
-    if (const toml::node* c = t.get("closed")) {
-      if (!c->is_boolean()) {
-        diag_.error(pos_of(*c), "[path].closed must be true or false");
+  // [path].parameter of table t (the defaults without it or without t): one name for a path
+  // ("theta"), an array of c names for a set (theta1..thetac), each in scope for the curve.
+  // The first is also theta. False when [path].parameter was refused (defaults stand in).
+  bool add_set_parameters(const toml::table* t, std::size_t c) {
+    std::vector<std::pair<std::string, SourcePos>> names;
+    if (const toml::node* n = t ? t->get("parameter") : nullptr) {
+      const toml::array* a = n->as_array();
+      if (n->is_string() && c == 1) {
+        names.emplace_back(n->as_string()->get(), pos_of(*n));
+      } else if (a != nullptr && a->size() == c) {
+        for (std::size_t i = 0; i < c && names.size() == i; ++i) {
+          if ((*a)[i].is_string()) {
+            names.emplace_back((*a)[i].as_string()->get(), pos_of((*a)[i]));
+          } else {
+            diag_.error(pos_of((*a)[i]), fmt::format("[path].parameter[{}] must be a string", i));
+          }
+        }
       } else {
-        m_.closed = c->as_boolean()->get();
+        diag_.error(pos_of(*n), c == 1 ? "[path].parameter must be a name (or an array of one)"
+                                       : fmt::format("[path].parameter must be an array of {} "
+                                                     "names (one per dimension of the set)",
+                                                     c));
       }
     }
+    // The defaults also stand in for names that were refused, so that c parameters exist.
+    const bool given = t == nullptr || t->get("parameter") == nullptr || names.size() == c;
+    if (names.size() != c) {
+      names.clear();
+      for (std::size_t i = 0; i < c; ++i)
+        names.emplace_back(c == 1 ? "theta" : fmt::format("theta{}", i + 1), SourcePos{});
+    }
+    for (const auto& [name, at] : names) {
+      if (!is_identifier(name) || unusable_name_reason(name, NameUse::kUnemitted) ||
+          is_reserved_expression_name(name)) {
+        diag_.error(at, fmt::format("[path].parameter \"{}\" is not a usable identifier", name));
+      } else if (scope_.find(name) != nullptr) {
+        diag_.error(at, fmt::format("[path].parameter \"{}\" is already declared", name));
+      }
+      Model::SetParameter sp;
+      sp.name = name;
+      sp.symbol = GiNaC::realsymbol(name);
+      scope_.add(name, sp.symbol, NameKind::kCurveParameter);
+      m_.set_parameters.push_back(sp);
+    }
+    m_.theta_name = m_.set_parameters.front().name;
+    m_.theta = m_.set_parameters.front().symbol;
+    return given;
+  }
+
+  // [path].projection: one expression for a path (or an array of one), an array of c
+  // expressions for a set of dimension c.
+  void load_projection(const toml::table& t, std::size_t c, unsigned allowed,
+                       const std::string& allowed_text) {
+    const toml::node* n = t.get("projection");
+    if (n == nullptr) return;
+    if (!n->is_array()) {
+      if (c == 1) {
+        m_.projection =
+            expression_at(t, "projection", "[path].projection", allowed, allowed_text, false);
+        if (m_.projection) m_.projections = {*m_.projection};
+      } else {
+        diag_.error(pos_of(*n), fmt::format("[path].projection must be an array of {} "
+                                            "expressions (one per dimension of the set)",
+                                            c));
+      }
+      return;
+    }
+    auto list = expression_list(t, "projection", "[path].projection", allowed, allowed_text, false,
+                                static_cast<long>(c), "one per dimension of the set");
+    if (!list) return;
+    m_.projections = *list;
+    if (c == 1) m_.projection = list->front();
+  }
+
+  // [path].interval: [begin, end] for a path; one [begin, end] per parameter ([[a, b], ...])
+  // for a set (or a path).
+  void load_intervals(const toml::node& iv, std::size_t c) {
+    const toml::array* a = iv.as_array();
+    const bool nested = a != nullptr && !a->empty() && (*a)[0].is_array();
+    if (a == nullptr || (nested ? a->size() != c : (c != 1 || a->size() != 2))) {
+      diag_.error(pos_of(iv), c == 1 ? "[path].interval must be an array of two expressions "
+                                       "[begin, end]"
+                                     : fmt::format("[path].interval must be an array of {} "
+                                                   "[begin, end] pairs (one per parameter)",
+                                                   c));
+      return;
+    }
+    for (std::size_t i = 0; i < c; ++i) {
+      const toml::array* pair = nested ? (*a)[i].as_array() : a;
+      const std::string where = nested ? fmt::format("[path].interval[{}]", i) : "[path].interval";
+      if (pair == nullptr || pair->size() != 2) {
+        diag_.error(pos_of(nested ? (*a)[i] : iv),
+                    fmt::format("{} must be an array of two expressions [begin, end]", where));
+        continue;
+      }
+      Model::SetParameter& sp = m_.set_parameters[i];
+      sp.begin = expression((*pair)[0], where + "[0]", static_cast<unsigned>(NameKind::kParameter),
+                            "parameters");
+      sp.end = expression((*pair)[1], where + "[1]", static_cast<unsigned>(NameKind::kParameter),
+                          "parameters");
+    }
+    m_.interval_begin = m_.set_parameters.front().begin;
+    m_.interval_end = m_.set_parameters.front().end;
+  }
+
+  // [path].closed: true or false for a path (or an array of one); an array of c for a set.
+  void load_closed(const toml::table& t, std::size_t c) {
+    const toml::node* n = t.get("closed");
+    if (n == nullptr) return;
+    const toml::array* a = n->as_array();
+    if (n->is_boolean() && c == 1) {
+      m_.set_parameters.front().closed = n->as_boolean()->get();
+    } else if (a != nullptr && a->size() == c) {
+      for (std::size_t i = 0; i < c; ++i) {
+        if (!(*a)[i].is_boolean()) {
+          diag_.error(pos_of((*a)[i]), fmt::format("[path].closed[{}] must be true or false", i));
+          return;
+        }
+        m_.set_parameters[i].closed = (*a)[i].as_boolean()->get();
+      }
+    } else {
+      diag_.error(pos_of(*n), c == 1 ? "[path].closed must be true or false"
+                                     : fmt::format("[path].closed must be an array of {} "
+                                                   "booleans (one per parameter)",
+                                                   c));
+      return;
+    }
+    m_.closed = m_.set_parameters.front().closed;
   }
 
   // [path].waypoints: inline points or a CSV relative to the model file (docs/paths.md).
@@ -872,10 +994,15 @@ class Loader {
     const double length = spline.length();
     m_.interval_begin = LocatedExpr{ex(0), out.pos, "[path].waypoints"};
     m_.interval_end = LocatedExpr{GiNaC::numeric(length), out.pos, "[path].waypoints"};
+    m_.set_parameters.front().begin = m_.interval_begin;
+    m_.set_parameters.front().end = m_.interval_end;
     m_.waypoints = std::move(out);
   }
 
   void load_check(const toml::table& root) {
+    // A set's grid has `samples` points per parameter (docs/sets.md): fewer by default.
+    const std::size_t c = m_.set_dimension();
+    if (c > 1) m_.samples = kSetSamplesPerParameter;
     const toml::table* t = table_at(root, "check", false);
     if (t == nullptr) return;
     m_.check_pos = pos_of(*root.get("check"));
@@ -890,6 +1017,14 @@ class Loader {
     if (const toml::node* s = t->get("samples")) {
       if (!s->is_integer() || s->as_integer()->get() < 2 || s->as_integer()->get() > 1000000) {
         diag_.error(pos_of(*s), "[check].samples must be an integer from 2 to 1000000");
+      } else if (c > 1 && std::pow(static_cast<double>(s->as_integer()->get()),
+                                   static_cast<double>(c)) > 1e6) {
+        diag_.error(pos_of(*s), fmt::format("[check].samples = {} per parameter makes {:.3g} "
+                                            "points on a set of dimension {}: at most 1000000",
+                                            s->as_integer()->get(),
+                                            std::pow(static_cast<double>(s->as_integer()->get()),
+                                                     static_cast<double>(c)),
+                                            c));
       } else {
         m_.samples = static_cast<int>(s->as_integer()->get());
       }

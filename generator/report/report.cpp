@@ -153,11 +153,11 @@ std::string state_space_section(const Model& m, const Evaluator& ev, const Check
     s += fmt::format("$$f = {}^T, \\quad g = {}$$\n\n", numbers(e.f.transpose()), numbers(e.g));
     s += fmt::format(
         "$$\\text{{decoupling matrix (3.4)/(3.24)}}: \\; {}$$\n\n",
-        numbers(e.has_pi ? Eigen::MatrixXd(
-                               (Eigen::MatrixXd(e.LgLf_lambda.rows() + 1, e.LgLf_lambda.cols())
-                                    << e.LgLf_lambda,
-                                e.LgLf_pi)
-                                   .finished())
+        numbers(e.has_pi ? Eigen::MatrixXd((Eigen::MatrixXd(e.LgLf_lambda.rows() + e.LgLf_pi.rows(),
+                                                            e.LgLf_lambda.cols())
+                                                << e.LgLf_lambda,
+                                            e.LgLf_pi)
+                                               .finished())
                          : e.LgLf_lambda));
   } else {
     s += "\n\n";
@@ -217,9 +217,13 @@ std::string virtual_outputs_section(const Model& m, const ControlQuantities& c) 
   for (std::size_t k = 0; k < c.lambda.size(); ++k) {
     s += virtual_output(fmt::format("\\lambda_{{{}}}", k + 1).c_str(), c.lambda[k]);
   }
-  if (c.pi) {
-    s += fmt::format("Projection: $$\\varpi(y) = {}$$\n\n", tex(m.projection->value));
-    s += virtual_output("\\pi", *c.pi);
+  for (std::size_t k = 0; k < c.pi.size() && k < m.projections.size(); ++k) {
+    const bool one = c.pi.size() == 1;
+    s += one ? fmt::format("Projection: $$\\varpi(y) = {}$$\n\n", tex(m.projections[k].value))
+             : fmt::format("Projection {}: $$\\varpi_{{{}}}(y) = {}$$\n\n", k + 1, k + 1,
+                           tex(m.projections[k].value));
+    const std::string name = one ? std::string("\\pi") : fmt::format("\\pi_{{{}}}", k + 1);
+    s += virtual_output(name.c_str(), c.pi[k]);
   }
   s += fmt::format("L_g λ = 0 identically (relative degree 2 of λ): **{}**. L_g π = 0: **{}**.\n\n",
                    c.lg_lambda_zero ? "yes" : "no", c.lg_pi_zero ? "yes" : "no");

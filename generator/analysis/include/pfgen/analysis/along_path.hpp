@@ -14,7 +14,8 @@
 namespace pfgen {
 
 struct PathFailure {
-  double theta = 0.0;
+  double theta = 0.0;          // the (first) parameter
+  Eigen::VectorXd parameters;  // all c of them (docs/sets.md); theta alone on a path
   Eigen::VectorXd y, q;
   // "3.15", "3.26", "path_regularity", "mass_matrix" (M singular or not positive definite),
   // "dissipation" (R < 0 for some velocity), "joint_limit"
@@ -27,8 +28,9 @@ struct PathFailure {
 };
 
 struct AlongPathResult {
-  int samples = 0;
-  int reached = 0;  // samples where the inverse kinematics reached the path
+  std::size_t set_dimension = 1;  // c; a set is checked on a grid of samples^c points
+  int samples = 0;                // along the path, or per parameter of a set
+  int reached = 0;                // samples where the inverse kinematics reached the path
   bool transversal_ok = true;
   bool tangential_ok = true;
   // Every configuration of the inverse kinematics inside the URDF's position limits (true
@@ -39,11 +41,13 @@ struct AlongPathResult {
   double min_margin_3_15 = 0.0;
   std::optional<double> min_margin_3_26;
   std::vector<PathFailure> failures;
-  std::vector<double> ik_failures;       // curve parameters where the path was not reached
-  double max_constraint_residual = 0.0;  // max |s(sigma(theta))| over the samples
+  std::vector<double> ik_failures;  // curve parameters where the path was not reached
+  std::vector<Eigen::VectorXd> ik_failure_points;  // a set's: all its parameters
+  double max_constraint_residual = 0.0;            // max |s(sigma(theta))| over the samples
   // The first sample the inverse kinematics reached from the seed: where the check (and
   // the emitted self-test, which starts there) begins, and so the branch it takes.
   std::optional<double> start_theta;
+  Eigen::VectorXd start_parameters;  // all of them, for a set
   Eigen::VectorXd start_q;
 };
 
@@ -69,9 +73,11 @@ struct PointMargins {
   double det_3_15 = 0.0;  // signed determinant when [dh*g_v | kappa] is square
   double det_3_26 = 0.0;  // signed determinant when dh*g_v is square
 };
+// tangents: p x c, the curve's derivatives in its parameters (the path's tangent for c = 1),
+// which orient the basis K of ker(ds/dy) in (3.15) so that its determinant is continuous.
 // length_scale: the size of the region looked at (the path's extent), against which the
 // gradient of s is judged regular (grad s small beside its change over that length is zero).
 PointMargins point_margins(const Model& model, const Evaluator& evaluator, const Eigen::VectorXd& q,
-                           const Eigen::VectorXd& tangent, double length_scale);
+                           const Eigen::MatrixXd& tangents, double length_scale);
 
 }  // namespace pfgen

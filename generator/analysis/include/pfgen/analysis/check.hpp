@@ -18,8 +18,9 @@ namespace pfgen {
 
 struct CheckReport {
   std::size_t dof = 0, inputs = 0, outputs = 0, states = 0, manifold_dim = 0;
+  std::size_t set_dimension = 1;      // c (docs/sets.md)
   bool relative_degree = false;       // Lg lambda identically zero
-  bool transversal_feasible = false;  // m >= p - 1
+  bool transversal_feasible = false;  // m >= p - c
   bool tangential_feasible = false;   // m > p - 1
   SymbolicCondition condition_3_15;
   SymbolicCondition condition_3_26;

@@ -26,10 +26,12 @@ struct Evaluation {
   Eigen::VectorXd lambda, Lf_lambda, Lf2_lambda;
   Eigen::MatrixXd LgLf_lambda;
   Eigen::VectorXd xi;
+  // pi's c components (one for a path, docs/sets.md) with their Lie derivatives; LgLf_pi has
+  // a row per component, eta = (pi_1, Lf pi_1, ..., pi_c, Lf pi_c).
   bool has_pi = false;
-  double pi = 0, Lf_pi = 0, Lf2_pi = 0;
-  Eigen::RowVectorXd LgLf_pi;
-  Eigen::Vector2d eta = Eigen::Vector2d::Zero();
+  Eigen::VectorXd pi, Lf_pi, Lf2_pi;
+  Eigen::MatrixXd LgLf_pi;
+  Eigen::VectorXd eta;
   bool mass_singular = false;
   // A waypoint path: whether y = h(q) has a smooth projection (lambda, pi and their Lie
   // derivatives are NaN where not).
@@ -57,6 +59,8 @@ class Evaluator {
   Eigen::VectorXd constraint(const Eigen::VectorXd& y) const;
   Eigen::MatrixXd constraint_jacobian(const Eigen::VectorXd& y) const;
   Eigen::VectorXd curve(double theta) const;
+  // sigma at the c parameters of a set (docs/sets.md); curve(theta) is c = 1.
+  Eigen::VectorXd curve(const Eigen::VectorXd& parameters) const;
   std::optional<double> projection(const Eigen::VectorXd& y) const;
   // A waypoint path's spline (nullptr for a path given by expressions).
   const WaypointSpline* spline() const { return spline_ ? &*spline_ : nullptr; }
@@ -71,6 +75,7 @@ class Evaluator {
   std::vector<double> inputs_y(const Eigen::VectorXd& y) const;
 
   std::optional<WaypointSpline> spline_;
+  std::size_t lambda_count_ = 0, pi_count_ = 0;  // p - c and c (or 0 without a projection)
   Model model_;  // a copy (expressions are shared handles), so no lifetime coupling
   std::vector<double> params_;
   NumericFunction all_;         // (params, q, dq) -> everything of `evaluate`

@@ -49,8 +49,8 @@ struct ControlQuantities {
   GiNaC::matrix output_jacobian;      // dh/dq, p x N
   GiNaC::matrix constraint;           // s(y), (p-1) x 1, in y
   GiNaC::matrix constraint_jacobian;  // ds/dy, (p-1) x p, in y
-  std::vector<VirtualOutput> lambda;  // p - 1
-  std::optional<VirtualOutput> pi;
+  std::vector<VirtualOutput> lambda;  // p - c (c = 1 for a path, docs/sets.md)
+  std::vector<VirtualOutput> pi;      // c components, or none without a projection
   // Lg lambda and Lg pi computed with g = (0, G_v), G_v an opaque N x m matrix of
   // symbols: zero here is a symbolic proof of relative degree at least 2.
   bool lg_lambda_zero = false;

@@ -48,6 +48,10 @@ struct RobotModel {
   bool damping = true;
 };
 
+// [check].samples per parameter of a set of dimension c > 1 when the file gives none: 32^2
+// points for a surface, against 256 along a path.
+inline constexpr int kSetSamplesPerParameter = 32;
+
 struct Model {
   std::string file;
   std::string content_hash;  // model_hash of the file (and a robot's URDF), 16 hex digits
@@ -83,10 +87,21 @@ struct Model {
 
   // [path]
   SymbolList y;  // y1 .. yp, the names the path expressions use
+  // The set's parameters (docs/sets.md): c of them for a set of dimension
+  // c = p - (number of constraints), each with its interval and whether it is closed. A path
+  // is c = 1, and theta, theta_name, interval_begin/end and closed repeat its one parameter.
+  struct SetParameter {
+    GiNaC::realsymbol symbol;
+    std::string name;
+    std::optional<LocatedExpr> begin, end;
+    bool closed = false;
+  };
+  std::vector<SetParameter> set_parameters;
   GiNaC::realsymbol theta;
   std::string theta_name = "theta";
-  std::vector<LocatedExpr> constraint;        // s(y), p - 1 entries
-  std::optional<LocatedExpr> projection;      // varpi(y)
+  std::vector<LocatedExpr> constraint;        // s(y), p - c entries
+  std::optional<LocatedExpr> projection;      // varpi(y) of a path (c = 1)
+  std::vector<LocatedExpr> projections;       // varpi(y), c entries (or none)
   std::vector<LocatedExpr> curve;             // sigma(theta), p entries or empty
   std::optional<LocatedExpr> interval_begin;  // of curve; [0, length] for waypoints
   std::optional<LocatedExpr> interval_end;
@@ -102,8 +117,8 @@ struct Model {
 
   // [check]
   std::vector<double> seed;  // N values, or empty
-  int samples = 256;
-  std::vector<int> hold;  // coordinate indices kept at their seed values
+  int samples = 256;         // along a path; per parameter on a set (kSetSamplesPerParameter)
+  std::vector<int> hold;     // coordinate indices kept at their seed values
   SourcePos check_pos;
 
   // [units] (optional): labels for plots and the emitted constants kOutputUnit, ...; an
@@ -138,6 +153,10 @@ struct Model {
   bool has_projection() const { return projection.has_value() || waypoints.has_value(); }
   bool has_curve() const { return !curve.empty() || waypoints.has_value(); }
   bool has_waypoints() const { return waypoints.has_value(); }
+  // c: 1 for a path, 2 for a surface, ... (docs/sets.md).
+  std::size_t set_dimension() const {
+    return has_waypoints() || constraint.empty() ? 1 : outputs() - constraint.size();
+  }
   // The chain's joints (one per coordinate); empty without [robot].
   const std::vector<ChainJoint>& robot_joints() const;
 

@@ -1,0 +1,164 @@
+// Sets of dimension c > 1 (docs/sets.md, issue 19): the model format, check over the grid
+// of the parameters' box with the generalized (3.15), and paths (c = 1) unchanged byte for
+// byte. (Lie derivatives of lambda and of both pi components against finite differences:
+// control_test's LieDerivativeTest on the sphere and plane models.)
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "pfgen/model/model_loader.hpp"
+#include "test_support.hpp"
+
+namespace pfgen {
+namespace {
+
+using testing::read_file;
+using testing::run_pfgen;
+using testing::source_path;
+
+// check --json and eval --json of the thesis' models (and a waypoint path in the plane and
+// in space) as they were before sets existed: tests/data/c1_golden, written by pfgen at
+// 8e353ae.
+TEST(SetTest, PathsKeepTheirOutputsByteForByte) {
+  for (const char* model : {"five_bar", "flexible_five_bar", "flexible_five_bar_computed",
+                            "five_bar_waypoints", "ur5_seam"}) {
+    SCOPED_TRACE(model);
+    std::string out, err;
+    ASSERT_EQ(run_pfgen({"check", "models/" + std::string(model) + ".toml", "--json"}, out, err), 0)
+        << err;
+    EXPECT_EQ(out,
+              read_file(source_path("tests/data/c1_golden/" + std::string(model) + ".check.json")));
+  }
+  std::string out, err;
+  ASSERT_EQ(
+      run_pfgen({"eval", "models/five_bar.toml", "--q", "1.2,2.9", "--dq", "0.3,-0.4"}, out, err),
+      0);
+  EXPECT_EQ(out, read_file(source_path("tests/data/c1_golden/five_bar.eval.json")));
+  ASSERT_EQ(run_pfgen({"eval", "models/flexible_five_bar.toml", "--q",
+                       "0.1,-1.7,0.12,0.01,0.02,0.03", "--dq", "0.1,0.2,0.3,0.4,0.5,0.6"},
+                      out, err),
+            0);
+  EXPECT_EQ(out, read_file(source_path("tests/data/c1_golden/flexible_five_bar.eval.json")));
+}
+
+TEST(SetTest, APathWrittenWithArraysOfOneIsTheSamePath) {
+  // parameter, interval, closed and projection as arrays of one entry (the set form with
+  // c = 1) give the five-bar's check byte for byte.
+  std::string text = read_file(source_path("models/five_bar.toml"));
+  auto replace = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  replace("interval = [0, \"2*Pi*r\"]", "interval = [[0, \"2*Pi*r\"]]\nparameter = [\"theta\"]");
+  replace("closed = true", "closed = [true]");
+  const std::size_t p = text.find("projection = \"");
+  ASSERT_NE(p, std::string::npos);
+  const std::size_t end = text.find('\n', p);
+  text = text.substr(0, end) + "]" + text.substr(end);
+  text.replace(p, 14, "projection = [\"");
+  const std::string model = ::testing::TempDir() + "pfgen_five_bar_arrays.toml";
+  testing::write_file(model, text);
+  std::string out, err, expected;
+  ASSERT_EQ(run_pfgen({"check", "models/five_bar.toml", "--json"}, expected, err), 0);
+  EXPECT_EQ(run_pfgen({"check", model, "--json"}, out, err), 0) << err;
+  std::filesystem::remove(model);
+  EXPECT_EQ(out, expected);
+}
+
+TEST(SetTest, TheSphereLoadsWithTwoParametersAndTwoProjections) {
+  const Model m = load_model("tests/models/spatial_arm_sphere.toml");
+  EXPECT_EQ(m.set_dimension(), 2u);
+  ASSERT_EQ(m.set_parameters.size(), 2u);
+  EXPECT_EQ(m.set_parameters[0].name, "u");
+  EXPECT_EQ(m.set_parameters[1].name, "v");
+  EXPECT_TRUE(m.set_parameters[0].closed);
+  EXPECT_FALSE(m.set_parameters[1].closed);
+  EXPECT_EQ(m.constraint.size(), 1u);
+  EXPECT_EQ(m.projections.size(), 2u);
+  EXPECT_EQ(m.samples, kSetSamplesPerParameter);  // 32 x 32 by default
+  EXPECT_EQ(m.theta_name, "u");
+}
+
+// The arm keeps its tip on a sphere around its shoulder: both conditions hold at every one
+// of the 32 x 32 grid points, each reached by continuation from a neighbour.
+TEST(SetTest, BothConditionsHoldOverTheSphere) {
+  std::string out, err;
+  ASSERT_EQ(run_pfgen({"check", "tests/models/spatial_arm_sphere.toml", "--json", "--require",
+                       "tangential"},
+                      out, err),
+            0)
+      << err << out;
+  for (const char* key :
+       {"\"set_dimension\": 2", "\"samples\": 32", "\"reached\": 1024", "\"transversal_ok\": true",
+        "\"tangential_ok\": true", "\"failures\": []", "\"inverse_kinematics_failures\": []"}) {
+    EXPECT_NE(out.find(key), std::string::npos) << key << "\n" << out;
+  }
+  // The start carries both parameters: u = 0, v = 0.3 R.
+  EXPECT_NE(out.find("\"parameters\": [0, 0.17999999999999999]"), std::string::npos) << out;
+  ASSERT_EQ(run_pfgen({"check", "tests/models/spatial_arm_sphere.toml"}, out, err), 0);
+  EXPECT_NE(out.find("a set of dimension c = 2: lambda has p-c = 1 components, pi 2\n"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("over the set of dimension 2 (a 32 x 32 grid of its parameters, checked "
+                     "numerically):\n  starts at u = 0, v = 0.18 with q = ("),
+            std::string::npos)
+      << out;
+}
+
+// On the vertical plane through the base axis, the base yaw stops moving the tip where the
+// tip crosses the axis, s = 0: (3.26) fails on that line and nowhere else, found by
+// bisection between the grid's columns on each of its 16 rows; (3.15) holds throughout.
+TEST(SetTest, TheTangentialConditionFailsExactlyOnTheBaseAxisLine) {
+  std::string out, err;
+  ASSERT_EQ(run_pfgen({"check", "tests/models/spatial_arm_plane.toml", "--json"}, out, err), 0)
+      << err;
+  EXPECT_NE(out.find("\"transversal_ok\": true"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"tangential_ok\": false"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"reached\": 256"), std::string::npos) << out;
+  const std::regex failure(
+      R"re("theta": ([-0-9.e]+),\s*"parameters": \[([-0-9.e]+), ([-0-9.e]+)\],[^}]*"condition": "([0-9.a-z_]+)")re");
+  std::vector<double> heights;
+  for (auto it = std::sregex_iterator(out.begin(), out.end(), failure);
+       it != std::sregex_iterator(); ++it) {
+    const std::smatch& m = *it;
+    EXPECT_EQ(m[4], "3.26") << m[0];
+    EXPECT_EQ(std::stod(m[1]), std::stod(m[2]));  // theta is the first parameter
+    EXPECT_LT(std::abs(std::stod(m[2])), 1e-9) << m[0];
+    heights.push_back(std::stod(m[3]));
+  }
+  ASSERT_EQ(heights.size(), 16u) << out;
+  std::sort(heights.begin(), heights.end());  // the failures are listed by theta = s
+  for (std::size_t k = 0; k < heights.size(); ++k)
+    EXPECT_NEAR(heights[k], 0.2 + 0.4 * static_cast<double>(k) / 15, 1e-12) << k;
+  EXPECT_EQ(run_pfgen({"check", "tests/models/spatial_arm_plane.toml", "--require", "tangential"},
+                      out, err),
+            1);
+  EXPECT_EQ(run_pfgen({"check", "tests/models/spatial_arm_plane.toml", "--require", "transversal"},
+                      out, err),
+            0);
+}
+
+TEST(SetTest, CommandsThatDoNotHandleSetsYetSaySoAndWriteNothing) {
+  const std::string dir = ::testing::TempDir() + "pfgen_sphere_out";
+  std::filesystem::remove_all(dir);
+  for (const char* command : {"generate", "report"}) {
+    std::string out, err;
+    EXPECT_EQ(run_pfgen({command, "tests/models/spatial_arm_sphere.toml", "-o", dir}, out, err), 2);
+    EXPECT_EQ(err,
+              "tests/models/spatial_arm_sphere.toml:40:15: error: a set of dimension c = 2 "
+              "(docs/sets.md): pfgen " +
+                  std::string(command) +
+                  " does not handle sets of dimension above 1 yet; pfgen check and pfgen "
+                  "eval do\n");
+    EXPECT_FALSE(std::filesystem::exists(dir));
+  }
+}
+
+}  // namespace
+}  // namespace pfgen
