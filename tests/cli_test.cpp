@@ -513,6 +513,26 @@ TEST(CliTest, ANegativeMassThatMakesMIndefinitePointsAtTheParameter) {
       << err;
 }
 
+TEST(CliTest, DampingThatIsNotLinearIsJudgedByItsPowerToo) {
+  // R = b/3 (dq1^3 + dq2^3): D = 0 at rest, but dq . dR/ddq = b dq^3 < 0 for dq < 0. And a
+  // negative parameter defined from another (m1 = -m0) is blamed at its own value.
+  const std::string model = ::testing::TempDir() + "pfgen_cubic_damping.toml";
+  testing::write_file(
+      model, two_link_with({{"b = 0.08\n", "b = 0.08\nb1 = 0.05\n"},
+                            {"[inputs]", "dissipation = \"b1/3*(dq1^3 + dq2^3)\"\n\n[inputs]"}}));
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", model, "--json"}, out, err), 0) << err;
+  EXPECT_NE(out.find("\"dissipation_ok\": false"), std::string::npos) << out;
+  testing::write_file(model, two_link_with({{"m1 = 1.0", "m0 = 0.5\nm1 = \"-m0\""}}));
+  EXPECT_EQ(run_pfgen({"check", model}, out, err), 2);
+  std::filesystem::remove(model);
+  EXPECT_NE(err.find(":10:6: error: parameter m1 = -0.5 makes the mass matrix of "
+                     "[lagrangian].kinetic indefinite at q = (0.5, 0); with m1 = 0.5 it is "
+                     "positive definite\n"),
+            std::string::npos)
+      << err;
+}
+
 TEST(CliTest, NegativeDampingFailsCheckAlongThePath) {
   // R = 1/2 (b1 dq1^2 + b2 dq2^2) with b1 < 0 adds energy at every configuration.
   const std::string model = ::testing::TempDir() + "pfgen_negative_damping.toml";

@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include "pfgen/analysis/check.hpp"
+#include "pfgen/mechanics/model_validation.hpp"
 #include "pfgen/model/model_loader.hpp"
 #include "test_support.hpp"
 
@@ -91,6 +93,38 @@ TEST(ConditionsTest, TheRedundantArmsDenseMassMatrixGetsASymbolicCondition) {
   EXPECT_EQ(o315.form, "det([dh*g_v | kappa])");
   EXPECT_FALSE(o315.sufficient_only);
   EXPECT_FALSE(o326.applies);
+}
+
+// m = p - 1 with a dense 3 x 3 M: the three-link arm driven at its shoulder only. The
+// printed det([dh g_v | kappa]) equals the numeric one (it once carried an extra det(M)).
+TEST(ConditionsTest, TheKappaFormOfADenseMassMatrixIsTheDeterminantItNames) {
+  std::string text = testing::read_file(testing::source_path("models/three_link_arm.toml"));
+  const std::string inputs = "u = [\"tau1\", \"tau2\", \"tau3\"]";
+  ASSERT_NE(text.find(inputs), std::string::npos);
+  text.replace(text.find(inputs), inputs.size(),
+               "u = [\"tau1\"]\nforces = [\"tau1\", \"0\", \"0\"]");
+  const std::string file = ::testing::TempDir() + "pfgen_three_link_one_input.toml";
+  testing::write_file(file, text);
+  Derived d;
+  d.model = load_valid_model(file);
+  std::filesystem::remove(file);
+  d.mechanics = derive_mechanics(d.model);
+  d.control = derive_control(d.model);
+  d.evaluator = std::make_unique<Evaluator>(d.model, d.mechanics, d.control);
+  const auto [c315, c326] = symbolic_conditions(d.model, d.mechanics, d.control);
+  ASSERT_TRUE(c315.expression.has_value()) << c315.note;
+  EXPECT_EQ(c315.form, "det([dh*g_v | kappa])");
+  RandomStates rng(9);
+  for (int k = 0; k < 10; ++k) {
+    const Eigen::VectorXd q = rng.vector(3, -M_PI, M_PI);
+    const Evaluation e = d.evaluator->evaluate(q, Eigen::VectorXd::Zero(3));
+    const Eigen::MatrixXd s = d.evaluator->constraint_jacobian(e.y);
+    Eigen::Matrix2d full;
+    full << (e.dh * e.g.bottomRows(3)), Eigen::Vector2d(-s(0, 1), s(0, 0));  // kappa
+    const double expected = full.determinant();
+    EXPECT_NEAR(printed_value(d.model, *c315.expression, q), expected, 1e-9 * std::abs(expected))
+        << q.transpose();
+  }
 }
 
 TEST(ConditionsTest, DisplayedDeterminantsUseSinSquaredPlusCosSquared) {

@@ -102,7 +102,7 @@ TEST(SetTest, BothConditionsHoldOverTheSphere) {
   // The start carries both parameters: u = 0, v = 0.3 R.
   EXPECT_NE(out.find("\"parameters\": [0, 0.17999999999999999]"), std::string::npos) << out;
   ASSERT_EQ(run_pfgen({"check", "tests/models/spatial_arm_sphere.toml"}, out, err), 0);
-  EXPECT_NE(out.find("a set of dimension c = 2: lambda has p-c = 1 components, pi 2\n"),
+  EXPECT_NE(out.find("a set of dimension c = 2: lambda has p-c = 1 component, pi 2\n"),
             std::string::npos)
       << out;
   EXPECT_NE(out.find("over the set of dimension 2 (a 32 x 32 grid of its parameters, checked "
@@ -144,6 +144,27 @@ TEST(SetTest, TheTangentialConditionFailsExactlyOnTheBaseAxisLine) {
             0);
 }
 
+// One input (the elbow) and a box over the poles, where the polar parameterization
+// degenerates and K turns over: (3.15) holds everywhere (a sign flip of det [dh g_v | K]
+// between neighbours is not a failure unless the margin says so).
+TEST(SetTest, ThePolesOfASphereAreNoFalseFailures) {
+  std::string text = read_file(source_path("tests/models/spatial_arm_sphere.toml"));
+  auto replace = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  replace("u = [\"u1\", \"u2\", \"u3\"]", "u = [\"u3\"]\nforces = [\"0\", \"0\", \"u3\"]");
+  replace("[\"0.3*R\", \"2.8*R\"]]", "[0, \"Pi*R\"]]");
+  const std::string model = ::testing::TempDir() + "pfgen_sphere_poles.toml";
+  testing::write_file(model, text);
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", model, "--json", "--require", "transversal"}, out, err), 0) << err;
+  std::filesystem::remove(model);
+  EXPECT_NE(out.find("\"transversal_ok\": true"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"reached\": 1024"), std::string::npos) << out;
+}
+
 TEST(SetTest, CommandsThatDoNotHandleSetsYetSaySoAndWriteNothing) {
   const std::string dir = ::testing::TempDir() + "pfgen_sphere_out";
   std::filesystem::remove_all(dir);
@@ -154,6 +175,7 @@ TEST(SetTest, CommandsThatDoNotHandleSetsYetSaySoAndWriteNothing) {
               "tests/models/spatial_arm_sphere.toml:40:15: error: a set of dimension c = 2 "
               "(docs/sets.md): pfgen " +
                   std::string(command) +
+                  (std::string(command) == "generate" ? " (and so pfsim)" : "") +
                   " does not handle sets of dimension above 1 yet; pfgen check and pfgen "
                   "eval do\n");
     EXPECT_FALSE(std::filesystem::exists(dir));

@@ -58,11 +58,19 @@ Eigen::MatrixXd kernel_basis(const Eigen::MatrixXd& s, const Eigen::MatrixXd& ta
   const Eigen::MatrixXd v = svd.matrixV().rightCols(c);
   Eigen::MatrixXd k = v * (v.transpose() * tangents);
   for (long j = 0; j < c; ++j) {
-    for (long i = 0; i < j; ++i) k.col(j) -= k.col(i).dot(k.col(j)) * k.col(i);
-    const double norm = k.col(j).norm();
-    // A degenerate parameterization (a pole of a sphere): the singular vector instead.
-    k.col(j) = norm > 1e-12 * (1 + tangents.col(j).norm()) ? Eigen::VectorXd(k.col(j) / norm)
-                                                           : Eigen::VectorXd(v.col(j));
+    // A degenerate parameterization (a pole of a sphere) gives no direction here: the
+    // singular vectors are tried instead, each made orthogonal to the columns before.
+    for (long candidate = -1; candidate < c; ++candidate) {
+      Eigen::VectorXd col =
+          candidate < 0 ? Eigen::VectorXd(k.col(j)) : Eigen::VectorXd(v.col(candidate));
+      for (long i = 0; i < j; ++i) col -= k.col(i).dot(col) * k.col(i);
+      const double norm = col.norm();
+      const double scale = candidate < 0 ? 1e-12 * (1 + tangents.col(j).norm()) : 0.5;
+      if (norm > scale) {
+        k.col(j) = col / norm;
+        break;
+      }
+    }
   }
   return k;
 }
@@ -213,13 +221,31 @@ class AlongPathCheck {
   }
 
   // Negative damping adds energy: R = 1/2 dq' D dq < 0 for some velocity.
+  // The smallest eigenvalue of D's symmetric part (exact for linear damping), and the
+  // power dq' dissipation / |dq|^2 at dq = -e_i and 2 e_i, which a damping that is not
+  // linear (b dq^2, b dq - b dq^3) can make negative while D is not.
   void add_dissipation_failure(const Eigen::VectorXd& at, const Eigen::VectorXd& q, int sample) {
+    if (model_.robot ? !model_.robot->damping
+                     : model_.dissipation.value.is_zero() && model_.damping.empty()) {
+      return;  // no dissipation at all
+    }
     const Eigen::MatrixXd d = ev_.damping(q);
-    if (!d.allFinite() || d.isZero(0.0)) return;
-    const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
-                                0.5 * (d + d.transpose()), Eigen::EigenvaluesOnly)
-                                .eigenvalues()[0];
-    if (!(smallest < -kRankTolerance * d.norm())) return;
+    if (!d.allFinite()) return;
+    double smallest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (d + d.transpose()),
+                                                                     Eigen::EigenvaluesOnly)
+                          .eigenvalues()[0];
+    double scale = d.norm();
+    const long n = q.size();
+    for (long i = 0; i < n; ++i) {
+      for (const double speed : {-1.0, 2.0}) {
+        const Eigen::VectorXd dq = Eigen::VectorXd::Unit(n, i) * speed;
+        const double power = dq.dot(ev_.evaluate(q, dq).dissipation) / (speed * speed);
+        if (!std::isfinite(power)) continue;
+        smallest = std::min(smallest, power);
+        scale = std::max(scale, std::abs(power));
+      }
+    }
+    if (!(smallest < -kRankTolerance * scale)) return;
     add_failure(at, q, "dissipation", smallest, sample);
     result_.dissipation_ok = false;
   }
@@ -351,7 +377,8 @@ class AlongPathCheck {
   std::optional<std::size_t> next_along(std::size_t index, std::size_t k) const {
     const std::size_t d = digit(index, k), n = axes_[k].size();
     if (d + 1 < n) return index + stride_[k];
-    if (model_.set_parameters[k].closed && n > 2) return index - d * stride_[k];
+    // With two samples the wrap is the other half of the period, not the same segment.
+    if (model_.set_parameters[k].closed && n >= 2) return index - d * stride_[k];
     return std::nullopt;
   }
 
@@ -398,6 +425,9 @@ class AlongPathCheck {
         if (digit(index, k) > 0 && grid_[index - stride_[k]].reached)
           from = &grid_[index - stride_[k]];
       }
+      // No neighbour reached (a hole in the set's reach): the point reached last, so that
+      // the branch is kept; the seed only until the first point is reached.
+      if (from == nullptr && last_reached_) from = &grid_[*last_reached_];
       IkResult r;
       if (from != nullptr) {
         const Eigen::VectorXd a = from->at, b = g.at;
@@ -417,6 +447,7 @@ class AlongPathCheck {
         result_.start_q = r.q;
       }
       ++result_.reached;
+      last_reached_ = index;
       const int sample = static_cast<int>(index);
       add_joint_limit_failures(g.at, r.q, sample);
       add_dissipation_failure(g.at, r.q, sample);
@@ -456,9 +487,12 @@ class AlongPathCheck {
   void refine_segment(const GridPoint& lo, const GridPoint& hi, bool for_315) {
     const Eigen::VectorXd a = lo.at, b = unwrapped(lo.at, hi.at);
     const auto line = [a, b](double t) -> Eigen::VectorXd { return a + t * (b - a); };
+    // On a set, K's orientation can flip between neighbours (through a pole of the
+    // parameterization): a sign change of det [dh g_v | K] is a failure only where the
+    // margin confirms it.
     bisect(
         0.0, 1.0, *lo.sample, for_315, line, [&](double t) { return tangents_at(line(t)); },
-        [&](double t) { return wrapped(line(t)); });
+        [&](double t) { return wrapped(line(t)); }, true);
   }
 
   // A square determinant that changes sign between two samples vanishes in between even
@@ -479,7 +513,7 @@ class AlongPathCheck {
   void bisect(double t0, double t1, const Sample& lo, bool for_315,
               const std::function<Eigen::VectorXd(double)>& line,
               const std::function<Eigen::MatrixXd(double)>& tangents_of,
-              const std::function<Eigen::VectorXd(double)>& place) {
+              const std::function<Eigen::VectorXd(double)>& place, bool confirm = false) {
     auto det = [&](const PointMargins& pm) { return for_315 ? pm.det_3_15 : pm.det_3_26; };
     Eigen::VectorXd q0 = lo.q;
     const double d0 = det(lo.margins);
@@ -505,6 +539,10 @@ class AlongPathCheck {
     }
     const Eigen::VectorXd at = place(t_mid);
     if (add_degenerate(at, q_mid, mid, -1)) return;
+    if (confirm && !(for_315 ? failed(mid.margin_3_15, mid.scale_3_15)
+                             : mid.margin_3_26 && failed(*mid.margin_3_26, mid.scale_3_26))) {
+      return;
+    }
     if (for_315) {
       result_.min_margin_3_15 = std::min(result_.min_margin_3_15, mid.margin_3_15);
       add_failure(at, q_mid, "3.15", mid.margin_3_15, -1);
@@ -565,6 +603,7 @@ class AlongPathCheck {
   std::vector<std::vector<double>> axes_;
   std::vector<std::size_t> stride_;
   std::vector<GridPoint> grid_;
+  std::optional<std::size_t> last_reached_;
   AlongPathResult result_;
 };
 

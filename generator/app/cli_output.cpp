@@ -206,8 +206,9 @@ std::string check_text(const Model& model, const CheckReport& r) {
   s += fmt::format("vector relative degree {{2,...,2}} of lambda (Lg lambda = 0): {}\n",
                    yes_no(r.relative_degree));
   if (r.set_dimension > 1) {
-    s += fmt::format("a set of dimension c = {}: lambda has p-c = {} components, pi {}\n",
-                     r.set_dimension, r.outputs - r.set_dimension, r.set_dimension);
+    const std::size_t rows = r.outputs - r.set_dimension;
+    s += fmt::format("a set of dimension c = {}: lambda has p-c = {} component{}, pi {}\n",
+                     r.set_dimension, rows, rows == 1 ? "" : "s", r.set_dimension);
   }
   s += fmt::format("transverse feedback linearization feasible (m >= p-{}): {}\n",
                    r.set_dimension > 1 ? "c" : "1", yes_no(r.transversal_feasible));

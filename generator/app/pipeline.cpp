@@ -39,9 +39,10 @@ void refuse_sets(const char* command, const Model& model) {
   if (model.set_dimension() == 1) return;
   Diagnostics d(model.file);
   d.error(model.constraint.empty() ? SourcePos{} : model.constraint.front().pos,
-          fmt::format("a set of dimension c = {} (docs/sets.md): pfgen {} does not handle sets "
-                      "of dimension above 1 yet; pfgen check and pfgen eval do",
-                      model.set_dimension(), command));
+          fmt::format("a set of dimension c = {} (docs/sets.md): pfgen {}{} does not handle "
+                      "sets of dimension above 1 yet; pfgen check and pfgen eval do",
+                      model.set_dimension(), command,
+                      std::string(command) == "generate" ? " (and so pfsim)" : ""));
   throw InputError(d);
 }
 

@@ -241,7 +241,8 @@ std::pair<SymbolicCondition, SymbolicCondition> symbolic_conditions(
       for (unsigned j = 0; j < m; ++j) full(i, j) = a(i, j);
       full(i, static_cast<unsigned>(m)) = d * kappa(i, 0).subs(y_to_h);
     }
-    describe_determinant(full.determinant() / GiNaC::pow(d, m), c315);
+    // [a / d | kappa] = [a | d kappa] / d column by column: p columns divided by d.
+    describe_determinant(full.determinant() / GiNaC::pow(d, p), c315);
   } else if (c315.applies) {
     // m >= p: where dh*g_v has rank p, (3.15) holds for every path (Remark 3.3.1).
     if (c326.identically_zero) {

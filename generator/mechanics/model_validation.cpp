@@ -244,7 +244,7 @@ void blame_negative_parameters(const Model& model, const MassAt& mass_at, const 
     for (const Parameter& other : model.parameters) {
       // Parameters defined by others (I1 = m1*l1^2/12) follow the flipped value.
       double v = &other == &p ? -p.value : other.value;
-      if (other.is_derived()) {
+      if (&other != &p && other.is_derived()) {
         const ex e = GiNaC::evalf(other.definition.subs(values));
         if (GiNaC::is_a<GiNaC::numeric>(e)) v = GiNaC::ex_to<GiNaC::numeric>(e).to_double();
       }

@@ -760,6 +760,19 @@ class Loader {
       }
       m_.constraint = *s;
       c = p - k;
+      // A path's scalar forms beside too few constraints: a constraint is missing, rather
+      // than a set meant (which gives every key one entry per dimension).
+      if (c > 1 && written_for_a_path(*t)) {
+        diag_.error(pos_of(*t->get("constraint")),
+                    fmt::format("[path].constraint has {} entr{}, expected {} (p - 1 constraints); "
+                                "for a set of dimension {}, give projection, parameter, interval "
+                                "and closed one entry per dimension (docs/sets.md)",
+                                k, k == 1 ? "y" : "ies", p - 1, c));
+        m_.constraint.clear();
+        add_set_parameters(nullptr, 1);
+        std::swap(scope_, path_scope);
+        return;
+      }
     }
     const bool named = add_set_parameters(t, c);
     load_projection(*t, c, py, y_text);
@@ -783,6 +796,24 @@ class Loader {
     std::swap(scope_, path_scope);
   }
 
+  // Whether [path] is written as for a path: each of projection, parameter, interval and
+  // closed that is given has its path form (an expression, a name, [begin, end], a
+  // boolean), and at least one is given.
+  static bool written_for_a_path(const toml::table& t) {
+    int given = 0, scalar = 0;
+    for (const char* key : {"projection", "parameter", "interval", "closed"}) {
+      const toml::node* n = t.get(key);
+      if (n == nullptr) continue;
+      ++given;
+      const toml::array* a = n->as_array();
+      const bool path_form = std::string(key) == "interval"
+                                 ? a != nullptr && !a->empty() && !(*a)[0].is_array()
+                                 : a == nullptr;
+      scalar += path_form;
+    }
+    return given > 0 && scalar == given;
+  }
+
   // [path].parameter of table t (the defaults without it or without t): one name for a path
   // ("theta"), an array of c names for a set (theta1..thetac), each in scope for the curve.
   // The first is also theta. False when [path].parameter was refused (defaults stand in).
@@ -801,7 +832,7 @@ class Loader {
           }
         }
       } else {
-        diag_.error(pos_of(*n), c == 1 ? "[path].parameter must be a name (or an array of one)"
+        diag_.error(pos_of(*n), c == 1 ? "[path].parameter must be a string"
                                        : fmt::format("[path].parameter must be an array of {} "
                                                      "names (one per dimension of the set)",
                                                      c));
@@ -1002,7 +1033,11 @@ class Loader {
   void load_check(const toml::table& root) {
     // A set's grid has `samples` points per parameter (docs/sets.md): fewer by default.
     const std::size_t c = m_.set_dimension();
-    if (c > 1) m_.samples = kSetSamplesPerParameter;
+    if (c > 1) {
+      // ... and no more than keeps samples^c within the limit of 10^6 points.
+      m_.samples = kSetSamplesPerParameter;
+      while (std::pow(static_cast<double>(m_.samples), static_cast<double>(c)) > 1e6) --m_.samples;
+    }
     const toml::table* t = table_at(root, "check", false);
     if (t == nullptr) return;
     m_.check_pos = pos_of(*root.get("check"));

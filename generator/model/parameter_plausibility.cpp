@@ -26,9 +26,9 @@ void warn_implausible_parameters(Model& model) {
     const auto kind = physical_kind(p.name);
     if (!kind) continue;
     model.warnings.push_back(Diagnostic{
-        p.pos, fmt::format("parameter {} = {:.6g} is negative, but named like a {}, which is "
+        p.pos, fmt::format("parameter {} = {:.6g} is negative, but named like {} {}, which is "
                            "positive (the model is used as written)",
-                           p.name, p.value, *kind)});
+                           p.name, p.value, *kind == "inertia" ? "an" : "a", *kind)});
   }
 }
 
