@@ -21,6 +21,21 @@ using testing::read_file;
 using testing::run_pfgen;
 using testing::source_path;
 
+// The model file `relative` with each (from, to) replaced once, written to the test's
+// temporary folder as `name`; its path.
+std::string written_with(const std::string& relative, const std::string& name,
+                         const std::vector<std::pair<std::string, std::string>>& edits) {
+  std::string text = read_file(source_path(relative));
+  for (const auto& [from, to] : edits) {
+    const std::size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  }
+  const std::string path = ::testing::TempDir() + name;
+  testing::write_file(path, text);
+  return path;
+}
+
 // check --json and eval --json of the thesis' models (and a waypoint path in the plane and
 // in space) as they were before sets existed: tests/data/c1_golden, written by pfgen at
 // 8e353ae.
@@ -49,21 +64,11 @@ TEST(SetTest, PathsKeepTheirOutputsByteForByte) {
 TEST(SetTest, APathWrittenWithArraysOfOneIsTheSamePath) {
   // parameter, interval, closed and projection as arrays of one entry (the set form with
   // c = 1) give the five-bar's check byte for byte.
-  std::string text = read_file(source_path("models/five_bar.toml"));
-  auto replace = [&](const std::string& from, const std::string& to) {
-    const std::size_t at = text.find(from);
-    ASSERT_NE(at, std::string::npos) << from;
-    text.replace(at, from.size(), to);
-  };
-  replace("interval = [0, \"2*Pi*r\"]", "interval = [[0, \"2*Pi*r\"]]\nparameter = [\"theta\"]");
-  replace("closed = true", "closed = [true]");
-  const std::size_t p = text.find("projection = \"");
-  ASSERT_NE(p, std::string::npos);
-  const std::size_t end = text.find('\n', p);
-  text = text.substr(0, end) + "]" + text.substr(end);
-  text.replace(p, 14, "projection = [\"");
-  const std::string model = ::testing::TempDir() + "pfgen_five_bar_arrays.toml";
-  testing::write_file(model, text);
+  const std::string model = written_with(
+      "models/five_bar.toml", "pfgen_five_bar_arrays.toml",
+      {{"interval = [0, \"2*Pi*r\"]", "interval = [[0, \"2*Pi*r\"]]\nparameter = [\"theta\"]"},
+       {"closed = true", "closed = [true]"},
+       {"projection = \"r*atan2(y2, y1)\"", "projection = [\"r*atan2(y2, y1)\"]"}});
   std::string out, err, expected;
   ASSERT_EQ(run_pfgen({"check", "models/five_bar.toml", "--json"}, expected, err), 0);
   EXPECT_EQ(run_pfgen({"check", model, "--json"}, out, err), 0) << err;
@@ -148,16 +153,10 @@ TEST(SetTest, TheTangentialConditionFailsExactlyOnTheBaseAxisLine) {
 // degenerates and K turns over: (3.15) holds everywhere (a sign flip of det [dh g_v | K]
 // between neighbours is not a failure unless the margin says so).
 TEST(SetTest, ThePolesOfASphereAreNoFalseFailures) {
-  std::string text = read_file(source_path("tests/models/spatial_arm_sphere.toml"));
-  auto replace = [&](const std::string& from, const std::string& to) {
-    const std::size_t at = text.find(from);
-    ASSERT_NE(at, std::string::npos) << from;
-    text.replace(at, from.size(), to);
-  };
-  replace("u = [\"u1\", \"u2\", \"u3\"]", "u = [\"u3\"]\nforces = [\"0\", \"0\", \"u3\"]");
-  replace("[\"0.3*R\", \"2.8*R\"]]", "[0, \"Pi*R\"]]");
-  const std::string model = ::testing::TempDir() + "pfgen_sphere_poles.toml";
-  testing::write_file(model, text);
+  const std::string model = written_with(
+      "tests/models/spatial_arm_sphere.toml", "pfgen_sphere_poles.toml",
+      {{"u = [\"u1\", \"u2\", \"u3\"]", "u = [\"u3\"]\nforces = [\"0\", \"0\", \"u3\"]"},
+       {"[\"0.3*R\", \"2.8*R\"]]", "[0, \"Pi*R\"]]"}});
   std::string out, err;
   EXPECT_EQ(run_pfgen({"check", model, "--json", "--require", "transversal"}, out, err), 0) << err;
   std::filesystem::remove(model);
