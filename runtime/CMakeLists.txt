@@ -35,4 +35,4 @@ pfgen_add_simulator(pfsim MODELS
   ${m}/five_bar.toml ${m}/flexible_five_bar.toml ${m}/flexible_five_bar_computed.toml
   ${m}/five_bar_waypoints.toml ${m}/three_link_arm.toml
   ${m}/puck_circle.toml ${m}/puck_one_force_circle.toml ${m}/puck_one_force_line.toml
-  ${m}/puck_rotation_line.toml)
+  ${m}/puck_rotation_line.toml ${m}/spatial_arm_sphere.toml)

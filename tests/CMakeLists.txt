@@ -42,7 +42,7 @@ target_link_libraries(robot_kdl_test PRIVATE PkgConfig::KDL PkgConfig::URDFDOM p
 # ---- emitted code ------------------------------------------------------------------------
 # The models of models/, whose emitted code is committed in generated/.
 set(PFGEN_MODELS five_bar five_bar_waypoints flexible_five_bar flexible_five_bar_computed pendubot_line puck_circle puck_one_force_circle
-                 puck_one_force_line puck_rotation_line three_link_arm three_link_arm_seam)
+                 puck_one_force_line puck_rotation_line spatial_arm_sphere three_link_arm three_link_arm_seam)
 # The corrupted-copy test recompiles a model once per emitted function: the small models.
 set(pfgen_model_files)
 foreach(model ${PFGEN_MODELS})
@@ -53,7 +53,7 @@ endforeach()
 # arithmetic that ASan has nothing to say about (tests/emitted/emitted_models.hpp).
 set(pfgen_large_models)
 if(NOT PFGEN_SANITIZE)
-  set(pfgen_large_models ur5_circle ur5_seam panda_line)
+  set(pfgen_large_models ur5_circle ur5_seam ur5_table panda_line)
   list(APPEND PFGEN_MODELS ${pfgen_large_models})
 endif()
 
@@ -154,6 +154,9 @@ pfgen_add_test(closed_loop_test closed_loop_test.cpp)
 target_link_libraries(closed_loop_test PRIVATE pfgen_generated_double pfsim_support)
 add_dependencies(closed_loop_test pfsim)
 target_compile_definitions(closed_loop_test PRIVATE PFSIM_BINARY="$<TARGET_FILE:pfsim>")
+# Sets of dimension 2 in closed loop (the sphere's and the UR5 table's emitted code).
+pfgen_add_test(set_closed_loop_test set_closed_loop_test.cpp)
+target_link_libraries(set_closed_loop_test PRIVATE pfgen_generated_double pfsim_support)
 pfgen_add_test(pfsim_test pfsim_test.cpp)
 target_link_libraries(pfsim_test PRIVATE pfgen_generated_double pfsim_support)
 add_dependencies(pfsim_test pfsim pfgen)
@@ -178,7 +181,8 @@ endforeach()
 # Issue 20.3: the self-test finds its path states from where check reached the path, seeded
 # at full stretch (two_link_ellipse) or with the path's begin out of reach
 # (two_link_partial_line).
-foreach(model two_link_ellipse two_link_partial_line)
+# And a set of dimension 2 whose (3.26) fails along a line of it (spatial_arm_plane).
+foreach(model two_link_ellipse two_link_partial_line spatial_arm_plane)
   pfgen_add_controller(self_plain_${model} ${PROJECT_SOURCE_DIR}/tests/models/${model}.toml
                        TESTS plain)
   target_compile_options(self_plain_${model} PRIVATE ${PFGEN_EMITTED_WARNINGS})

@@ -24,14 +24,15 @@
 #include "allocation_guard.hpp"
 #endif
 
-namespace pfgen {
-namespace {
-
+// At global scope (the adapter adds a using-directive to the model's namespace).
 PFGEN_RUNTIME_MODEL(five_bar);
 PFGEN_RUNTIME_MODEL(flexible_five_bar);
 #if !PFGEN_SANITIZE
 PFGEN_RUNTIME_MODEL(ur5_seam);
 #endif
+
+namespace pfgen {
+namespace {
 
 using runtime::Sample;
 using runtime::Scenario;
@@ -39,8 +40,8 @@ using runtime::Simulation;
 
 template <class M>
 Scenario scenario(const std::string& name) {
-  const pfsim::ModelShape shape{M::kDof,        M::kInputs,       M::kOutputs,
-                                M::kTangential, M::kFeedbackRows, {}};
+  const pfsim::ModelShape shape{M::kDof,          M::kInputs,       M::kOutputs, M::kTangential,
+                                M::kFeedbackRows, M::kSetDimension, {}};
   return pfsim::load_scenario(std::string("models/scenarios/") + M::kName + ".toml", name, shape);
 }
 
@@ -96,7 +97,7 @@ TEST(ConvergenceTest, StartedOffThePathTheOutputConverges) {
 TEST(ObstructionTest, EndPointStaysOnThePathWhileBlockedAndResumes) {
   const Scenario s = scenario<five_bar_model>("obstruction");
   const auto samples = simulate<five_bar_model>(s);
-  const double r = five_bar::Params{}.r, speed = s.tangential.reference(0.0);
+  const double r = five_bar::Params{}.r, speed = s.tangential[0].reference(0.0);
   double max_distance = 0.0, max_speed_error_after = 0.0, min_speed_blocked = INFINITY;
   for (const auto& x : samples) {
     const double distance = std::abs(std::hypot(x.y[0], x.y[1]) - r);
@@ -179,8 +180,8 @@ TEST(SpacePathTest, TheUr5FollowsItsWeldSeamFromWaypointsToItsEnd) {
   ASSERT_TRUE(ur5_seam::path_interval(ur5_seam::Params{}, interval));
   double furthest = 0;
   for (const auto& sample : samples) furthest = std::max(furthest, sample.eta[0]);
-  EXPECT_GT(furthest, 0.8 * interval[1]);  // it went most of the way
-  EXPECT_LT(furthest, interval[1]);        // and stopped before the end
+  EXPECT_GT(furthest, 0.8 * interval[1]);            // it went most of the way
+  EXPECT_LT(furthest, interval[1]);                  // and stopped before the end
   EXPECT_LT(std::abs(samples.back().eta[1]), 1e-3);  // at rest
 }
 #endif

@@ -47,7 +47,8 @@ class GeneratedCodeTest : public ::testing::TestWithParam<int> {
   }
   // xi (and eta) as one vector (positions and velocities interleaved per output).
   Eigen::VectorXd coordinates(const Eigen::VectorXd& x) {
-    std::vector<double> xi(static_cast<std::size_t>(e_.transversal)), eta(2);
+    std::vector<double> xi(static_cast<std::size_t>(e_.transversal)),
+        eta(static_cast<std::size_t>(std::max(2, e_.tangential)));
     e_.transversal_coordinates(params_.data(), x.data(), xi.data());
     if (e_.tangential) e_.tangential_coordinates(params_.data(), x.data(), eta.data());
     Eigen::VectorXd c(e_.transversal + e_.tangential);
@@ -106,7 +107,7 @@ TEST_P(GeneratedCodeTest, MatchesTheGeneratorsEvaluation) {
     const Eigen::VectorXd c = coordinates(x);
     EXPECT_TRUE(matrices_near(c.head(e_.transversal), ev.xi, rel, 1e-14)) << k;
     if (e_.tangential) {
-      EXPECT_TRUE(matrices_near(c.tail(2), ev.eta, rel, 1e-14)) << k;
+      EXPECT_TRUE(matrices_near(c.tail(e_.tangential), ev.eta, rel, 1e-14)) << k;
     }
     const int rows = e_.decoupling_rows;
     std::vector<double> dm(rows * m), b(rows);
@@ -114,11 +115,13 @@ TEST_P(GeneratedCodeTest, MatchesTheGeneratorsEvaluation) {
     ASSERT_EQ(e_.drift_terms(params_.data(), x.data(), b.data()), 0);
     Eigen::MatrixXd d_expected(rows, m);
     Eigen::VectorXd b_expected(rows);
-    d_expected.topRows(p - 1) = ev.LgLf_lambda;
-    b_expected.head(p - 1) = ev.Lf2_lambda;
+    // lambda's p - c rows, then pi's c (docs/sets.md; c = 1 on a path).
+    const int l = e_.transversal / 2;
+    d_expected.topRows(l) = ev.LgLf_lambda;
+    b_expected.head(l) = ev.Lf2_lambda;
     if (rows == p) {
-      d_expected.row(p - 1) = ev.LgLf_pi.row(0);
-      b_expected[p - 1] = ev.Lf2_pi[0];
+      d_expected.bottomRows(p - l) = ev.LgLf_pi;
+      b_expected.tail(p - l) = ev.Lf2_pi;
     }
     EXPECT_TRUE(testing::rows_near(as_matrix(dm, rows, m), d_expected, rel, 1e-14)) << k;
     EXPECT_TRUE(matrices_near(as_matrix(b, rows, 1), b_expected, rel, 1e-13)) << k;
@@ -148,7 +151,7 @@ TEST_P(GeneratedCodeTest, FeedbackLinearizesAndKernelInputsDoNotDisturbIt) {
   SCOPED_TRACE(e_.file + ", seed 8");
   const int m = e_.inputs;
   for (auto [function, rows] : {std::pair{&e_.feedback, e_.feedback_rows},
-                                std::pair{&e_.transversal_feedback, e_.outputs - 1}}) {
+                                std::pair{&e_.transversal_feedback, e_.transversal / 2}}) {
     if (rows > m) continue;  // m < p - 1: not feasible at all
     for (int k = 0; k < kStates / 2; ++k) {
       const Eigen::VectorXd x = random_state(rng), v = rng.vector(m, -2, 2);
@@ -201,7 +204,7 @@ TEST_P(GeneratedCodeTest, KernelDirectionsStayABasisOfTheKernel) {
   SCOPED_TRACE(e_.file + ", seed 31");
   const int m = e_.inputs;
   for (auto [function, rows] : {std::pair{&e_.feedback, e_.feedback_rows},
-                                std::pair{&e_.transversal_feedback, e_.outputs - 1}}) {
+                                std::pair{&e_.transversal_feedback, e_.transversal / 2}}) {
     const int free = m - rows;
     if (free <= 0) continue;
     for (int k = 0; k < kStates; ++k) {
@@ -341,6 +344,10 @@ const std::map<std::string, SingularPose>& singular_poses() {
         "none exactly: D = LgLf lambda is 1 x 1 and vanishes on a curve of states (check's "
         "(3.15) failure), which no state with double coordinates lands on"}},
       {"models/puck_rotation_line.toml", {{}, 0, "none: LgLf lambda = (1/M, 0) is constant"}},
+      {"models/spatial_arm_sphere.toml",
+       {{0.3, 1.5707963267948966, 0.0},
+        3,
+        "stretched straight up: sin(q3) = 0, det(dh g_v) = 0, the tip on the base axis"}},
       {"models/three_link_arm.toml", {{0.3, 0.0, 0.0}, 3, "the stretched arm: dh has rank 1"}},
       // Stretched, the tip is 0.9 m from the base, beyond the seam's start (beyond_path_end).
       {"models/three_link_arm_seam.toml",
@@ -357,6 +364,12 @@ const std::map<std::string, SingularPose>& singular_poses() {
          -1.2014218031271513, 0.3},
         6,
         "the tool at the seam's centre of curvature, outside its tube (outside_path_tube)"}},
+      {"models/ur5_table.toml",
+       {{},
+        0,
+        "none exactly: lambda = y3 - table and pi = (y1, y2) have constant gradients in y, so D "
+        "= dh M^-1 B loses rank only where the 3 x 6 position Jacobian does, a set no sampled "
+        "state lands on"}},
       {"models/panda_line.toml",
        {{},
         0,
@@ -386,6 +399,8 @@ std::optional<Eigen::VectorXd> projection_singularity(const Emitted<double>& e,
     y << parameter(e, params, "cx"), parameter(e, params, "cy");
   } else if (e.file == "models/ur5_circle.toml") {
     y << parameter(e, params, "cx"), parameter(e, params, "cy"), parameter(e, params, "cz");
+  } else if (e.file == "models/spatial_arm_sphere.toml") {
+    y << 0.0, 0.0, parameter(e, params, "R");  // the pole: azimuth atan2(y2, y1) undefined
   } else if (e.file.rfind("models/flexible_five_bar", 0) == 0) {
     y << parameter(e, params, "d"), 0.0, parameter(e, params, "l1");
   } else {
@@ -399,10 +414,12 @@ TEST(GeneratedCodeFaultTest, EveryModelHasItsFaultsListed) {
     SCOPED_TRACE(e.file);
     EXPECT_EQ(singular_poses().count(e.file), 1u) << "list the model's singular pose";
     const std::vector<double> params = e.parameter_defaults;
-    // pendubot_line's projection, varpi = y1, and panda_line's, y2, are defined everywhere;
-    // a waypoint path's is refused outside its tube (tests/waypoint_emitted_test.cpp).
+    // pendubot_line's projection, varpi = y1, panda_line's, y2, and ur5_table's, (y1, y2),
+    // are defined everywhere; a waypoint path's is refused outside its tube
+    // (tests/waypoint_emitted_test.cpp).
     const bool defined_everywhere = e.file == "models/pendubot_line.toml" ||
-                                    e.file == "models/panda_line.toml" || e.waypoint_path;
+                                    e.file == "models/panda_line.toml" ||
+                                    e.file == "models/ur5_table.toml" || e.waypoint_path;
     EXPECT_EQ(projection_singularity(e, params).has_value() || defined_everywhere, e.tangential > 0)
         << "list where the model's projection is undefined";
   }
@@ -463,9 +480,12 @@ TEST(GeneratedCodeFaultTest, BesideTheProjectionsCentreEverythingIsFinite) {
     Eigen::VectorXd seed(e.dof);
     for (int i = 0; i < e.dof; ++i) seed[i] = d.model.seed[static_cast<std::size_t>(i)];
     Eigen::VectorXd target = *centre;
-    // Off the singular set of every projection here: the last output, except for the UR5,
-    // whose atan2 projection is singular along the whole vertical through the centre.
-    target[e.file == "models/ur5_circle.toml" ? 0 : e.outputs - 1] += 1e-6;
+    // Off the singular set of every projection here: the last output, except for the UR5's
+    // circle and the sphere, whose atan2 projections are singular along the whole vertical
+    // through the centre.
+    const bool vertical =
+        e.file == "models/ur5_circle.toml" || e.file == "models/spatial_arm_sphere.toml";
+    target[vertical ? 0 : e.outputs - 1] += 1e-6;
     Eigen::VectorXd x(e.states);
     x << solve_output(e, params, target, seed), Eigen::VectorXd::Constant(e.dof, 0.1);
     Eigen::VectorXd y(e.outputs);

@@ -47,11 +47,11 @@ TEST(GeneratedFloatTest, MatchesTheGeneratorWithinFloatPrecision) {
       const double solved = std::max(1e-4, 100 * 1.2e-7 * condition);
       EXPECT_TRUE(near(xdot, xdot_expected, solved)) << k << ", cond(M) = " << condition;
       EXPECT_TRUE(near(xi, ev.xi, 1e-4)) << k;
-      Eigen::VectorXd lglf(e.outputs - 1);
-      for (int i = 0; i < e.outputs - 1; ++i) lglf[i] = ev.LgLf_lambda(i, 0);
+      const int lambdas = e.transversal / 2;  // p - c
+      Eigen::VectorXd lglf(lambdas);
+      for (int i = 0; i < lambdas; ++i) lglf[i] = ev.LgLf_lambda(i, 0);
       std::vector<float> first_column;
-      for (int i = 0; i < e.outputs - 1; ++i)
-        first_column.push_back(dm[static_cast<std::size_t>(i * m)]);
+      for (int i = 0; i < lambdas; ++i) first_column.push_back(dm[static_cast<std::size_t>(i * m)]);
       EXPECT_TRUE(near(first_column, lglf, solved)) << k;
     }
     std::vector<float> x(2 * n, 0.1f), v(m, 1.0f), uo(m, 3.0f);

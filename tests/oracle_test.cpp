@@ -192,7 +192,7 @@ TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
         }
         const Expected want = oracle(d, params, q, dq);
         std::vector<double> M(n * n), C(n * n), G(n), D(n), B(n * m), y(p), J(p * n),
-            xi(e.transversal), eta(2), dm(rows * m), b(rows);
+            xi(e.transversal), eta(std::max(2, e.tangential)), dm(rows * m), b(rows);
         const double* pr = params.data();
         ASSERT_EQ(e.mass_matrix(pr, q.data(), M.data()), 0);
         ASSERT_EQ(e.coriolis_matrix(pr, q.data(), dq.data(), C.data()), 0);
@@ -216,7 +216,8 @@ TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
         for (int i = 0; i < e.transversal; ++i) coordinates[i] = xi[static_cast<std::size_t>(i)];
         if (e.tangential) {
           ASSERT_EQ(e.tangential_coordinates(pr, x.data(), eta.data()), 0);
-          coordinates.tail(2) << eta[0], eta[1];
+          for (int i = 0; i < e.tangential; ++i)
+            coordinates[e.transversal + i] = eta[static_cast<std::size_t>(i)];
         }
         EXPECT_TRUE(matrices_near(coordinates, want.xi.topRows(coordinates.size()), rel, 1e-13));
         EXPECT_TRUE(rows_near(as_matrix(dm, rows, m), want.decoupling.topRows(rows), 1e-10, 1e-13));
@@ -225,12 +226,12 @@ TEST(OracleTest, EmittedCodeMatchesGinacsOwnEvaluationForEveryModel) {
       }
     }
   }
-  // 11 models of models/, the two UR5 models of models/ (not in the sanitized build) and 4
-  // built at test time.
+  // 12 models of models/ (with the sphere, a set of dimension 2), three UR5 models of
+  // models/ (not in the sanitized build) and 4 built at test time.
 #if PFGEN_SANITIZE
-  constexpr int kModels = 15;
+  constexpr int kModels = 16;
 #else
-  constexpr int kModels = 17;
+  constexpr int kModels = 19;
 #endif
   EXPECT_EQ(checked, 6 * kModels);
 }

@@ -20,13 +20,14 @@
 #include "test_support.hpp"
 #include "three_link_arm.hpp"
 
+// At global scope (the adapter adds a using-directive to the model's namespace).
+PFGEN_RUNTIME_MODEL(five_bar);
+PFGEN_RUNTIME_MODEL(three_link_arm);
+
 namespace pfgen {
 namespace {
 
 namespace fs = std::filesystem;
-
-PFGEN_RUNTIME_MODEL(five_bar);
-PFGEN_RUNTIME_MODEL(three_link_arm);
 
 int run(const std::string& command) {
   const int st = std::system(command.c_str());
@@ -52,7 +53,7 @@ double json_number(const std::string& json, const std::string& key) {
 
 // ---- scenario values that are input errors ---------------------------------------------
 
-const pfsim::ModelShape kFiveBar{2, 2, 2, 2, 2, {INFINITY, INFINITY}};
+const pfsim::ModelShape kFiveBar{2, 2, 2, 2, 2, 1, {INFINITY, INFINITY}};
 
 // The velocity scenario with `line` replacing the line that starts with its key (or added):
 // the error message of loading it, "" when it loads.
@@ -149,7 +150,7 @@ TEST(ScenarioValuesTest, BadValuesArePositionedInputErrors) {
 
 TEST(ScenarioValuesTest, SaturationTrueTakesTheModelsEffortLimits) {
   // A robot's emitted kInputLimit (the UR5's URDF efforts) reaches the scenario.
-  const pfsim::ModelShape ur5{6, 6, 3, 2, 3, {150.0, 150.0, 150.0, 28.0, 28.0, 28.0}};
+  const pfsim::ModelShape ur5{6, 6, 3, 2, 3, 1, {150.0, 150.0, 150.0, 28.0, 28.0, 28.0}};
   const fs::path dir = fresh("saturation");
   std::ofstream(dir / "s.toml") << "[s]\nduration = 1.0\nq0 = [0, 0, 0, 0, 0, 0]\n"
                                    "transversal = { kp = [1.0, 1.0], kd = [1.0, 1.0] }\n"
@@ -274,7 +275,7 @@ TEST(KernelTest, PostureControlThroughTheKernelBoundsARedundantArmsJointRates) {
   // The three-link arm (m = 3, p = 2) around its circle: with the kernel input 0 the tip
   // follows the path while the self-motion reaches 16.7 rad/s; held towards its start
   // posture through the kernel, the arm moves at most 1.7 rad/s, on the path as closely.
-  const pfsim::ModelShape shape{3, 3, 2, 2, 2, {INFINITY, INFINITY, INFINITY}};
+  const pfsim::ModelShape shape{3, 3, 2, 2, 2, 1, {INFINITY, INFINITY, INFINITY}};
   const std::string file = "models/scenarios/three_link_arm.toml";
   const auto free_run =
       runtime::Simulation<three_link_arm_model>(pfsim::load_scenario(file, "velocity", shape), {})
@@ -416,6 +417,101 @@ TEST(OutputTest, PlotsCarryNamesUnitsTheDistanceAndAnAnimation) {
     if (t >= 1.5) worst = std::max(worst, distance);
   }
   EXPECT_LT(worst, 2e-9);  // max |lambda| 8.9e-11 m^2 is about 9e-10 m at radius 0.05
+}
+
+// A set of dimension 2 (docs/sets.md): the sphere's spiral, built into pfsim. Its CSV has
+// one reference per component of pi, its plots a 3-D view of the set and each component.
+TEST(OutputTest, ASetHasAReferencePerComponentAndItsOwnPlots) {
+  const fs::path dir = fresh("set_plots");
+  const std::string json = (dir / "json").string();
+  ASSERT_EQ(run(kPfsim + " spatial_arm_sphere --scenario spiral -q --json --out " +
+                (dir / "out").string() + " > " + json),
+            0);
+  EXPECT_NE(testing::read_file(json).find("\"ok\": true"), std::string::npos);
+  for (const char* file :
+       {"trajectory.png", "xi.png", "eta1.png", "eta2.png", "pi.png", "distance.png"}) {
+    EXPECT_GT(fs::file_size(dir / "out" / file), 5000u) << file;
+  }
+  EXPECT_FALSE(fs::exists(dir / "out" / "eta.png"));
+  const std::string gp = testing::read_file((dir / "out" / "plots.gp").string());
+  for (const char* text :
+       {"Output trajectory on the set", "splot 'path.csv' using 1:2:3", "set view equal xyz",
+        "Motion along the set: eta = (pi2, d/dt pi2)", "pi2 against pi1"}) {
+    EXPECT_NE(gp.find(text), std::string::npos) << text;
+  }
+  std::ifstream csv(dir / "out" / "series.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header,
+            "t,q1,q2,q3,dq1,dq2,dq3,u1,u2,u3,xi1,xi2,eta1,eta2,eta3,eta4,y1,y2,y3,reference1,"
+            "reference2,observer_error,status,distance");
+  // path.csv: 26 grid lines of the sphere, each of 121 points and two blank lines.
+  const std::string path = testing::read_file((dir / "out" / "path.csv").string());
+  EXPECT_EQ(std::count(path.begin(), path.end(), '\n'), 26 * (121 + 2));
+}
+
+TEST(ScenarioValuesTest, ASetTakesALawPerComponentOrAField) {
+  const pfsim::ModelShape sphere{3, 3, 3, 4, 3, 2, {INFINITY, INFINITY, INFINITY}};
+  const fs::path dir = fresh("set_values");
+  const std::string file = (dir / "s.toml").string();
+  const std::string head =
+      "[s]\nduration = 1.0\nstart = { theta = [0.3, 1.2], speed = [0.1, 0.0] }\n"
+      "transversal = { kp = [1.0], kd = [1.0] }\n";
+  auto error = [&](const std::string& line) {
+    std::ofstream(file) << head << line << "\n";
+    try {
+      pfsim::load_scenario(file, "s", sphere);
+    } catch (const pfsim::ScenarioError& e) {
+      return e.message;
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error("tangential = [{ kd = 1.0 }, { mode = \"position\", kp = 1.0, kd = 2.0, "
+                  "reference = 0.5 }]"),
+            "");
+  EXPECT_EQ(error("tangential = { kd = 3.0, field = { kind = \"spiral\", centre = [0.9, 1.0], "
+                  "pitch = 0.04, speed = 0.1 } }"),
+            "");
+  const struct {
+    const char* line;
+    const char* message;
+  } cases[] = {
+      {"tangential = { kd = 1.0 }",
+       ":5:14: error: [s].tangential: a set of dimension 2 needs one law per component of pi (an "
+       "array of 2 tables) or a field"},
+      {"tangential = [{ kd = 1.0 }]",
+       ":5:14: error: [s].tangential needs 2 laws (one per component of pi), has 1"},
+      {"tangential = [{ kd = 1.0 }, { kd = 0.0 }]",
+       ":5:36: error: [s].tangential[1].kd must be > 0 (is 0)"},
+      {"tangential = { kd = 1.0, field = { kind = \"zigzag\", speed = 0.1 } }",
+       ":5:34: error: [s].tangential.field.kind must be \"spiral\" or \"raster\""},
+      {"tangential = { kd = 1.0, field = { kind = \"raster\", width = 0.1, spacing = 0.01, "
+       "lines = 2.5, speed = 0.1 } }",
+       ":5:90: error: [s].tangential.field.lines must be a whole number from 1 to 10000 (is "
+       "2.5)"},
+      {"tangential = { kd = 1.0, field = { kind = \"spiral\", pitch = 0.04, speed = 0.1 } }",
+       ":5:34: error: missing [s].tangential.field.centre"},
+      {"disturbance = { kind = \"obstruction\", start = 0.1, end = 0.2 }",
+       ":5:15: error: [s].disturbance: an obstruction pushes back along a path's tangent; on a "
+       "set use kind = \"lock\""},
+  };
+  for (const auto& c : cases) {
+    const std::string message = error(c.line);
+    EXPECT_NE(message.find(file + c.message), std::string::npos)
+        << c.line << "\n  gave: " << message << "\n  expected: " << file << c.message;
+  }
+  // theta and speed: one value per parameter.
+  std::ofstream(file) << "[s]\nduration = 1.0\nstart = { theta = 0.3 }\n"
+                         "transversal = { kp = [1.0], kd = [1.0] }\n";
+  try {
+    pfsim::load_scenario(file, "s", sphere);
+    ADD_FAILURE() << "a scalar theta on a set loaded";
+  } catch (const pfsim::ScenarioError& e) {
+    EXPECT_NE(e.message.find(file + ":3:19: error: [s].start.theta (one value per set "
+                                    "parameter) must be an array of numbers"),
+              std::string::npos)
+        << e.message;
+  }
 }
 
 TEST(OutputTest, OutIsReplacedWholeAndForeignFilesAreKept) {

@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -77,7 +79,7 @@ TEST(SetTest, APathWrittenWithArraysOfOneIsTheSamePath) {
 }
 
 TEST(SetTest, TheSphereLoadsWithTwoParametersAndTwoProjections) {
-  const Model m = load_model("tests/models/spatial_arm_sphere.toml");
+  const Model m = load_model("models/spatial_arm_sphere.toml");
   EXPECT_EQ(m.set_dimension(), 2u);
   ASSERT_EQ(m.set_parameters.size(), 2u);
   EXPECT_EQ(m.set_parameters[0].name, "u");
@@ -94,10 +96,10 @@ TEST(SetTest, TheSphereLoadsWithTwoParametersAndTwoProjections) {
 // of the 32 x 32 grid points, each reached by continuation from a neighbour.
 TEST(SetTest, BothConditionsHoldOverTheSphere) {
   std::string out, err;
-  ASSERT_EQ(run_pfgen({"check", "tests/models/spatial_arm_sphere.toml", "--json", "--require",
-                       "tangential"},
-                      out, err),
-            0)
+  ASSERT_EQ(
+      run_pfgen({"check", "models/spatial_arm_sphere.toml", "--json", "--require", "tangential"},
+                out, err),
+      0)
       << err << out;
   for (const char* key :
        {"\"set_dimension\": 2", "\"samples\": 32", "\"reached\": 1024", "\"transversal_ok\": true",
@@ -106,7 +108,7 @@ TEST(SetTest, BothConditionsHoldOverTheSphere) {
   }
   // The start carries both parameters: u = 0, v = 0.3 R.
   EXPECT_NE(out.find("\"parameters\": [0, 0.17999999999999999]"), std::string::npos) << out;
-  ASSERT_EQ(run_pfgen({"check", "tests/models/spatial_arm_sphere.toml"}, out, err), 0);
+  ASSERT_EQ(run_pfgen({"check", "models/spatial_arm_sphere.toml"}, out, err), 0);
   EXPECT_NE(out.find("a set of dimension c = 2: lambda has p-c = 1 component, pi 2\n"),
             std::string::npos)
       << out;
@@ -154,7 +156,7 @@ TEST(SetTest, TheTangentialConditionFailsExactlyOnTheBaseAxisLine) {
 // between neighbours is not a failure unless the margin says so).
 TEST(SetTest, ThePolesOfASphereAreNoFalseFailures) {
   const std::string model = written_with(
-      "tests/models/spatial_arm_sphere.toml", "pfgen_sphere_poles.toml",
+      "models/spatial_arm_sphere.toml", "pfgen_sphere_poles.toml",
       {{"u = [\"u1\", \"u2\", \"u3\"]", "u = [\"u3\"]\nforces = [\"0\", \"0\", \"u3\"]"},
        {"[\"0.3*R\", \"2.8*R\"]]", "[0, \"Pi*R\"]]"}});
   std::string out, err;
@@ -164,21 +166,63 @@ TEST(SetTest, ThePolesOfASphereAreNoFalseFailures) {
   EXPECT_NE(out.find("\"reached\": 1024"), std::string::npos) << out;
 }
 
-TEST(SetTest, CommandsThatDoNotHandleSetsYetSaySoAndWriteNothing) {
-  const std::string dir = ::testing::TempDir() + "pfgen_sphere_out";
+// The report of a set: the derivation with its c components of pi, the check over the grid,
+// and the map over the parameters' box from check's grid (the plane's (3.26) fails on the
+// line s = 0, its 16 zeros located between grid points).
+TEST(SetTest, TheReportMapsTheConditionsOverTheSetsParameters) {
+  const std::string dir = ::testing::TempDir() + "pfgen_plane_report";
   std::filesystem::remove_all(dir);
-  for (const char* command : {"generate", "report"}) {
-    std::string out, err;
-    EXPECT_EQ(run_pfgen({command, "tests/models/spatial_arm_sphere.toml", "-o", dir}, out, err), 2);
-    EXPECT_EQ(err,
-              "tests/models/spatial_arm_sphere.toml:40:15: error: a set of dimension c = 2 "
-              "(docs/sets.md): pfgen " +
-                  std::string(command) +
-                  (std::string(command) == "generate" ? " (and so pfsim)" : "") +
-                  " does not handle sets of dimension above 1 yet; pfgen check and pfgen "
-                  "eval do\n");
-    EXPECT_FALSE(std::filesystem::exists(dir));
+  std::string out, err;
+  ASSERT_EQ(run_pfgen({"report", "tests/models/spatial_arm_plane.toml", "-o", dir, "-q"}, out, err),
+            0)
+      << err;
+  const std::string md = testing::read_file(dir + "/spatial_arm_plane.md");
+  for (const char* text :
+       {"a set of dimension c = 2 (λ has p − c = 1 component, π has 2)", "\\pi_{2}",
+        "Over the set, at the 256 points of a grid of 16 per parameter",
+        "Over the 16×16 points of the set's parameters (s, z)", "- (3.26) fails at s = "}) {
+    EXPECT_NE(md.find(text), std::string::npos) << text;
   }
+  // map.dat: 16 rows of 16 points over s in [-0.5, 0.5], z in [0.2, 0.6]; the (3.26) ratio is
+  // smallest on the two columns beside s = 0, and the 16 located zeros all have |s| < 1e-9.
+  std::ifstream map(dir + "/map.dat");
+  std::string line;
+  std::getline(map, line);
+  int points = 0;
+  double smallest = INFINITY, smallest_s = NAN;
+  while (std::getline(map, line)) {
+    if (line.empty()) continue;
+    std::istringstream in(line);
+    double s_value, z, r326, r315;
+    in >> s_value >> z >> r326 >> r315;
+    ++points;
+    if (points == 1) {
+      EXPECT_DOUBLE_EQ(s_value, -0.5);
+      EXPECT_DOUBLE_EQ(z, 0.2);
+    }
+    EXPECT_GT(r315, 1e-3) << line;  // (3.15) holds everywhere
+    if (r326 < smallest) {
+      smallest = r326;
+      smallest_s = s_value;
+    }
+  }
+  EXPECT_EQ(points, 256);
+  EXPECT_NEAR(std::abs(smallest_s), 1.0 / 30.0, 1e-9);  // the grid's nearest columns to s = 0
+  std::ifstream zeros(dir + "/path.dat");
+  std::getline(zeros, line);
+  int located = 0;
+  while (std::getline(zeros, line)) {
+    std::istringstream in(line);
+    double s_value, z;
+    in >> s_value >> z;
+    EXPECT_LT(std::abs(s_value), 1e-9) << line;
+    ++located;
+  }
+  EXPECT_EQ(located, 16);
+  const std::string gp = testing::read_file(dir + "/singularity_map.gp");
+  EXPECT_NE(gp.find("set xlabel 's'"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("[dh*g_v | K]"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("zero located by check"), std::string::npos) << gp;
 }
 
 }  // namespace

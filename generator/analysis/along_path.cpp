@@ -154,6 +154,7 @@ class AlongPathCheck {
       make_grid();
       sample_the_grid();
       bisect_grid();
+      record_grid();
     } else {
       sample_the_path();
       bisect_sign_changes();
@@ -460,6 +461,24 @@ class AlongPathCheck {
     }
   }
 
+  // The grid's margins as ratios, for the report's map over the parameters' box.
+  void record_grid() {
+    constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+    for (const auto& axis : axes_) {
+      result_.grid_axis_begin.push_back(axis.front());
+      result_.grid_axis_end.push_back(axis.back());
+    }
+    for (const GridPoint& g : grid_) {
+      AlongPathResult::GridMargins point{g.at, kNaN, kNaN};
+      if (g.reached) {
+        const PointMargins& pm = g.sample->margins;
+        if (pm.scale_3_15 > 0) point.ratio_3_15 = pm.margin_3_15 / pm.scale_3_15;
+        if (pm.margin_3_26 && pm.scale_3_26 > 0) point.ratio_3_26 = *pm.margin_3_26 / pm.scale_3_26;
+      }
+      result_.grid.push_back(point);
+    }
+  }
+
   // Sign changes of the square determinants between neighbours along each grid line,
   // located by bisection on the segment between them.
   void bisect_grid() {
@@ -619,7 +638,7 @@ std::optional<PathStart> find_path_start(const Model& model, const Evaluator& ev
     // A set: where its grid check starts (the first grid point reached from the seed).
     const AlongPathResult r = check_along_path(model, ev);
     if (!r.start_theta) return std::nullopt;
-    return PathStart{*r.start_theta, r.start_q};
+    return PathStart{*r.start_theta, r.start_q, r.start_parameters};
   }
   const double begin = value_at_parameters(model, model.interval_begin->value, ev.parameters());
   const double end = value_at_parameters(model, model.interval_end->value, ev.parameters());
@@ -631,7 +650,7 @@ std::optional<PathStart> find_path_start(const Model& model, const Evaluator& ev
   // The samples and the solves of AlongPathCheck::sample_the_path before its first success.
   for (const double theta : sample_points(begin, end, model.samples, model.closed)) {
     const IkResult r = ik.solve(seed, ev.curve(theta));
-    if (r.converged) return PathStart{theta, r.q};
+    if (r.converged) return PathStart{theta, r.q, Eigen::VectorXd::Constant(1, theta)};
   }
   return std::nullopt;
 }

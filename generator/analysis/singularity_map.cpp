@@ -242,6 +242,35 @@ SingularityMap compute_singularity_map(const Model& model, const Evaluator& ev, 
   return map;
 }
 
+SingularityMap set_singularity_map(const Model& model, const AlongPathResult& along) {
+  SingularityMap map;
+  map.grid = along.samples;
+  map.applies_3_26 = model.inputs() >= model.outputs();
+  map.u_min = along.grid_axis_begin.at(0);
+  map.u_max = along.grid_axis_end.at(0);
+  map.v_min = along.grid_axis_begin.at(1);
+  map.v_max = along.grid_axis_end.at(1);
+  map.u_label = model.set_parameters[0].name;
+  map.v_label = model.set_parameters[1].name;
+  map.plane_text = fmt::format("the set's parameters ({}, {})", map.u_label, map.v_label);
+  map.window_text = "their box, [path].interval; [check].samples points per parameter";
+  for (const AlongPathResult::GridMargins& g : along.grid) {
+    const bool reached = !std::isnan(g.ratio_3_15);
+    map.reachable.push_back(reached);
+    map.ratio_3_15.push_back(g.ratio_3_15);
+    map.ratio_3_26.push_back(map.applies_3_26 ? g.ratio_3_26 : kNaN);
+    map.crossing_3_26.push_back(false);
+    map.reachable_count += reached;
+    map.failing_3_15 += reached && g.ratio_3_15 < kMapFailureRatio;
+    map.failing_3_26 += reached && map.applies_3_26 && g.ratio_3_26 < kMapFailureRatio;
+  }
+  for (const PathFailure& f : along.failures) {
+    if (f.sample < 0 && f.parameters.size() >= 2)
+      map.located.emplace_back(f.parameters[0], f.parameters[1]);
+  }
+  return map;
+}
+
 std::string map_data(const SingularityMap& map) {
   std::string s =
       "# u v ratio_3_26 ratio_3_15 crossing_3_26 (NaN: unreachable or not applicable; "
@@ -260,6 +289,11 @@ std::string map_data(const SingularityMap& map) {
 }
 
 std::string map_path_data(const SingularityMap& map) {
+  if (map.path.empty()) {  // a set's map: the located zeros
+    std::string s = "# zeros located between grid points: u v\n";
+    for (const auto& p : map.located) s += fmt::format("{:.9g} {:.9g}\n", p[0], p[1]);
+    return s;
+  }
   std::string s = "# u v\n";
   for (const auto& p : map.path) s += fmt::format("{:.9g} {:.9g}\n", p[0], p[1]);
   // A waypoint path's points: gnuplot's second data block (index 1).
@@ -270,6 +304,21 @@ std::string map_path_data(const SingularityMap& map) {
 
 std::string map_script(const SingularityMap& map, const std::string& title,
                        const std::string& png) {
+  // Over the map: the path (and a waypoint path's points), or on a set's map the zeros
+  // check located between its grid points (none: nothing drawn over it).
+  std::string overlay;
+  if (!map.path.empty()) {
+    overlay = ", 'path.dat' index 0 using 1:2 with lines lw 2 lc rgb 'blue' title 'path'";
+    if (!map.waypoints.empty()) {
+      overlay +=
+          ", 'path.dat' index 1 using 1:2 with points pt 6 ps 1.2 lc rgb 'blue' title "
+          "'waypoints'";
+    }
+  } else if (!map.located.empty()) {
+    overlay =
+        ", 'path.dat' using 1:2 with points pt 6 ps 1 lc rgb 'blue' title 'zero located by "
+        "check'";
+  }
   // log10 of the ratio; below log10(kMapFailureRatio) = -3 the condition fails (dark).
   return fmt::format(
       "set terminal pngcairo size 1400,640 noenhanced\n"
@@ -283,17 +332,13 @@ std::string map_script(const SingularityMap& map, const std::string& title,
       "set xlabel '{8}'\nset ylabel '{9}'\n"
       "set title '(3.26): dh*g_v{7}'\n"
       "plot 'map.dat' using 1:2:(log10($3)) with image notitle, 'map.dat' using 1:($5 > 0 ? $2 "
-      ": NaN) with points pt 7 ps 0.6 lc rgb 'black' title 'det changes sign', 'path.dat' "
-      "index 0 using 1:2 with lines lw 2 lc rgb 'blue' title 'path'{10}\n"
-      "set title '(3.15): [dh*g_v | kappa]'\n"
-      "plot 'map.dat' using 1:2:(log10($4)) with image notitle, 'path.dat' index 0 using 1:2 "
-      "with lines lw 2 lc rgb 'blue' title 'path'{10}\n"
+      ": NaN) with points pt 7 ps 0.6 lc rgb 'black' title 'det changes sign'{10}\n"
+      "set title '(3.15): [dh*g_v | {11}]'\n"
+      "plot 'map.dat' using 1:2:(log10($4)) with image notitle{10}\n"
       "unset multiplot\n",
       png, title, kMapFailureRatio, map.u_min, map.u_max, map.v_min, map.v_max,
-      map.applies_3_26 ? "" : " (not applicable: m < p)", map.u_label, map.v_label,
-      map.waypoints.empty() ? ""
-                            : ", 'path.dat' index 1 using 1:2 with points pt 6 ps 1.2 lc rgb "
-                              "'blue' title 'waypoints'");
+      map.applies_3_26 ? "" : " (not applicable: m < p)", map.u_label, map.v_label, overlay,
+      map.path.empty() ? "K" : "kappa");
 }
 
 }  // namespace pfgen

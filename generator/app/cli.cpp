@@ -513,9 +513,13 @@ int derived_report(const Options& o, const Derivation& d, const Evaluator& evalu
   const CheckReport checked =
       check_model(d.model, d.mechanics, d.control, evaluator, check_options(o));
   std::optional<SingularityMap> map;
-  if (d.model.has_curve() && !d.model.seed.empty()) {
+  if (d.model.set_dimension() == 2 && checked.along_path) {
+    map = set_singularity_map(d.model, *checked.along_path);  // over the set's parameters
+  } else if (d.model.set_dimension() == 1 && d.model.has_curve() && !d.model.seed.empty()) {
     announce_stage("computing the singularity map");
     map = compute_singularity_map(d.model, evaluator, o.grid);
+  }
+  if (map) {
     result.report.emplace_back("map.dat", map_data(*map));
     result.report.emplace_back("path.dat", map_path_data(*map));
     result.report.emplace_back("singularity_map.gp",
@@ -566,7 +570,6 @@ int derive(const Options& o, std::ostream& cout, std::ostream& cerr, DerivedOutp
         case Options::Command::eval:
           return derived_eval(o, d, evaluator, cout, cerr);
         case Options::Command::report:
-          refuse_sets("report", d.model);
           return derived_report(o, d, evaluator, result);
         default:
           return derived_check(o, d, evaluator, cout, cerr);

@@ -35,17 +35,6 @@ class StageClock {
 
 }  // namespace
 
-void refuse_sets(const char* command, const Model& model) {
-  if (model.set_dimension() == 1) return;
-  Diagnostics d(model.file);
-  d.error(model.constraint.empty() ? SourcePos{} : model.constraint.front().pos,
-          fmt::format("a set of dimension c = {} (docs/sets.md): pfgen {}{} does not handle "
-                      "sets of dimension above 1 yet; pfgen check and pfgen eval do",
-                      model.set_dimension(), command,
-                      std::string(command) == "generate" ? " (and so pfsim)" : ""));
-  throw InputError(d);
-}
-
 Derivation derive_from_file(const std::string& path, const DerivationBudget& budget,
                             StageTimes& times, const ProgressFn& progress) {
   StageClock clock(progress);
@@ -74,7 +63,6 @@ GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& op
                                   std::vector<Diagnostic>* warnings) {
   const auto start = Clock::now();
   const Derivation d = derive_from_file(path, budget, times, progress);
-  refuse_sets("generate", d.model);
   if (warnings) warnings->insert(warnings->end(), d.model.warnings.begin(), d.model.warnings.end());
   if (warnings && !d.model.seed.empty() && d.model.has_curve()) {
     announce_stage("looking for the path from [check].seed");

@@ -148,6 +148,9 @@ class Emitter {
         dof_(static_cast<unsigned>(m.dof())),
         input_count_(static_cast<unsigned>(m.inputs())),
         output_count_(static_cast<unsigned>(m.outputs())),
+        set_dimension_(static_cast<unsigned>(m.set_dimension())),
+        transversal_rows_(static_cast<unsigned>(c.lambda.size())),
+        tangential_rows_(static_cast<unsigned>(c.pi.size())),
         diagonal_(!mech.rigid_body && is_diagonal(mech.mass)),
         mass_pattern_(mech.rigid_body ? dense_pattern(static_cast<unsigned>(m.dof())) : mech.mass),
         sketch_(sketch_matrix(m)) {
@@ -158,9 +161,10 @@ class Emitter {
     const int parameters = static_cast<int>(m.parameters.size());
     state_ = StateInputs{parameters, parameters + static_cast<int>(dof_),
                          parameters + 2 * static_cast<int>(dof_), static_cast<int>(dof_)};
-    decoupling_rows_ = output_count_ - 1 + (m.has_projection() ? 1 : 0);
+    // lambda has p - c components and pi c (none without a projection): docs/sets.md.
+    decoupling_rows_ = transversal_rows_ + tangential_rows_;
     feedback_rows_ =
-        m.has_projection() && input_count_ >= output_count_ ? output_count_ : output_count_ - 1;
+        tangential_rows_ > 0 && input_count_ >= output_count_ ? output_count_ : transversal_rows_;
   }
 
   GeneratedFiles run() {
@@ -197,15 +201,24 @@ class Emitter {
     add_feedback(
         "feedback", feedback_rows_,
         feedback_rows_ == output_count_
-            ? "u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed "
-              "loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) "
-              "moves along ker D"
+            ? (set_dimension_ == 1
+                   ? "u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed "
+                     "loop has d2/dt2 lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) "
+                     "moves along ker D"
+                   : "u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed "
+                     "loop has d2/dt2 lambda_i = v_i (i < p - c) and d2/dt2 pi_k = v_{p-c+k}; "
+                     "v[kFeedbackRows..m) moves along ker D")
             : "u = alpha(x) + beta(x) v, the feedback (3.5) for lambda: the closed loop has "
               "d2/dt2 lambda_i = v_i; v[kFeedbackRows..m) moves along ker D");
-    add_feedback("transversal_feedback", output_count_ - 1,
-                 "the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the "
-                 "tangential transformation is unavailable): d2/dt2 lambda_i = v_i, "
-                 "v[p-1..m) along the kernel of the lambda rows");
+    add_feedback(
+        "transversal_feedback", transversal_rows_,
+        set_dimension_ == 1
+            ? "the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the "
+              "tangential transformation is unavailable): d2/dt2 lambda_i = v_i, "
+              "v[p-1..m) along the kernel of the lambda rows"
+            : "the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when "
+              "the tangential transformation is unavailable): d2/dt2 lambda_i = v_i, "
+              "v[p-c..m) along the kernel of the lambda rows");
     return files();
   }
 
@@ -227,14 +240,14 @@ class Emitter {
         {"B", "kDof * kInputs"},
         {"y", "kOutputs"},
         {"J", "kOutputs * kDof"},
-        {"dy", "kOutputs"},
+        {"dy", set_dimension_ == 1 ? "kOutputs" : "kOutputs * kSetDimension"},
         {"xdot", "kStates"},
         {"xi", "kTransversal"},
         {"eta", "kTangential"},
         {"D", "kDecouplingRows * kInputs"},
         {"b", "kDecouplingRows"},
         {"u", "kInputs"},
-        {"interval", "2"},
+        {"interval", set_dimension_ == 1 ? "2" : "2 * kSetDimension"},
         {"points", "kSketchPoints * kSketchDimension"}};
     const auto it = kSizes.find(out);
     if (it == kSizes.end()) throw InternalError("no named size for output " + out);
@@ -243,8 +256,9 @@ class Emitter {
         {"kInputs", input_count_},
         {"kOutputs", output_count_},
         {"kStates", 2 * dof_},
-        {"kTransversal", 2 * (output_count_ - 1)},
-        {"kTangential", model_.has_projection() ? 2 : 0},
+        {"kTransversal", 2 * transversal_rows_},
+        {"kTangential", 2 * tangential_rows_},
+        {"kSetDimension", set_dimension_},
         {"kDecouplingRows", decoupling_rows_},
         {"kSketchPoints", static_cast<long>(sketch_.rows())},
         {"kSketchDimension", static_cast<long>(sketch_.cols())},
@@ -842,6 +856,10 @@ class Emitter {
       add_waypoint_path();
       return;
     }
+    if (set_dimension_ > 1) {
+      add_set_path();
+      return;
+    }
     FunctionInputs in = parameter_inputs(model_);
     in.add(model_.theta, "theta");
     // true = ok. Like every emitted function, never NaN: a non-finite theta, no curve, or
@@ -895,6 +913,70 @@ class Emitter {
                   "[begin, end] of the curve parameter (2); false (and zeros) without a curve or "
                   "a finite result",
                   interval, "const Params& p, Scalar* interval", "interval", 2);
+  }
+
+  // A set of dimension c > 1 (docs/sets.md): sigma of the c parameters theta[0..c), its
+  // Jacobian (column k: d sigma / d theta_k) and the parameters' box. Never NaN: a theta
+  // that is not finite, no curve, or a result that is not finite (a parameter 0) gives
+  // zeros and false.
+  void add_set_path() {
+    FunctionInputs in = parameter_inputs(model_);
+    for (unsigned k = 0; k < set_dimension_; ++k)
+      in.add(model_.set_parameters[k].symbol, fmt::format("theta[{}]", k));
+    auto set_function = [&](const std::string& name, const std::string& doc,
+                            const std::vector<ex>& exprs, const std::string& args,
+                            const std::string& out, unsigned count) {
+      CodeBlock block(in, options_.use_float, options_.stats);
+      for (const ex& e : exprs) block.add(e);
+      std::vector<std::string> roots;
+      ir::OpCounts counts;
+      const std::string size = sized(out, static_cast<int>(count));
+      const bool has_theta = args.find("theta") != std::string::npos;
+      std::string body = has_theta ? "  (void)p;\n  (void)theta;\n" : "  (void)p;\n";
+      if (exprs.empty()) {
+        body += fmt::format("  set_zero({}, {});\n  return false;\n", out, size);
+        add_function(name, "bool", args, doc, body, counts);
+        return;
+      }
+      if (has_theta) {
+        body += fmt::format(
+            "  if (!all_finite(theta, kSetDimension)) {{\n    set_zero({}, {});\n"
+            "    return false;\n  }}\n",
+            out, size);
+      }
+      body += block.code(roots, counts);
+      for (std::size_t k = 0; k < roots.size(); ++k)
+        body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
+      body += fmt::format(
+          "  if (!all_finite({0}, {1})) {{\n    set_zero({0}, {1});\n"
+          "    return false;\n  }}\n  return true;\n",
+          out, size);
+      add_function(name, "bool", args, doc, body, counts);
+    };
+    std::vector<ex> point, jacobian, box;
+    for (const auto& c : model_.curve) {
+      point.push_back(c.value);
+      for (const auto& sp : model_.set_parameters)
+        jacobian.push_back(derivative(c.value, sp.symbol));
+    }
+    for (const auto& sp : model_.set_parameters) {
+      if (!model_.has_curve()) break;
+      box.push_back(sp.begin->value);
+      box.push_back(sp.end->value);
+    }
+    const std::string theta_args = "const Params& p, const Scalar* theta, Scalar* ";
+    set_function("path_point",
+                 "y = sigma(theta) on the set (kOutputs), theta: kSetDimension parameters; false "
+                 "(and zeros) without a curve or a finite result",
+                 point, theta_args + "y", "y", output_count_);
+    set_function("path_tangent",
+                 "d sigma / d theta (kOutputs x kSetDimension, column k the derivative in "
+                 "theta[k]); false (and zeros) without a curve or a finite result",
+                 jacobian, theta_args + "dy", "dy", output_count_ * set_dimension_);
+    set_function("path_interval",
+                 "[begin, end] of each parameter (2 * kSetDimension: begin_1, end_1, ...); false "
+                 "(and zeros) without a curve or a finite result",
+                 box, "const Params& p, Scalar* interval", "interval", 2 * set_dimension_);
   }
 
   void add_dynamics() {
@@ -1018,17 +1100,22 @@ class Emitter {
     std::vector<const VirtualOutput*> lambdas;
     for (const auto& l : control_.lambda) lambdas.push_back(&l);
     coordinates("transversal_coordinates",
-                "xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), "
-                "lambda = s(h(q))",
+                set_dimension_ == 1
+                    ? "xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) "
+                      "(kTransversal), lambda = s(h(q))"
+                    : "xi = (lambda_1, Lf lambda_1, ..., lambda_{p-c}, Lf lambda_{p-c}) "
+                      "(kTransversal), lambda = s(h(q))",
                 lambdas, "xi");
     // Always emitted so that code can be written for any model; without a projection
     // kTangential is 0 and nothing is written.
     std::vector<const VirtualOutput*> pis;
     for (const auto& pi : control_.pi) pis.push_back(&pi);
     coordinates("tangential_coordinates",
-                !control_.pi.empty()
+                control_.pi.empty()
+                    ? "eta: the model has no projection (kTangential = 0), nothing is written"
+                : set_dimension_ == 1
                     ? "eta = (pi, Lf pi) (kTangential), pi = varpi(h(q))"
-                    : "eta: the model has no projection (kTangential = 0), nothing is written",
+                    : "eta = (pi_1, Lf pi_1, ..., pi_c, Lf pi_c) (kTangential), pi = varpi(h(q))",
                 pis, "eta");
   }
 
@@ -1089,7 +1176,10 @@ class Emitter {
     body += finish("D", sized("D", count));
     add_state_function(
         "decoupling_matrix", "const Scalar* x, Scalar* D",
-        "Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi",
+        set_dimension_ == 1
+            ? "Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi"
+            : "Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-c, then LgLf "
+              "pi_1..c",
         body, counts);
   }
 
@@ -1105,8 +1195,11 @@ class Emitter {
     body += drift_code(decoupling_rows_, "b");
     body += finish("b", sized("b", count));
     add_state_function("drift_terms", "const Scalar* x, Scalar* b",
-                       "Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi", body,
-                       counts);
+                       set_dimension_ == 1
+                           ? "Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi"
+                           : "Drift terms (kDecouplingRows): Lf^2 lambda_1..p-c, then Lf^2 "
+                             "pi_1..c",
+                       body, counts);
   }
 
   // Columns of the projector onto ker D that span it near the reference configuration.
@@ -1120,8 +1213,8 @@ class Emitter {
     const Evaluation e = ev.evaluate(q, Eigen::VectorXd::Zero(dof_));
     Eigen::MatrixXd d(rows, input_count_);
     for (unsigned k = 0; k < rows; ++k)
-      d.row(k) = k < output_count_ - 1 ? Eigen::RowVectorXd(e.LgLf_lambda.row(k))
-                                       : Eigen::RowVectorXd(e.LgLf_pi.row(k - (output_count_ - 1)));
+      d.row(k) = k < transversal_rows_ ? Eigen::RowVectorXd(e.LgLf_lambda.row(k))
+                                       : Eigen::RowVectorXd(e.LgLf_pi.row(k - transversal_rows_));
     Eigen::MatrixXd projector = Eigen::MatrixXd::Identity(input_count_, input_count_);
     if (d.allFinite()) projector -= d.transpose() * (d * d.transpose()).ldlt().solve(d);
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(projector);
@@ -1238,8 +1331,8 @@ class Emitter {
         {"INPUTS", std::to_string(input_count_)},
         {"OUTPUTS", std::to_string(output_count_)},
         {"STATES", std::to_string(2 * dof_)},
-        {"TRANSVERSAL", std::to_string(2 * (output_count_ - 1))},
-        {"TANGENTIAL", model_.has_projection() ? "2" : "0"},
+        {"TRANSVERSAL", std::to_string(2 * transversal_rows_)},
+        {"TANGENTIAL", std::to_string(2 * tangential_rows_)},
         {"DECOUPLING_ROWS", std::to_string(decoupling_rows_)},
         {"FEEDBACK_ROWS", std::to_string(feedback_rows_)},
         {"PARAMETER_COUNT", std::to_string(count)},
@@ -1298,10 +1391,9 @@ class Emitter {
         {"SEED", seed},
         {"PATH_START", start},
         {"PATH_START_FOUND", path_start ? "true" : "false"},
-        {"PATH_START_THETA", format_literal(path_start ? path_start->theta : 0.0, false)},
+        {"SET_GEOMETRY", set_geometry(path_start)},
         {"SPREAD", format_literal(seed_spread(model_, evaluator, 0.2), false)},
         {"HAS_SEED", model_.seed.empty() ? "false" : "true"},
-        {"INTERVAL", interval_at_defaults()},
         {"SKETCH_AT_SEED", sketch_at_seed()},
         {"CHRISTOFFEL",
          model_.form == ModelForm::kLagrangian || model_.coriolis.empty() ? "true" : "false"},
@@ -1315,26 +1407,39 @@ class Emitter {
 
   // The header's constants, their comments aligned in one column.
   std::string constants() const {
-    const std::vector<std::array<std::string, 4>> rows = {
+    std::vector<std::array<std::string, 4>> rows = {
         {"int", "kDof", std::to_string(dof_), "N, generalized coordinates"},
         {"int", "kInputs", std::to_string(input_count_), "m"},
         {"int", "kOutputs", std::to_string(output_count_), "p"},
         {"int", "kStates", std::to_string(2 * dof_), "2N"},
-        {"int", "kTransversal", std::to_string(2 * (output_count_ - 1)),
-         "2(p - 1): xi = (lambda_1, Lf lambda_1, ...)"},
-        {"int", "kTangential", model_.has_projection() ? "2" : "0",
-         "2 with a projection: eta = (pi, Lf pi)"},
+        {"int", "kTransversal", std::to_string(2 * transversal_rows_),
+         set_dimension_ == 1 ? "2(p - 1): xi = (lambda_1, Lf lambda_1, ...)"
+                             : "2(p - c): xi = (lambda_1, Lf lambda_1, ...)"},
+        {"int", "kTangential", std::to_string(2 * tangential_rows_),
+         set_dimension_ == 1 ? "2 with a projection: eta = (pi, Lf pi)"
+                             : "2c with a projection: eta = (pi_1, Lf pi_1, ...)"},
         {"int", "kDecouplingRows", std::to_string(decoupling_rows_),
          "rows of decoupling_matrix / drift_terms"},
         {"int", "kFeedbackRows", std::to_string(feedback_rows_), "rows that feedback linearizes"},
         {"int", "kParameters", std::to_string(independent_parameter_count()), "fields of Params"},
         {"bool", "kHasCurve", model_.has_curve() ? "true" : "false",
          "the model gives sigma(theta)"},
-        {"bool", "kPathClosed", model_.closed ? "true" : "false", "the curve is closed"},
+        {"bool", "kPathClosed", model_.closed && set_dimension_ == 1 ? "true" : "false",
+         set_dimension_ == 1 ? "the curve is closed" : "a path's curve is closed (kSetClosed)"},
         {"bool", "kWaypointPath", control_.numeric_path ? "true" : "false",
          "the path is a spline through waypoints (PathState)"},
         {"int", "kPathSegments", std::to_string(model_.has_waypoints() ? spline_segments() : 0),
          "the spline's segments (0: no waypoints)"}};
+    if (set_dimension_ > 1) {
+      // A set (docs/sets.md): its parameters and which of them are periodic.
+      std::string closed;
+      for (const auto& sp : model_.set_parameters)
+        closed += std::string(closed.empty() ? "" : ", ") + (sp.closed ? "true" : "false");
+      rows.push_back({"int", "kSetDimension", std::to_string(set_dimension_),
+                      "c: the set's parameters (theta of path_point)"});
+      rows.push_back({"bool", "kSetClosed[kSetDimension]", "{" + closed + "}",
+                      "whether each parameter is periodic"});
+    }
     std::vector<std::string> code;
     std::size_t width = 0;
     for (const auto& r : rows) {
@@ -1491,14 +1596,58 @@ class Emitter {
 
   // The curve's [begin, end] at the default parameters, for the self-test ("0.0, 0.0"
   // without a curve).
+  // The self-test's view of the curve parameters (templates/controller_test.cpp.in): the
+  // start's parameters, the interval at the default parameters, and the path functions
+  // called with c parameters on a path as on a set.
+  std::string set_geometry(const std::optional<PathStart>& start) const {
+    std::string parameters;
+    for (unsigned k = 0; k < set_dimension_; ++k) {
+      const double v =
+          start && start->parameters.size() == set_dimension_ ? start->parameters[k] : 0.0;
+      parameters += (k ? ", " : "") + format_literal(v, false);
+    }
+    std::string s = fmt::format(
+        "constexpr int kSetDimension = {};\n"
+        "constexpr double kPathStartParameters[kSetDimension] = {{{}}};\n"
+        "constexpr double kExpectedInterval[2 * kSetDimension] = {{{}}};\n",
+        set_dimension_ == 1 ? "1" : "model::kSetDimension", parameters, interval_at_defaults());
+    if (set_dimension_ == 1) {
+      return s +
+             "bool set_interval(Scalar* interval) { return model::path_interval(kParams, "
+             "interval); }\n"
+             "bool set_point(const Scalar* theta, Scalar* y) {\n  return "
+             "model::path_point(kParams, theta[0], y);\n}\n"
+             "bool set_tangent(const Scalar* theta, Scalar* dy) {\n  return "
+             "model::path_tangent(kParams, theta[0], dy);\n}\n"
+             "bool parameter_closed(int) { return model::kPathClosed; }\n";
+    }
+    return s +
+           "bool set_interval(Scalar* interval) { return model::path_interval(kParams, "
+           "interval); }\n"
+           "bool set_point(const Scalar* theta, Scalar* y) {\n  return "
+           "model::path_point(kParams, theta, y);\n}\n"
+           "bool set_tangent(const Scalar* theta, Scalar* dy) {\n  return "
+           "model::path_tangent(kParams, theta, dy);\n}\n"
+           "bool parameter_closed(int j) { return model::kSetClosed[j]; }\n";
+  }
+
+  // The curve parameters' [begin, end] at the default parameters, each pair in turn.
   std::string interval_at_defaults() const {
-    if (!model_.has_curve()) return lit(0.0) + ", " + lit(0.0);
+    if (!model_.has_curve()) {
+      std::string zeros;
+      for (unsigned k = 0; k < 2 * set_dimension_; ++k) zeros += (k ? ", " : "") + lit(0.0);
+      return zeros;
+    }
     GiNaC::exmap values;
     for (const auto& prm : model_.parameters) values[prm.symbol] = prm.exact;
     auto at = [&](const LocatedExpr& e) {
       return format_literal(precise_to_double(e.value.subs(values)), options_.use_float);
     };
-    return at(*model_.interval_begin) + ", " + at(*model_.interval_end);
+    if (set_dimension_ == 1) return at(*model_.interval_begin) + ", " + at(*model_.interval_end);
+    std::string pairs;
+    for (const auto& sp : model_.set_parameters)
+      pairs += (pairs.empty() ? "" : ", ") + at(*sp.begin) + ", " + at(*sp.end);
+    return pairs;
   }
 
   const Model& model_;
@@ -1507,6 +1656,9 @@ class Emitter {
   const EmitOptions& options_;
   FunctionInputs inputs_;
   unsigned dof_, input_count_, output_count_;
+  unsigned set_dimension_;     // c (docs/sets.md): 1 for a path
+  unsigned transversal_rows_;  // lambda's components, p - c
+  unsigned tangential_rows_;   // pi's, c (0 without a projection)
   bool diagonal_;
   Matrix mass_pattern_;  // M's structure for the emitted solve
   Matrix sketch_;        // [sketch] points, one per row (0 x 0 without)

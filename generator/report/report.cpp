@@ -59,6 +59,18 @@ std::string names(const SymbolList& symbols) {
   return s;
 }
 
+// "theta = 0.5" on a path, "u = 0, v = 0.18" on a set.
+std::string parameters_text(const Model& m, const Eigen::VectorXd& parameters, double theta) {
+  if (m.set_dimension() == 1 || parameters.size() != static_cast<long>(m.set_parameters.size()))
+    return fmt::format("{} = {:.6g}", m.theta_name, theta);
+  std::string s;
+  for (long k = 0; k < parameters.size(); ++k) {
+    s += fmt::format("{}{} = {:.6g}", k ? ", " : "",
+                     m.set_parameters[static_cast<std::size_t>(k)].name, parameters[k]);
+  }
+  return s;
+}
+
 std::string condition_text(const char* label, const SymbolicCondition& c) {
   std::string s = fmt::format("- **{}**: ", label);
   if (!c.applies) return s + "ruled out by the counts of inputs and outputs.\n";
@@ -145,11 +157,14 @@ std::string state_space_section(const Model& m, const Evaluator& ev, const Check
     for (std::size_t i = 0; i < m.dof(); ++i) q[static_cast<long>(i)] = m.seed[i];
     if (on_path) q = r.along_path->start_q;
     const Evaluation e = ev.evaluate(q, Eigen::VectorXd::Zero(q.size()));
-    s += on_path ? fmt::format(
-                       " At the path's start, {} = {:.6g} (the configuration the inverse "
-                       "kinematics reached from the seed), $q = {}^T$, $\\dot q = 0$:\n\n",
-                       m.theta_name, *r.along_path->start_theta, numbers(q.transpose()))
-                 : " At the seed $q = " + numbers(q.transpose()) + "^T$, $\\dot q = 0$:\n\n";
+    s += on_path
+             ? fmt::format(
+                   " At the {}'s start, {} (the configuration the inverse "
+                   "kinematics reached from the seed), $q = {}^T$, $\\dot q = 0$:\n\n",
+                   m.set_dimension() == 1 ? "path" : "set",
+                   parameters_text(m, r.along_path->start_parameters, *r.along_path->start_theta),
+                   numbers(q.transpose()))
+             : " At the seed $q = " + numbers(q.transpose()) + "^T$, $\\dot q = 0$:\n\n";
     s += fmt::format("$$f = {}^T, \\quad g = {}$$\n\n", numbers(e.f.transpose()), numbers(e.g));
     s += fmt::format(
         "$$\\text{{decoupling matrix (3.4)/(3.24)}}: \\; {}$$\n\n",
@@ -231,13 +246,27 @@ std::string virtual_outputs_section(const Model& m, const ControlQuantities& c) 
   return s;
 }
 
-std::string conditions_section(const CheckReport& r) {
+std::string conditions_section(const Model& m, const CheckReport& r) {
   std::string s;
   s += "## Conditions\n\n";
-  s += fmt::format(
-      "Transverse feedback linearization needs m ≥ p − 1 ({}), tangential control "
-      "m > p − 1 ({}). The path following manifold has dimension n* = {}.\n\n",
-      r.transversal_feasible ? "yes" : "no", r.tangential_feasible ? "yes" : "no", r.manifold_dim);
+  const std::size_t c = m.set_dimension();
+  if (c == 1) {
+    s += fmt::format(
+        "Transverse feedback linearization needs m ≥ p − 1 ({}), tangential control "
+        "m > p − 1 ({}). The path following manifold has dimension n* = {}.\n\n",
+        r.transversal_feasible ? "yes" : "no", r.tangential_feasible ? "yes" : "no",
+        r.manifold_dim);
+  } else {
+    // docs/sets.md: lambda has p - c components, pi has c.
+    s += fmt::format(
+        "The output is kept on a set of dimension c = {} (λ has p − c = {} component{}, π has "
+        "{}). Transverse feedback linearization needs m ≥ p − c ({}), tangential control "
+        "m ≥ p ({}). The set following manifold has dimension n* = {}. (3.15) is the rank "
+        "condition rank [dh·g_v | K] = p, K an orthonormal basis of ker(ds/dy).\n\n",
+        c, m.outputs() - c, m.outputs() - c == 1 ? "" : "s", c,
+        r.transversal_feasible ? "yes" : "no", r.tangential_feasible ? "yes" : "no",
+        r.manifold_dim);
+  }
   s += condition_text("(3.15) (Theorem 3.3.1, transversal)", r.condition_3_15);
   s += condition_text("(3.26) (Theorem 3.3.5, tangential; with (3.15) equivalent to (3.22))",
                       r.condition_3_26);
@@ -255,10 +284,17 @@ std::string conditions_section(const CheckReport& r) {
   }
   if (r.along_path) {
     const AlongPathResult& a = *r.along_path;
-    s += fmt::format(
-        "Along the path, at {} samples of the curve (inverse kinematics from the "
-        "seed, with continuation):\n\n",
-        a.samples);
+    if (c == 1) {
+      s += fmt::format(
+          "Along the path, at {} samples of the curve (inverse kinematics from the "
+          "seed, with continuation):\n\n",
+          a.samples);
+    } else {
+      s += fmt::format(
+          "Over the set, at the {} points of a grid of {} per parameter (inverse kinematics "
+          "from the seed, continued between neighbours):\n\n",
+          a.grid.size(), a.samples);
+    }
     s += fmt::format("- (3.15) transversal: **{}**, smallest margin {:.6g}\n",
                      a.transversal_ok ? "holds" : "fails", a.min_margin_3_15);
     if (a.min_margin_3_26) {
@@ -266,12 +302,16 @@ std::string conditions_section(const CheckReport& r) {
                        a.tangential_ok ? "holds" : "fails", *a.min_margin_3_26);
     }
     for (const auto& f : a.failures) {
+      const std::string at =
+          c == 1 ? fmt::format("θ = {:.9g}", f.theta) : parameters_text(m, f.parameters, f.theta);
       s += fmt::format(
-          "- ({}) fails at θ = {:.9g}, y = {}\n", f.condition, f.theta,
+          "- ({}) fails at {}, y = {}\n", f.condition, at,
           fmt::format("({:.6g})", fmt::join(f.y.data(), f.y.data() + f.y.size(), ", ")));
     }
-    if (!a.ik_failures.empty())
-      s += fmt::format("- the path was not reached at {} samples\n", a.ik_failures.size());
+    if (!a.ik_failures.empty()) {
+      s += fmt::format("- the {} was not reached at {} samples\n", c == 1 ? "path" : "set",
+                       a.ik_failures.size());
+    }
     s += "\n";
   } else {
     s += r.along_path_note + ".\n\n";
@@ -283,7 +323,18 @@ std::string conditions_section(const CheckReport& r) {
 std::string map_section(const Model& m, const std::optional<SingularityMap>& map) {
   std::string s;
   s += "## Singularity map\n\n";
-  if (map) {
+  if (map && m.set_dimension() > 1) {
+    s += fmt::format(
+        "![singularity map](singularity_map.png)\n\n"
+        "Over the {}×{} points of {} ({}): σ_min/σ_max of dh·g_v ((3.26), left) and of "
+        "[dh·g_v | K] ((3.15), right) at q̇ = 0, at the configurations check's inverse "
+        "kinematics reached. Dark: below {:g}, the condition fails. Blank: not reached. Blue "
+        "circles: zeros of a square determinant that check located between grid points. {} "
+        "points reached; (3.26) fails at {}, (3.15) at {}. Data: `map.dat`, `path.dat`; "
+        "script: `singularity_map.gp`.\n",
+        map->grid, map->grid, map->plane_text, map->window_text, kMapFailureRatio,
+        map->reachable_count, map->failing_3_26, map->failing_3_15);
+  } else if (map) {
     s += fmt::format(
         "![singularity map](singularity_map.png)\n\n"
         "Over {}×{} points of {} ({}): σ_min/σ_max of dh·g_v ((3.26), left) and of "
@@ -298,6 +349,8 @@ std::string map_section(const Model& m, const std::optional<SingularityMap>& map
               "so (3.26) fails between them."
             : "",
         map->reachable_count, map->failing_3_26, map->failing_3_15);
+  } else if (m.set_dimension() > 2) {
+    s += "Not drawn: the map over a set's parameters is drawn for sets of dimension 2.\n";
   } else {
     s += "Not drawn: the map needs a `[path].curve` and a `[check].seed`.\n";
   }
@@ -311,7 +364,7 @@ std::string report_markdown(const Derivation& d, const Evaluator& ev, const Chec
                             const std::string& generator_version) {
   return header_section(d.model, generator_version) + model_section(d.model, r) +
          mechanics_section(d.mechanics) + state_space_section(d.model, ev, r) +
-         virtual_outputs_section(d.model, d.control) + conditions_section(r) +
+         virtual_outputs_section(d.model, d.control) + conditions_section(d.model, r) +
          map_section(d.model, map);
 }
 

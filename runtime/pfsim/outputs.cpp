@@ -15,10 +15,14 @@ namespace pfgen::pfsim {
 
 namespace {
 
-// Columns of series.csv: t, q, dq, u, xi, eta, y, [reference,] observer_error, status.
+// Columns of series.csv: t, q, dq, u, xi, eta, y, [reference (one per component of pi),]
+// observer_error, status.
+int reference_columns(const SeriesInfo& info) {
+  return info.tangential_law ? info.set_dimension : 0;
+}
 int csv_columns(const SeriesInfo& info) {
   return 1 + 2 * info.dof + info.inputs + info.transversal + info.tangential + info.outputs +
-         (info.tangential_law ? 1 : 0) + 2;
+         reference_columns(info) + 2;
 }
 constexpr double kBytesPerValue = 20.0;  // ",%.12g" of a typical value
 
@@ -37,15 +41,23 @@ class CsvSink : public runtime::SampleSink {
     names("xi", info.transversal);
     names("eta", info.tangential);
     names("y", info.outputs);
-    csv_ << (info.tangential_law ? ",reference" : "") << ",observer_error,status"
-         << (info.has_curve ? ",distance\n" : "\n");
+    if (info.set_dimension == 1) {
+      csv_ << (info.tangential_law ? ",reference" : "");
+    } else {
+      names("reference", reference_columns(info));
+    }
+    csv_ << ",observer_error,status" << (info.has_curve ? ",distance\n" : "\n");
   }
   void add(const runtime::Sample& s) override {
     csv_ << fmt::format("{:.12g}", s.t);
     for (const auto* v : {&s.q, &s.dq, &s.u, &s.xi, &s.eta, &s.y}) {
       for (double x : *v) csv_ << fmt::format(",{:.12g}", x);
     }
-    if (info_.tangential_law) csv_ << fmt::format(",{:.12g}", s.reference);
+    for (int k = 0; k < reference_columns(info_); ++k) {
+      csv_ << fmt::format(",{:.12g}", k < static_cast<int>(s.reference.size())
+                                          ? s.reference[static_cast<std::size_t>(k)]
+                                          : 0.0);
+    }
     csv_ << fmt::format(",{:.6g},{}", s.observer_error, s.status);
     csv_ << (info_.has_curve ? fmt::format(",{:.6g}\n", s.distance) : std::string("\n"));
   }
@@ -77,6 +89,50 @@ std::string time_plot(const std::string& file, const std::string& title, const s
   return gp + "\n";
 }
 
+// eta's plots, one per component of pi (eta.png on a path, eta1.png ... on a set), and on a
+// set pi2 against pi1; c_eta and c_ref are the columns of eta1 and of the first reference.
+std::string tangential_plots(const SeriesInfo& info, int c_eta, int c_ref) {
+  const std::string on = info.set_dimension == 1 ? "path" : "set";
+  std::string gp;
+  const std::string speed_unit = info.projection_unit.empty() ? "" : info.projection_unit + "/s";
+  // One figure per component of pi: eta.png on a path, eta1.png, eta2.png ... on a set.
+  for (int k = 0; k < info.set_dimension; ++k) {
+    const bool one = info.set_dimension == 1;
+    const std::string n = one ? "" : std::to_string(k + 1);
+    const int c_pi = c_eta + 2 * k, c_r = c_ref + k;
+    const bool speed = k < static_cast<int>(info.speed_reference.size()) &&
+                       info.speed_reference[static_cast<std::size_t>(k)];
+    const std::string reference =
+        fmt::format(", 'series.csv' using 1:{} every ::1 with lines dt 2 title 'reference'", c_r);
+    gp += fmt::format("set output 'eta{}.png'\nset terminal pngcairo noenhanced size 900,700\n", n);
+    gp += fmt::format(
+        "set multiplot layout 2,1 title 'Motion along the {}: eta = (pi{}, d/dt pi{})'\nunset "
+        "title\n",
+        on, n, n);
+    gp += fmt::format(
+        "set ylabel '{}'\nplot 'series.csv' using 1:{} every ::1 with lines lw 1.5 title "
+        "'eta{} = pi{}'{}\n",
+        label("position", info.projection_unit), c_pi, one ? "1" : n + ",1", n,
+        speed ? std::string() : reference);
+    gp += fmt::format(
+        "set ylabel '{}'\nplot 'series.csv' using 1:{} every ::1 with lines lw 1.5 title "
+        "'eta{} = d/dt pi{}'{}\n",
+        label("speed", speed_unit), c_pi + 1, one ? "2" : n + ",2", n,
+        speed ? reference : std::string());
+    gp += "unset multiplot\n";
+  }
+  if (info.set_dimension > 1) {
+    // The motion in the set's own coordinates: pi2 against pi1 (a raster, a spiral).
+    gp += fmt::format(
+        "set output 'pi.png'\nset terminal pngcairo noenhanced size 900,700\nset title "
+        "'Motion on the set: pi2 against pi1'\nset size ratio -1\nset xlabel '{}'\nset "
+        "ylabel '{}'\nplot 'series.csv' using {}:{} every ::1 with lines lw 1.5 title "
+        "'(pi1, pi2)'\nset size noratio\n",
+        label("pi1", info.projection_unit), label("pi2", info.projection_unit), c_eta, c_eta + 2);
+  }
+  return gp;
+}
+
 // The gnuplot script that draws the PNG plots from series.csv and path.csv: the output on
 // the path, q, dq, u with the model's names and units, lambda and the distance to the path,
 // eta's position and speed in two panels.
@@ -84,7 +140,7 @@ std::string plot_script(const SeriesInfo& info) {
   // Column numbers in series.csv (1-based for gnuplot).
   const int c_q = 2, c_dq = c_q + info.dof, c_u = c_dq + info.dof, c_xi = c_u + info.inputs,
             c_eta = c_xi + info.transversal, c_y = c_eta + info.tangential,
-            c_ref = c_y + info.outputs, c_obs = c_ref + (info.tangential_law ? 1 : 0),
+            c_ref = c_y + info.outputs, c_obs = c_ref + reference_columns(info),
             c_distance = c_obs + 2;
   const auto unit_of = [](const std::vector<std::string>& units, int i) {
     return i < static_cast<int>(units.size()) ? units[static_cast<std::size_t>(i)] : "";
@@ -98,25 +154,28 @@ std::string plot_script(const SeriesInfo& info) {
       "key "
       "outside\n";
   // The path under the trajectory: wide and light, the trajectory narrow on top of it.
-  gp += "set output 'trajectory.png'\nset title 'Output trajectory on the path'\n";
+  const std::string on = info.set_dimension == 1 ? "path" : "set";
+  gp += fmt::format("set output 'trajectory.png'\nset title 'Output trajectory on the {}'\n", on);
   const std::string y1 = label("y1", info.output_unit), y2 = label("y2", info.output_unit);
   if (info.outputs == 2) {
     gp += fmt::format("set size ratio -1\nset xlabel '{}'\nset ylabel '{}'\n", y1, y2);
     gp += fmt::format(
-        "plot 'path.csv' using 1:2 with lines lw 8 lc rgb '#c8c8c8' title 'path', "
+        "plot 'path.csv' using 1:2 with lines lw 8 lc rgb '#c8c8c8' title '{}', "
         "'series.csv' using {}:{} every ::1 with lines lw 1.5 lc rgb '#1f77b4' title 'y(t)'\n",
-        c_y, c_y + 1);
+        on, c_y, c_y + 1);
     gp += "set size noratio\n";
   } else {
     gp += fmt::format(
         "set xlabel '{}'\nset ylabel '{}'\nset zlabel '{}'\nset view 65, 35\nset ticslevel 0\n", y1,
         y2, label("y3", info.output_unit));
+    if (info.set_dimension > 1) gp += "set view equal xyz\n";  // a sphere looks round
+    // A set's grid lines are thin: the trajectory stays visible through them.
     gp += fmt::format(
-        "splot 'path.csv' using 1:2:3 with lines lw 8 lc rgb '#c8c8c8' title 'path', "
+        "splot 'path.csv' using 1:2:3 with lines lw {} lc rgb '#c8c8c8' title '{}', "
         "'series.csv' using {}:{}:{} every ::1 with lines lw 1.5 lc rgb '#1f77b4' title "
         "'y(t)'\n",
-        c_y, c_y + 1, c_y + 2);
-    gp += "unset zlabel\n";
+        info.set_dimension == 1 ? 8 : 1, on, c_y, c_y + 1, c_y + 2);
+    gp += info.set_dimension > 1 ? "unset zlabel\nset view noequal\n" : "unset zlabel\n";
   }
   gp += "set xlabel 't [s]'\n";
   // q and dq: one unit on the axis when all coordinates share it, else in the legend.
@@ -159,30 +218,7 @@ std::string plot_script(const SeriesInfo& info) {
         label("distance", info.output_unit), c_distance, c_distance);
     gp += "unset logscale y\nset format y '%g'\n";
   }
-  if (info.tangential_law) {
-    const std::string speed_unit = info.projection_unit.empty() ? "" : info.projection_unit + "/s";
-    gp += "set output 'eta.png'\nset terminal pngcairo noenhanced size 900,700\n";
-    gp +=
-        "set multiplot layout 2,1 title 'Motion along the path: eta = (pi, d/dt pi)'\nunset "
-        "title\n";
-    gp += fmt::format(
-        "set ylabel '{}'\nplot 'series.csv' using 1:{} every ::1 with lines lw 1.5 title "
-        "'eta1 = pi'{}\n",
-        label("position", info.projection_unit), c_eta,
-        info.speed_reference
-            ? std::string()
-            : fmt::format(", 'series.csv' using 1:{} every ::1 with lines dt 2 title 'reference'",
-                          c_ref));
-    gp += fmt::format(
-        "set ylabel '{}'\nplot 'series.csv' using 1:{} every ::1 with lines lw 1.5 title 'eta2 = "
-        "d/dt pi'{}\n",
-        label("speed", speed_unit), c_eta + 1,
-        info.speed_reference
-            ? fmt::format(", 'series.csv' using 1:{} every ::1 with lines dt 2 title 'reference'",
-                          c_ref)
-            : std::string());
-    gp += "unset multiplot\n";
-  }
+  if (info.tangential_law) gp += tangential_plots(info, c_eta, c_ref);
   return gp;
 }
 
@@ -350,7 +386,7 @@ void write_outputs(const std::string& dir, const SeriesInfo& info, const Simulat
   namespace fs = std::filesystem;
   const fs::path target = checked_output_folder(dir, ours);
   std::string path_csv;
-  for (const auto& p : info.path) {
+  for (const auto& p : info.path) {  // an empty point: a blank line between a set's grid lines
     for (std::size_t i = 0; i < p.size(); ++i)
       path_csv += (i ? "," : "") + fmt::format("{:.12g}", p[i]);
     path_csv += "\n";

@@ -45,10 +45,14 @@ inline constexpr double kCsvTarget = 50e6, kCsvBudget = 1e9;
 
 struct SeriesInfo {
   int dof = 0, inputs = 0, outputs = 0, transversal = 0, tangential = 0;
+  int set_dimension = 1;        // c (docs/sets.md): series.csv has c reference columns
   bool tangential_law = false;  // the feedback linearizes the motion along the path (m >= p)
-  bool speed_reference = true;  // the reference is eta2's (else eta1's)
-  bool has_curve = false;       // series.csv has the distance to the path
-  std::vector<std::vector<double>> path;  // points of the curve, for the plots
+  // Per component of pi: the reference is eta2's (else eta1's).
+  std::vector<bool> speed_reference = {true};
+  bool has_curve = false;  // series.csv has the distance to the path
+  // Points of the curve, for the plots; on a set, its grid lines, each ended by two empty
+  // points (blank lines of path.csv).
+  std::vector<std::vector<double>> path;
   std::string model;
   // Labels: the model's names and units (emitted from its [coordinates], [inputs], [units]).
   std::vector<std::string> coordinate_names, input_names, coordinate_units, input_units;
@@ -56,15 +60,27 @@ struct SeriesInfo {
 };
 
 // The distance of y to the curve sigma(theta): the nearest of `samples` points, refined by
-// golden-section search between its neighbours (the curve is smooth there).
+// golden-section search between its neighbours (the curve is smooth there). On a set of
+// dimension c > 1: the nearest point of a grid over the parameters' box, refined by
+// Gauss-Newton steps on |sigma(theta) - y|^2 kept inside the box.
 template <class M>
 class PathDistance {
  public:
+  static constexpr int kC = M::kSetDimension;
   PathDistance(const typename M::Params& p, int samples = 400) : p_(p), samples_(samples) {
     valid_ = M::path_interval(p_, interval_);
   }
   double operator()(const double* y) const {
     if (!valid_) return NAN;
+    if constexpr (kC > 1) {
+      return set_distance(y);
+    } else {
+      return path_distance(y);
+    }
+  }
+
+ private:
+  double path_distance(const double* y) const {
     const double h = (interval_[1] - interval_[0]) / samples_;
     int best = 0;
     double best_d = INFINITY;
@@ -89,17 +105,59 @@ class PathDistance {
     return std::sqrt(std::min(best_d, squared(0.5 * (a + b), y)));
   }
 
- private:
-  double squared(double theta, const double* y) const {
+  double squared(double theta, const double* y) const { return squared_at(&theta, y); }
+  double squared_at(const double* theta, const double* y) const {
     double point[M::kOutputs];
-    M::path_point(p_, theta, point);
+    if (!M::path_point(p_, theta, point)) return INFINITY;
     double d = 0.0;
     for (int i = 0; i < M::kOutputs; ++i) d += (point[i] - y[i]) * (point[i] - y[i]);
     return d;
   }
+
+  double set_distance(const double* y) const {
+    // About 600 grid points whatever c, at least 4 per parameter.
+    const int n = std::max(4, static_cast<int>(std::pow(600.0, 1.0 / kC)));
+    std::array<double, kC> theta{}, best{};
+    double best_d = INFINITY;
+    long total = 1;
+    for (int k = 0; k < kC; ++k) total *= n;
+    for (long index = 0; index < total; ++index) {
+      long rest = index;
+      for (int k = 0; k < kC; ++k) {
+        const double a = interval_[2 * k], b = interval_[2 * k + 1];
+        theta[static_cast<std::size_t>(k)] = a + (b - a) * static_cast<double>(rest % n) / (n - 1);
+        rest /= n;
+      }
+      const double d = squared_at(theta.data(), y);
+      if (d < best_d) {
+        best_d = d;
+        best = theta;
+      }
+    }
+    for (int it = 0; it < 20 && std::isfinite(best_d); ++it) {
+      double point[M::kOutputs], jacobian[M::kOutputs * kC];
+      if (!M::path_point(p_, best.data(), point) || !M::path_tangent(p_, best.data(), jacobian))
+        break;
+      const Eigen::MatrixXd j = runtime::row_major(jacobian, M::kOutputs, kC);
+      Eigen::VectorXd r(M::kOutputs);
+      for (int i = 0; i < M::kOutputs; ++i) r[i] = y[i] - point[i];
+      const Eigen::VectorXd step = runtime::least_squares(j, r);
+      std::array<double, kC> next = best;
+      for (int k = 0; k < kC; ++k) {
+        next[static_cast<std::size_t>(k)] = std::clamp(best[static_cast<std::size_t>(k)] + step[k],
+                                                       interval_[2 * k], interval_[2 * k + 1]);
+      }
+      const double d = squared_at(next.data(), y);
+      if (!(d < best_d)) break;
+      best_d = d;
+      best = next;
+    }
+    return std::sqrt(best_d);
+  }
+
   typename M::Params p_;
   int samples_;
-  double interval_[2] = {0.0, 0.0};
+  double interval_[2 * kC] = {};
   bool valid_ = false;
 };
 
@@ -128,8 +186,13 @@ SeriesInfo series_info(const typename M::Params& params, const runtime::Scenario
   info.outputs = M::kOutputs;
   info.transversal = M::kTransversal;
   info.tangential = M::kTangential;
+  info.set_dimension = M::kSetDimension;
   info.tangential_law = M::kTangential > 0 && M::kFeedbackRows == M::kOutputs;
-  info.speed_reference = scenario.tangential.mode == runtime::TangentialMode::kSpeed;
+  info.speed_reference.assign(static_cast<std::size_t>(M::kSetDimension), true);
+  for (std::size_t k = 0; k < scenario.tangential.size() && k < info.speed_reference.size(); ++k) {
+    info.speed_reference[k] =
+        scenario.field.active() || scenario.tangential[k].mode == runtime::TangentialMode::kSpeed;
+  }
   info.model = M::kName;
   info.coordinate_names.assign(M::kCoordinateNames, M::kCoordinateNames + M::kDof);
   info.coordinate_units.assign(M::kCoordinateUnits, M::kCoordinateUnits + M::kDof);
@@ -138,13 +201,38 @@ SeriesInfo series_info(const typename M::Params& params, const runtime::Scenario
   info.output_unit = M::kOutputUnit;
   info.projection_unit = M::kProjectionUnit;
   info.constraint_unit = M::kConstraintUnit;
-  double interval[2];
+  double interval[2 * M::kSetDimension];
   if (M::path_interval(params, interval)) {
     info.has_curve = true;
-    for (int k = 0; k <= 400; ++k) {
-      std::vector<double> y(M::kOutputs);
-      M::path_point(params, interval[0] + (interval[1] - interval[0]) * k / 400.0, y.data());
-      info.path.push_back(y);
+    if constexpr (M::kSetDimension == 1) {
+      for (int k = 0; k <= 400; ++k) {
+        std::vector<double> y(M::kOutputs);
+        const double theta = interval[0] + (interval[1] - interval[0]) * k / 400.0;
+        M::path_point(params, &theta, y.data());
+        info.path.push_back(y);
+      }
+    } else {
+      // 13 lines along each of the first two parameters (the others at their middle).
+      double theta[M::kSetDimension];
+      for (int k = 0; k < M::kSetDimension; ++k)
+        theta[k] = 0.5 * (interval[2 * k] + interval[2 * k + 1]);
+      for (int along = 0; along < 2; ++along) {
+        const int across = 1 - along;
+        for (int line = 0; line <= 12; ++line) {
+          theta[across] = interval[2 * across] +
+                          (interval[2 * across + 1] - interval[2 * across]) * line / 12.0;
+          for (int k = 0; k <= 120; ++k) {
+            theta[along] =
+                interval[2 * along] + (interval[2 * along + 1] - interval[2 * along]) * k / 120.0;
+            std::vector<double> y(M::kOutputs);
+            if (M::path_point(params, theta, y.data())) info.path.push_back(y);
+          }
+          // Two blank lines: a new data block (splot would join scans separated by one).
+          info.path.emplace_back();
+          info.path.emplace_back();
+        }
+        theta[across] = 0.5 * (interval[2 * across] + interval[2 * across + 1]);
+      }
     }
   }
   return info;
@@ -239,10 +327,13 @@ int report_monte_carlo(const Options& o, const std::vector<MonteCarloRun>& runs,
 
 template <class M>
 int run_model(const Options& o, std::ostream& out, std::ostream& err) {
-  ModelShape shape{
-      M::kDof,          M::kInputs,
-      M::kOutputs,      M::kTangential,
-      M::kFeedbackRows, std::vector<double>(M::kInputLimit, M::kInputLimit + M::kInputs)};
+  ModelShape shape{M::kDof,
+                   M::kInputs,
+                   M::kOutputs,
+                   M::kTangential,
+                   M::kFeedbackRows,
+                   M::kSetDimension,
+                   std::vector<double>(M::kInputLimit, M::kInputLimit + M::kInputs)};
   const runtime::Scenario scenario = load_scenario(o.scenarios, o.scenario, shape);
   const typename M::Params params{};
   std::vector<std::string> names;

@@ -214,8 +214,21 @@ void load_start(Context& ctx, const toml::table& t, const std::string& where,
                                            where, explicit_state, where));
       }
     }
-    s.start_theta = number(ctx, *start, "theta", where + ".start", 0.0, true);
-    s.start_speed = number(ctx, *start, "speed", where + ".start", 0.0);
+    if (shape.set_dimension == 1) {
+      s.start_theta = number(ctx, *start, "theta", where + ".start", 0.0, true);
+      s.start_speed = number(ctx, *start, "speed", where + ".start", 0.0);
+    } else {
+      // A set (docs/sets.md): its c parameters and their rates.
+      const toml::node* theta = start->get("theta");
+      if (theta == nullptr)
+        ctx.error(start->source(), fmt::format("missing {}.start.theta", where));
+      s.start_parameters = numbers(ctx, theta, where + ".start.theta (one value per set parameter)",
+                                   shape.set_dimension);
+      s.start_theta = s.start_parameters.empty() ? 0.0 : s.start_parameters[0];
+      s.start_rates =
+          numbers(ctx, start->get("speed"), where + ".start.speed (one rate per set parameter)",
+                  shape.set_dimension);
+    }
     s.start_offset = numbers(ctx, start->get("offset"), where + ".start.offset", shape.outputs);
     s.ik_seed = numbers(ctx, start->get("seed"), where + ".start.seed", shape.dof);
     s.hold = indices(ctx, start->get("hold"), where + ".start.hold", shape.dof);
@@ -232,7 +245,7 @@ void load_start(Context& ctx, const toml::table& t, const std::string& where,
 void load_transversal(Context& ctx, const toml::table& t, const std::string& where,
                       const ModelShape& shape, runtime::Scenario& s) {
   // Transversal law (4.16): explicit PID gains, or LQR weights (section 4.3.3).
-  const int rows = shape.outputs - 1;
+  const int rows = shape.outputs - shape.set_dimension;  // lambda's components, p - c
   if (const toml::table* tr = subtable(ctx, t, "transversal", where)) {
     check_keys(ctx, *tr, where + ".transversal", {"kp", "kd", "ki", "lqr", "integral_limit"});
     const double limit =
@@ -283,76 +296,188 @@ void load_transversal(Context& ctx, const toml::table& t, const std::string& whe
   }
 }
 
-// The tangential law (4.17) and its reference.
+// One tangential law (4.17) and its reference, from the table `tg` at `w`.
+runtime::TangentialLaw load_law(Context& ctx, const toml::table& tg, const std::string& w) {
+  runtime::TangentialLaw law;
+  check_keys(ctx, tg, w, {"mode", "kp", "kd", "lqr", "reference"});
+  const std::string mode = tg.get("mode") ? tg["mode"].value_or(std::string("?")) : "speed";
+  if (mode != "speed" && mode != "position")
+    ctx.error(tg.source(), w + ".mode must be \"speed\" or \"position\"");
+  law.mode =
+      mode == "position" ? runtime::TangentialMode::kPosition : runtime::TangentialMode::kSpeed;
+  if (const toml::table* lqr = subtable(ctx, tg, "lqr", w)) {
+    check_keys(ctx, *lqr, w + ".lqr", {"position", "velocity", "effort"});
+    const double effort = positive_number(ctx, *lqr, "effort", w + ".lqr", 1, true);
+    if (law.mode == runtime::TangentialMode::kPosition) {
+      const double qp = positive_number(ctx, *lqr, "position", w + ".lqr", 1, true);
+      const double qv = non_negative_number(ctx, *lqr, "velocity", w + ".lqr", 1, true);
+      if (qp > 0 && qv >= 0 && effort > 0) {
+        try {
+          const auto g = runtime::pd_lqr(qp, qv, effort);
+          law.k_position = g.kp;
+          law.k_speed = g.kd;
+        } catch (const std::exception& e) {
+          ctx.error(lqr->source(),
+                    fmt::format("{}.lqr: no gains for these weights ({})", w, e.what()));
+        }
+      }
+    } else {
+      // e' = v for the speed error: k = sqrt(q / r).
+      const double qv = positive_number(ctx, *lqr, "velocity", w + ".lqr", 1, true);
+      if (qv > 0 && effort > 0) law.k_speed = std::sqrt(qv / effort);
+    }
+  } else if (law.mode == runtime::TangentialMode::kPosition) {
+    // e'' = -kp e - kd e' is stable iff kp, kd > 0.
+    law.k_position = positive_number(ctx, tg, "kp", w, 0.0, true);
+    law.k_speed = positive_number(ctx, tg, "kd", w, 0.0, true);
+  } else {
+    if (const toml::node* kp = tg.get("kp")) {
+      ctx.error(kp->source(),
+                w + ".kp has no use in mode \"speed\" (its law is v = -kd (eta2 - reference))");
+    }
+    law.k_speed = positive_number(ctx, tg, "kd", w, 0.0, true);
+  }
+  std::vector<std::pair<double, double>> steps;
+  if (const toml::node* r = tg.get("reference")) {
+    if (r->is_integer() || r->is_floating_point()) {
+      steps.emplace_back(0.0, number(ctx, tg, "reference", w, 0.0));
+    } else if (r->is_array()) {
+      for (auto&& e : *r->as_array()) {
+        const auto pair = numbers(ctx, &e, w + ".reference entry [time, value]", 2);
+        if (pair.size() != 2) continue;
+        if (!steps.empty() && !(pair[0] > steps.back().first)) {
+          ctx.error(e.source(), fmt::format("{}.reference: the times must increase ({} after {})",
+                                            w, pair[0], steps.back().first));
+        }
+        steps.emplace_back(pair[0], pair[1]);
+      }
+    } else {
+      ctx.error(r->source(), w + ".reference must be a number or [[time, value], ...]");
+    }
+  }
+  if (steps.empty() && law.mode == runtime::TangentialMode::kPosition)
+    ctx.error(tg.source(), "missing " + w + ".reference (the position along the path to hold)");
+  law.reference = runtime::PiecewiseConstant(steps);
+  return law;
+}
+
+// A raster (boustrophedon) over pi_1, pi_2 as speed references: `lines` lines of `width`
+// along pi_1 at `speed`, alternately forwards and back, each followed by a step of
+// `spacing` along pi_2; then at rest. From where the run starts (the references are
+// rates: each segment's length is its time times the speed, the law's lag cancelling
+// between the start and the stop of a segment).
+void raster_references(double width, double spacing, int lines, double speed,
+                       std::vector<std::pair<double, double>>& first,
+                       std::vector<std::pair<double, double>>& second) {
+  double t = 0.0;
+  for (int line = 0; line < lines; ++line) {
+    first.emplace_back(t, line % 2 == 0 ? speed : -speed);
+    second.emplace_back(t, 0.0);
+    t += width / speed;
+    if (line + 1 == lines) break;
+    first.emplace_back(t, 0.0);
+    second.emplace_back(t, speed);
+    t += spacing / speed;
+  }
+  first.emplace_back(t, 0.0);
+  second.emplace_back(t, 0.0);
+}
+
+// tangential.field on a set (docs/sets.md): a spiral (a velocity field of pi) or a raster
+// (piecewise speed references), with the gains of a speed law (kd, or lqr.velocity).
+void load_field(Context& ctx, const toml::table& tg, const std::string& w, const ModelShape& shape,
+                runtime::Scenario& s) {
+  check_keys(ctx, tg, w, {"field", "kd", "lqr"});
+  runtime::TangentialLaw law;  // speed mode
+  if (const toml::table* lqr = subtable(ctx, tg, "lqr", w)) {
+    check_keys(ctx, *lqr, w + ".lqr", {"velocity", "effort"});
+    const double qv = positive_number(ctx, *lqr, "velocity", w + ".lqr", 1, true);
+    const double effort = positive_number(ctx, *lqr, "effort", w + ".lqr", 1, true);
+    if (qv > 0 && effort > 0) law.k_speed = std::sqrt(qv / effort);
+  } else {
+    law.k_speed = positive_number(ctx, tg, "kd", w, 0.0, true);
+  }
+  s.tangential.assign(static_cast<std::size_t>(shape.set_dimension), law);
+  const toml::table* f = subtable(ctx, tg, "field", w);
+  if (f == nullptr) return;
+  const std::string fw = w + ".field";
+  const std::string kind = (*f)["kind"].value_or(std::string("?"));
+  const double speed = positive_number(ctx, *f, "speed", fw, 0.0, true);
+  if (kind == "spiral") {
+    check_keys(ctx, *f, fw, {"kind", "centre", "pitch", "speed"});
+    s.field.kind = runtime::VelocityField::Kind::kSpiral;
+    s.field.speed = speed;
+    s.field.pitch = positive_number(ctx, *f, "pitch", fw, 0.0, true);
+    const auto centre = numbers(ctx, f->get("centre"), fw + ".centre", 2);
+    if (f->get("centre") == nullptr) ctx.error(f->source(), "missing " + fw + ".centre");
+    for (std::size_t k = 0; k < centre.size() && k < 2; ++k) s.field.centre[k] = centre[k];
+  } else if (kind == "raster") {
+    check_keys(ctx, *f, fw, {"kind", "width", "spacing", "lines", "speed"});
+    const double width = positive_number(ctx, *f, "width", fw, 0.0, true);
+    const double spacing = positive_number(ctx, *f, "spacing", fw, 0.0, true);
+    const double lines = positive_number(ctx, *f, "lines", fw, 1.0, true);
+    if (f->get("lines") != nullptr && (lines != std::floor(lines) || lines > 1e4)) {
+      ctx.error(f->get("lines")->source(),
+                fmt::format("{}.lines must be a whole number from 1 to 10000 (is {})", fw, lines));
+    } else if (width > 0 && spacing > 0 && speed > 0) {
+      std::vector<std::pair<double, double>> first, second;
+      raster_references(width, spacing, static_cast<int>(lines), speed, first, second);
+      s.tangential[0].reference = runtime::PiecewiseConstant(first);
+      s.tangential[1].reference = runtime::PiecewiseConstant(second);
+    }
+  } else {
+    ctx.error(f->source(), fw + ".kind must be \"spiral\" or \"raster\"");
+  }
+}
+
+// The tangential law (4.17) and its reference: one table on a path; on a set of dimension
+// c, an array of c such tables (one per component of pi) or a table with a field.
 void load_tangential(Context& ctx, const toml::table& t, const std::string& where,
                      const ModelShape& shape, runtime::Scenario& s) {
-  if (const toml::table* tg = subtable(ctx, t, "tangential", where)) {
-    const std::string w = where + ".tangential";
-    check_keys(ctx, *tg, w, {"mode", "kp", "kd", "lqr", "reference"});
-    if (shape.feedback_rows != shape.outputs) {
-      ctx.error(
-          tg->source(),
-          fmt::format("{}: the model's feedback does not linearize the motion along the path", w));
-    }
-    const std::string mode = tg->get("mode") ? (*tg)["mode"].value_or(std::string("?")) : "speed";
-    if (mode != "speed" && mode != "position")
-      ctx.error(tg->source(), w + ".mode must be \"speed\" or \"position\"");
-    s.tangential.mode =
-        mode == "position" ? runtime::TangentialMode::kPosition : runtime::TangentialMode::kSpeed;
-    if (const toml::table* lqr = subtable(ctx, *tg, "lqr", w)) {
-      check_keys(ctx, *lqr, w + ".lqr", {"position", "velocity", "effort"});
-      const double effort = positive_number(ctx, *lqr, "effort", w + ".lqr", 1, true);
-      if (s.tangential.mode == runtime::TangentialMode::kPosition) {
-        const double qp = positive_number(ctx, *lqr, "position", w + ".lqr", 1, true);
-        const double qv = non_negative_number(ctx, *lqr, "velocity", w + ".lqr", 1, true);
-        if (qp > 0 && qv >= 0 && effort > 0) {
-          try {
-            const auto g = runtime::pd_lqr(qp, qv, effort);
-            s.tangential.k_position = g.kp;
-            s.tangential.k_speed = g.kd;
-          } catch (const std::exception& e) {
-            ctx.error(lqr->source(),
-                      fmt::format("{}.lqr: no gains for these weights ({})", w, e.what()));
-          }
-        }
-      } else {
-        // e' = v for the speed error: k = sqrt(q / r).
-        const double qv = positive_number(ctx, *lqr, "velocity", w + ".lqr", 1, true);
-        if (qv > 0 && effort > 0) s.tangential.k_speed = std::sqrt(qv / effort);
-      }
-    } else if (s.tangential.mode == runtime::TangentialMode::kPosition) {
-      // e'' = -kp e - kd e' is stable iff kp, kd > 0.
-      s.tangential.k_position = positive_number(ctx, *tg, "kp", w, 0.0, true);
-      s.tangential.k_speed = positive_number(ctx, *tg, "kd", w, 0.0, true);
-    } else {
-      if (const toml::node* kp = tg->get("kp")) {
-        ctx.error(kp->source(),
-                  w + ".kp has no use in mode \"speed\" (its law is v = -kd (eta2 - reference))");
-      }
-      s.tangential.k_speed = positive_number(ctx, *tg, "kd", w, 0.0, true);
-    }
-    std::vector<std::pair<double, double>> steps;
-    if (const toml::node* r = tg->get("reference")) {
-      if (r->is_integer() || r->is_floating_point()) {
-        steps.emplace_back(0.0, number(ctx, *tg, "reference", w, 0.0));
-      } else if (r->is_array()) {
-        for (auto&& e : *r->as_array()) {
-          const auto pair = numbers(ctx, &e, w + ".reference entry [time, value]", 2);
-          if (pair.size() != 2) continue;
-          if (!steps.empty() && !(pair[0] > steps.back().first)) {
-            ctx.error(e.source(), fmt::format("{}.reference: the times must increase ({} after {})",
-                                              w, pair[0], steps.back().first));
-          }
-          steps.emplace_back(pair[0], pair[1]);
-        }
-      } else {
-        ctx.error(r->source(), w + ".reference must be a number or [[time, value], ...]");
-      }
-    }
-    if (steps.empty() && s.tangential.mode == runtime::TangentialMode::kPosition)
-      ctx.error(tg->source(), "missing " + w + ".reference (the position along the path to hold)");
-    s.tangential.reference = runtime::PiecewiseConstant(steps);
+  const toml::node* n = t.get("tangential");
+  if (n == nullptr) return;
+  const std::string w = where + ".tangential";
+  if (shape.feedback_rows != shape.outputs) {
+    ctx.error(
+        n->source(),
+        fmt::format("{}: the model's feedback does not linearize the motion along the path", w));
   }
+  const int c = shape.set_dimension;
+  if (const toml::array* laws = n->as_array(); laws != nullptr && c > 1) {
+    if (static_cast<int>(laws->size()) != c) {
+      ctx.error(n->source(), fmt::format("{} needs {} laws (one per component of pi), has {}", w, c,
+                                         laws->size()));
+    }
+    for (std::size_t k = 0; k < laws->size(); ++k) {
+      const std::string wk = fmt::format("{}[{}]", w, k);
+      if (!(*laws)[k].is_table()) {
+        ctx.error((*laws)[k].source(), wk + " must be a table");
+        continue;
+      }
+      s.tangential.push_back(load_law(ctx, *(*laws)[k].as_table(), wk));
+    }
+    return;
+  }
+  if (!n->is_table()) {
+    ctx.error(n->source(), c == 1 ? w + " must be a table"
+                                  : fmt::format("{} must be an array of {} tables (one law per "
+                                                "component of pi) or a table with a field",
+                                                w, c));
+    return;
+  }
+  const toml::table& tg = *n->as_table();
+  if (c > 1) {
+    if (tg.get("field") == nullptr) {
+      ctx.error(n->source(),
+                fmt::format("{}: a set of dimension {} needs one law per component of pi (an "
+                            "array of {} tables) or a field",
+                            w, c, c));
+      return;
+    }
+    load_field(ctx, tg, w, shape, s);
+    return;
+  }
+  s.tangential = {load_law(ctx, tg, w)};
 }
 
 // An obstruction or a locked joint (experiment 3).
@@ -362,7 +487,10 @@ void load_disturbance(Context& ctx, const toml::table& t, const std::string& whe
     const std::string w = where + ".disturbance";
     check_keys(ctx, *d, w, {"kind", "start", "end", "stiffness", "damping", "joints"});
     const std::string kind = (*d)["kind"].value_or(std::string("?"));
-    if (kind == "obstruction") {
+    if (kind == "obstruction" && shape.set_dimension > 1) {
+      ctx.error(d->source(), w + ": an obstruction pushes back along a path's tangent; on a set "
+                                 "use kind = \"lock\"");
+    } else if (kind == "obstruction") {
       s.disturbance.kind = runtime::Disturbance::Kind::kObstruction;
     } else if (kind == "lock") {
       s.disturbance.kind = runtime::Disturbance::Kind::kLock;

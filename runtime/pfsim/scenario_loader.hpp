@@ -11,6 +11,7 @@ namespace pfgen::pfsim {
 
 struct ModelShape {
   int dof, inputs, outputs, tangential, feedback_rows;
+  int set_dimension;                 // c (docs/sets.md): 1 on a path
   std::vector<double> input_limits;  // |u_i| limits (the largest finite value: none)
 };
 

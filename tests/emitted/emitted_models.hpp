@@ -15,6 +15,7 @@
 #include "puck_one_force_circle.hpp"
 #include "puck_one_force_line.hpp"
 #include "puck_rotation_line.hpp"
+#include "spatial_arm_sphere.hpp"
 #include "three_link_arm.hpp"
 #include "three_link_arm_seam.hpp"
 // The robots' code is built in the Release suite only, and in double only
@@ -24,6 +25,7 @@
 #include "panda_line.hpp"
 #include "ur5_circle.hpp"
 #include "ur5_seam.hpp"
+#include "ur5_table.hpp"
 #else
 #define PFGEN_EMITTED_ROBOTS 0
 #endif
@@ -131,10 +133,11 @@ std::vector<Emitted<S>> emitted_models() {
         PFGEN_EMITTED(flexible_five_bar, S), PFGEN_EMITTED(flexible_five_bar_computed, S),
         PFGEN_EMITTED(pendubot_line, S), PFGEN_EMITTED(puck_circle, S),
         PFGEN_EMITTED(puck_one_force_circle, S), PFGEN_EMITTED(puck_one_force_line, S),
-        PFGEN_EMITTED(puck_rotation_line, S), PFGEN_EMITTED(three_link_arm, S),
-        PFGEN_EMITTED(three_link_arm_seam, S),
+        PFGEN_EMITTED(puck_rotation_line, S), PFGEN_EMITTED(spatial_arm_sphere, S),
+        PFGEN_EMITTED(three_link_arm, S), PFGEN_EMITTED(three_link_arm_seam, S),
 #if PFGEN_EMITTED_ROBOTS
-        PFGEN_EMITTED(ur5_circle, S), PFGEN_EMITTED(ur5_seam, S), PFGEN_EMITTED(panda_line, S),
+        PFGEN_EMITTED(ur5_circle, S), PFGEN_EMITTED(ur5_seam, S), PFGEN_EMITTED(ur5_table, S),
+        PFGEN_EMITTED(panda_line, S),
 #endif
   };
 }

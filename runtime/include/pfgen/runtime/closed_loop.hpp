@@ -86,15 +86,21 @@ struct Scenario {
   Integrator integrator = Integrator::kRk4;
   // Initial state: explicit, or on the path at start_theta moving at start_speed (arc
   // length per second) with the output offset by start_offset (then found by inverse
-  // kinematics from ik_seed, holding the coordinates in hold).
+  // kinematics from ik_seed, holding the coordinates in hold). On a set of dimension c > 1
+  // (docs/sets.md): at the c parameters start_parameters (start_theta is the first) moving
+  // at the parameter rates start_rates.
   std::vector<double> q0, dq0;
   std::optional<double> start_theta;
   double start_speed = 0.0;
+  std::vector<double> start_parameters, start_rates;
   std::vector<double> start_offset, ik_seed;
   std::vector<int> hold;
   std::string start_source;           // where the start is given (FILE:LINE:COL), for messages
   std::vector<PidGains> transversal;  // one per lambda component
-  TangentialLaw tangential;
+  // One law per component of pi (one on a path); empty without a tangential law. With an
+  // active field, each law's speed reference comes from it instead.
+  std::vector<TangentialLaw> tangential;
+  VelocityField field;
   Disturbance disturbance;
   ObserverConfig observer;
   Limits limits;
@@ -106,8 +112,8 @@ struct Scenario {
 struct Sample {
   double t = 0.0;
   std::vector<double> q, dq, u, xi, eta, y;
-  double reference = 0.0;
-  double observer_error = 0.0;  // |x - x_hat|
+  std::vector<double> reference;  // of each tangential law (none without one)
+  double observer_error = 0.0;    // |x - x_hat|
   int status = 0;
   double distance = 0.0;  // of y to the path (pfsim fills it in; NaN without a curve)
 };
@@ -117,7 +123,8 @@ struct Summary {
   bool finite = true;
   double max_abs_lambda = 0.0;
   std::optional<double> max_abs_lambda_disturbed;
-  // At the end, with a tangential law (none for m = p - 1 or without a projection).
+  // At the end, with a tangential law (none for m = p - 1 or without a projection); on a
+  // set the largest over its components.
   std::optional<double> final_tangential_error;
   double max_abs_u = 0.0;
   double max_abs_dq = 0.0;  // largest coordinate speed
@@ -152,7 +159,9 @@ class VectorSink : public SampleSink {
 template <class M>
 class Simulation {
  public:
-  static constexpr int kN = M::kDof, kX = M::kStates, kL = M::kOutputs - 1, kU = M::kInputs;
+  // kC: the set's dimension (1 on a path), kL = p - c components of lambda.
+  static constexpr int kN = M::kDof, kX = M::kStates, kC = M::kSetDimension, kL = M::kOutputs - kC,
+                       kU = M::kInputs;
   static constexpr int kS = 2 * kX + kL;  // plant x, observer x_hat, integral z
   using State = std::array<double, kS>;
 
@@ -166,18 +175,21 @@ class Simulation {
     if (static_cast<int>(sc_.transversal.size()) != kL) {
       throw std::invalid_argument("scenario needs one transversal gain set per lambda component");
     }
-    if (M::kPathClosed && M::kHasCurve) {
-      double interval[2];
-      M::path_interval(p_, interval);
-      if (sc_.tangential.period == 0.0) sc_.tangential.period = interval[1] - interval[0];
+    if (sc_.tangential.empty()) sc_.tangential.resize(kC);  // no law: v = 0 along the set
+    if (static_cast<int>(sc_.tangential.size()) != kC) {
+      throw std::invalid_argument("scenario needs one tangential law per component of pi");
     }
-    if (M::kWaypointPath && !M::kPathClosed) {
+    std::array<double, 2 * kC> interval{};
+    const bool has_interval = M::kHasCurve && M::path_interval(p_, interval.data());
+    for (int k = 0; k < kC && has_interval; ++k) {
+      TangentialLaw& law = sc_.tangential[static_cast<std::size_t>(k)];
+      if (M::set_closed(k) && law.period == 0.0) law.period = interval[2 * k + 1] - interval[2 * k];
+    }
+    if (M::kWaypointPath && !M::kPathClosed && has_interval) {
       // Beyond an open spline's ends there is no projection: stop before them.
-      double interval[2];
-      M::path_interval(p_, interval);
-      sc_.tangential.stops = true;
-      sc_.tangential.lower = interval[0];
-      sc_.tangential.upper = interval[1];
+      sc_.tangential[0].stops = true;
+      sc_.tangential[0].lower = interval[0];
+      sc_.tangential[0].upper = interval[1];
     }
   }
 
@@ -186,7 +198,11 @@ class Simulation {
     State s{};
     Eigen::VectorXd q(kN), dq(kN);
     if (sc_.start_theta) {
-      place_on_path(*sc_.start_theta, q, dq);
+      std::array<double, kC> theta{};
+      theta[0] = *sc_.start_theta;
+      for (int k = 1; k < kC && k < static_cast<int>(sc_.start_parameters.size()); ++k)
+        theta[static_cast<std::size_t>(k)] = sc_.start_parameters[static_cast<std::size_t>(k)];
+      place_on_path(theta.data(), q, dq);
     } else {
       if (static_cast<int>(sc_.q0.size()) != kN || static_cast<int>(sc_.dq0.size()) != kN) {
         throw std::invalid_argument("scenario needs q0 and dq0 with one value per coordinate");
@@ -259,16 +275,26 @@ class Simulation {
                                                   xi[static_cast<std::size_t>(2 * i + 1)], z[i]);
     }
     if (M::kFeedbackRows == M::kOutputs) {
-      double eta[2] = {0.0, 0.0};
-      M::tangential_coordinates(p_, xc, eta);
-      v[static_cast<std::size_t>(kL)] = sc_.tangential.output(eta, t);
+      std::array<double, 2 * kC> eta{};
+      M::tangential_coordinates(p_, xc, eta.data());
+      std::array<double, kC> field{}, rate{};
+      if (sc_.field.active()) field_speeds(eta.data(), field.data(), rate.data());
+      for (int k = 0; k < kC; ++k) {
+        const TangentialLaw& law = sc_.tangential[static_cast<std::size_t>(k)];
+        // (4.17) with the field's speed as reference: its rate along the motion, d/dt w(pi)
+        // = (dw/dpi) Lf pi, is fed forward, so that the speed error decays as e' = -kd e and
+        // pi follows the field's integral curves (without it the lag turns a spiral outwards).
+        v[static_cast<std::size_t>(kL + k)] =
+            sc_.field.active() ? law.output_toward(eta.data() + 2 * k, field[k]) + rate[k]
+                               : law.output(eta.data() + 2 * k, t);
+      }
     }
     int status = M::feedback(p_, xc, v.data(), u);
     if (status == 0 && sc_.kernel.enabled) add_posture(xc, v, u);
     *fallback = false;
     if (status != 0 && M::kFeedbackRows == M::kOutputs) {
       // Section 3.3.4: without the tangential transformation, keep the output on the path.
-      v[static_cast<std::size_t>(kL)] = 0.0;
+      for (int k = 0; k < kC; ++k) v[static_cast<std::size_t>(kL + k)] = 0.0;
       status = M::transversal_feedback(p_, xc, v.data(), u);
       *fallback = true;
     }
@@ -285,6 +311,28 @@ class Simulation {
   }
 
   const Scenario& scenario() const { return sc_; }
+
+  // The speed references of the velocity field at eta = (pi_1, Lf pi_1, ...): pi_1 and pi_2
+  // from the field, the other components 0; with `rate`, also their rate of change along
+  // the motion (a central difference of the field along Lf pi).
+  void field_speeds(const double* eta, double* out, double* rate = nullptr) const {
+    for (int k = 0; k < kC; ++k) out[k] = 0.0;
+    if (rate != nullptr) {
+      for (int k = 0; k < kC; ++k) rate[k] = 0.0;
+    }
+    if constexpr (kC >= 2) {
+      const double pi[2] = {eta[0], eta[2]};
+      sc_.field.speeds(pi, out);
+      if (rate == nullptr) return;
+      const double h = 1e-6;  // s: the field is smooth away from its centre
+      const double ahead[2] = {pi[0] + h * eta[1], pi[1] + h * eta[3]};
+      const double behind[2] = {pi[0] - h * eta[1], pi[1] - h * eta[3]};
+      double plus[2], minus[2];
+      sc_.field.speeds(ahead, plus);
+      sc_.field.speeds(behind, minus);
+      for (int k = 0; k < 2; ++k) rate[k] = (plus[k] - minus[k]) / (2 * h);
+    }
+  }
 
  private:
   static constexpr int kKernel = kU - M::kFeedbackRows;
@@ -318,11 +366,23 @@ class Simulation {
     }
   }
 
-  void place_on_path(double theta, Eigen::VectorXd& q, Eigen::VectorXd& dq) const {
-    Eigen::VectorXd target(M::kOutputs), tangent(M::kOutputs);
+  void place_on_path(const double* theta, Eigen::VectorXd& q, Eigen::VectorXd& dq) const {
+    Eigen::VectorXd target(M::kOutputs);
+    std::array<double, M::kOutputs * kC> jacobian{};
     if (!M::path_point(plant_, theta, target.data()) ||
-        !M::path_tangent(plant_, theta, tangent.data())) {
+        !M::path_tangent(plant_, theta, jacobian.data())) {
       throw std::invalid_argument("start_theta needs a model with a curve");
+    }
+    // The output's velocity: along the path at start_speed (arc length per second), or on
+    // a set the parameters' rates through d sigma / d theta.
+    Eigen::VectorXd velocity = Eigen::VectorXd::Zero(M::kOutputs);
+    if (kC == 1) {
+      velocity = row_major(jacobian.data(), M::kOutputs, 1).col(0).normalized() * sc_.start_speed;
+    } else {
+      for (int k = 0; k < kC && k < static_cast<int>(sc_.start_rates.size()); ++k) {
+        velocity += row_major(jacobian.data(), M::kOutputs, kC).col(k) *
+                    sc_.start_rates[static_cast<std::size_t>(k)];
+      }
     }
     for (int i = 0; i < M::kOutputs && i < static_cast<int>(sc_.start_offset.size()); ++i) {
       target[i] += sc_.start_offset[static_cast<std::size_t>(i)];
@@ -350,12 +410,12 @@ class Simulation {
     }
     if (!(residual(q).norm() < 1e-9))
       throw std::runtime_error("inverse kinematics did not reach the start point");
-    // Velocity along the path at start_speed (arc length per second), minimum norm.
-    dq = minimum_norm(free_jacobian(q), tangent.normalized() * sc_.start_speed, 0.0);
+    dq = minimum_norm(free_jacobian(q), velocity, 0.0);  // minimum norm
   }
 
   void catch_point(const double* x) {
     M::output(plant_, x, caught_y_.data());
+    if constexpr (kC > 1) return;  // the scenario loader refuses an obstruction on a set
     // The path's tangent at the closest of many points of the curve.
     double interval[2] = {0.0, 1.0};
     M::path_interval(plant_, interval);
@@ -363,7 +423,7 @@ class Simulation {
     for (int k = 0; k <= 4000; ++k) {
       const double th = interval[0] + (interval[1] - interval[0]) * k / 4000.0;
       std::array<double, M::kOutputs> y{};
-      M::path_point(plant_, th, y.data());
+      M::path_point(plant_, &th, y.data());
       double d = 0.0;
       for (int i = 0; i < M::kOutputs; ++i) {
         d += (y[static_cast<std::size_t>(i)] - caught_y_[i]) *
@@ -374,7 +434,7 @@ class Simulation {
         best_theta = th;
       }
     }
-    M::path_tangent(plant_, best_theta, caught_tangent_.data());
+    M::path_tangent(plant_, &best_theta, caught_tangent_.data());
     caught_tangent_.normalize();
   }
 
@@ -473,8 +533,8 @@ class Simulation {
     std::array<double, (kL > 0 ? 2 * kL : 1)> xi{};
     M::transversal_coordinates(plant_, x, xi.data());
     xi_now_ = xi;
-    double eta[2] = {0.0, 0.0};
-    M::tangential_coordinates(plant_, x, eta);
+    std::array<double, 2 * kC> eta{};
+    M::tangential_coordinates(plant_, x, eta.data());
     bool finite = true;
     for (int i = 0; i < kS; ++i) finite = finite && std::isfinite(s[i]);
     for (double v : u) finite = finite && std::isfinite(v);
@@ -491,8 +551,17 @@ class Simulation {
     for (double v : u) summary.max_abs_u = std::max(summary.max_abs_u, std::abs(v));
     for (int i = 0; i < kN; ++i)
       summary.max_abs_dq = std::max(summary.max_abs_dq, std::abs(x[kN + i]));
-    if (M::kTangential && M::kFeedbackRows == M::kOutputs)
-      summary.final_tangential_error = sc_.tangential.error(eta, t);
+    std::array<double, kC> field{};
+    if (sc_.field.active()) field_speeds(eta.data(), field.data());
+    if (M::kTangential && M::kFeedbackRows == M::kOutputs) {
+      double error = 0.0;
+      for (int k = 0; k < kC; ++k) {
+        const TangentialLaw& law = sc_.tangential[static_cast<std::size_t>(k)];
+        const double* e = eta.data() + 2 * k;
+        error = std::max(error, sc_.field.active() ? std::abs(e[1] - field[k]) : law.error(e, t));
+      }
+      summary.final_tangential_error = error;
+    }
     if (sink == nullptr || !(record || summary.failure)) return;
     Sample sample;
     sample.t = t;
@@ -500,13 +569,18 @@ class Simulation {
     sample.dq.assign(x + kN, x + kX);
     sample.u.assign(u.begin(), u.end());
     sample.xi.assign(xi.begin(), xi.begin() + 2 * kL);
-    if (M::kTangential) sample.eta.assign(eta, eta + 2);
+    if (M::kTangential) sample.eta.assign(eta.begin(), eta.end());
     sample.y.resize(M::kOutputs);
     M::output(plant_, x, sample.y.data());
-    // The reference the law used: an open waypoint path's speed is brought to zero at its ends.
-    sample.reference = sc_.tangential.mode == TangentialMode::kSpeed
-                           ? sc_.tangential.speed_reference(eta[0], t)
-                           : sc_.tangential.reference(t);
+    // The reference each law used: an open waypoint path's speed is brought to zero at its
+    // ends; a field gives the speeds.
+    for (int k = 0; k < kC && M::kTangential && M::kFeedbackRows == M::kOutputs; ++k) {
+      const TangentialLaw& law = sc_.tangential[static_cast<std::size_t>(k)];
+      sample.reference.push_back(sc_.field.active() ? field[k]
+                                 : law.mode == TangentialMode::kSpeed
+                                     ? law.speed_reference(eta[2 * k], t)
+                                     : law.reference(t));
+    }
     double e = 0.0;
     for (int i = 0; i < kX; ++i) e += (x[i] - s[kX + i]) * (x[i] - s[kX + i]);
     sample.observer_error = std::sqrt(e);

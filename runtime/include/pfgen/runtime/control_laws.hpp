@@ -85,6 +85,38 @@ struct TangentialLaw {
     return mode == TangentialMode::kPosition ? std::abs(position_error(eta[0], t))
                                              : std::abs(eta[1] - speed_reference(eta[0], t));
   }
+  // The speed law towards a reference given from outside (a velocity field).
+  double output_toward(const double* eta, double speed) const {
+    return -k_speed * (eta[1] - speed);
+  }
+};
+
+// A velocity field on a set of dimension c >= 2 (docs/sets.md): the speed references of
+// pi_1 and pi_2 as functions of (pi_1, pi_2), the other components held at speed 0.
+// Spiral: the Archimedean spiral r = pitch * phi / (2 pi) around `centre`, outwards and
+// counter-clockwise, at `speed` along it: the direction r e_phi + pitch / (2 pi) e_r, so
+// that each turn moves one pitch outwards.
+struct VelocityField {
+  enum class Kind { kNone, kSpiral } kind = Kind::kNone;
+  double centre[2] = {0.0, 0.0};
+  double pitch = 0.0, speed = 0.0;
+
+  bool active() const { return kind != Kind::kNone; }
+  void speeds(const double* pi, double* out) const {
+    const double x = pi[0] - centre[0], y = pi[1] - centre[1];
+    const double r = std::hypot(x, y);
+    if (!(r > 0.0)) {  // at the centre: outwards along pi_1
+      out[0] = speed;
+      out[1] = 0.0;
+      return;
+    }
+    const double radial = pitch / (2.0 * 3.14159265358979323846);
+    // r e_phi + radial e_r, e_phi = (-y, x) / r, e_r = (x, y) / r.
+    const double dx = -y + radial * x / r, dy = x + radial * y / r;
+    const double norm = std::hypot(dx, dy);
+    out[0] = speed * dx / norm;
+    out[1] = speed * dy / norm;
+  }
 };
 
 }  // namespace pfgen::runtime

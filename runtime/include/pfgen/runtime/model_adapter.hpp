@@ -1,8 +1,36 @@
 // PFGEN_RUNTIME_MODEL(NS) gives the emitted code in namespace NS (pfgen generate) the
 // static interface the runtime's templates use: one struct per model, no virtual calls.
+// Use it at global scope (it adds a using-directive to namespace NS).
 #pragma once
 
+namespace pfgen::runtime {
+
+// What a path's emitted code does not declare: kSetClosed is emitted for sets of dimension
+// c > 1 only (docs/sets.md), so that a path's code stays as it was. The adapter's
+// using-directive makes NS::kSetClosed find this one only where NS has none of its own.
+namespace set_defaults {
+inline constexpr bool kSetClosed[1] = {false};
+}  // namespace set_defaults
+
+// The curve's parameters as an array on a path (one) as on a set (c): the emitted
+// path_point and path_tangent take a scalar theta on a path and an array on a set.
+template <class P>
+bool call_with_parameters(bool (*f)(const P&, double, double*) noexcept, const P& p,
+                          const double* theta, double* out) {
+  return f(p, theta[0], out);
+}
+template <class P>
+bool call_with_parameters(bool (*f)(const P&, const double*, double*) noexcept, const P& p,
+                          const double* theta, double* out) {
+  return f(p, theta, out);
+}
+
+}  // namespace pfgen::runtime
+
 #define PFGEN_RUNTIME_MODEL(NS)                                                                   \
+  namespace NS {                                                                                  \
+  using namespace ::pfgen::runtime::set_defaults;                                                 \
+  }                                                                                               \
   struct NS##_model {                                                                             \
     using Params = NS::Params;                                                                    \
     [[maybe_unused]] static constexpr const char* kName = #NS;                                    \
@@ -43,11 +71,16 @@
     static void output_jacobian(const Params& p, const double* q, double* j) {                    \
       NS::output_jacobian(p, q, j);                                                               \
     }                                                                                             \
-    static bool path_point(const Params& p, double t, double* y) {                                \
-      return NS::path_point(p, t, y);                                                             \
+    /* c: 1 on a path; theta has kSetDimension entries, path_tangent gives kOutputs x c */        \
+    [[maybe_unused]] static constexpr int kSetDimension = NS::kOutputs - NS::kTransversal / 2;    \
+    static bool set_closed(int k) {                                                               \
+      return kSetDimension == 1 ? NS::kPathClosed : NS::kSetClosed[k];                            \
     }                                                                                             \
-    static bool path_tangent(const Params& p, double t, double* y) {                              \
-      return NS::path_tangent(p, t, y);                                                           \
+    static bool path_point(const Params& p, const double* theta, double* y) {                     \
+      return ::pfgen::runtime::call_with_parameters(&NS::path_point, p, theta, y);                \
+    }                                                                                             \
+    static bool path_tangent(const Params& p, const double* theta, double* dy) {                  \
+      return ::pfgen::runtime::call_with_parameters(&NS::path_tangent, p, theta, dy);             \
     }                                                                                             \
     static bool path_interval(const Params& p, double* i) { return NS::path_interval(p, i); }     \
     [[maybe_unused]] static constexpr int kParameters = NS::kParameters;                          \

@@ -49,6 +49,16 @@ struct AlongPathResult {
   std::optional<double> start_theta;
   Eigen::VectorXd start_parameters;  // all of them, for a set
   Eigen::VectorXd start_q;
+  // A set's grid (c > 1; the first parameter fastest), for the report's map over the
+  // parameters' box: each point's parameters and sigma_min / sigma_max of [dh g_v | K]
+  // (3.15) and of dh g_v (3.26), NaN where it was not reached or the condition does not
+  // apply.
+  struct GridMargins {
+    Eigen::VectorXd parameters;
+    double ratio_3_15 = 0.0, ratio_3_26 = 0.0;
+  };
+  std::vector<GridMargins> grid;
+  std::vector<double> grid_axis_begin, grid_axis_end;  // first and last value per parameter
 };
 
 AlongPathResult check_along_path(const Model& model, const Evaluator& evaluator);
@@ -59,6 +69,7 @@ AlongPathResult check_along_path(const Model& model, const Evaluator& evaluator)
 struct PathStart {
   double theta = 0.0;
   Eigen::VectorXd q;
+  Eigen::VectorXd parameters;  // all c of them on a set (docs/sets.md); theta on a path
 };
 std::optional<PathStart> find_path_start(const Model& model, const Evaluator& evaluator);
 

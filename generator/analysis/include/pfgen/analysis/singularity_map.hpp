@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "pfgen/analysis/along_path.hpp"
 #include "pfgen/analysis/evaluation.hpp"
 #include "pfgen/model/model.hpp"
 
@@ -30,6 +31,8 @@ struct SingularityMap {
   std::vector<bool> crossing_3_26;
   std::vector<Eigen::Vector2d> path;       // the curve in plane coordinates
   std::vector<Eigen::Vector2d> waypoints;  // a waypoint path's points, likewise
+  // A set's map (over its parameters): the zeros check located between grid points.
+  std::vector<Eigen::Vector2d> located;
   int reachable_count = 0, failing_3_26 = 0, failing_3_15 = 0;
   bool applies_3_26 = false;  // m >= p
 };
@@ -39,6 +42,11 @@ inline constexpr double kMapFailureRatio = 1e-3;
 
 // Needs a curve and a seed (inverse kinematics starts there). `grid` points per side.
 SingularityMap compute_singularity_map(const Model& model, const Evaluator& evaluator, int grid);
+
+// A set of dimension 2 (docs/sets.md): the map over its parameters' box, from check's grid
+// (samples x samples points, each configuration found by the check's continuation), with
+// the zeros that check located between grid points.
+SingularityMap set_singularity_map(const Model& model, const AlongPathResult& along);
 
 // gnuplot data (u v ratio_3_26 ratio_3_15 crossing_3_26 per line, blank lines between rows), the
 // path (u v), and a script that draws both maps side by side into `png`.

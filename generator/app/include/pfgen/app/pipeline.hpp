@@ -20,10 +20,6 @@ struct StageTimes {
 // Called after each stage with its name and the time since the start.
 using ProgressFn = std::function<void(const std::string& stage, double elapsed)>;
 
-// Throws InputError (at [path].constraint) for a set of dimension c > 1 (docs/sets.md), which
-// `command` does not handle yet.
-void refuse_sets(const char* command, const Model& model);
-
 // Loads a model file and derives its mechanics and control quantities; throws InputError
 // when the file is bad or the derived expressions exceed budget.size. (Time and memory are
 // the caller's to limit: see child_process.hpp.)

@@ -150,7 +150,7 @@ struct Model {
   std::size_t inputs() const { return u.size(); }
   std::size_t outputs() const { return output.size(); }
   // A waypoint path has both: theta* is its projection and the spline its curve.
-  bool has_projection() const { return projection.has_value() || waypoints.has_value(); }
+  bool has_projection() const { return !projections.empty() || waypoints.has_value(); }
   bool has_curve() const { return !curve.empty() || waypoints.has_value(); }
   bool has_waypoints() const { return waypoints.has_value(); }
   // c: 1 for a path, 2 for a surface, ... (docs/sets.md).
