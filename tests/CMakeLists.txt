@@ -181,8 +181,8 @@ endforeach()
 # Issue 20.3: the self-test finds its path states from where check reached the path, seeded
 # at full stretch (two_link_ellipse) or with the path's begin out of reach
 # (two_link_partial_line).
-# And a set of dimension 2 whose (3.26) fails along a line of it (spatial_arm_plane).
-foreach(model two_link_ellipse two_link_partial_line spatial_arm_plane)
+# And sets of dimension 2: a plane whose (3.26) fails along a line of it, a tilted plane.
+foreach(model two_link_ellipse two_link_partial_line spatial_arm_plane spatial_arm_tilted_plane)
   pfgen_add_controller(self_plain_${model} ${PROJECT_SOURCE_DIR}/tests/models/${model}.toml
                        TESTS plain)
   target_compile_options(self_plain_${model} PRIVATE ${PFGEN_EMITTED_WARNINGS})

@@ -16,8 +16,8 @@
 #if !PFGEN_SANITIZE
 #include "ur5_seam.hpp"  // the robots' code is in the Release suite only
 #endif
+#include "model_scenarios.hpp"
 #include "pfgen/runtime/model_adapter.hpp"
-#include "scenario_loader.hpp"
 #include "test_support.hpp"
 
 #ifndef PFGEN_SANITIZE  // AddressSanitizer owns malloc; the allocation test runs without it
@@ -40,9 +40,7 @@ using runtime::Simulation;
 
 template <class M>
 Scenario scenario(const std::string& name) {
-  const pfsim::ModelShape shape{M::kDof,          M::kInputs,       M::kOutputs, M::kTangential,
-                                M::kFeedbackRows, M::kSetDimension, {}};
-  return pfsim::load_scenario(std::string("models/scenarios/") + M::kName + ".toml", name, shape);
+  return testing::model_scenario<M>(name);
 }
 
 template <class M>

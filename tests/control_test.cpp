@@ -18,7 +18,8 @@ const char* const kModels[] = {
     "models/puck_one_force_circle.toml", "models/puck_rotation_line.toml",
     "tests/models/spatial_arm.toml", "tests/models/acrobot.toml", "bench/models/chain6.toml",
     // Sets of dimension 2 (docs/sets.md): lambda has one component, pi two.
-    "models/spatial_arm_sphere.toml", "tests/models/spatial_arm_plane.toml"};
+    "models/spatial_arm_sphere.toml", "tests/models/spatial_arm_plane.toml",
+    "tests/models/spatial_arm_tilted_plane.toml"};
 
 class LieDerivativeTest : public ::testing::TestWithParam<const char*> {
  protected:

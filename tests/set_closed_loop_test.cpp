@@ -6,12 +6,13 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "model_scenarios.hpp"
 #include "pfgen/runtime/closed_loop.hpp"
 #include "pfgen/runtime/model_adapter.hpp"
-#include "scenario_loader.hpp"
 #include "spatial_arm_sphere.hpp"
 #if !PFGEN_SANITIZE
 #include "ur5_table.hpp"
@@ -31,9 +32,7 @@ using runtime::Scenario;
 
 template <class M>
 Scenario scenario(const std::string& name) {
-  const pfsim::ModelShape shape{M::kDof,          M::kInputs,       M::kOutputs, M::kTangential,
-                                M::kFeedbackRows, M::kSetDimension, {}};
-  return pfsim::load_scenario(std::string("models/scenarios/") + M::kName + ".toml", name, shape);
+  return testing::model_scenario<M>(name);
 }
 
 template <class M>
@@ -122,7 +121,69 @@ TEST(SetClosedLoopTest, ASpiralFieldMovesTheTipAlongASpiralOnTheSphere) {
     r_last = std::hypot(dx, dy);
   }
   EXPECT_GT(phi - phi_first, 2 * M_PI);  // more than a turn after the first second
-  EXPECT_NEAR(r_last - r_first, pitch * (phi - phi_first) / (2 * M_PI), 2e-3);
+  EXPECT_NEAR(r_last - r_first, pitch * (phi - phi_first) / (2 * M_PI), 2e-4);
+}
+
+// The radius of the Archimedean spiral r = a phi (a = pitch / 2 pi) after an arc length s
+// from its centre: s(phi) = a/2 (phi sqrt(1 + phi^2) + asinh(phi)), solved by bisection.
+double spiral_radius(double pitch, double s) {
+  const double a = pitch / (2 * M_PI);
+  double lo = 0.0, hi = 1e4;
+  for (int it = 0; it < 200; ++it) {
+    const double phi = 0.5 * (lo + hi);
+    (a / 2 * (phi * std::sqrt(1 + phi * phi) + std::asinh(phi)) < s ? lo : hi) = phi;
+  }
+  return a * 0.5 * (lo + hi);
+}
+
+// pi - centre, the azimuth wrapped to its nearest copy (the sphere's u is closed).
+double radius_from(const Sample& x, double u0, double v0, double period) {
+  double du = x.eta[0] - u0;
+  du -= period * std::round(du / period);
+  return std::hypot(du, x.eta[2] - v0);
+}
+
+TEST(SetClosedLoopTest, ASpiralAcrossTheSeamOfAClosedParameterStaysASpiral) {
+  // Centred at u = 1.8 m of arc, next to the azimuth's seam at pi R = 1.885 m where pi1 jumps
+  // by the period 2 pi R: the field measures from the centre's nearest copy, so the tip goes
+  // on along the spiral across the seam (twice in 14 s).
+  Scenario s = scenario<spatial_arm_sphere_model>("spiral");
+  s.duration = 14.0;
+  s.start_offset.clear();
+  s.start_theta = 1.80;
+  s.start_parameters = {1.80, 1.21};
+  s.ik_seed = {3.0, -0.8, -1.7};
+  s.field.centre[0] = 1.80;
+  s.field.centre[1] = 1.2;
+  runtime::Summary summary;
+  const std::vector<Sample> samples = simulate<spatial_arm_sphere_model>(s, summary);
+  const double period = 2 * M_PI * spatial_arm_sphere::Params{}.R;
+  int crossings = 0;
+  double previous = samples.front().eta[0], widest = 0.0;
+  for (const Sample& x : samples) {
+    crossings += std::abs(x.eta[0] - previous) > 1.0;
+    previous = x.eta[0];
+    widest = std::max(widest, radius_from(x, 1.80, 1.2, period));
+  }
+  EXPECT_EQ(crossings, 2);
+  // 14 s at 0.1 m/s (less the speed law's lag of 1/kd s at the start) along the spiral from
+  // 1 cm off its centre: r = 0.1333 m, the widest it has been.
+  const double final_radius = radius_from(samples.back(), 1.80, 1.2, period);
+  EXPECT_NEAR(final_radius, spiral_radius(0.04, 0.1 * (14.0 - 1.0 / 30.0)), 2e-3);
+  EXPECT_DOUBLE_EQ(final_radius, widest);
+  EXPECT_LT(summary.max_abs_lambda, 1e-12);
+  EXPECT_LT(*summary.final_tangential_error, 1e-9);
+}
+
+TEST(SetClosedLoopTest, AnObstructionHasNoTangentToPushAlongOnASet) {
+  // The scenario loader refuses it at its position; a Scenario built in code is refused by
+  // the simulation itself rather than run without its force.
+  Scenario s = scenario<spatial_arm_sphere_model>("position");
+  s.disturbance.kind = runtime::Disturbance::Kind::kObstruction;
+  s.disturbance.start = 1.0;
+  s.disturbance.end = 2.0;
+  EXPECT_THROW((runtime::Simulation<spatial_arm_sphere_model>(s, spatial_arm_sphere::Params{})),
+               std::invalid_argument);
 }
 
 TEST(SetClosedLoopTest, AStartOnTheSetTakesEveryParameterAndItsRate) {
@@ -172,6 +233,20 @@ TEST(SetClosedLoopTest, TheUr5RastersItsTablePlane) {
       }
     }
   }
+}
+
+TEST(SetClosedLoopTest, TheUr5SpiralsOutFromTheCentreItStartsAt) {
+  // Started at the field's centre, where its direction turns on a scale of the distance to
+  // it: the fed-forward rate is limited to the spiral's sharpest turn, so the inputs stay
+  // those of holding the arm (gravity) and the tool spirals out on the table.
+  runtime::Summary summary;
+  const Scenario s = scenario<ur5_table_model>("spiral");
+  const std::vector<Sample> samples = simulate<ur5_table_model>(s, summary);
+  EXPECT_LT(summary.max_abs_u, 40.0);
+  EXPECT_LT(summary.max_abs_lambda, 1e-10);
+  const Sample& last = samples.back();
+  EXPECT_NEAR(std::hypot(last.eta[0] - 0.52, last.eta[2] - 0.07),
+              spiral_radius(0.02, 0.05 * (s.duration - 1.0 / std::sqrt(1e3))), 1e-3);
 }
 #endif
 

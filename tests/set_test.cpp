@@ -151,6 +151,30 @@ TEST(SetTest, TheTangentialConditionFailsExactlyOnTheBaseAxisLine) {
             0);
 }
 
+// A tilted plane whose box stays clear of the base axis: both conditions hold at all 256
+// grid points. (Widened to a in [-0.35, 0.35], the box holds the one point where the tip
+// crosses the axis, an isolated zero of det(dh g_v) that changes sign along no grid line:
+// the grid sees it only as a small margin, 0.0896; docs/sets.md.)
+TEST(SetTest, OnATiltedPlaneClearOfTheBaseAxisBothConditionsHold) {
+  std::string out, err;
+  ASSERT_EQ(run_pfgen({"check", "tests/models/spatial_arm_tilted_plane.toml", "--json",
+                       "--require", "tangential"},
+                      out, err),
+            0)
+      << err;
+  for (const char* text : {"\"set_dimension\": 2", "\"reached\": 256", "\"transversal_ok\": true",
+                           "\"tangential_ok\": true", "\"min_margin_3_15\": 1.26889",
+                           "\"min_margin_3_26\": 0.82764"}) {
+    EXPECT_NE(out.find(text), std::string::npos) << text << "\n" << out;
+  }
+  const std::string wide = written_with("tests/models/spatial_arm_tilted_plane.toml",
+                                        "pfgen_tilted_wide.toml",
+                                        {{"[[0.0, 0.35], [-0.3, 0.3]]", "[[-0.35, 0.35], [-0.3, 0.3]]"}});
+  EXPECT_EQ(run_pfgen({"check", wide, "--json"}, out, err), 0) << err;
+  std::filesystem::remove(wide);
+  EXPECT_NE(out.find("\"min_margin_3_26\": 0.08961"), std::string::npos) << out;
+}
+
 // One input (the elbow) and a box over the poles, where the polar parameterization
 // degenerates and K turns over: (3.15) holds everywhere (a sign flip of det [dh g_v | K]
 // between neighbours is not a failure unless the margin says so).

@@ -469,11 +469,16 @@ class AlongPathCheck {
       result_.grid_axis_end.push_back(axis.back());
     }
     for (const GridPoint& g : grid_) {
-      AlongPathResult::GridMargins point{g.at, kNaN, kNaN};
+      AlongPathResult::GridMargins point{g.at, g.reached, kNaN, kNaN};
       if (g.reached) {
+        // A degenerate point (no margins: scale 0) fails both, as on the path's map.
         const PointMargins& pm = g.sample->margins;
-        if (pm.scale_3_15 > 0) point.ratio_3_15 = pm.margin_3_15 / pm.scale_3_15;
-        if (pm.margin_3_26 && pm.scale_3_26 > 0) point.ratio_3_26 = *pm.margin_3_26 / pm.scale_3_26;
+        point.ratio_3_15 = pm.scale_3_15 > 0 ? pm.margin_3_15 / pm.scale_3_15 : 0.0;
+        if (pm.margin_3_26 && pm.scale_3_26 > 0) {
+          point.ratio_3_26 = *pm.margin_3_26 / pm.scale_3_26;
+        } else if (model_.inputs() >= model_.outputs()) {
+          point.ratio_3_26 = 0.0;
+        }
       }
       result_.grid.push_back(point);
     }

@@ -255,7 +255,7 @@ SingularityMap set_singularity_map(const Model& model, const AlongPathResult& al
   map.plane_text = fmt::format("the set's parameters ({}, {})", map.u_label, map.v_label);
   map.window_text = "their box, [path].interval; [check].samples points per parameter";
   for (const AlongPathResult::GridMargins& g : along.grid) {
-    const bool reached = !std::isnan(g.ratio_3_15);
+    const bool reached = g.reached;
     map.reachable.push_back(reached);
     map.ratio_3_15.push_back(g.ratio_3_15);
     map.ratio_3_26.push_back(map.applies_3_26 ? g.ratio_3_26 : kNaN);
@@ -265,7 +265,8 @@ SingularityMap set_singularity_map(const Model& model, const AlongPathResult& al
     map.failing_3_26 += reached && map.applies_3_26 && g.ratio_3_26 < kMapFailureRatio;
   }
   for (const PathFailure& f : along.failures) {
-    if (f.sample < 0 && f.parameters.size() >= 2)
+    const bool condition = f.condition == "3.15" || f.condition == "3.26";
+    if (condition && f.sample < 0 && f.parameters.size() >= 2)
       map.located.emplace_back(f.parameters[0], f.parameters[1]);
   }
   return map;

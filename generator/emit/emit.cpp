@@ -726,8 +726,7 @@ class Emitter {
     return mass_solve_code(solve);
   }
 
-  // sigma(theta), its derivative and the interval, so that firmware and the runtime can
-  // place states on the path without the generator.
+  // A waypoint spline's segments: one per point on a closed path, one fewer on an open one.
   int spline_segments() const {
     const std::size_t n = model_.waypoints->points.size();
     return static_cast<int>(model_.closed ? n : n - 1);
@@ -851,97 +850,28 @@ class Emitter {
                  ir::OpCounts{});
   }
 
-  void add_path() {
-    if (control_.numeric_path) {
-      add_waypoint_path();
-      return;
-    }
-    if (set_dimension_ > 1) {
-      add_set_path();
-      return;
-    }
-    FunctionInputs in = parameter_inputs(model_);
-    in.add(model_.theta, "theta");
-    // true = ok. Like every emitted function, never NaN: a non-finite theta, no curve, or
-    // a result that is not finite (a parameter 0 or NaN, theta = 1e308) gives zeros and
-    // false.
-    auto path_function = [&](const std::string& name, const std::string& doc,
-                             const std::vector<ex>& exprs, const std::string& args,
-                             const std::string& out, std::size_t size) {
-      CodeBlock block(in, options_.use_float, options_.stats);
-      for (const ex& e : exprs) block.add(e);
-      std::vector<std::string> roots;
-      ir::OpCounts counts;
-      const bool has_theta = args.find("theta") != std::string::npos;
-      std::string body = has_theta ? "  (void)p;\n  (void)theta;\n" : "  (void)p;\n";
-      if (exprs.empty()) {
-        body += fmt::format("  set_zero({}, {});\n  return false;\n", out,
-                            sized(out, static_cast<int>(size)));
-      } else {
-        if (has_theta) {
-          body += fmt::format(
-              "  if (!std::isfinite(theta)) {{\n    set_zero({}, {});\n"
-              "    return false;\n  }}\n",
-              out, sized(out, static_cast<int>(size)));
-        }
-        body += block.code(roots, counts);
-        for (std::size_t k = 0; k < roots.size(); ++k)
-          body += fmt::format("  {}[{}] = {};\n", out, k, roots[k]);
-        body += fmt::format(
-            "  if (!all_finite({0}, {1})) {{\n    set_zero({0}, {1});\n"
-            "    return false;\n  }}\n  return true;\n",
-            out, sized(out, static_cast<int>(size)));
-      }
-      add_function(name, "bool", args, doc, body, counts);
-    };
-    std::vector<ex> point, tangent, interval;
-    for (const auto& c : model_.curve) {
-      point.push_back(c.value);
-      tangent.push_back(derivative(c.value, model_.theta));
-    }
-    if (model_.has_curve()) interval = {model_.interval_begin->value, model_.interval_end->value};
-    const std::string theta_args = "const Params& p, Scalar theta, Scalar* ";
-    path_function("path_point",
-                  "y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or "
-                  "a finite result",
-                  point, theta_args + "y", "y", output_count_);
-    path_function("path_tangent",
-                  "d sigma / d theta (kOutputs); false (and zeros) without a curve or a finite "
-                  "result",
-                  tangent, theta_args + "dy", "dy", output_count_);
-    path_function("path_interval",
-                  "[begin, end] of the curve parameter (2); false (and zeros) without a curve or "
-                  "a finite result",
-                  interval, "const Params& p, Scalar* interval", "interval", 2);
-  }
-
-  // A set of dimension c > 1 (docs/sets.md): sigma of the c parameters theta[0..c), its
-  // Jacobian (column k: d sigma / d theta_k) and the parameters' box. Never NaN: a theta
-  // that is not finite, no curve, or a result that is not finite (a parameter 0) gives
-  // zeros and false.
-  void add_set_path() {
-    FunctionInputs in = parameter_inputs(model_);
-    for (unsigned k = 0; k < set_dimension_; ++k)
-      in.add(model_.set_parameters[k].symbol, fmt::format("theta[{}]", k));
-    auto set_function = [&](const std::string& name, const std::string& doc,
-                            const std::vector<ex>& exprs, const std::string& args,
-                            const std::string& out, unsigned count) {
-      CodeBlock block(in, options_.use_float, options_.stats);
-      for (const ex& e : exprs) block.add(e);
-      std::vector<std::string> roots;
-      ir::OpCounts counts;
-      const std::string size = sized(out, static_cast<int>(count));
-      const bool has_theta = args.find("theta") != std::string::npos;
-      std::string body = has_theta ? "  (void)p;\n  (void)theta;\n" : "  (void)p;\n";
-      if (exprs.empty()) {
-        body += fmt::format("  set_zero({}, {});\n  return false;\n", out, size);
-        add_function(name, "bool", args, doc, body, counts);
-        return;
-      }
+  // One of the curve's functions (path_point, path_tangent, path_interval) from `exprs`
+  // over the inputs `in`. Like every emitted function, never NaN: a theta that is not finite,
+  // no curve, or a result that is not finite (a parameter 0 or NaN, theta = 1e308) gives
+  // zeros and false (true = ok).
+  void add_curve_function(const FunctionInputs& in, const std::string& name, const std::string& doc,
+                          const std::vector<ex>& exprs, const std::string& args,
+                          const std::string& out, unsigned count) {
+    CodeBlock block(in, options_.use_float, options_.stats);
+    for (const ex& e : exprs) block.add(e);
+    std::vector<std::string> roots;
+    ir::OpCounts counts;
+    const std::string size = sized(out, static_cast<int>(count));
+    const bool has_theta = args.find("theta") != std::string::npos;
+    std::string body = has_theta ? "  (void)p;\n  (void)theta;\n" : "  (void)p;\n";
+    if (exprs.empty()) {
+      body += fmt::format("  set_zero({}, {});\n  return false;\n", out, size);
+    } else {
       if (has_theta) {
         body += fmt::format(
-            "  if (!all_finite(theta, kSetDimension)) {{\n    set_zero({}, {});\n"
+            "  if ({}) {{\n    set_zero({}, {});\n"
             "    return false;\n  }}\n",
+            set_dimension_ == 1 ? "!std::isfinite(theta)" : "!all_finite(theta, kSetDimension)",
             out, size);
       }
       body += block.code(roots, counts);
@@ -951,32 +881,69 @@ class Emitter {
           "  if (!all_finite({0}, {1})) {{\n    set_zero({0}, {1});\n"
           "    return false;\n  }}\n  return true;\n",
           out, size);
-      add_function(name, "bool", args, doc, body, counts);
-    };
-    std::vector<ex> point, jacobian, box;
+    }
+    add_function(name, "bool", args, doc, body, counts);
+  }
+
+  // sigma(theta), its derivative and the interval, so that firmware and the runtime can
+  // place states on the path without the generator. A set of dimension c > 1
+  // (docs/sets.md): sigma of the c parameters theta[0..c), its Jacobian (column k:
+  // d sigma / d theta_k) and the parameters' box.
+  void add_path() {
+    if (control_.numeric_path) {
+      add_waypoint_path();
+      return;
+    }
+    FunctionInputs in = parameter_inputs(model_);
+    std::vector<ex> point, tangent, interval;
+    if (set_dimension_ == 1) {
+      in.add(model_.theta, "theta");
+      for (const auto& c : model_.curve) {
+        point.push_back(c.value);
+        tangent.push_back(derivative(c.value, model_.theta));
+      }
+      if (model_.has_curve()) interval = {model_.interval_begin->value, model_.interval_end->value};
+      const std::string theta_args = "const Params& p, Scalar theta, Scalar* ";
+      add_curve_function(in, "path_point",
+                         "y = sigma(theta) on the path (kOutputs); false (and zeros) without a "
+                         "curve or a finite result",
+                         point, theta_args + "y", "y", output_count_);
+      add_curve_function(in, "path_tangent",
+                         "d sigma / d theta (kOutputs); false (and zeros) without a curve or a "
+                         "finite result",
+                         tangent, theta_args + "dy", "dy", output_count_);
+      add_curve_function(in, "path_interval",
+                         "[begin, end] of the curve parameter (2); false (and zeros) without a "
+                         "curve or a finite result",
+                         interval, "const Params& p, Scalar* interval", "interval", 2);
+      return;
+    }
+    for (unsigned k = 0; k < set_dimension_; ++k)
+      in.add(model_.set_parameters[k].symbol, fmt::format("theta[{}]", k));
     for (const auto& c : model_.curve) {
       point.push_back(c.value);
       for (const auto& sp : model_.set_parameters)
-        jacobian.push_back(derivative(c.value, sp.symbol));
+        tangent.push_back(derivative(c.value, sp.symbol));
     }
     for (const auto& sp : model_.set_parameters) {
       if (!model_.has_curve()) break;
-      box.push_back(sp.begin->value);
-      box.push_back(sp.end->value);
+      interval.push_back(sp.begin->value);
+      interval.push_back(sp.end->value);
     }
     const std::string theta_args = "const Params& p, const Scalar* theta, Scalar* ";
-    set_function("path_point",
-                 "y = sigma(theta) on the set (kOutputs), theta: kSetDimension parameters; false "
-                 "(and zeros) without a curve or a finite result",
-                 point, theta_args + "y", "y", output_count_);
-    set_function("path_tangent",
-                 "d sigma / d theta (kOutputs x kSetDimension, column k the derivative in "
-                 "theta[k]); false (and zeros) without a curve or a finite result",
-                 jacobian, theta_args + "dy", "dy", output_count_ * set_dimension_);
-    set_function("path_interval",
-                 "[begin, end] of each parameter (2 * kSetDimension: begin_1, end_1, ...); false "
-                 "(and zeros) without a curve or a finite result",
-                 box, "const Params& p, Scalar* interval", "interval", 2 * set_dimension_);
+    add_curve_function(in, "path_point",
+                       "y = sigma(theta) on the set (kOutputs), theta: kSetDimension parameters; "
+                       "false (and zeros) without a curve or a finite result",
+                       point, theta_args + "y", "y", output_count_);
+    add_curve_function(in, "path_tangent",
+                       "d sigma / d theta (kOutputs x kSetDimension, column k the derivative in "
+                       "theta[k]); false (and zeros) without a curve or a finite result",
+                       tangent, theta_args + "dy", "dy", output_count_ * set_dimension_);
+    add_curve_function(in, "path_interval",
+                       "[begin, end] of each parameter (2 * kSetDimension: begin_1, end_1, ...); "
+                       "false (and zeros) without a curve or a finite result",
+                       interval, "const Params& p, Scalar* interval", "interval",
+                       2 * set_dimension_);
   }
 
   void add_dynamics() {

@@ -62,7 +62,8 @@ struct SeriesInfo {
 // The distance of y to the curve sigma(theta): the nearest of `samples` points, refined by
 // golden-section search between its neighbours (the curve is smooth there). On a set of
 // dimension c > 1: the nearest point of a grid over the parameters' box, refined by
-// Gauss-Newton steps on |sigma(theta) - y|^2 kept inside the box.
+// Gauss-Newton steps on |sigma(theta) - y|^2 kept inside the box (wrapped across a closed
+// parameter's seam).
 template <class M>
 class PathDistance {
  public:
@@ -125,7 +126,9 @@ class PathDistance {
       long rest = index;
       for (int k = 0; k < kC; ++k) {
         const double a = interval_[2 * k], b = interval_[2 * k + 1];
-        theta[static_cast<std::size_t>(k)] = a + (b - a) * static_cast<double>(rest % n) / (n - 1);
+        // A closed parameter's end is its begin: n points over [a, b).
+        const double spacing = (b - a) / (M::set_closed(k) ? n : n - 1);
+        theta[static_cast<std::size_t>(k)] = a + spacing * static_cast<double>(rest % n);
         rest /= n;
       }
       const double d = squared_at(theta.data(), y);
@@ -144,8 +147,12 @@ class PathDistance {
       const Eigen::VectorXd step = runtime::least_squares(j, r);
       std::array<double, kC> next = best;
       for (int k = 0; k < kC; ++k) {
-        next[static_cast<std::size_t>(k)] = std::clamp(best[static_cast<std::size_t>(k)] + step[k],
-                                                       interval_[2 * k], interval_[2 * k + 1]);
+        const double a = interval_[2 * k], b = interval_[2 * k + 1];
+        double& t = next[static_cast<std::size_t>(k)];
+        t = best[static_cast<std::size_t>(k)] + step[k];
+        // Inside the box; across a closed parameter's seam, on to its other side.
+        t = M::set_closed(k) ? a + (t - a) - (b - a) * std::floor((t - a) / (b - a))
+                             : std::clamp(t, a, b);
       }
       const double d = squared_at(next.data(), y);
       if (!(d < best_d)) break;

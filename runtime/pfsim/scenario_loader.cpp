@@ -296,10 +296,15 @@ void load_transversal(Context& ctx, const toml::table& t, const std::string& whe
   }
 }
 
-// One tangential law (4.17) and its reference, from the table `tg` at `w`.
-runtime::TangentialLaw load_law(Context& ctx, const toml::table& tg, const std::string& w) {
-  runtime::TangentialLaw law;
+// One tangential law (4.17) and its reference, from the table `tg` at `w` (its keys checked
+// unless the caller did).
+void check_law_keys(Context& ctx, const toml::table& tg, const std::string& w) {
   check_keys(ctx, tg, w, {"mode", "kp", "kd", "lqr", "reference"});
+}
+runtime::TangentialLaw load_law(Context& ctx, const toml::table& tg, const std::string& w,
+                                bool keys_checked = false) {
+  runtime::TangentialLaw law;
+  if (!keys_checked) check_law_keys(ctx, tg, w);
   const std::string mode = tg.get("mode") ? tg["mode"].value_or(std::string("?")) : "speed";
   if (mode != "speed" && mode != "position")
     ctx.error(tg.source(), w + ".mode must be \"speed\" or \"position\"");
@@ -437,13 +442,16 @@ void load_tangential(Context& ctx, const toml::table& t, const std::string& wher
   const toml::node* n = t.get("tangential");
   if (n == nullptr) return;
   const std::string w = where + ".tangential";
-  if (shape.feedback_rows != shape.outputs) {
-    ctx.error(
-        n->source(),
-        fmt::format("{}: the model's feedback does not linearize the motion along the path", w));
-  }
   const int c = shape.set_dimension;
-  if (const toml::array* laws = n->as_array(); laws != nullptr && c > 1) {
+  const toml::array* laws = c > 1 ? n->as_array() : nullptr;
+  if (laws == nullptr && !n->is_table()) {
+    ctx.error(n->source(), c == 1 ? w + " must be a table"
+                                  : fmt::format("{} must be an array of {} tables (one law per "
+                                                "component of pi) or a table with a field",
+                                                w, c));
+    return;
+  }
+  if (laws != nullptr) {
     if (static_cast<int>(laws->size()) != c) {
       ctx.error(n->source(), fmt::format("{} needs {} laws (one per component of pi), has {}", w, c,
                                          laws->size()));
@@ -456,28 +464,22 @@ void load_tangential(Context& ctx, const toml::table& t, const std::string& wher
       }
       s.tangential.push_back(load_law(ctx, *(*laws)[k].as_table(), wk));
     }
-    return;
+  } else if (c > 1 && n->as_table()->get("field") == nullptr) {
+    ctx.error(n->source(), fmt::format("{}: a set of dimension {} needs one law per component of "
+                                       "pi (an array of {} tables) or a field",
+                                       w, c, c));
+  } else if (c > 1) {
+    load_field(ctx, *n->as_table(), w, shape, s);
   }
-  if (!n->is_table()) {
-    ctx.error(n->source(), c == 1 ? w + " must be a table"
-                                  : fmt::format("{} must be an array of {} tables (one law per "
-                                                "component of pi) or a table with a field",
-                                                w, c));
-    return;
+  // A path's law: its unknown keys, then whether the model has a tangential law at all,
+  // then its values.
+  if (c == 1) check_law_keys(ctx, *n->as_table(), w);
+  if (shape.feedback_rows != shape.outputs) {
+    ctx.error(
+        n->source(),
+        fmt::format("{}: the model's feedback does not linearize the motion along the path", w));
   }
-  const toml::table& tg = *n->as_table();
-  if (c > 1) {
-    if (tg.get("field") == nullptr) {
-      ctx.error(n->source(),
-                fmt::format("{}: a set of dimension {} needs one law per component of pi (an "
-                            "array of {} tables) or a field",
-                            w, c, c));
-      return;
-    }
-    load_field(ctx, tg, w, shape, s);
-    return;
-  }
-  s.tangential = {load_law(ctx, tg, w)};
+  if (c == 1) s.tangential = {load_law(ctx, *n->as_table(), w, true)};
 }
 
 // An obstruction or a locked joint (experiment 3).

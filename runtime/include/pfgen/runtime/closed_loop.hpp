@@ -179,11 +179,17 @@ class Simulation {
     if (static_cast<int>(sc_.tangential.size()) != kC) {
       throw std::invalid_argument("scenario needs one tangential law per component of pi");
     }
+    if (kC > 1 && sc_.disturbance.kind == Disturbance::Kind::kObstruction) {
+      throw std::invalid_argument(
+          "an obstruction pushes back along a path's tangent: not on a set");
+    }
     std::array<double, 2 * kC> interval{};
     const bool has_interval = M::kHasCurve && M::path_interval(p_, interval.data());
     for (int k = 0; k < kC && has_interval; ++k) {
       TangentialLaw& law = sc_.tangential[static_cast<std::size_t>(k)];
       if (M::set_closed(k) && law.period == 0.0) law.period = interval[2 * k + 1] - interval[2 * k];
+      // The field's centre is a point of pi: on a closed parameter, pi is its nearest copy.
+      if (k < 2 && M::set_closed(k)) sc_.field.period[k] = interval[2 * k + 1] - interval[2 * k];
     }
     if (M::kWaypointPath && !M::kPathClosed && has_interval) {
       // Beyond an open spline's ends there is no projection: stop before them.
@@ -331,6 +337,7 @@ class Simulation {
       sc_.field.speeds(ahead, plus);
       sc_.field.speeds(behind, minus);
       for (int k = 0; k < 2; ++k) rate[k] = (plus[k] - minus[k]) / (2 * h);
+      sc_.field.limit_rate(rate);
     }
   }
 
@@ -415,27 +422,28 @@ class Simulation {
 
   void catch_point(const double* x) {
     M::output(plant_, x, caught_y_.data());
-    if constexpr (kC > 1) return;  // the scenario loader refuses an obstruction on a set
-    // The path's tangent at the closest of many points of the curve.
-    double interval[2] = {0.0, 1.0};
-    M::path_interval(plant_, interval);
-    double best = INFINITY, best_theta = interval[0];
-    for (int k = 0; k <= 4000; ++k) {
-      const double th = interval[0] + (interval[1] - interval[0]) * k / 4000.0;
-      std::array<double, M::kOutputs> y{};
-      M::path_point(plant_, &th, y.data());
-      double d = 0.0;
-      for (int i = 0; i < M::kOutputs; ++i) {
-        d += (y[static_cast<std::size_t>(i)] - caught_y_[i]) *
-             (y[static_cast<std::size_t>(i)] - caught_y_[i]);
+    if constexpr (kC == 1) {  // a set has no tangent to push back along (refused above)
+      // The path's tangent at the closest of many points of the curve.
+      double interval[2] = {0.0, 1.0};
+      M::path_interval(plant_, interval);
+      double best = INFINITY, best_theta = interval[0];
+      for (int k = 0; k <= 4000; ++k) {
+        const double th = interval[0] + (interval[1] - interval[0]) * k / 4000.0;
+        std::array<double, M::kOutputs> y{};
+        M::path_point(plant_, &th, y.data());
+        double d = 0.0;
+        for (int i = 0; i < M::kOutputs; ++i) {
+          d += (y[static_cast<std::size_t>(i)] - caught_y_[i]) *
+               (y[static_cast<std::size_t>(i)] - caught_y_[i]);
+        }
+        if (d < best) {
+          best = d;
+          best_theta = th;
+        }
       }
-      if (d < best) {
-        best = d;
-        best_theta = th;
-      }
+      M::path_tangent(plant_, &best_theta, caught_tangent_.data());
+      caught_tangent_.normalize();
     }
-    M::path_tangent(plant_, &best_theta, caught_tangent_.data());
-    caught_tangent_.normalize();
   }
 
   // Inputs equivalent to the external generalized force J' F (B u_e = J' F).

@@ -98,12 +98,30 @@ struct TangentialLaw {
 // that each turn moves one pitch outwards.
 struct VelocityField {
   enum class Kind { kNone, kSpiral } kind = Kind::kNone;
-  double centre[2] = {0.0, 0.0};
+  double centre[2] = {0.0, 0.0};  // in pi's coordinates
   double pitch = 0.0, speed = 0.0;
+  double period[2] = {0.0, 0.0};  // of a closed parameter's pi (0: open)
 
   bool active() const { return kind != Kind::kNone; }
+  // pi - centre, on a closed parameter the nearest copy (pi jumps by the period at its seam).
+  double offset(const double* pi, int k) const {
+    double d = pi[k] - centre[k];
+    if (period[k] > 0) d -= period[k] * std::round(d / period[k]);
+    return d;
+  }
+  // The rate of the speed reference fed forward, at most the centripetal acceleration on the
+  // spiral's sharpest turn (its curvature is 4 pi / pitch at the centre): near the centre,
+  // where the field turns on a scale of the distance to it, the speed law takes over.
+  void limit_rate(double* rate) const {
+    const double most = 4.0 * 3.14159265358979323846 * speed * speed / pitch;
+    const double norm = std::hypot(rate[0], rate[1]);
+    if (norm > most) {
+      rate[0] *= most / norm;
+      rate[1] *= most / norm;
+    }
+  }
   void speeds(const double* pi, double* out) const {
-    const double x = pi[0] - centre[0], y = pi[1] - centre[1];
+    const double x = offset(pi, 0), y = offset(pi, 1);
     const double r = std::hypot(x, y);
     if (!(r > 0.0)) {  // at the centre: outwards along pi_1
       out[0] = speed;

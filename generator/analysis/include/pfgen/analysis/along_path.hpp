@@ -50,11 +50,13 @@ struct AlongPathResult {
   Eigen::VectorXd start_parameters;  // all of them, for a set
   Eigen::VectorXd start_q;
   // A set's grid (c > 1; the first parameter fastest), for the report's map over the
-  // parameters' box: each point's parameters and sigma_min / sigma_max of [dh g_v | K]
-  // (3.15) and of dh g_v (3.26), NaN where it was not reached or the condition does not
-  // apply.
+  // parameters' box: each point's parameters, whether it was reached, and sigma_min /
+  // sigma_max of [dh g_v | K] (3.15) and of dh g_v (3.26): 0 at a degenerate point (the set
+  // not regular there, M not positive definite), NaN where it was not reached or the
+  // condition does not apply.
   struct GridMargins {
     Eigen::VectorXd parameters;
+    bool reached = false;
     double ratio_3_15 = 0.0, ratio_3_26 = 0.0;
   };
   std::vector<GridMargins> grid;
