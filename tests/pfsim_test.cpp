@@ -436,7 +436,9 @@ TEST(OutputTest, ASetHasAReferencePerComponentAndItsOwnPlots) {
   const std::string gp = testing::read_file((dir / "out" / "plots.gp").string());
   for (const char* text :
        {"Output trajectory on the set", "splot 'path.csv' using 1:2:3", "set view equal xyz",
-        "Motion along the set: eta = (pi2, d/dt pi2)", "pi2 against pi1"}) {
+        "Motion along the set: eta = (pi2, d/dt pi2)", "pi2 against pi1",
+        // the azimuth (closed, period 2 pi R) in one period around the field's centre u = 0.9
+        "using ($13 - 3.7699111843077517 * floor(($13 - 0.9) / 3.7699111843077517 + 0.5)):15"}) {
     EXPECT_NE(gp.find(text), std::string::npos) << text;
   }
   std::ifstream csv(dir / "out" / "series.csv");

@@ -157,8 +157,8 @@ TEST(SetTest, TheTangentialConditionFailsExactlyOnTheBaseAxisLine) {
 // the grid sees it only as a small margin, 0.0896; docs/sets.md.)
 TEST(SetTest, OnATiltedPlaneClearOfTheBaseAxisBothConditionsHold) {
   std::string out, err;
-  ASSERT_EQ(run_pfgen({"check", "tests/models/spatial_arm_tilted_plane.toml", "--json",
-                       "--require", "tangential"},
+  ASSERT_EQ(run_pfgen({"check", "tests/models/spatial_arm_tilted_plane.toml", "--json", "--require",
+                       "tangential"},
                       out, err),
             0)
       << err;
@@ -167,9 +167,9 @@ TEST(SetTest, OnATiltedPlaneClearOfTheBaseAxisBothConditionsHold) {
                            "\"min_margin_3_26\": 0.82764"}) {
     EXPECT_NE(out.find(text), std::string::npos) << text << "\n" << out;
   }
-  const std::string wide = written_with("tests/models/spatial_arm_tilted_plane.toml",
-                                        "pfgen_tilted_wide.toml",
-                                        {{"[[0.0, 0.35], [-0.3, 0.3]]", "[[-0.35, 0.35], [-0.3, 0.3]]"}});
+  const std::string wide =
+      written_with("tests/models/spatial_arm_tilted_plane.toml", "pfgen_tilted_wide.toml",
+                   {{"[[0.0, 0.35], [-0.3, 0.3]]", "[[-0.35, 0.35], [-0.3, 0.3]]"}});
   EXPECT_EQ(run_pfgen({"check", wide, "--json"}, out, err), 0) << err;
   std::filesystem::remove(wide);
   EXPECT_NE(out.find("\"min_margin_3_26\": 0.08961"), std::string::npos) << out;
@@ -232,10 +232,11 @@ TEST(SetTest, TheReportMapsTheConditionsOverTheSetsParameters) {
   }
   EXPECT_EQ(points, 256);
   EXPECT_NEAR(std::abs(smallest_s), 1.0 / 30.0, 1e-9);  // the grid's nearest columns to s = 0
+  // path.dat: (3.26)'s block of zeros, then (3.15)'s, empty.
   std::ifstream zeros(dir + "/path.dat");
   std::getline(zeros, line);
   int located = 0;
-  while (std::getline(zeros, line)) {
+  while (std::getline(zeros, line) && !line.empty()) {
     std::istringstream in(line);
     double s_value, z;
     in >> s_value >> z;
@@ -243,10 +244,18 @@ TEST(SetTest, TheReportMapsTheConditionsOverTheSetsParameters) {
     ++located;
   }
   EXPECT_EQ(located, 16);
+  std::string rest, next;
+  while (std::getline(zeros, next)) rest += next + "\n";
+  EXPECT_EQ(rest, "\n# zeros of det([dh*g_v | K]) (3.15) located between grid points: u v\n");
+  EXPECT_NE(md.find("(3.26) fails at 0 and has 16 zeros between them, (3.15) fails at 0 and has 0"),
+            std::string::npos)
+      << md;
   const std::string gp = testing::read_file(dir + "/singularity_map.gp");
   EXPECT_NE(gp.find("set xlabel 's'"), std::string::npos) << gp;
   EXPECT_NE(gp.find("[dh*g_v | K]"), std::string::npos) << gp;
-  EXPECT_NE(gp.find("zero located by check"), std::string::npos) << gp;
+  // The zeros on (3.26)'s panel only: (3.15) holds everywhere.
+  EXPECT_NE(gp.find("'path.dat' index 0 using 1:2 with points"), std::string::npos) << gp;
+  EXPECT_EQ(gp.find("'path.dat' index 1"), std::string::npos) << gp;
 }
 
 }  // namespace

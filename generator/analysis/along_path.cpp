@@ -471,7 +471,8 @@ class AlongPathCheck {
     for (const GridPoint& g : grid_) {
       AlongPathResult::GridMargins point{g.at, g.reached, kNaN, kNaN};
       if (g.reached) {
-        // A degenerate point (no margins: scale 0) fails both, as on the path's map.
+        // A degenerate point (no margins: scale 0: the set not regular, M not positive
+        // definite) fails both, as check's verdicts say.
         const PointMargins& pm = g.sample->margins;
         point.ratio_3_15 = pm.scale_3_15 > 0 ? pm.margin_3_15 / pm.scale_3_15 : 0.0;
         if (pm.margin_3_26 && pm.scale_3_26 > 0) {

@@ -265,9 +265,10 @@ SingularityMap set_singularity_map(const Model& model, const AlongPathResult& al
     map.failing_3_26 += reached && map.applies_3_26 && g.ratio_3_26 < kMapFailureRatio;
   }
   for (const PathFailure& f : along.failures) {
-    const bool condition = f.condition == "3.15" || f.condition == "3.26";
-    if (condition && f.sample < 0 && f.parameters.size() >= 2)
-      map.located.emplace_back(f.parameters[0], f.parameters[1]);
+    if (f.sample >= 0 || f.parameters.size() < 2) continue;  // at a grid point: in the map
+    const Eigen::Vector2d at(f.parameters[0], f.parameters[1]);
+    if (f.condition == "3.26") map.located_3_26.push_back(at);
+    if (f.condition == "3.15") map.located_3_15.push_back(at);
   }
   return map;
 }
@@ -290,9 +291,11 @@ std::string map_data(const SingularityMap& map) {
 }
 
 std::string map_path_data(const SingularityMap& map) {
-  if (map.path.empty()) {  // a set's map: the located zeros
-    std::string s = "# zeros located between grid points: u v\n";
-    for (const auto& p : map.located) s += fmt::format("{:.9g} {:.9g}\n", p[0], p[1]);
+  if (map.path.empty()) {  // a set's map: the located zeros, (3.26)'s then (3.15)'s block
+    std::string s = "# zeros of det(dh*g_v) (3.26) located between grid points: u v\n";
+    for (const auto& p : map.located_3_26) s += fmt::format("{:.9g} {:.9g}\n", p[0], p[1]);
+    s += "\n\n# zeros of det([dh*g_v | K]) (3.15) located between grid points: u v\n";
+    for (const auto& p : map.located_3_15) s += fmt::format("{:.9g} {:.9g}\n", p[0], p[1]);
     return s;
   }
   std::string s = "# u v\n";
@@ -305,9 +308,9 @@ std::string map_path_data(const SingularityMap& map) {
 
 std::string map_script(const SingularityMap& map, const std::string& title,
                        const std::string& png) {
-  // Over the map: the path (and a waypoint path's points), or on a set's map the zeros
-  // check located between its grid points (none: nothing drawn over it).
-  std::string overlay;
+  // Over the map: the path (and a waypoint path's points), or on a set's map each
+  // condition's zeros that check located between its grid points, on its own panel.
+  std::string overlay, overlay_3_15;
   if (!map.path.empty()) {
     overlay = ", 'path.dat' index 0 using 1:2 with lines lw 2 lc rgb 'blue' title 'path'";
     if (!map.waypoints.empty()) {
@@ -315,11 +318,16 @@ std::string map_script(const SingularityMap& map, const std::string& title,
           ", 'path.dat' index 1 using 1:2 with points pt 6 ps 1.2 lc rgb 'blue' title "
           "'waypoints'";
     }
-  } else if (!map.located.empty()) {
-    overlay =
-        ", 'path.dat' using 1:2 with points pt 6 ps 1 lc rgb 'blue' title 'zero located by "
-        "check'";
+    overlay_3_15 = overlay;
   }
+  const auto zeros = [](int index) {
+    return fmt::format(
+        ", 'path.dat' index {} using 1:2 with points pt 6 ps 1 lc rgb 'blue' title 'zero located "
+        "by check'",
+        index);
+  };
+  if (map.path.empty() && !map.located_3_26.empty()) overlay = zeros(0);
+  if (map.path.empty() && !map.located_3_15.empty()) overlay_3_15 = zeros(1);
   // log10 of the ratio; below log10(kMapFailureRatio) = -3 the condition fails (dark).
   return fmt::format(
       "set terminal pngcairo size 1400,640 noenhanced\n"
@@ -332,14 +340,17 @@ std::string map_script(const SingularityMap& map, const std::string& title,
       "set palette defined (-4 'black', -3 'dark-red', -2 'orange', 0 'lemonchiffon')\n"
       "set xlabel '{8}'\nset ylabel '{9}'\n"
       "set title '(3.26): dh*g_v{7}'\n"
-      "plot 'map.dat' using 1:2:(log10($3)) with image notitle, 'map.dat' using 1:($5 > 0 ? $2 "
-      ": NaN) with points pt 7 ps 0.6 lc rgb 'black' title 'det changes sign'{10}\n"
+      "plot 'map.dat' using 1:2:(log10($3)) with image notitle{13}{10}\n"
       "set title '(3.15): [dh*g_v | {11}]'\n"
-      "plot 'map.dat' using 1:2:(log10($4)) with image notitle{10}\n"
+      "plot 'map.dat' using 1:2:(log10($4)) with image notitle{12}\n"
       "unset multiplot\n",
       png, title, kMapFailureRatio, map.u_min, map.u_max, map.v_min, map.v_max,
       map.applies_3_26 ? "" : " (not applicable: m < p)", map.u_label, map.v_label, overlay,
-      map.path.empty() ? "K" : "kappa");
+      map.path.empty() ? "K" : "kappa", overlay_3_15,
+      // A path's map marks the neighbours of a sign change; a set's circles the located zeros.
+      map.path.empty() ? ""
+                       : ", 'map.dat' using 1:($5 > 0 ? $2 : NaN) with points pt 7 ps 0.6 lc rgb "
+                         "'black' title 'det changes sign'");
 }
 
 }  // namespace pfgen

@@ -329,11 +329,13 @@ std::string map_section(const Model& m, const std::optional<SingularityMap>& map
         "Over the {}×{} points of {} ({}): σ_min/σ_max of dh·g_v ((3.26), left) and of "
         "[dh·g_v | K] ((3.15), right) at q̇ = 0, at the configurations check's inverse "
         "kinematics reached. Dark: below {:g}, the condition fails. Blank: not reached. Blue "
-        "circles: zeros of a square determinant that check located between grid points. {} "
-        "points reached; (3.26) fails at {}, (3.15) at {}. Data: `map.dat`, `path.dat`; "
-        "script: `singularity_map.gp`.\n",
+        "circles: zeros of the panel's square determinant that check located between grid "
+        "points. {} points reached; (3.26) fails at {} and has {} zeros between them, (3.15) "
+        "fails at {} and has {}. Data: `map.dat`, `path.dat` (the zeros, one block per "
+        "condition); script: `singularity_map.gp`.\n",
         map->grid, map->grid, map->plane_text, map->window_text, kMapFailureRatio,
-        map->reachable_count, map->failing_3_26, map->failing_3_15);
+        map->reachable_count, map->failing_3_26, map->located_3_26.size(), map->failing_3_15,
+        map->located_3_15.size());
   } else if (map) {
     s += fmt::format(
         "![singularity map](singularity_map.png)\n\n"

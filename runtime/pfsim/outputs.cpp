@@ -122,13 +122,22 @@ std::string tangential_plots(const SeriesInfo& info, int c_eta, int c_ref) {
     gp += "unset multiplot\n";
   }
   if (info.set_dimension > 1) {
-    // The motion in the set's own coordinates: pi2 against pi1 (a raster, a spiral).
+    // The motion in the set's own coordinates: pi2 against pi1 (a raster, a spiral). A
+    // closed parameter's pi is shown in one period around the window's middle, so that its
+    // jump at the seam draws no line across the figure.
+    const auto axis = [&](int k) {
+      const auto i = static_cast<std::size_t>(k);
+      const int column = c_eta + 2 * k;
+      if (i >= info.period.size() || info.period[i] <= 0) return fmt::format("{}", column);
+      return fmt::format("(${0} - {1} * floor((${0} - {2}) / {1} + 0.5))", column, info.period[i],
+                         info.window[i]);
+    };
     gp += fmt::format(
         "set output 'pi.png'\nset terminal pngcairo noenhanced size 900,700\nset title "
         "'Motion on the set: pi2 against pi1'\nset size ratio -1\nset xlabel '{}'\nset "
         "ylabel '{}'\nplot 'series.csv' using {}:{} every ::1 with lines lw 1.5 title "
         "'(pi1, pi2)'\nset size noratio\n",
-        label("pi1", info.projection_unit), label("pi2", info.projection_unit), c_eta, c_eta + 2);
+        label("pi1", info.projection_unit), label("pi2", info.projection_unit), axis(0), axis(1));
   }
   return gp;
 }

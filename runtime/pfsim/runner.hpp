@@ -45,7 +45,11 @@ inline constexpr double kCsvTarget = 50e6, kCsvBudget = 1e9;
 
 struct SeriesInfo {
   int dof = 0, inputs = 0, outputs = 0, transversal = 0, tangential = 0;
-  int set_dimension = 1;        // c (docs/sets.md): series.csv has c reference columns
+  int set_dimension = 1;  // c (docs/sets.md): series.csv has c reference columns
+  // Per parameter of a set: its period when closed (pi jumps by it at the seam; 0: open)
+  // and the middle of the window pi.png shows it in (the field's centre, else the start's
+  // parameter, else the box's middle).
+  std::vector<double> period, window;
   bool tangential_law = false;  // the feedback linearizes the motion along the path (m >= p)
   // Per component of pi: the reference is eta2's (else eta1's).
   std::vector<bool> speed_reference = {true};
@@ -209,7 +213,16 @@ SeriesInfo series_info(const typename M::Params& params, const runtime::Scenario
   info.projection_unit = M::kProjectionUnit;
   info.constraint_unit = M::kConstraintUnit;
   double interval[2 * M::kSetDimension];
-  if (M::path_interval(params, interval)) {
+  const bool box = M::path_interval(params, interval);
+  for (int k = 0; k < M::kSetDimension && M::kSetDimension > 1 && box; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    info.period.push_back(M::set_closed(k) ? interval[2 * k + 1] - interval[2 * k] : 0.0);
+    info.window.push_back(k < 2 && scenario.field.active() ? scenario.field.centre[k]
+                          : i < scenario.start_parameters.size()
+                              ? scenario.start_parameters[i]
+                              : 0.5 * (interval[2 * k] + interval[2 * k + 1]));
+  }
+  if (box) {
     info.has_curve = true;
     if constexpr (M::kSetDimension == 1) {
       for (int k = 0; k <= 400; ++k) {

@@ -302,7 +302,7 @@ void check_law_keys(Context& ctx, const toml::table& tg, const std::string& w) {
   check_keys(ctx, tg, w, {"mode", "kp", "kd", "lqr", "reference"});
 }
 runtime::TangentialLaw load_law(Context& ctx, const toml::table& tg, const std::string& w,
-                                bool keys_checked = false) {
+                                bool keys_checked = false, bool on_set = false) {
   runtime::TangentialLaw law;
   if (!keys_checked) check_law_keys(ctx, tg, w);
   const std::string mode = tg.get("mode") ? tg["mode"].value_or(std::string("?")) : "speed";
@@ -361,7 +361,9 @@ runtime::TangentialLaw load_law(Context& ctx, const toml::table& tg, const std::
     }
   }
   if (steps.empty() && law.mode == runtime::TangentialMode::kPosition)
-    ctx.error(tg.source(), "missing " + w + ".reference (the position along the path to hold)");
+    ctx.error(tg.source(), "missing " + w + ".reference (the position " +
+                               (on_set ? "of this component of pi" : "along the path") +
+                               " to hold)");
   law.reference = runtime::PiecewiseConstant(steps);
   return law;
 }
@@ -462,7 +464,7 @@ void load_tangential(Context& ctx, const toml::table& t, const std::string& wher
         ctx.error((*laws)[k].source(), wk + " must be a table");
         continue;
       }
-      s.tangential.push_back(load_law(ctx, *(*laws)[k].as_table(), wk));
+      s.tangential.push_back(load_law(ctx, *(*laws)[k].as_table(), wk, false, true));
     }
   } else if (c > 1 && n->as_table()->get("field") == nullptr) {
     ctx.error(n->source(), fmt::format("{}: a set of dimension {} needs one law per component of "
@@ -475,9 +477,9 @@ void load_tangential(Context& ctx, const toml::table& t, const std::string& wher
   // then its values.
   if (c == 1) check_law_keys(ctx, *n->as_table(), w);
   if (shape.feedback_rows != shape.outputs) {
-    ctx.error(
-        n->source(),
-        fmt::format("{}: the model's feedback does not linearize the motion along the path", w));
+    ctx.error(n->source(),
+              fmt::format("{}: the model's feedback does not linearize the motion along the {}", w,
+                          c == 1 ? "path" : "set"));
   }
   if (c == 1) s.tangential = {load_law(ctx, *n->as_table(), w, true)};
 }

@@ -31,8 +31,9 @@ struct SingularityMap {
   std::vector<bool> crossing_3_26;
   std::vector<Eigen::Vector2d> path;       // the curve in plane coordinates
   std::vector<Eigen::Vector2d> waypoints;  // a waypoint path's points, likewise
-  // A set's map (over its parameters): the zeros check located between grid points.
-  std::vector<Eigen::Vector2d> located;
+  // A set's map (over its parameters): the zeros of det(dh*g_v) (3.26) and of
+  // det([dh*g_v | K]) (3.15) that check located between grid points.
+  std::vector<Eigen::Vector2d> located_3_26, located_3_15;
   int reachable_count = 0, failing_3_26 = 0, failing_3_15 = 0;
   bool applies_3_26 = false;  // m >= p
 };
