@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "pfgen/emit/emit.hpp"
 #include "pfgen/model/model_loader.hpp"
 #include "test_support.hpp"
 
@@ -149,6 +150,21 @@ TEST(SetTest, TheTangentialConditionFailsExactlyOnTheBaseAxisLine) {
   EXPECT_EQ(run_pfgen({"check", "tests/models/spatial_arm_plane.toml", "--require", "transversal"},
                       out, err),
             0);
+}
+
+// One process emitting a path and then a set (the fuzzer does, a tool embedding pfgen may):
+// the set's curve sizes are its own (the emitter once kept the first model's in a static).
+TEST(SetTest, APathEmittedFirstLeavesASetItsOwnSizes) {
+  for (const char* file : {"models/five_bar.toml", "models/spatial_arm_sphere.toml"}) {
+    const testing::Derived d = testing::derive(file);
+    EmitOptions options;
+    options.tests = SelfTest::plain;
+    GeneratedFiles files;
+    ASSERT_NO_THROW(files = emit_controller(d.model, d.mechanics, d.control, options)) << file;
+    EXPECT_EQ(files.header.find("kSetDimension = 2;") != std::string::npos,
+              d.model.set_dimension() == 2)
+        << file;
+  }
 }
 
 // A tilted plane whose box stays clear of the base axis: both conditions hold at all 256

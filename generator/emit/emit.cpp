@@ -230,7 +230,8 @@ class Emitter {
   // The size of an output array as the header's constants spell it (kDof * kDof for M),
   // checked against the number of entries written.
   std::string sized(const std::string& out, int count) const {
-    static const std::map<std::string, std::string> kSizes = {
+    // Not static: the curve's sizes depend on this model's set dimension.
+    const std::map<std::string, std::string> sizes = {
         {"M", "kDof * kDof"},
         {"C", "kDof * kDof"},
         {"G", "kDof"},
@@ -249,8 +250,8 @@ class Emitter {
         {"u", "kInputs"},
         {"interval", set_dimension_ == 1 ? "2" : "2 * kSetDimension"},
         {"points", "kSketchPoints * kSketchDimension"}};
-    const auto it = kSizes.find(out);
-    if (it == kSizes.end()) throw InternalError("no named size for output " + out);
+    const auto it = sizes.find(out);
+    if (it == sizes.end()) throw InternalError("no named size for output " + out);
     const std::map<std::string, long> values = {
         {"kDof", dof_},
         {"kInputs", input_count_},
