@@ -4,6 +4,7 @@
 // small model that loads is also generated to memory, and its names and description must
 // have reached the emitted code inertly: the banner is comments only, and no control,
 // bidirectional or invisible character is written (issue 14).
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -34,18 +35,23 @@ bool banner_is_inert(const std::string& text, const std::string& first_code) {
 }
 
 void check_emitted(const pfgen::Model& model, const std::string& input) {
-  if (model.dof() > 3) return;  // keep the fuzzer fast; the names and text are what matter
+  if (model.dof() > 3) return;        // keep the fuzzer fast; the names and text are what matter
   if (model.has_waypoints()) return;  // not derived yet (docs/model-format.md, waypoints)
   // One loaded model in four (by its bytes, so a run is reproducible): emission costs more
   // than loading, and the fixed CI run must stay short.
   std::size_t hash = 0;
   for (unsigned char c : input) hash = hash * 31 + c;
   if (hash % 4 != 0) return;
-  const pfgen::Mechanics mechanics = pfgen::derive_mechanics(model);
-  const pfgen::ControlQuantities control = pfgen::derive_control(model);
+  // The self-test starts where check reaches the path: on a set that is a check over a grid
+  // of samples^c points (1024 for the sphere). A coarse grid finds a start as well, and the
+  // emitted text is the same but for that start.
+  pfgen::Model coarse = model;
+  coarse.samples = std::min(coarse.samples, 8);
+  const pfgen::Mechanics mechanics = pfgen::derive_mechanics(coarse);
+  const pfgen::ControlQuantities control = pfgen::derive_control(coarse);
   pfgen::EmitOptions options;
   options.tests = pfgen::SelfTest::plain;
-  const pfgen::GeneratedFiles files = pfgen::emit_controller(model, mechanics, control, options);
+  const pfgen::GeneratedFiles files = pfgen::emit_controller(coarse, mechanics, control, options);
   for (const std::string* text : {&files.header, &files.source, &files.test}) {
     if (pfgen::find_unsafe_character(*text, true)) std::abort();
   }
