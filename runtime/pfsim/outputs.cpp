@@ -112,12 +112,12 @@ std::string tangential_plots(const SeriesInfo& info, int c_eta, int c_ref) {
     gp += fmt::format(
         "set ylabel '{}'\nplot 'series.csv' using 1:{} every ::1 with lines lw 1.5 title "
         "'eta{} = pi{}'{}\n",
-        label("position", info.projection_unit), c_pi, one ? "1" : n + ",1", n,
+        label("position", info.projection_unit), c_pi, std::to_string(2 * k + 1), n,
         speed ? std::string() : reference);
     gp += fmt::format(
         "set ylabel '{}'\nplot 'series.csv' using 1:{} every ::1 with lines lw 1.5 title "
         "'eta{} = d/dt pi{}'{}\n",
-        label("speed", speed_unit), c_pi + 1, one ? "2" : n + ",2", n,
+        label("speed", speed_unit), c_pi + 1, std::to_string(2 * k + 2), n,
         speed ? reference : std::string());
     gp += "unset multiplot\n";
   }
@@ -221,10 +221,10 @@ std::string plot_script(const SeriesInfo& info) {
     // Log scale: from the start offset down to the integrator's round-off.
     gp += "set logscale y\nset format y '%.0e'\n";
     gp += fmt::format(
-        "set output 'distance.png'\nset title 'Distance of the output to the path'\nset ylabel "
+        "set output 'distance.png'\nset title 'Distance of the output to the {}'\nset ylabel "
         "'{}'\nplot 'series.csv' using 1:(${} > 1e-16 ? ${} : 1e-16) every ::1 with lines lw 1.5 "
         "title 'distance'\n",
-        label("distance", info.output_unit), c_distance, c_distance);
+        on, label("distance", info.output_unit), c_distance, c_distance);
     gp += "unset logscale y\nset format y '%g'\n";
   }
   if (info.tangential_law) gp += tangential_plots(info, c_eta, c_ref);
