@@ -79,7 +79,7 @@ pfgen_stage(emit
 target_include_directories(pfgen_emit PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/include)
 pfgen_stage(report SOURCES report/report.cpp DEPENDS analysis)
 pfgen_stage(app
-  SOURCES app/derivation_budget.cpp app/pipeline.cpp app/cli_output.cpp app/init_model.cpp app/cli.cpp
+  SOURCES app/derivation_budget.cpp app/emission_check.cpp app/pipeline.cpp app/cli_output.cpp app/init_model.cpp app/cli.cpp
   DEPENDS emit report PRIVATE_LIBS CLI11::CLI11)
 target_compile_definitions(pfgen_app PRIVATE PFGEN_VERSION="${PROJECT_VERSION}")
 

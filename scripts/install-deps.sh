@@ -6,10 +6,13 @@
 #   bench/run.sh installs python3-sympy itself (a benchmark dependency only).
 set -euo pipefail
 
-core=(cmake g++ make pkg-config libginac-dev libcln-dev libeigen3-dev libfmt-dev liburdfdom-dev liborocos-kdl-dev
-      libgtest-dev libtomlplusplus-dev libcli11-dev libbenchmark-dev)
-# Plots, the firmware build check, and clang's libFuzzer for scripts/fuzz.sh.
-extra=(gnuplot-nox gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib clang libclang-rt-14-dev)
+core=(cmake g++ make ninja-build ccache pkg-config libginac-dev libcln-dev libeigen3-dev libfmt-dev
+      liburdfdom-dev liborocos-kdl-dev libgtest-dev libtomlplusplus-dev libcli11-dev libbenchmark-dev
+      python3-sympy)
+# Plots, the firmware build and its emulator, MuJoCo (pfsim's independent plant; its CMake
+# target needs qhull) and clang's libFuzzer for scripts/fuzz.sh.
+extra=(gnuplot-nox gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
+       qemu-system-arm libmujoco-dev libqhull-dev clang libclang-rt-14-dev)
 
 packages=("${core[@]}")
 if [[ "${1:-}" != "--minimal" ]]; then

@@ -7,8 +7,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
-cmake --build build -j "$(nproc)"
+# Ninja and ccache (preset release; the cache lives in ~/.cache/ccache, so a later run on
+# the same machine is warm).
+cmake --preset release
+cmake --build --preset release -j "$(nproc)"
 ctest --test-dir build --output-on-failure -j "$(nproc)"
 scripts/sanitize.sh
 scripts/fuzz.sh --runs 40000

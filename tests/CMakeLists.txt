@@ -77,8 +77,9 @@ target_link_libraries(waypoint_emitted_test PRIVATE pfgen_generated_double)
 # arm whose input matrix depends on q.
 set(pfgen_build_time_sources)
 set(pfgen_build_time_dirs)
-foreach(file bench/models/chain3.toml bench/models/chain6.toml tests/models/chain4_equations.toml
-             tests/models/tip_force_arm.toml)
+set(pfgen_build_time_files bench/models/chain3.toml bench/models/chain6.toml
+                           tests/models/chain4_equations.toml tests/models/tip_force_arm.toml)
+foreach(file ${pfgen_build_time_files})
   get_filename_component(model ${file} NAME_WE)
   set(dir ${CMAKE_CURRENT_BINARY_DIR}/generated_build_time/${model})
   pfgen_generate(${PROJECT_SOURCE_DIR}/${file} ${dir})
@@ -96,12 +97,68 @@ target_include_directories(oracle_test PRIVATE emitted)
 target_link_libraries(oracle_test PRIVATE pfgen_generated_double pfgen_generated_build_time)
 target_link_libraries(generated_code_test PRIVATE pfgen_generated_double pfgen_generated_build_time)
 
+# Every shipped URDF through init, check, generate and the emitted self-test (compiles robot
+# controllers: the Release suite only, as the robots' committed code).
+if(NOT PFGEN_SANITIZE)
+  pfgen_add_test(robot_sweep_test robot_sweep_test.cpp)
+endif()
+
 # The allocation guard interposes malloc, which AddressSanitizer owns: only without it.
 if(NOT PFGEN_SANITIZE)
   pfgen_add_test(allocation_test allocation_test.cpp)
   target_include_directories(allocation_test PRIVATE emitted)
   target_link_libraries(allocation_test PRIVATE pfgen_generated_double)
 endif()
+
+# ---- metamorphic rewrites (issue 30) ----------------------------------------------------------
+# Every model rewritten with the same meaning (tests/metamorphic/rewrite_model.py: parameters as
+# expressions of the first, every name prefixed, sums reordered with a zero added) is
+# generated at build time; tests/metamorphic_test.cpp compares every emitted function of both
+# at random states and generates each rewrite once more, byte for byte. The robots (whose
+# parameters come from their URDF) take the three rewrites at once.
+find_package(Python3 3.11 REQUIRED COMPONENTS Interpreter)  # tomllib
+set(pfgen_metamorphic_dir ${CMAKE_CURRENT_BINARY_DIR}/metamorphic)
+set(pfgen_metamorphic_sources)
+set(pfgen_metamorphic_dirs)
+set(pfgen_metamorphic_includes "")
+set(pfgen_metamorphic_pairs "")
+set(pfgen_metamorphic_files "")
+set(pfgen_metamorphic_models ${pfgen_model_files} ${pfgen_build_time_files})
+foreach(model ${pfgen_large_models})
+  list(APPEND pfgen_metamorphic_models models/${model}.toml)
+endforeach()
+foreach(file ${pfgen_metamorphic_models})
+  get_filename_component(model ${file} NAME_WE)
+  set(variants derived renamed reordered)
+  if(model IN_LIST pfgen_large_models)
+    set(variants all)
+  endif()
+  foreach(variant ${variants})
+    set(name ${model}_${variant})
+    set(toml ${pfgen_metamorphic_dir}/${name}.toml)
+    add_custom_command(
+      OUTPUT ${toml}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/metamorphic/rewrite_model.py ${variant}
+              ${PROJECT_SOURCE_DIR}/${file} ${toml}
+      DEPENDS ${PROJECT_SOURCE_DIR}/${file} ${CMAKE_CURRENT_SOURCE_DIR}/metamorphic/rewrite_model.py
+      COMMENT "metamorphic rewrite ${name}"
+      VERBATIM)
+    pfgen_generate(${toml} ${pfgen_metamorphic_dir}/${name})
+    list(APPEND pfgen_metamorphic_sources ${pfgen_metamorphic_dir}/${name}/${name}.cpp)
+    list(APPEND pfgen_metamorphic_dirs ${pfgen_metamorphic_dir}/${name})
+    string(APPEND pfgen_metamorphic_includes "#include \"${name}.hpp\"\n")
+    string(APPEND pfgen_metamorphic_pairs
+           "      {PFGEN_EMITTED_FROM(${model}, S, \"${file}\"), PFGEN_EMITTED_FROM(${name}, S, \"${toml}\")},\n")
+  endforeach()
+endforeach()
+configure_file(metamorphic/metamorphic_models.hpp.in ${pfgen_metamorphic_dir}/metamorphic_models.hpp @ONLY)
+add_library(pfgen_generated_metamorphic STATIC ${pfgen_metamorphic_sources})
+target_include_directories(pfgen_generated_metamorphic PUBLIC ${pfgen_metamorphic_dirs} ${pfgen_metamorphic_dir})
+target_compile_options(pfgen_generated_metamorphic PRIVATE ${PFGEN_EMITTED_WARNINGS})
+pfgen_add_test(metamorphic_test metamorphic_test.cpp)
+target_include_directories(metamorphic_test PRIVATE emitted)
+target_link_libraries(metamorphic_test PRIVATE pfgen_generated_metamorphic pfgen_generated_double
+                                               pfgen_generated_build_time)
 
 # The float variants are generated at build time (pfgen generate --scalar float).
 set(pfgen_float_sources)
@@ -138,6 +195,7 @@ target_link_libraries(hardening_test PRIVATE pfgen_generated_double)
 pfgen_add_test(ir_test ir_test.cpp)
 pfgen_add_test(ir_derivative_test ir_derivative_test.cpp)
 pfgen_add_test(emission_test emission_test.cpp)
+pfgen_add_test(emission_check_test emission_check_test.cpp)
 
 # Every emitted model compiles for the host with -fno-exceptions -fno-rtti and for a
 # Cortex-M4 with the ARM toolchain, and references no allocation or exception symbols.

@@ -334,6 +334,18 @@ TEST(CliTest, InitWritesAStarterModelThatPassesCheckForEachRobot) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(CliTest, InertiasThatBreakTheTriangleInequalityAreAPositionedWarning) {
+  std::string out, err;
+  EXPECT_EQ(run_pfgen({"check", "tests/models/triangle_inertia.toml"}, out, err), 0) << err;
+  EXPECT_EQ(err,
+            "tests/models/triangle_inertia.toml:7:8: warning: [robot] (URDF "
+            "\"triangle_inertia.urdf\"): link \"l1\": the principal moments 0.01, 0.01, 0.05 break "
+            "the triangle inequality I3 <= I1 + I2 by 150 % (no rigid body has them; they are "
+            "used as written)\n");
+  EXPECT_EQ(run_pfgen({"check", "tests/models/triangle_inertia.toml", "--quiet"}, out, err), 0);
+  EXPECT_EQ(err, "");
+}
+
 TEST(CliTest, InitRefusesAnUnusableUrdfAndWritesNothing) {
   const std::string dir = ::testing::TempDir() + "pfgen_init_bad";
   std::filesystem::remove_all(dir);
@@ -343,7 +355,7 @@ TEST(CliTest, InitRefusesAnUnusableUrdfAndWritesNothing) {
                        "l1", "-o", dir + "/m.toml"},
                       out, err),
             2);
-  EXPECT_NE(err.find("link \"l1\": mass -2 is not positive"), std::string::npos) << err;
+  EXPECT_NE(err.find("link \"l1\": mass -2 is negative"), std::string::npos) << err;
   EXPECT_EQ(run_pfgen({"init", "--urdf", "models/robots/ur5_robot.urdf", "--tip", "hand", "-o",
                        dir + "/m.toml"},
                       out, err),

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -38,13 +40,12 @@ TEST(EmissionTest, GeneratedFolderIsUpToDateAndGenerationIsDeterministic) {
     const std::string name = entry.path().stem().string();
     SCOPED_TRACE(name);
     const std::string model = "models/" + name + ".toml";
-    // Two separate processes: GiNaC's address-dependent term order must not leak out.
-    const std::string first = generate(model, tmp + "/" + name + "_1");
-    const std::string second = generate(model, tmp + "/" + name + "_2");
+    // generated/ was written by another process (another address layout, so another GiNaC
+    // term order): equality is also the determinism check (more: tests/metamorphic_test.cpp).
+    const std::string first = generate(model, tmp + "/" + name);
     for (const std::string ext : {".hpp", ".cpp"}) {
       const std::string a = read_file(first + "/" + name + ext);
       ASSERT_FALSE(a.empty());
-      EXPECT_EQ(a, read_file(second + "/" + name + ext)) << "not deterministic: " << name << ext;
       EXPECT_EQ(a, read_file("generated/" + name + "/" + name + ext))
           << "generated/" << name << " is stale: run `cmake --build build --target regenerate`";
     }
@@ -170,6 +171,87 @@ int main() {
             0)
       << output;
   EXPECT_EQ(output, "1.0416666666666667 1.125\n");
+}
+
+// Issue 30: the emitted dynamics of a model with a derived parameter (used, or not used at all)
+// against the formulas: h = C dq + G with C = 0 (M is constant) and G = m1 g0 l1/2 cos(q1),
+// tau = M ddq + h.
+TEST(EmissionTest, DerivedParametersGiveTheRightDynamics) {
+  const std::string dir = testing::scratch_folder("derived_rod");
+  std::string model = read_file(testing::source_path("tests/models/derived_rod.toml"));
+  const std::size_t line = model.find("\nI1 = ") + 1;
+  const std::string unused = model.substr(0, line) +
+                             "I1 = 0.041666666666666664\ndummy = \"2*m1\"\n" +
+                             model.substr(model.find('\n', line) + 1);
+  fs::create_directories(dir + "/unused");
+  testing::write_file(dir + "/unused/derived_rod.toml", unused);
+  for (const std::string& file :
+       {testing::source_path("tests/models/derived_rod.toml"), dir + "/unused/derived_rod.toml"}) {
+    SCOPED_TRACE(file);
+    const std::string out = dir + (file.find("unused") == std::string::npos ? "/a" : "/b");
+    generate(file, out);
+    testing::write_file(out + "/main.cpp", R"(#include <cstdio>
+#include "derived_rod.hpp"
+int main() {
+  derived_rod::Params p;
+  const double q[2] = {0.3, -0.2}, dq[2] = {0.7, 0.4}, ddq[2] = {1.1, -0.5};
+  double h[2], tau[2];
+  if (derived_rod::bias_forces(p, q, dq, h) != derived_rod::Status::ok) return 1;
+  if (derived_rod::inverse_dynamics(p, q, dq, ddq, tau) != derived_rod::Status::ok) return 1;
+  std::printf("%.17g %.17g %.17g %.17g\n", h[0], h[1], tau[0], tau[1]);
+}
+)");
+    std::string output;
+    ASSERT_EQ(testing::run_command("c++ -std=c++17 -Wall -Wextra -Werror -I" + out + " " + out +
+                                       "/main.cpp " + out + "/derived_rod.cpp -o " + out +
+                                       "/main && " + out + "/main",
+                                   &output),
+              0)
+        << output;
+    double h0 = 0, h1 = 0, tau0 = 0, tau1 = 0;
+    ASSERT_EQ(std::sscanf(output.c_str(), "%lf %lf %lf %lf", &h0, &h1, &tau0, &tau1), 4) << output;
+    const double m1 = 2.0, l1 = 0.5, g0 = 9.81, inertia = m1 * l1 * l1 / 12 + m1 * l1 * l1 / 4;
+    const double g = m1 * g0 * l1 / 2 * std::cos(0.3);
+    EXPECT_NEAR(h0, g, 1e-14 * g);
+    EXPECT_EQ(h1, 0.0);
+    EXPECT_NEAR(tau0, inertia * 1.1 + g, 1e-14 * g);
+    EXPECT_NEAR(tau1, m1 * -0.5, 1e-15);
+  }
+}
+
+// Issue 30: a term of a sum below 2^-1022 of the sum's largest (1e-308 x2^2 beside x1^2 in
+// lambda = (x1 + 1e-154 x2)^2 + x2^2 - 1) is negligible in any double arithmetic: the emitted
+// lambda and its rate are the formula evaluated in double.
+TEST(EmissionTest, ATermBelowDoublesRangeBesideOthersIsNegligible) {
+  for (const char* file :
+       {"tests/models/tiny_coefficient.toml", "tests/models/small_coefficients.toml"}) {
+    SCOPED_TRACE(file);
+    const double c = std::string(file).find("tiny") != std::string::npos ? 1e-154 : 1e-200;
+    const std::string out =
+        testing::scratch_folder(std::string("negligible_") + (c > 1e-160 ? "a" : "b"));
+    generate(file, out, "--force");
+    testing::write_file(out + "/main.cpp", R"(#include <cstdio>
+#include "puck_circle.hpp"
+int main() {
+  puck_circle::Params p;
+  const double x[4] = {0.8, -0.7, 0.3, 0.25};
+  double xi[2];
+  if (puck_circle::transversal_coordinates(p, x, xi) != puck_circle::Status::ok) return 1;
+  std::printf("%.17g %.17g\n", xi[0], xi[1]);
+}
+)");
+    std::string output;
+    ASSERT_EQ(testing::run_command("c++ -std=c++17 -I" + out + " " + out + "/main.cpp " + out +
+                                       "/puck_circle.cpp -o " + out + "/main && " + out + "/main",
+                                   &output),
+              0)
+        << output;
+    double lambda = 0, rate = 0;
+    ASSERT_EQ(std::sscanf(output.c_str(), "%lf %lf", &lambda, &rate), 2) << output;
+    const double y1 = 0.8 + c * -0.7, y2 = -0.7, dy1 = 0.3 + c * 0.25, dy2 = 0.25;
+    EXPECT_NEAR(lambda, y1 * y1 + y2 * y2 - 1, 1e-15);
+    EXPECT_NEAR(rate, 2 * y1 * dy1 + 2 * y2 * dy2, 1e-15);
+  }
 }
 
 TEST(EmissionTest, FloatVariantUsesFloatEverywhere) {

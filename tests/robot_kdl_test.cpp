@@ -231,6 +231,50 @@ TEST(RobotKdlTest, DoublePendulumAgreesWithKdl) {
   compare_with_kdl({"robots/double_pendulum.urdf", "base_link", "link2", {}});
 }
 
+// The vendor URDFs of ../shared/robots (models/robots/README.md lists them and their tips):
+// point-mass sensor links and zero inertias (Baxter, TALOS), a thin rod with a principal
+// moment of 0 (the TriFinger finger), pi rounded in the joint origins (all but the pendulum).
+TEST(RobotKdlTest, Ur3AgreesWithKdl) {
+  compare_with_kdl({"robots/ur3_robot.urdf", "world", "tool0", {}});
+}
+
+TEST(RobotKdlTest, Bravo7AgreesWithKdl) {
+  compare_with_kdl({"robots/bravo7_no_ee.urdf", "link1", "contact_point", {}});
+}
+
+TEST(RobotKdlTest, BaxterRightArmWithMasslessSensorLinksAgreesWithKdl) {
+  // The joints off the right arm are locked at 0 (init writes that); r_gripper_r_finger_joint
+  // mimics r_gripper_l_finger_joint (multiplier -1), so it is held at 0 too, which KDL's chain
+  // is told explicitly.
+  std::map<std::string, double> locked;
+  for (const char* joint :
+       {"head_pan", "l_gripper_l_finger_joint", "left_e0", "left_e1", "left_s0", "left_s1",
+        "left_w0", "left_w1", "left_w2", "r_gripper_l_finger_joint"}) {
+    locked[joint] = 0.0;
+  }
+  std::map<std::string, double> kdl_locked = locked;
+  kdl_locked["r_gripper_r_finger_joint"] = 0.0;
+  compare_with_kdl({"robots/baxter.urdf", "base", "right_hand_link", locked}, kdl_locked);
+}
+
+TEST(RobotKdlTest, TalosArmWithAZeroInertiaSensorAgreesWithKdl) {
+  compare_with_kdl({"robots/talos_left_arm.urdf",
+                    "arm_left_1_link",
+                    "arm_left_7_link",
+                    {{"gripper_left_joint", 0}}});
+}
+
+TEST(RobotKdlTest, FingerWithThinRodInertiasAgreesWithKdl) {
+  compare_with_kdl({"robots/finger_edu.urdf", "base_link", "finger_tip_link", {}});
+}
+
+// pi as 3.14159265359 and pi/2 as 1.57079632679 in every joint origin of a 6- and an 8-joint
+// arm: the products of their rounding residues left double's range and aborted `init`.
+TEST(RobotKdlTest, ArmsWithRoundedPiInEveryJointAgreeWithKdl) {
+  compare_with_kdl({"../tests/models/rounded_pi_arm6.urdf", "base", "tool", {}});
+  compare_with_kdl({"../tests/models/rounded_pi_arm8.urdf", "base", "tool", {}});
+}
+
 TEST(RobotKdlTest, UrdfNumbersAreParameters) {
   // Identified values replace the URDF's (the emitted Params, `pfgen eval --param`):
   // doubling the last link's mass changes M, and M agrees with KDL on the edited URDF.

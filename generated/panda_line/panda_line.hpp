@@ -10,7 +10,7 @@
 //   dissipation_vector       7 ops (0 add, 7 mul, 0 div, 0 call)
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   output                   123 ops (40 add, 71 mul, 0 div, 12 call)
-//   output_jacobian          281 ops (87 add, 182 mul, 0 div, 12 call)
+//   output_jacobian          264 ops (82 add, 170 mul, 0 div, 12 call)
 //   sketch                   246 ops (91 add, 141 mul, 0 div, 14 call)
 //   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -20,10 +20,10 @@
 //   inverse_dynamics         1287 ops (564 add, 711 mul, 0 div, 12 call)
 //   transversal_coordinates  245 ops (86 add, 147 mul, 0 div, 12 call)
 //   tangential_coordinates   148 ops (47 add, 89 mul, 0 div, 12 call)
-//   decoupling_matrix        2894 ops (1264 add, 1616 mul, 0 div, 14 call)
-//   drift_terms              4721 ops (2077 add, 2630 mul, 0 div, 14 call)
-//   feedback                 4721 ops (2077 add, 2630 mul, 0 div, 14 call)
-//   transversal_feedback     4721 ops (2077 add, 2630 mul, 0 div, 14 call)
+//   decoupling_matrix        2877 ops (1259 add, 1604 mul, 0 div, 14 call)
+//   drift_terms              4704 ops (2072 add, 2618 mul, 0 div, 14 call)
+//   feedback                 4704 ops (2072 add, 2618 mul, 0 div, 14 call)
+//   transversal_feedback     4704 ops (2072 add, 2618 mul, 0 div, 14 call)
 
 #pragma once
 
@@ -232,7 +232,7 @@ Status input_matrix(const Params& p, const double* q, double* B) noexcept;
 // y = h(q) (kOutputs). Expressions after CSE: 123 ops (40 add, 71 mul, 0 div, 12 call).
 Status output(const Params& p, const double* q, double* y) noexcept;
 
-// dh/dq (kOutputs x kDof). Expressions after CSE: 281 ops (87 add, 182 mul, 0 div, 12 call).
+// dh/dq (kOutputs x kDof). Expressions after CSE: 264 ops (82 add, 170 mul, 0 div, 12 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
 
 // points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
@@ -272,21 +272,21 @@ Status transversal_coordinates(const Params& p, const double* x, double* xi) noe
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept;
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi. Expressions
-// after CSE: 2894 ops (1264 add, 1616 mul, 0 div, 14 call).
+// after CSE: 2877 ops (1259 add, 1604 mul, 0 div, 14 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept;
 
-// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 4721 ops
-// (2077 add, 2630 mul, 0 div, 14 call).
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 4704 ops
+// (2072 add, 2618 mul, 0 div, 14 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector
-// columns 0, 1, 2, 6). Expressions after CSE: 4721 ops (2077 add, 2630 mul, 0 div, 14 call).
+// columns 0, 1, 2, 6). Expressions after CSE: 4704 ops (2072 add, 2618 mul, 0 div, 14 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
-// rows (kernel: projector columns 0, 1, 2, 4, 6). Expressions after CSE: 4721 ops (2077 add, 2630
+// rows (kernel: projector columns 0, 1, 2, 4, 6). Expressions after CSE: 4704 ops (2072 add, 2618
 // mul, 0 div, 14 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 

@@ -21,9 +21,9 @@
 //   transversal_coordinates  21 ops (6 add, 11 mul, 0 div, 4 call)
 //   tangential_coordinates   40 ops (7 add, 20 mul, 4 div, 9 call)
 //   decoupling_matrix        47 ops (11 add, 27 mul, 4 div, 5 call)
-//   drift_terms              167 ops (47 add, 97 mul, 18 div, 5 call)
-//   feedback                 167 ops (47 add, 97 mul, 18 div, 5 call)
-//   transversal_feedback     167 ops (47 add, 97 mul, 18 div, 5 call)
+//   drift_terms              168 ops (47 add, 98 mul, 18 div, 5 call)
+//   feedback                 168 ops (47 add, 98 mul, 18 div, 5 call)
+//   transversal_feedback     168 ops (47 add, 98 mul, 18 div, 5 call)
 
 #include "spatial_arm_sphere.hpp"
 
@@ -234,39 +234,39 @@ static Status feedback_terms(const Params& p, const double* x, double* D, double
   const double t71 = t9 * t23 / t65;
   const double t72 = t70 + t71;
   const double t73 = -p.R * t72 / t19;
-  const double t74 = t19 * t19;
-  const double t75 = t42 * dq[2] * p.R * t72 / t74;
-  const double t76 = t65 * t14;
-  const double t77 = t14 * t10 / t65;
-  const double t78 = t9 * t41 / t65;
-  const double t79 = -t22 + t23;
-  const double t80 = t79 * t17 / t65;
-  const double t81 = t65 * t65 * t65;
-  const double t82 = t14 * t18 * t10 / t81;
-  const double t83 = t76 + t77 - t78 + t80 - t82;
-  const double t84 = p.R * t83 * dq[1] / t19;
-  const double t85 = t42 * p.R * dq[1] * t68 / t74;
-  const double t86 = t13 * t13;
-  const double t87 = t86 * t26;
-  const double t88 = -t22 + t87;
-  const double t89 = t88 * t17 / t65;
-  const double t90 = t87 * t10 * t17 / t81;
-  const double t91 = t89 - t90 + t76;
-  const double t92 = dq[2] * p.R * t91 / t19;
-  const double t93 = 2.0 * t75 + t84 + 2.0 * t85 + t92;
-  const double t94 = dq[2] * t93;
-  const double t95 = t76 - t77 + t78 + t80 - t82;
-  const double t96 = dq[2] * p.R * t95 / t19;
-  const double t97 = t65 * t17;
-  const double t98 = t18 - t10;
-  const double t99 = t17 * t98 / t65;
-  const double t100 = t17 * t17 * t17;
-  const double t101 = t10 * t100 / t81;
-  const double t102 = t97 + t99 - t101;
-  const double t103 = t102 * p.R * dq[1] / t19;
-  const double t104 = t96 + t103;
-  const double t105 = t104 * dq[1];
-  const double t106 = t94 + t105;
+  const double t74 = t65 * t14;
+  const double t75 = t14 * t10 / t65;
+  const double t76 = t9 * t41 / t65;
+  const double t77 = -t22 + t23;
+  const double t78 = t77 * t17 / t65;
+  const double t79 = t65 * t65 * t65;
+  const double t80 = t14 * t18 * t10 / t79;
+  const double t81 = t74 - t75 + t76 + t78 - t80;
+  const double t82 = dq[2] * p.R * t81 / t19;
+  const double t83 = t65 * t17;
+  const double t84 = t18 - t10;
+  const double t85 = t17 * t84 / t65;
+  const double t86 = t17 * t17 * t17;
+  const double t87 = t10 * t86 / t79;
+  const double t88 = t83 + t85 - t87;
+  const double t89 = t88 * p.R * dq[1] / t19;
+  const double t90 = t82 + t89;
+  const double t91 = t90 * dq[1];
+  const double t92 = t19 * t19;
+  const double t93 = t42 * dq[2] * p.R * t72 / t92;
+  const double t94 = t74 + t75 - t76 + t78 - t80;
+  const double t95 = p.R * t94 * dq[1] / t19;
+  const double t96 = t42 * p.R * dq[1] * t68 / t92;
+  const double t97 = t13 * t13;
+  const double t98 = t97 * t26;
+  const double t99 = -t22 + t98;
+  const double t100 = t99 * t17 / t65;
+  const double t101 = t98 * t10 * t17 / t79;
+  const double t102 = t100 - t101 + t74;
+  const double t103 = dq[2] * p.R * t102 / t19;
+  const double t104 = t93 + 0.5 * t95 + t96 + 0.5 * t103;
+  const double t105 = dq[2] * t104;
+  const double t106 = t91 + 2.0 * t105;
   M[0] = t12;
   M[4] = t21;
   M[7] = t25;
@@ -1124,8 +1124,8 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   return Status::ok;
 }
 
-// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-c, then Lf^2 pi_1..c. Expressions after CSE: 167
-// ops (47 add, 97 mul, 18 div, 5 call).
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-c, then Lf^2 pi_1..c. Expressions after CSE: 168
+// ops (47 add, 98 mul, 18 div, 5 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(b, kDecouplingRows);
@@ -1211,39 +1211,39 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   const double t71 = t9 * t23 / t65;
   const double t72 = t70 + t71;
   const double t73 = -p.R * t72 / t19;
-  const double t74 = t19 * t19;
-  const double t75 = t42 * dq[2] * p.R * t72 / t74;
-  const double t76 = t65 * t14;
-  const double t77 = t14 * t10 / t65;
-  const double t78 = t9 * t41 / t65;
-  const double t79 = -t22 + t23;
-  const double t80 = t79 * t17 / t65;
-  const double t81 = t65 * t65 * t65;
-  const double t82 = t14 * t18 * t10 / t81;
-  const double t83 = t76 + t77 - t78 + t80 - t82;
-  const double t84 = p.R * t83 * dq[1] / t19;
-  const double t85 = t42 * p.R * dq[1] * t68 / t74;
-  const double t86 = t13 * t13;
-  const double t87 = t86 * t26;
-  const double t88 = -t22 + t87;
-  const double t89 = t88 * t17 / t65;
-  const double t90 = t87 * t10 * t17 / t81;
-  const double t91 = t89 - t90 + t76;
-  const double t92 = dq[2] * p.R * t91 / t19;
-  const double t93 = 2.0 * t75 + t84 + 2.0 * t85 + t92;
-  const double t94 = dq[2] * t93;
-  const double t95 = t76 - t77 + t78 + t80 - t82;
-  const double t96 = dq[2] * p.R * t95 / t19;
-  const double t97 = t65 * t17;
-  const double t98 = t18 - t10;
-  const double t99 = t17 * t98 / t65;
-  const double t100 = t17 * t17 * t17;
-  const double t101 = t10 * t100 / t81;
-  const double t102 = t97 + t99 - t101;
-  const double t103 = t102 * p.R * dq[1] / t19;
-  const double t104 = t96 + t103;
-  const double t105 = t104 * dq[1];
-  const double t106 = t94 + t105;
+  const double t74 = t65 * t14;
+  const double t75 = t14 * t10 / t65;
+  const double t76 = t9 * t41 / t65;
+  const double t77 = -t22 + t23;
+  const double t78 = t77 * t17 / t65;
+  const double t79 = t65 * t65 * t65;
+  const double t80 = t14 * t18 * t10 / t79;
+  const double t81 = t74 - t75 + t76 + t78 - t80;
+  const double t82 = dq[2] * p.R * t81 / t19;
+  const double t83 = t65 * t17;
+  const double t84 = t18 - t10;
+  const double t85 = t17 * t84 / t65;
+  const double t86 = t17 * t17 * t17;
+  const double t87 = t10 * t86 / t79;
+  const double t88 = t83 + t85 - t87;
+  const double t89 = t88 * p.R * dq[1] / t19;
+  const double t90 = t82 + t89;
+  const double t91 = t90 * dq[1];
+  const double t92 = t19 * t19;
+  const double t93 = t42 * dq[2] * p.R * t72 / t92;
+  const double t94 = t74 + t75 - t76 + t78 - t80;
+  const double t95 = p.R * t94 * dq[1] / t19;
+  const double t96 = t42 * p.R * dq[1] * t68 / t92;
+  const double t97 = t13 * t13;
+  const double t98 = t97 * t26;
+  const double t99 = -t22 + t98;
+  const double t100 = t99 * t17 / t65;
+  const double t101 = t98 * t10 * t17 / t79;
+  const double t102 = t100 - t101 + t74;
+  const double t103 = dq[2] * p.R * t102 / t19;
+  const double t104 = t93 + 0.5 * t95 + t96 + 0.5 * t103;
+  const double t105 = dq[2] * t104;
+  const double t106 = t91 + 2.0 * t105;
   M[0] = t12;
   M[4] = t21;
   M[7] = t25;
@@ -1299,7 +1299,7 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept {
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i (i < p - c) and d2/dt2 pi_k = v_{p-c+k}; v[kFeedbackRows..m) moves along ker D.
-// Expressions after CSE: 167 ops (47 add, 97 mul, 18 div, 5 call).
+// Expressions after CSE: 168 ops (47 add, 98 mul, 18 div, 5 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
@@ -1322,7 +1322,7 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) no
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-c..m) along the kernel of the lambda
-// rows (kernel: projector columns 0, 1). Expressions after CSE: 167 ops (47 add, 97 mul, 18 div, 5
+// rows (kernel: projector columns 0, 1). Expressions after CSE: 168 ops (47 add, 98 mul, 18 div, 5
 // call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {

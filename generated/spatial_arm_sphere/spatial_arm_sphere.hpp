@@ -21,9 +21,9 @@
 //   transversal_coordinates  21 ops (6 add, 11 mul, 0 div, 4 call)
 //   tangential_coordinates   40 ops (7 add, 20 mul, 4 div, 9 call)
 //   decoupling_matrix        47 ops (11 add, 27 mul, 4 div, 5 call)
-//   drift_terms              167 ops (47 add, 97 mul, 18 div, 5 call)
-//   feedback                 167 ops (47 add, 97 mul, 18 div, 5 call)
-//   transversal_feedback     167 ops (47 add, 97 mul, 18 div, 5 call)
+//   drift_terms              168 ops (47 add, 98 mul, 18 div, 5 call)
+//   feedback                 168 ops (47 add, 98 mul, 18 div, 5 call)
+//   transversal_feedback     168 ops (47 add, 98 mul, 18 div, 5 call)
 
 #pragma once
 
@@ -167,18 +167,18 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta) noe
 // Expressions after CSE: 47 ops (11 add, 27 mul, 4 div, 5 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept;
 
-// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-c, then Lf^2 pi_1..c. Expressions after CSE: 167
-// ops (47 add, 97 mul, 18 div, 5 call).
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-c, then Lf^2 pi_1..c. Expressions after CSE: 168
+// ops (47 add, 98 mul, 18 div, 5 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i (i < p - c) and d2/dt2 pi_k = v_{p-c+k}; v[kFeedbackRows..m) moves along ker D.
-// Expressions after CSE: 167 ops (47 add, 97 mul, 18 div, 5 call).
+// Expressions after CSE: 168 ops (47 add, 98 mul, 18 div, 5 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-c..m) along the kernel of the lambda
-// rows (kernel: projector columns 0, 1). Expressions after CSE: 167 ops (47 add, 97 mul, 18 div, 5
+// rows (kernel: projector columns 0, 1). Expressions after CSE: 168 ops (47 add, 98 mul, 18 div, 5
 // call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 

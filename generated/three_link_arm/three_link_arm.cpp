@@ -15,15 +15,15 @@
 //   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
-//   dynamics                 150 ops (56 add, 88 mul, 0 div, 6 call)
-//   bias_forces              109 ops (42 add, 61 mul, 0 div, 6 call)
-//   inverse_dynamics         147 ops (59 add, 82 mul, 0 div, 6 call)
+//   dynamics                 147 ops (56 add, 85 mul, 0 div, 6 call)
+//   bias_forces              106 ops (42 add, 58 mul, 0 div, 6 call)
+//   inverse_dynamics         144 ops (59 add, 79 mul, 0 div, 6 call)
 //   transversal_coordinates  42 ops (15 add, 21 mul, 0 div, 6 call)
 //   tangential_coordinates   45 ops (14 add, 21 mul, 3 div, 7 call)
 //   decoupling_matrix        107 ops (32 add, 67 mul, 2 div, 6 call)
-//   drift_terms              267 ops (85 add, 168 mul, 8 div, 6 call)
-//   feedback                 267 ops (85 add, 168 mul, 8 div, 6 call)
-//   transversal_feedback     267 ops (85 add, 168 mul, 8 div, 6 call)
+//   drift_terms              264 ops (85 add, 165 mul, 8 div, 6 call)
+//   feedback                 264 ops (85 add, 165 mul, 8 div, 6 call)
+//   transversal_feedback     264 ops (85 add, 165 mul, 8 div, 6 call)
 
 #include "three_link_arm.hpp"
 
@@ -244,31 +244,31 @@ static Status feedback_terms(const Params& p, const double* x, double* D, double
   const double t71 = dq[1] * t70;
   const double t72 = -t61 + t71;
   const double t73 = dq[0] * t72;
-  const double t74 = t34 * t7;
-  const double t75 = t17 * t8;
-  const double t76 = t74 - t75;
-  const double t77 = t76 - t58 + t59;
-  const double t78 = p.m3 * t77;
-  const double t79 = -t76 - t58 + t59;
-  const double t80 = p.m3 * t79;
-  const double t81 = t78 + t80;
-  const double t82 = dq[1] * t81;
-  const double t83 = p.m3 * dq[0] * t60;
-  const double t84 = t82 + 2.0 * t61 + 2.0 * t83;
-  const double t85 = dq[2] * t84;
-  const double t86 = p.m3 * t18;
-  const double t87 = t15 * p.m2;
-  const double t88 = p.m1 * t14;
-  const double t89 = t86 + t87 + t88;
-  const double t90 = p.g0 * t89;
+  const double t74 = p.m3 * t18;
+  const double t75 = t15 * p.m2;
+  const double t76 = p.m1 * t14;
+  const double t77 = t74 + t75 + t76;
+  const double t78 = p.g0 * t77;
+  const double t79 = t34 * t7;
+  const double t80 = t17 * t8;
+  const double t81 = t79 - t80;
+  const double t82 = t81 - t58 + t59;
+  const double t83 = p.m3 * t82;
+  const double t84 = -t81 - t58 + t59;
+  const double t85 = p.m3 * t84;
+  const double t86 = t83 + t85;
+  const double t87 = dq[1] * t86;
+  const double t88 = p.m3 * dq[0] * t60;
+  const double t89 = 0.5 * t87 + t61 + t88;
+  const double t90 = dq[2] * t89;
   const double t91 = dq[0] * t70;
-  const double t92 = t81 * dq[2];
+  const double t92 = t86 * dq[2];
   const double t93 = t71 + t91 - 0.5 * t92;
   const double t94 = dq[1] * t93;
-  const double t95 = -t57 + t73 - 0.5 * t85 - t90 + t94;
-  const double t96 = p.m3 * t76 * dq[2];
-  const double t97 = dq[1] * p.m3 * t76;
-  const double t98 = t78 - t80;
+  const double t95 = -t57 + t73 - t78 - t90 + t94;
+  const double t96 = p.m3 * t81 * dq[2];
+  const double t97 = dq[1] * p.m3 * t81;
+  const double t98 = t83 - t85;
   const double t99 = dq[0] * t98;
   const double t100 = t97 + 0.5 * t99;
   const double t101 = t96 + t100;
@@ -285,11 +285,11 @@ static Status feedback_terms(const Params& p, const double* x, double* D, double
   const double t112 = t102 - t103 + t104 - t108 - t111;
   const double t113 = p.g0 * p.m3 * t17;
   const double t114 = dq[1] * t100;
-  const double t115 = dq[1] * t98;
-  const double t116 = t115 - 2.0 * t83;
-  const double t117 = dq[0] * t116;
-  const double t118 = dq[2] * p.b3;
-  const double t119 = -t113 - t114 - 0.5 * t117 - t118;
+  const double t115 = dq[2] * p.b3;
+  const double t116 = dq[1] * t98;
+  const double t117 = -0.5 * t116 + t88;
+  const double t118 = dq[0] * t117;
+  const double t119 = -t113 - t114 - t115 + t118;
   const double t120 = -p.cx + t18;
   const double t121 = 2.0 * t120 * p.l3;
   const double t122 = -t121 * t6;
@@ -850,7 +850,7 @@ bool path_interval(const Params& p, double* interval) noexcept {
 }
 
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
-// Expressions after CSE: 150 ops (56 add, 88 mul, 0 div, 6 call).
+// Expressions after CSE: 147 ops (56 add, 85 mul, 0 div, 6 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept {
   if (!all_finite(x, kStates) || !all_finite(u, kInputs)) {
     set_zero(xdot, kStates);
@@ -934,32 +934,32 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   const double t71 = dq[1] * t70;
   const double t72 = -t61 + t71;
   const double t73 = dq[0] * t72;
-  const double t74 = t34 * t7;
-  const double t75 = t17 * t8;
-  const double t76 = t74 - t75;
-  const double t77 = t76 - t58 + t59;
-  const double t78 = p.m3 * t77;
-  const double t79 = -t76 - t58 + t59;
-  const double t80 = p.m3 * t79;
-  const double t81 = t78 + t80;
-  const double t82 = dq[1] * t81;
-  const double t83 = p.m3 * dq[0] * t60;
-  const double t84 = t82 + 2.0 * t61 + 2.0 * t83;
-  const double t85 = dq[2] * t84;
-  const double t86 = p.m3 * t18;
-  const double t87 = t15 * p.m2;
-  const double t88 = p.m1 * t14;
-  const double t89 = t86 + t87 + t88;
-  const double t90 = p.g0 * t89;
+  const double t74 = p.m3 * t18;
+  const double t75 = t15 * p.m2;
+  const double t76 = p.m1 * t14;
+  const double t77 = t74 + t75 + t76;
+  const double t78 = p.g0 * t77;
+  const double t79 = t34 * t7;
+  const double t80 = t17 * t8;
+  const double t81 = t79 - t80;
+  const double t82 = t81 - t58 + t59;
+  const double t83 = p.m3 * t82;
+  const double t84 = -t81 - t58 + t59;
+  const double t85 = p.m3 * t84;
+  const double t86 = t83 + t85;
+  const double t87 = dq[1] * t86;
+  const double t88 = p.m3 * dq[0] * t60;
+  const double t89 = 0.5 * t87 + t61 + t88;
+  const double t90 = dq[2] * t89;
   const double t91 = dq[0] * t70;
-  const double t92 = t81 * dq[2];
+  const double t92 = t86 * dq[2];
   const double t93 = t71 + t91 - 0.5 * t92;
   const double t94 = dq[1] * t93;
-  const double t95 = -t57 + t73 - 0.5 * t85 - t90 + t94;
+  const double t95 = -t57 + t73 - t78 - t90 + t94;
   const double t96 = t95 + u[0];
-  const double t97 = p.m3 * t76 * dq[2];
-  const double t98 = dq[1] * p.m3 * t76;
-  const double t99 = t78 - t80;
+  const double t97 = p.m3 * t81 * dq[2];
+  const double t98 = dq[1] * p.m3 * t81;
+  const double t99 = t83 - t85;
   const double t100 = dq[0] * t99;
   const double t101 = t98 + 0.5 * t100;
   const double t102 = t97 + t101;
@@ -977,11 +977,11 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   const double t114 = u[1] + t113;
   const double t115 = p.g0 * p.m3 * t17;
   const double t116 = dq[1] * t101;
-  const double t117 = dq[1] * t99;
-  const double t118 = t117 - 2.0 * t83;
-  const double t119 = dq[0] * t118;
-  const double t120 = dq[2] * p.b3;
-  const double t121 = -t115 - t116 - 0.5 * t119 - t120;
+  const double t117 = dq[2] * p.b3;
+  const double t118 = dq[1] * t99;
+  const double t119 = -0.5 * t118 + t88;
+  const double t120 = dq[0] * t119;
+  const double t121 = -t115 - t116 - t117 + t120;
   const double t122 = t121 + u[2];
   M[0] = t29;
   M[3] = t39;
@@ -1030,7 +1030,7 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
 }
 
 // h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
-// term M ddq. Expressions after CSE: 109 ops (42 add, 61 mul, 0 div, 6 call).
+// term M ddq. Expressions after CSE: 106 ops (42 add, 58 mul, 0 div, 6 call).
 Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept {
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
     set_zero(h, kDof);
@@ -1073,32 +1073,32 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
   const double t34 = dq[1] * t33;
   const double t35 = -t22 + t34;
   const double t36 = dq[0] * t35;
-  const double t37 = t28 * t4;
-  const double t38 = t11 * t18;
-  const double t39 = t37 - t38;
-  const double t40 = t39 - t13 + t20;
-  const double t41 = p.m3 * t40;
-  const double t42 = -t39 - t13 + t20;
-  const double t43 = p.m3 * t42;
-  const double t44 = t41 + t43;
-  const double t45 = dq[1] * t44;
-  const double t46 = p.m3 * dq[0] * t21;
-  const double t47 = t45 + 2.0 * t22 + 2.0 * t46;
-  const double t48 = dq[2] * t47;
-  const double t49 = p.m3 * t12;
-  const double t50 = t9 * p.m2;
-  const double t51 = p.m1 * t8;
-  const double t52 = t49 + t50 + t51;
-  const double t53 = p.g0 * t52;
+  const double t37 = p.m3 * t12;
+  const double t38 = t9 * p.m2;
+  const double t39 = p.m1 * t8;
+  const double t40 = t37 + t38 + t39;
+  const double t41 = p.g0 * t40;
+  const double t42 = t28 * t4;
+  const double t43 = t11 * t18;
+  const double t44 = t42 - t43;
+  const double t45 = t44 - t13 + t20;
+  const double t46 = p.m3 * t45;
+  const double t47 = -t44 - t13 + t20;
+  const double t48 = p.m3 * t47;
+  const double t49 = t46 + t48;
+  const double t50 = dq[1] * t49;
+  const double t51 = p.m3 * dq[0] * t21;
+  const double t52 = 0.5 * t50 + t22 + t51;
+  const double t53 = dq[2] * t52;
   const double t54 = dq[0] * t33;
-  const double t55 = t44 * dq[2];
+  const double t55 = t49 * dq[2];
   const double t56 = t34 + t54 - 0.5 * t55;
   const double t57 = dq[1] * t56;
-  const double t58 = -t0 + t36 - 0.5 * t48 - t53 + t57;
+  const double t58 = -t0 + t36 - t41 - t53 + t57;
   const double t59 = -t58;
-  const double t60 = p.m3 * t39 * dq[2];
-  const double t61 = dq[1] * p.m3 * t39;
-  const double t62 = t41 - t43;
+  const double t60 = p.m3 * t44 * dq[2];
+  const double t61 = dq[1] * p.m3 * t44;
+  const double t62 = t46 - t48;
   const double t63 = dq[0] * t62;
   const double t64 = t61 + 0.5 * t63;
   const double t65 = t60 + t64;
@@ -1116,11 +1116,11 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
   const double t77 = -t76;
   const double t78 = p.g0 * p.m3 * t11;
   const double t79 = dq[1] * t64;
-  const double t80 = dq[1] * t62;
-  const double t81 = t80 - 2.0 * t46;
-  const double t82 = dq[0] * t81;
-  const double t83 = dq[2] * p.b3;
-  const double t84 = -t78 - t79 - 0.5 * t82 - t83;
+  const double t80 = dq[2] * p.b3;
+  const double t81 = dq[1] * t62;
+  const double t82 = -0.5 * t81 + t51;
+  const double t83 = dq[0] * t82;
+  const double t84 = -t78 - t79 - t80 + t83;
   const double t85 = -t84;
   h[0] = t59;
   h[1] = t77;
@@ -1133,7 +1133,7 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
 }
 
 // tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
-// acceleration ddq. Expressions after CSE: 147 ops (59 add, 82 mul, 0 div, 6 call).
+// acceleration ddq. Expressions after CSE: 144 ops (59 add, 79 mul, 0 div, 6 call).
 Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept {
   if (!all_finite(q, kDof) || !all_finite(dq, kDof) || !all_finite(ddq, kDof)) {
     set_zero(tau, kDof);
@@ -1176,28 +1176,28 @@ Status inverse_dynamics(const Params& p, const double* q, const double* dq, cons
   const double t34 = dq[1] * t33;
   const double t35 = -t22 + t34;
   const double t36 = dq[0] * t35;
-  const double t37 = t28 * t4;
-  const double t38 = t11 * t18;
-  const double t39 = t37 - t38;
-  const double t40 = t39 - t13 + t20;
-  const double t41 = p.m3 * t40;
-  const double t42 = -t39 - t13 + t20;
-  const double t43 = p.m3 * t42;
-  const double t44 = t41 + t43;
-  const double t45 = dq[1] * t44;
-  const double t46 = p.m3 * dq[0] * t21;
-  const double t47 = t45 + 2.0 * t22 + 2.0 * t46;
-  const double t48 = dq[2] * t47;
-  const double t49 = p.m3 * t12;
-  const double t50 = t9 * p.m2;
-  const double t51 = p.m1 * t8;
-  const double t52 = t49 + t50 + t51;
-  const double t53 = p.g0 * t52;
+  const double t37 = p.m3 * t12;
+  const double t38 = t9 * p.m2;
+  const double t39 = p.m1 * t8;
+  const double t40 = t37 + t38 + t39;
+  const double t41 = p.g0 * t40;
+  const double t42 = t28 * t4;
+  const double t43 = t11 * t18;
+  const double t44 = t42 - t43;
+  const double t45 = t44 - t13 + t20;
+  const double t46 = p.m3 * t45;
+  const double t47 = -t44 - t13 + t20;
+  const double t48 = p.m3 * t47;
+  const double t49 = t46 + t48;
+  const double t50 = dq[1] * t49;
+  const double t51 = p.m3 * dq[0] * t21;
+  const double t52 = 0.5 * t50 + t22 + t51;
+  const double t53 = dq[2] * t52;
   const double t54 = dq[0] * t33;
-  const double t55 = t44 * dq[2];
+  const double t55 = t49 * dq[2];
   const double t56 = t34 + t54 - 0.5 * t55;
   const double t57 = dq[1] * t56;
-  const double t58 = -t0 + t36 - 0.5 * t48 - t53 + t57;
+  const double t58 = -t0 + t36 - t41 - t53 + t57;
   const double t59 = t15 * ddq[0];
   const double t60 = ddq[0] + ddq[1];
   const double t61 = t60 * t17;
@@ -1230,9 +1230,9 @@ Status inverse_dynamics(const Params& p, const double* q, const double* dq, cons
   const double t88 = t80 * t8;
   const double t89 = t69 + t72 + t87 + t88;
   const double t90 = -t58 + t89;
-  const double t91 = p.m3 * t39 * dq[2];
-  const double t92 = dq[1] * p.m3 * t39;
-  const double t93 = t41 - t43;
+  const double t91 = p.m3 * t44 * dq[2];
+  const double t92 = dq[1] * p.m3 * t44;
+  const double t93 = t46 - t48;
   const double t94 = dq[0] * t93;
   const double t95 = t92 + 0.5 * t94;
   const double t96 = t91 + t95;
@@ -1250,12 +1250,12 @@ Status inverse_dynamics(const Params& p, const double* q, const double* dq, cons
   const double t108 = t87 - t107;
   const double t109 = p.g0 * p.m3 * t11;
   const double t110 = dq[1] * t95;
-  const double t111 = dq[1] * t93;
-  const double t112 = t111 - 2.0 * t46;
-  const double t113 = dq[0] * t112;
-  const double t114 = dq[2] * p.b3;
-  const double t115 = -t109 - t110 - 0.5 * t113 - t114;
-  const double t116 = t86 - t115;
+  const double t111 = dq[2] * p.b3;
+  const double t112 = dq[1] * t93;
+  const double t113 = -0.5 * t112 + t51;
+  const double t114 = dq[0] * t113;
+  const double t115 = -t109 - t110 - t111 + t114;
+  const double t116 = -t115 + t86;
   tau[0] = t90;
   tau[1] = t108;
   tau[2] = t116;
@@ -1536,8 +1536,8 @@ Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept {
   return Status::ok;
 }
 
-// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 267 ops
-// (85 add, 168 mul, 8 div, 6 call).
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 264 ops
+// (85 add, 165 mul, 8 div, 6 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(b, kDecouplingRows);
@@ -1623,31 +1623,31 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   const double t71 = dq[1] * t70;
   const double t72 = -t61 + t71;
   const double t73 = dq[0] * t72;
-  const double t74 = t34 * t7;
-  const double t75 = t17 * t8;
-  const double t76 = t74 - t75;
-  const double t77 = t76 - t58 + t59;
-  const double t78 = p.m3 * t77;
-  const double t79 = -t76 - t58 + t59;
-  const double t80 = p.m3 * t79;
-  const double t81 = t78 + t80;
-  const double t82 = dq[1] * t81;
-  const double t83 = p.m3 * dq[0] * t60;
-  const double t84 = t82 + 2.0 * t61 + 2.0 * t83;
-  const double t85 = dq[2] * t84;
-  const double t86 = p.m3 * t18;
-  const double t87 = t15 * p.m2;
-  const double t88 = p.m1 * t14;
-  const double t89 = t86 + t87 + t88;
-  const double t90 = p.g0 * t89;
+  const double t74 = p.m3 * t18;
+  const double t75 = t15 * p.m2;
+  const double t76 = p.m1 * t14;
+  const double t77 = t74 + t75 + t76;
+  const double t78 = p.g0 * t77;
+  const double t79 = t34 * t7;
+  const double t80 = t17 * t8;
+  const double t81 = t79 - t80;
+  const double t82 = t81 - t58 + t59;
+  const double t83 = p.m3 * t82;
+  const double t84 = -t81 - t58 + t59;
+  const double t85 = p.m3 * t84;
+  const double t86 = t83 + t85;
+  const double t87 = dq[1] * t86;
+  const double t88 = p.m3 * dq[0] * t60;
+  const double t89 = 0.5 * t87 + t61 + t88;
+  const double t90 = dq[2] * t89;
   const double t91 = dq[0] * t70;
-  const double t92 = t81 * dq[2];
+  const double t92 = t86 * dq[2];
   const double t93 = t71 + t91 - 0.5 * t92;
   const double t94 = dq[1] * t93;
-  const double t95 = -t57 + t73 - 0.5 * t85 - t90 + t94;
-  const double t96 = p.m3 * t76 * dq[2];
-  const double t97 = dq[1] * p.m3 * t76;
-  const double t98 = t78 - t80;
+  const double t95 = -t57 + t73 - t78 - t90 + t94;
+  const double t96 = p.m3 * t81 * dq[2];
+  const double t97 = dq[1] * p.m3 * t81;
+  const double t98 = t83 - t85;
   const double t99 = dq[0] * t98;
   const double t100 = t97 + 0.5 * t99;
   const double t101 = t96 + t100;
@@ -1664,11 +1664,11 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept {
   const double t112 = t102 - t103 + t104 - t108 - t111;
   const double t113 = p.g0 * p.m3 * t17;
   const double t114 = dq[1] * t100;
-  const double t115 = dq[1] * t98;
-  const double t116 = t115 - 2.0 * t83;
-  const double t117 = dq[0] * t116;
-  const double t118 = dq[2] * p.b3;
-  const double t119 = -t113 - t114 - 0.5 * t117 - t118;
+  const double t115 = dq[2] * p.b3;
+  const double t116 = dq[1] * t98;
+  const double t117 = -0.5 * t116 + t88;
+  const double t118 = dq[0] * t117;
+  const double t119 = -t113 - t114 - t115 + t118;
   const double t120 = -p.cx + t18;
   const double t121 = 2.0 * t120 * p.l3;
   const double t122 = -t121 * t6;
@@ -1818,7 +1818,7 @@ Status drift_terms(const Params& p, const double* x, double* b) noexcept {
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector
-// columns 1). Expressions after CSE: 267 ops (85 add, 168 mul, 8 div, 6 call).
+// columns 1). Expressions after CSE: 264 ops (85 add, 165 mul, 8 div, 6 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);
@@ -1842,7 +1842,7 @@ Status feedback(const Params& p, const double* x, const double* v, double* u) no
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
-// rows (kernel: projector columns 0, 1). Expressions after CSE: 267 ops (85 add, 168 mul, 8 div, 6
+// rows (kernel: projector columns 0, 1). Expressions after CSE: 264 ops (85 add, 165 mul, 8 div, 6
 // call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {

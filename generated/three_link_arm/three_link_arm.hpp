@@ -15,15 +15,15 @@
 //   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
-//   dynamics                 150 ops (56 add, 88 mul, 0 div, 6 call)
-//   bias_forces              109 ops (42 add, 61 mul, 0 div, 6 call)
-//   inverse_dynamics         147 ops (59 add, 82 mul, 0 div, 6 call)
+//   dynamics                 147 ops (56 add, 85 mul, 0 div, 6 call)
+//   bias_forces              106 ops (42 add, 58 mul, 0 div, 6 call)
+//   inverse_dynamics         144 ops (59 add, 79 mul, 0 div, 6 call)
 //   transversal_coordinates  42 ops (15 add, 21 mul, 0 div, 6 call)
 //   tangential_coordinates   45 ops (14 add, 21 mul, 3 div, 7 call)
 //   decoupling_matrix        107 ops (32 add, 67 mul, 2 div, 6 call)
-//   drift_terms              267 ops (85 add, 168 mul, 8 div, 6 call)
-//   feedback                 267 ops (85 add, 168 mul, 8 div, 6 call)
-//   transversal_feedback     267 ops (85 add, 168 mul, 8 div, 6 call)
+//   drift_terms              264 ops (85 add, 165 mul, 8 div, 6 call)
+//   feedback                 264 ops (85 add, 165 mul, 8 div, 6 call)
+//   transversal_feedback     264 ops (85 add, 165 mul, 8 div, 6 call)
 
 #pragma once
 
@@ -146,15 +146,15 @@ bool path_tangent(const Params& p, double theta, double* dy) noexcept;
 bool path_interval(const Params& p, double* interval) noexcept;
 
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
-// Expressions after CSE: 150 ops (56 add, 88 mul, 0 div, 6 call).
+// Expressions after CSE: 147 ops (56 add, 85 mul, 0 div, 6 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept;
 
 // h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
-// term M ddq. Expressions after CSE: 109 ops (42 add, 61 mul, 0 div, 6 call).
+// term M ddq. Expressions after CSE: 106 ops (42 add, 58 mul, 0 div, 6 call).
 Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept;
 
 // tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
-// acceleration ddq. Expressions after CSE: 147 ops (59 add, 82 mul, 0 div, 6 call).
+// acceleration ddq. Expressions after CSE: 144 ops (59 add, 79 mul, 0 div, 6 call).
 Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
@@ -169,18 +169,18 @@ Status tangential_coordinates(const Params& p, const double* x, double* eta) noe
 // after CSE: 107 ops (32 add, 67 mul, 2 div, 6 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept;
 
-// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 267 ops
-// (85 add, 168 mul, 8 div, 6 call).
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 264 ops
+// (85 add, 165 mul, 8 div, 6 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector
-// columns 1). Expressions after CSE: 267 ops (85 add, 168 mul, 8 div, 6 call).
+// columns 1). Expressions after CSE: 264 ops (85 add, 165 mul, 8 div, 6 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
-// rows (kernel: projector columns 0, 1). Expressions after CSE: 267 ops (85 add, 168 mul, 8 div, 6
+// rows (kernel: projector columns 0, 1). Expressions after CSE: 264 ops (85 add, 165 mul, 8 div, 6
 // call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 

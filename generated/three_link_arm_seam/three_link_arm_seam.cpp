@@ -16,15 +16,15 @@
 //   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
-//   dynamics                 151 ops (56 add, 89 mul, 0 div, 6 call)
-//   bias_forces              110 ops (42 add, 62 mul, 0 div, 6 call)
-//   inverse_dynamics         148 ops (59 add, 83 mul, 0 div, 6 call)
+//   dynamics                 147 ops (56 add, 85 mul, 0 div, 6 call)
+//   bias_forces              106 ops (42 add, 58 mul, 0 div, 6 call)
+//   inverse_dynamics         144 ops (59 add, 79 mul, 0 div, 6 call)
 //   transversal_coordinates  29 ops (9 add, 14 mul, 0 div, 6 call)
 //   tangential_coordinates   29 ops (9 add, 14 mul, 0 div, 6 call)
 //   decoupling_matrix        81 ops (27 add, 48 mul, 0 div, 6 call)
-//   drift_terms              233 ops (81 add, 146 mul, 0 div, 6 call)
-//   feedback                 233 ops (81 add, 146 mul, 0 div, 6 call)
-//   transversal_feedback     233 ops (81 add, 146 mul, 0 div, 6 call)
+//   drift_terms              229 ops (81 add, 142 mul, 0 div, 6 call)
+//   feedback                 229 ops (81 add, 142 mul, 0 div, 6 call)
+//   transversal_feedback     229 ops (81 add, 142 mul, 0 div, 6 call)
 
 #include "three_link_arm_seam.hpp"
 
@@ -716,36 +716,36 @@ static Status feedback_terms(const Params& p, PathState& s, const double* x, dou
   const double t65 = -t63 + t64;
   const double t66 = p.m3 * t65;
   const double t67 = t62 + t66;
-  const double t68 = dq[1] * t67;
-  const double t69 = t23 * t20;
-  const double t70 = -t25 * t48;
-  const double t71 = -t69 + t70;
-  const double t72 = p.m3 * t71 * dq[2];
-  const double t73 = t68 + t72;
-  const double t74 = dq[0] * t73;
-  const double t75 = -t24 * t48;
-  const double t76 = t23 * t36;
-  const double t77 = -t75 - t71 + t76;
+  const double t68 = dq[0] * t67;
+  const double t69 = dq[1] * t67;
+  const double t70 = -t24 * t48;
+  const double t71 = t23 * t20;
+  const double t72 = -t25 * t48;
+  const double t73 = -t71 + t72;
+  const double t74 = t23 * t36;
+  const double t75 = -t70 - t73 + t74;
+  const double t76 = p.m3 * t75;
+  const double t77 = -t70 + t73 + t74;
   const double t78 = p.m3 * t77;
-  const double t79 = -t75 + t71 + t76;
-  const double t80 = p.m3 * t79;
-  const double t81 = -t78 + t80;
+  const double t79 = -t76 + t78;
+  const double t80 = t79 * dq[2];
+  const double t81 = t68 + t69 + 0.5 * t80;
   const double t82 = dq[1] * t81;
-  const double t83 = p.m3 * dq[0] * t71;
-  const double t84 = t82 + 2.0 * t83 + 2.0 * t72;
-  const double t85 = t84 * dq[2];
-  const double t86 = dq[0] * t67;
-  const double t87 = t81 * dq[2];
-  const double t88 = 2.0 * t86 + 2.0 * t68 + t87;
-  const double t89 = dq[1] * t88;
+  const double t83 = p.m3 * t73 * dq[2];
+  const double t84 = t69 + t83;
+  const double t85 = dq[0] * t84;
+  const double t86 = dq[1] * t79;
+  const double t87 = p.m3 * dq[0] * t73;
+  const double t88 = 0.5 * t86 + t87 + t83;
+  const double t89 = t88 * dq[2];
   const double t90 = p.m1 * t10;
   const double t91 = p.m3 * t25;
   const double t92 = t11 * p.m2;
   const double t93 = t90 + t91 + t92;
   const double t94 = p.g0 * t93;
   const double t95 = dq[0] * p.b1;
-  const double t96 = t74 + 0.5 * t85 + 0.5 * t89 - t94 - t95;
-  const double t97 = -t75 + t76;
+  const double t96 = t82 + t85 + t89 - t94 - t95;
+  const double t97 = -t70 + t74;
   const double t98 = p.m3 * dq[1] * t97;
   const double t99 = t98 * dq[2];
   const double t100 = t8 * p.m2;
@@ -754,18 +754,18 @@ static Status feedback_terms(const Params& p, PathState& s, const double* x, dou
   const double t103 = p.g0 * t102;
   const double t104 = dq[1] * p.b2;
   const double t105 = p.m3 * t97 * dq[2];
-  const double t106 = t78 + t80;
+  const double t106 = t76 + t78;
   const double t107 = dq[0] * t106;
   const double t108 = 0.5 * t107 + t98;
   const double t109 = t105 + t108;
   const double t110 = t109 * dq[2];
   const double t111 = dq[2] * t106;
-  const double t112 = 0.5 * t111 + t86;
+  const double t112 = 0.5 * t111 + t68;
   const double t113 = t112 * dq[0];
   const double t114 = -t99 - t103 - t104 - t110 - t113;
   const double t115 = dq[1] * t108;
   const double t116 = dq[1] * t106;
-  const double t117 = t83 - 0.5 * t116;
+  const double t117 = t87 - 0.5 * t116;
   const double t118 = t117 * dq[0];
   const double t119 = dq[2] * p.b3;
   const double t120 = p.g0 * p.m3 * t23;
@@ -1312,7 +1312,7 @@ bool path_interval(const Params& p, double* interval) noexcept {
 }
 
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
-// Expressions after CSE: 151 ops (56 add, 89 mul, 0 div, 6 call).
+// Expressions after CSE: 147 ops (56 add, 85 mul, 0 div, 6 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept {
   if (!all_finite(x, kStates) || !all_finite(u, kInputs)) {
     set_zero(xdot, kStates);
@@ -1392,7 +1392,7 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   const double t67 = -t64 + t66;
   const double t68 = dq[1] * t67;
   const double t69 = p.m3 * dq[0] * t59;
-  const double t70 = 2.0 * t60 + t68 + 2.0 * t69;
+  const double t70 = t60 + 0.5 * t68 + t69;
   const double t71 = t70 * dq[2];
   const double t72 = t2 * t11;
   const double t73 = t5 * t8;
@@ -1408,7 +1408,7 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   const double t83 = dq[0] * t82;
   const double t84 = t67 * dq[2];
   const double t85 = dq[0] * t80;
-  const double t86 = t84 + 2.0 * t81 + 2.0 * t85;
+  const double t86 = 0.5 * t84 + t81 + t85;
   const double t87 = dq[1] * t86;
   const double t88 = p.m1 * t10;
   const double t89 = p.m3 * t25;
@@ -1416,7 +1416,7 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
   const double t91 = t88 + t89 + t90;
   const double t92 = p.g0 * t91;
   const double t93 = dq[0] * p.b1;
-  const double t94 = 0.5 * t71 + t83 + 0.5 * t87 - t92 - t93;
+  const double t94 = t71 + t83 + t87 - t92 - t93;
   const double t95 = u[0] + t94;
   const double t96 = -t61 + t62;
   const double t97 = p.m3 * dq[1] * t96;
@@ -1492,7 +1492,7 @@ Status dynamics(const Params& p, const double* x, const double* u, double* xdot)
 }
 
 // h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
-// term M ddq. Expressions after CSE: 110 ops (42 add, 62 mul, 0 div, 6 call).
+// term M ddq. Expressions after CSE: 106 ops (42 add, 58 mul, 0 div, 6 call).
 Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept {
   if (!all_finite(q, kDof) || !all_finite(dq, kDof)) {
     set_zero(h, kDof);
@@ -1530,7 +1530,7 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
   const double t29 = -t26 + t28;
   const double t30 = dq[1] * t29;
   const double t31 = p.m3 * dq[0] * t20;
-  const double t32 = 2.0 * t21 + t30 + 2.0 * t31;
+  const double t32 = t21 + 0.5 * t30 + t31;
   const double t33 = t32 * dq[2];
   const double t34 = t5 + t8;
   const double t35 = t14 * t34;
@@ -1547,7 +1547,7 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
   const double t46 = dq[0] * t45;
   const double t47 = t29 * dq[2];
   const double t48 = dq[0] * t43;
-  const double t49 = t47 + 2.0 * t44 + 2.0 * t48;
+  const double t49 = 0.5 * t47 + t44 + t48;
   const double t50 = dq[1] * t49;
   const double t51 = p.m1 * t8;
   const double t52 = p.m3 * t9;
@@ -1555,7 +1555,7 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
   const double t54 = t51 + t52 + t53;
   const double t55 = p.g0 * t54;
   const double t56 = dq[0] * p.b1;
-  const double t57 = 0.5 * t33 + t46 + 0.5 * t50 - t55 - t56;
+  const double t57 = t33 + t46 + t50 - t55 - t56;
   const double t58 = -t57;
   const double t59 = -t22 + t24;
   const double t60 = p.m3 * dq[1] * t59;
@@ -1595,129 +1595,129 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
 }
 
 // tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
-// acceleration ddq. Expressions after CSE: 148 ops (59 add, 83 mul, 0 div, 6 call).
+// acceleration ddq. Expressions after CSE: 144 ops (59 add, 79 mul, 0 div, 6 call).
 Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept {
   if (!all_finite(q, kDof) || !all_finite(dq, kDof) || !all_finite(ddq, kDof)) {
     set_zero(tau, kDof);
     return Status::non_finite_input;
   }
-  const double t0 = p.l1 * p.l1;
-  const double t1 = 0.5 * t0 * p.m1;
-  const double t2 = 2.0 * ddq[0] * t1;
-  const double t3 = ddq[1] + ddq[0];
-  const double t4 = t3 + ddq[2];
-  const double t5 = q[0] + q[1];
-  const double t6 = t5 + q[2];
-  const double t7 = std::sin(t6);
-  const double t8 = t7 * p.l3;
-  const double t9 = t4 * t8;
-  const double t10 = std::sin(t5);
-  const double t11 = t10 * p.l2;
-  const double t12 = t3 * t11;
-  const double t13 = std::sin(q[0]);
-  const double t14 = t13 * p.l1;
-  const double t15 = ddq[0] * t14;
-  const double t16 = t12 + t15;
-  const double t17 = t9 + t16;
-  const double t18 = t17 * p.m3;
-  const double t19 = t16 * p.m2;
-  const double t20 = t18 + t19;
-  const double t21 = t20 * t14;
-  const double t22 = std::cos(q[0]);
-  const double t23 = t22 * p.l1;
-  const double t24 = ddq[0] * t23;
-  const double t25 = std::cos(t5);
-  const double t26 = p.l2 * t25;
-  const double t27 = t3 * t26;
-  const double t28 = t24 + t27;
-  const double t29 = std::cos(t6);
-  const double t30 = t29 * p.l3;
-  const double t31 = t30 * t4;
-  const double t32 = t28 + t31;
-  const double t33 = p.m3 * t32;
-  const double t34 = t28 * p.m2;
-  const double t35 = t33 + t34;
-  const double t36 = t35 * t23;
-  const double t37 = t20 * t11;
-  const double t38 = t35 * t26;
-  const double t39 = t37 + t38;
-  const double t40 = t18 * t8;
-  const double t41 = t33 * t30;
-  const double t42 = t40 + t41;
-  const double t43 = t39 + t42;
-  const double t44 = t2 + t21 + t36 + t43;
-  const double t45 = t30 + t26;
-  const double t46 = t45 + t23;
-  const double t47 = t46 * t8;
-  const double t48 = t11 + t14;
-  const double t49 = t48 + t8;
-  const double t50 = t30 * t49;
-  const double t51 = t47 - t50;
-  const double t52 = p.m3 * t51 * dq[2];
-  const double t53 = t45 * t8;
-  const double t54 = t11 + t8;
-  const double t55 = t30 * t54;
-  const double t56 = -t53 - t51 + t55;
-  const double t57 = p.m3 * t56;
-  const double t58 = -t53 + t51 + t55;
-  const double t59 = p.m3 * t58;
-  const double t60 = -t57 + t59;
-  const double t61 = dq[1] * t60;
-  const double t62 = p.m3 * dq[0] * t51;
-  const double t63 = 2.0 * t52 + t61 + 2.0 * t62;
-  const double t64 = t63 * dq[2];
-  const double t65 = t26 + t23;
-  const double t66 = t11 * t65;
-  const double t67 = t48 * t26;
-  const double t68 = t66 - t67;
-  const double t69 = t68 * p.m2;
-  const double t70 = t45 * t49;
-  const double t71 = t46 * t54;
-  const double t72 = -t70 + t71;
-  const double t73 = p.m3 * t72;
-  const double t74 = t69 + t73;
-  const double t75 = dq[1] * t74;
-  const double t76 = t52 + t75;
-  const double t77 = dq[0] * t76;
-  const double t78 = t60 * dq[2];
-  const double t79 = dq[0] * t74;
-  const double t80 = t78 + 2.0 * t75 + 2.0 * t79;
-  const double t81 = dq[1] * t80;
-  const double t82 = p.m1 * t23;
-  const double t83 = p.m3 * t46;
-  const double t84 = t65 * p.m2;
-  const double t85 = t82 + t83 + t84;
-  const double t86 = p.g0 * t85;
-  const double t87 = dq[0] * p.b1;
-  const double t88 = 0.5 * t64 + t77 + 0.5 * t81 - t86 - t87;
-  const double t89 = t44 - t88;
-  const double t90 = -t53 + t55;
+  const double t0 = q[0] + q[1];
+  const double t1 = t0 + q[2];
+  const double t2 = std::cos(t1);
+  const double t3 = t2 * p.l3;
+  const double t4 = std::cos(t0);
+  const double t5 = p.l2 * t4;
+  const double t6 = t3 + t5;
+  const double t7 = std::cos(q[0]);
+  const double t8 = t7 * p.l1;
+  const double t9 = t6 + t8;
+  const double t10 = std::sin(t1);
+  const double t11 = t10 * p.l3;
+  const double t12 = t9 * t11;
+  const double t13 = std::sin(t0);
+  const double t14 = t13 * p.l2;
+  const double t15 = std::sin(q[0]);
+  const double t16 = t15 * p.l1;
+  const double t17 = t14 + t16;
+  const double t18 = t17 + t11;
+  const double t19 = t3 * t18;
+  const double t20 = t12 - t19;
+  const double t21 = p.m3 * t20 * dq[2];
+  const double t22 = t6 * t11;
+  const double t23 = t14 + t11;
+  const double t24 = t3 * t23;
+  const double t25 = -t22 - t20 + t24;
+  const double t26 = p.m3 * t25;
+  const double t27 = -t22 + t20 + t24;
+  const double t28 = p.m3 * t27;
+  const double t29 = -t26 + t28;
+  const double t30 = dq[1] * t29;
+  const double t31 = p.m3 * dq[0] * t20;
+  const double t32 = t21 + 0.5 * t30 + t31;
+  const double t33 = t32 * dq[2];
+  const double t34 = t5 + t8;
+  const double t35 = t14 * t34;
+  const double t36 = t17 * t5;
+  const double t37 = t35 - t36;
+  const double t38 = t37 * p.m2;
+  const double t39 = t6 * t18;
+  const double t40 = t9 * t23;
+  const double t41 = -t39 + t40;
+  const double t42 = p.m3 * t41;
+  const double t43 = t38 + t42;
+  const double t44 = dq[1] * t43;
+  const double t45 = t21 + t44;
+  const double t46 = dq[0] * t45;
+  const double t47 = t29 * dq[2];
+  const double t48 = dq[0] * t43;
+  const double t49 = 0.5 * t47 + t44 + t48;
+  const double t50 = dq[1] * t49;
+  const double t51 = p.m1 * t8;
+  const double t52 = p.m3 * t9;
+  const double t53 = t34 * p.m2;
+  const double t54 = t51 + t52 + t53;
+  const double t55 = p.g0 * t54;
+  const double t56 = dq[0] * p.b1;
+  const double t57 = t33 + t46 + t50 - t55 - t56;
+  const double t58 = p.l1 * p.l1;
+  const double t59 = 0.5 * t58 * p.m1;
+  const double t60 = 2.0 * ddq[0] * t59;
+  const double t61 = ddq[1] + ddq[0];
+  const double t62 = t61 + ddq[2];
+  const double t63 = t62 * t11;
+  const double t64 = t61 * t14;
+  const double t65 = ddq[0] * t16;
+  const double t66 = t64 + t65;
+  const double t67 = t63 + t66;
+  const double t68 = t67 * p.m3;
+  const double t69 = t66 * p.m2;
+  const double t70 = t68 + t69;
+  const double t71 = t70 * t16;
+  const double t72 = ddq[0] * t8;
+  const double t73 = t61 * t5;
+  const double t74 = t72 + t73;
+  const double t75 = t3 * t62;
+  const double t76 = t74 + t75;
+  const double t77 = p.m3 * t76;
+  const double t78 = t74 * p.m2;
+  const double t79 = t77 + t78;
+  const double t80 = t79 * t8;
+  const double t81 = t70 * t14;
+  const double t82 = t79 * t5;
+  const double t83 = t81 + t82;
+  const double t84 = t68 * t11;
+  const double t85 = t77 * t3;
+  const double t86 = t84 + t85;
+  const double t87 = t83 + t86;
+  const double t88 = t60 + t71 + t80 + t87;
+  const double t89 = -t57 + t88;
+  const double t90 = -t22 + t24;
   const double t91 = p.m3 * dq[1] * t90;
   const double t92 = dq[2] * t91;
-  const double t93 = t57 + t59;
+  const double t93 = t26 + t28;
   const double t94 = dq[0] * t93;
   const double t95 = 0.5 * t94 + t91;
   const double t96 = p.m3 * t90 * dq[2];
   const double t97 = t95 + t96;
   const double t98 = t97 * dq[2];
-  const double t99 = t26 * p.m2;
-  const double t100 = p.m3 * t45;
+  const double t99 = t5 * p.m2;
+  const double t100 = p.m3 * t6;
   const double t101 = t99 + t100;
   const double t102 = p.g0 * t101;
   const double t103 = dq[1] * p.b2;
   const double t104 = dq[2] * t93;
-  const double t105 = 0.5 * t104 + t79;
+  const double t105 = 0.5 * t104 + t48;
   const double t106 = dq[0] * t105;
   const double t107 = -t92 - t98 - t102 - t103 - t106;
-  const double t108 = -t107 + t43;
+  const double t108 = -t107 + t87;
   const double t109 = dq[1] * t95;
   const double t110 = dq[2] * p.b3;
   const double t111 = dq[1] * t93;
-  const double t112 = -0.5 * t111 + t62;
+  const double t112 = -0.5 * t111 + t31;
   const double t113 = dq[0] * t112;
-  const double t114 = p.g0 * p.m3 * t30;
+  const double t114 = p.g0 * p.m3 * t3;
   const double t115 = t109 - t110 - t113 - t114;
-  const double t116 = -t115 + t42;
+  const double t116 = -t115 + t86;
   tau[0] = t89;
   tau[1] = t108;
   tau[2] = t116;
@@ -1987,7 +1987,7 @@ Status decoupling_matrix(const Params& p, PathState& s, const double* x, double*
 }
 
 // Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi; s: the projection's warm start,
-// updated. Expressions after CSE: 233 ops (81 add, 146 mul, 0 div, 6 call).
+// updated. Expressions after CSE: 229 ops (81 add, 142 mul, 0 div, 6 call).
 Status drift_terms(const Params& p, PathState& s, const double* x, double* b) noexcept {
   if (!all_finite(x, kStates)) {
     set_zero(b, kDecouplingRows);
@@ -2075,36 +2075,36 @@ Status drift_terms(const Params& p, PathState& s, const double* x, double* b) no
   const double t65 = -t63 + t64;
   const double t66 = p.m3 * t65;
   const double t67 = t62 + t66;
-  const double t68 = dq[1] * t67;
-  const double t69 = t23 * t20;
-  const double t70 = -t25 * t48;
-  const double t71 = -t69 + t70;
-  const double t72 = p.m3 * t71 * dq[2];
-  const double t73 = t68 + t72;
-  const double t74 = dq[0] * t73;
-  const double t75 = -t24 * t48;
-  const double t76 = t23 * t36;
-  const double t77 = -t75 - t71 + t76;
+  const double t68 = dq[0] * t67;
+  const double t69 = dq[1] * t67;
+  const double t70 = -t24 * t48;
+  const double t71 = t23 * t20;
+  const double t72 = -t25 * t48;
+  const double t73 = -t71 + t72;
+  const double t74 = t23 * t36;
+  const double t75 = -t70 - t73 + t74;
+  const double t76 = p.m3 * t75;
+  const double t77 = -t70 + t73 + t74;
   const double t78 = p.m3 * t77;
-  const double t79 = -t75 + t71 + t76;
-  const double t80 = p.m3 * t79;
-  const double t81 = -t78 + t80;
+  const double t79 = -t76 + t78;
+  const double t80 = t79 * dq[2];
+  const double t81 = t68 + t69 + 0.5 * t80;
   const double t82 = dq[1] * t81;
-  const double t83 = p.m3 * dq[0] * t71;
-  const double t84 = t82 + 2.0 * t83 + 2.0 * t72;
-  const double t85 = t84 * dq[2];
-  const double t86 = dq[0] * t67;
-  const double t87 = t81 * dq[2];
-  const double t88 = 2.0 * t86 + 2.0 * t68 + t87;
-  const double t89 = dq[1] * t88;
+  const double t83 = p.m3 * t73 * dq[2];
+  const double t84 = t69 + t83;
+  const double t85 = dq[0] * t84;
+  const double t86 = dq[1] * t79;
+  const double t87 = p.m3 * dq[0] * t73;
+  const double t88 = 0.5 * t86 + t87 + t83;
+  const double t89 = t88 * dq[2];
   const double t90 = p.m1 * t10;
   const double t91 = p.m3 * t25;
   const double t92 = t11 * p.m2;
   const double t93 = t90 + t91 + t92;
   const double t94 = p.g0 * t93;
   const double t95 = dq[0] * p.b1;
-  const double t96 = t74 + 0.5 * t85 + 0.5 * t89 - t94 - t95;
-  const double t97 = -t75 + t76;
+  const double t96 = t82 + t85 + t89 - t94 - t95;
+  const double t97 = -t70 + t74;
   const double t98 = p.m3 * dq[1] * t97;
   const double t99 = t98 * dq[2];
   const double t100 = t8 * p.m2;
@@ -2113,18 +2113,18 @@ Status drift_terms(const Params& p, PathState& s, const double* x, double* b) no
   const double t103 = p.g0 * t102;
   const double t104 = dq[1] * p.b2;
   const double t105 = p.m3 * t97 * dq[2];
-  const double t106 = t78 + t80;
+  const double t106 = t76 + t78;
   const double t107 = dq[0] * t106;
   const double t108 = 0.5 * t107 + t98;
   const double t109 = t105 + t108;
   const double t110 = t109 * dq[2];
   const double t111 = dq[2] * t106;
-  const double t112 = 0.5 * t111 + t86;
+  const double t112 = 0.5 * t111 + t68;
   const double t113 = t112 * dq[0];
   const double t114 = -t99 - t103 - t104 - t110 - t113;
   const double t115 = dq[1] * t108;
   const double t116 = dq[1] * t106;
-  const double t117 = t83 - 0.5 * t116;
+  const double t117 = t87 - 0.5 * t116;
   const double t118 = t117 * dq[0];
   const double t119 = dq[2] * p.b3;
   const double t120 = p.g0 * p.m3 * t23;
@@ -2253,7 +2253,7 @@ Status drift_terms(const Params& p, PathState& s, const double* x, double* b) no
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector
-// columns 0); s: the projection's warm start, updated. Expressions after CSE: 233 ops (81 add, 146
+// columns 0); s: the projection's warm start, updated. Expressions after CSE: 229 ops (81 add, 142
 // mul, 0 div, 6 call).
 Status feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
@@ -2279,7 +2279,7 @@ Status feedback(const Params& p, PathState& s, const double* x, const double* v,
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
 // rows (kernel: projector columns 0, 2); s: the projection's warm start, updated. Expressions after
-// CSE: 233 ops (81 add, 146 mul, 0 div, 6 call).
+// CSE: 229 ops (81 add, 142 mul, 0 div, 6 call).
 Status transversal_feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept {
   if (!all_finite(x, kStates) || !all_finite(v, kInputs)) {
     set_zero(u, kInputs);

@@ -16,15 +16,15 @@
 //   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
-//   dynamics                 151 ops (56 add, 89 mul, 0 div, 6 call)
-//   bias_forces              110 ops (42 add, 62 mul, 0 div, 6 call)
-//   inverse_dynamics         148 ops (59 add, 83 mul, 0 div, 6 call)
+//   dynamics                 147 ops (56 add, 85 mul, 0 div, 6 call)
+//   bias_forces              106 ops (42 add, 58 mul, 0 div, 6 call)
+//   inverse_dynamics         144 ops (59 add, 79 mul, 0 div, 6 call)
 //   transversal_coordinates  29 ops (9 add, 14 mul, 0 div, 6 call)
 //   tangential_coordinates   29 ops (9 add, 14 mul, 0 div, 6 call)
 //   decoupling_matrix        81 ops (27 add, 48 mul, 0 div, 6 call)
-//   drift_terms              233 ops (81 add, 146 mul, 0 div, 6 call)
-//   feedback                 233 ops (81 add, 146 mul, 0 div, 6 call)
-//   transversal_feedback     233 ops (81 add, 146 mul, 0 div, 6 call)
+//   drift_terms              229 ops (81 add, 142 mul, 0 div, 6 call)
+//   feedback                 229 ops (81 add, 142 mul, 0 div, 6 call)
+//   transversal_feedback     229 ops (81 add, 142 mul, 0 div, 6 call)
 
 #pragma once
 
@@ -159,15 +159,15 @@ bool path_tangent(const Params& p, double theta, double* y) noexcept;
 bool path_interval(const Params& p, double* interval) noexcept;
 
 // xdot = f(x) + g(x) u (3.10): (dq, M^-1 (B u - C dq - dR/ddq - G)), solved with M numerically.
-// Expressions after CSE: 151 ops (56 add, 89 mul, 0 div, 6 call).
+// Expressions after CSE: 147 ops (56 add, 85 mul, 0 div, 6 call).
 Status dynamics(const Params& p, const double* x, const double* u, double* xdot) noexcept;
 
 // h = C(q, dq) dq + dR/ddq + G(q) (kDof): everything of the equations of motion but the inertial
-// term M ddq. Expressions after CSE: 110 ops (42 add, 62 mul, 0 div, 6 call).
+// term M ddq. Expressions after CSE: 106 ops (42 add, 58 mul, 0 div, 6 call).
 Status bias_forces(const Params& p, const double* q, const double* dq, double* h) noexcept;
 
 // tau = M(q) ddq + C(q, dq) dq + dR/ddq + G(q) (kDof): the generalized forces that give the
-// acceleration ddq. Expressions after CSE: 148 ops (59 add, 83 mul, 0 div, 6 call).
+// acceleration ddq. Expressions after CSE: 144 ops (59 add, 79 mul, 0 div, 6 call).
 Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
@@ -184,19 +184,19 @@ Status tangential_coordinates(const Params& p, PathState& s, const double* x, do
 Status decoupling_matrix(const Params& p, PathState& s, const double* x, double* D) noexcept;
 
 // Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi; s: the projection's warm start,
-// updated. Expressions after CSE: 233 ops (81 add, 146 mul, 0 div, 6 call).
+// updated. Expressions after CSE: 229 ops (81 add, 142 mul, 0 div, 6 call).
 Status drift_terms(const Params& p, PathState& s, const double* x, double* b) noexcept;
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector
-// columns 0); s: the projection's warm start, updated. Expressions after CSE: 233 ops (81 add, 146
+// columns 0); s: the projection's warm start, updated. Expressions after CSE: 229 ops (81 add, 142
 // mul, 0 div, 6 call).
 Status feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
 // rows (kernel: projector columns 0, 2); s: the projection's warm start, updated. Expressions after
-// CSE: 233 ops (81 add, 146 mul, 0 div, 6 call).
+// CSE: 229 ops (81 add, 142 mul, 0 div, 6 call).
 Status transversal_feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept;
 
 // As above, without a PathState: the projection starts from a global search over the path's

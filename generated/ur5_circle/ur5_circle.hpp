@@ -9,21 +9,21 @@
 //   gravity_vector           190 ops (71 add, 109 mul, 0 div, 10 call)
 //   dissipation_vector       6 ops (0 add, 6 mul, 0 div, 0 call)
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
-//   output                   105 ops (31 add, 64 mul, 0 div, 10 call)
-//   output_jacobian          261 ops (82 add, 169 mul, 0 div, 10 call)
-//   sketch                   126 ops (39 add, 77 mul, 0 div, 10 call)
+//   output                   96 ops (31 add, 55 mul, 0 div, 10 call)
+//   output_jacobian          218 ops (71 add, 137 mul, 0 div, 10 call)
+//   sketch                   118 ops (39 add, 69 mul, 0 div, 10 call)
 //   path_point               7 ops (2 add, 2 mul, 1 div, 2 call)
 //   path_tangent             3 ops (0 add, 0 mul, 1 div, 2 call)
 //   path_interval            1 op (0 add, 1 mul, 0 div, 0 call)
 //   dynamics                 1458 ops (628 add, 820 mul, 0 div, 10 call)
 //   bias_forces              726 ops (307 add, 409 mul, 0 div, 10 call)
 //   inverse_dynamics         783 ops (337 add, 436 mul, 0 div, 10 call)
-//   transversal_coordinates  302 ops (106 add, 186 mul, 0 div, 10 call)
-//   tangential_coordinates   245 ops (78 add, 154 mul, 2 div, 11 call)
-//   decoupling_matrix        1222 ops (484 add, 724 mul, 2 div, 12 call)
-//   drift_terms              2498 ops (1042 add, 1436 mul, 8 div, 12 call)
-//   feedback                 2498 ops (1042 add, 1436 mul, 8 div, 12 call)
-//   transversal_feedback     2498 ops (1042 add, 1436 mul, 8 div, 12 call)
+//   transversal_coordinates  282 ops (106 add, 166 mul, 0 div, 10 call)
+//   tangential_coordinates   233 ops (78 add, 142 mul, 2 div, 11 call)
+//   decoupling_matrix        1193 ops (481 add, 698 mul, 2 div, 12 call)
+//   drift_terms              2453 ops (1039 add, 1394 mul, 8 div, 12 call)
+//   feedback                 2453 ops (1039 add, 1394 mul, 8 div, 12 call)
+//   transversal_feedback     2453 ops (1039 add, 1394 mul, 8 div, 12 call)
 
 #pragma once
 
@@ -190,14 +190,14 @@ Status dissipation_vector(const Params& p, const double* q, const double* dq, do
 // call).
 Status input_matrix(const Params& p, const double* q, double* B) noexcept;
 
-// y = h(q) (kOutputs). Expressions after CSE: 105 ops (31 add, 64 mul, 0 div, 10 call).
+// y = h(q) (kOutputs). Expressions after CSE: 96 ops (31 add, 55 mul, 0 div, 10 call).
 Status output(const Params& p, const double* q, double* y) noexcept;
 
-// dh/dq (kOutputs x kDof). Expressions after CSE: 261 ops (82 add, 169 mul, 0 div, 10 call).
+// dh/dq (kOutputs x kDof). Expressions after CSE: 218 ops (71 add, 137 mul, 0 div, 10 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
 
 // points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
-// one). Expressions after CSE: 126 ops (39 add, 77 mul, 0 div, 10 call).
+// one). Expressions after CSE: 118 ops (39 add, 69 mul, 0 div, 10 call).
 Status sketch(const Params& p, const double* q, double* points) noexcept;
 
 // y = sigma(theta) on the path (kOutputs); false (and zeros) without a curve or a finite result.
@@ -225,29 +225,29 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
 Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
-// s(h(q)). Expressions after CSE: 302 ops (106 add, 186 mul, 0 div, 10 call).
+// s(h(q)). Expressions after CSE: 282 ops (106 add, 166 mul, 0 div, 10 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept;
 
-// eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)). Expressions after CSE: 245 ops (78 add, 154
+// eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)). Expressions after CSE: 233 ops (78 add, 142
 // mul, 2 div, 11 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept;
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi. Expressions
-// after CSE: 1222 ops (484 add, 724 mul, 2 div, 12 call).
+// after CSE: 1193 ops (481 add, 698 mul, 2 div, 12 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept;
 
-// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 2498 ops
-// (1042 add, 1436 mul, 8 div, 12 call).
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi. Expressions after CSE: 2453 ops
+// (1039 add, 1394 mul, 8 div, 12 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector
-// columns 1, 4, 5). Expressions after CSE: 2498 ops (1042 add, 1436 mul, 8 div, 12 call).
+// columns 1, 4, 5). Expressions after CSE: 2453 ops (1039 add, 1394 mul, 8 div, 12 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
-// rows (kernel: projector columns 0, 1, 4, 5). Expressions after CSE: 2498 ops (1042 add, 1436 mul,
+// rows (kernel: projector columns 0, 1, 4, 5). Expressions after CSE: 2453 ops (1039 add, 1394 mul,
 // 8 div, 12 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 

@@ -9,9 +9,9 @@
 //   gravity_vector           190 ops (71 add, 109 mul, 0 div, 10 call)
 //   dissipation_vector       6 ops (0 add, 6 mul, 0 div, 0 call)
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
-//   output                   104 ops (31 add, 63 mul, 0 div, 10 call)
-//   output_jacobian          260 ops (82 add, 168 mul, 0 div, 10 call)
-//   sketch                   124 ops (38 add, 76 mul, 0 div, 10 call)
+//   output                   96 ops (31 add, 55 mul, 0 div, 10 call)
+//   output_jacobian          236 ops (79 add, 147 mul, 0 div, 10 call)
+//   sketch                   115 ops (38 add, 67 mul, 0 div, 10 call)
 //   init_path_state          0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
@@ -19,12 +19,12 @@
 //   dynamics                 1458 ops (628 add, 820 mul, 0 div, 10 call)
 //   bias_forces              726 ops (307 add, 409 mul, 0 div, 10 call)
 //   inverse_dynamics         783 ops (337 add, 436 mul, 0 div, 10 call)
-//   transversal_coordinates  244 ops (86 add, 148 mul, 0 div, 10 call)
-//   tangential_coordinates   239 ops (84 add, 145 mul, 0 div, 10 call)
-//   decoupling_matrix        1065 ops (428 add, 625 mul, 0 div, 12 call)
-//   drift_terms              2362 ops (994 add, 1356 mul, 0 div, 12 call)
-//   feedback                 2409 ops (1012 add, 1385 mul, 0 div, 12 call)
-//   transversal_feedback     2409 ops (1012 add, 1385 mul, 0 div, 12 call)
+//   transversal_coordinates  228 ops (86 add, 132 mul, 0 div, 10 call)
+//   tangential_coordinates   223 ops (84 add, 129 mul, 0 div, 10 call)
+//   decoupling_matrix        1041 ops (425 add, 604 mul, 0 div, 12 call)
+//   drift_terms              2322 ops (991 add, 1319 mul, 0 div, 12 call)
+//   feedback                 2369 ops (1009 add, 1348 mul, 0 div, 12 call)
+//   transversal_feedback     2369 ops (1009 add, 1348 mul, 0 div, 12 call)
 
 #pragma once
 
@@ -195,14 +195,14 @@ Status dissipation_vector(const Params& p, const double* q, const double* dq, do
 // call).
 Status input_matrix(const Params& p, const double* q, double* B) noexcept;
 
-// y = h(q) (kOutputs). Expressions after CSE: 104 ops (31 add, 63 mul, 0 div, 10 call).
+// y = h(q) (kOutputs). Expressions after CSE: 96 ops (31 add, 55 mul, 0 div, 10 call).
 Status output(const Params& p, const double* q, double* y) noexcept;
 
-// dh/dq (kOutputs x kDof). Expressions after CSE: 260 ops (82 add, 168 mul, 0 div, 10 call).
+// dh/dq (kOutputs x kDof). Expressions after CSE: 236 ops (79 add, 147 mul, 0 div, 10 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
 
 // points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
-// one). Expressions after CSE: 124 ops (38 add, 76 mul, 0 div, 10 call).
+// one). Expressions after CSE: 115 ops (38 add, 67 mul, 0 div, 10 call).
 Status sketch(const Params& p, const double* q, double* points) noexcept;
 
 // s for the output y (kOutputs): the closest point of the whole path (a global search,
@@ -237,33 +237,33 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
 Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-1}, Lf lambda_{p-1}) (kTransversal), lambda =
-// s(h(q)); s: the projection's warm start, updated. Expressions after CSE: 244 ops (86 add, 148
+// s(h(q)); s: the projection's warm start, updated. Expressions after CSE: 228 ops (86 add, 132
 // mul, 0 div, 10 call).
 Status transversal_coordinates(const Params& p, PathState& s, const double* x, double* xi) noexcept;
 
 // eta = (pi, Lf pi) (kTangential), pi = varpi(h(q)); s: the projection's warm start, updated.
-// Expressions after CSE: 239 ops (84 add, 145 mul, 0 div, 10 call).
+// Expressions after CSE: 223 ops (84 add, 129 mul, 0 div, 10 call).
 Status tangential_coordinates(const Params& p, PathState& s, const double* x, double* eta) noexcept;
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-1, then LgLf pi; s: the
-// projection's warm start, updated. Expressions after CSE: 1065 ops (428 add, 625 mul, 0 div, 12
+// projection's warm start, updated. Expressions after CSE: 1041 ops (425 add, 604 mul, 0 div, 12
 // call).
 Status decoupling_matrix(const Params& p, PathState& s, const double* x, double* D) noexcept;
 
 // Drift terms (kDecouplingRows): Lf^2 lambda_1..p-1, then Lf^2 pi; s: the projection's warm start,
-// updated. Expressions after CSE: 2362 ops (994 add, 1356 mul, 0 div, 12 call).
+// updated. Expressions after CSE: 2322 ops (991 add, 1319 mul, 0 div, 12 call).
 Status drift_terms(const Params& p, PathState& s, const double* x, double* b) noexcept;
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i and d2/dt2 pi = v_p; v[kFeedbackRows..m) moves along ker D (kernel: projector
-// columns 1, 4, 5); s: the projection's warm start, updated. Expressions after CSE: 2409 ops (1012
-// add, 1385 mul, 0 div, 12 call).
+// columns 1, 4, 5); s: the projection's warm start, updated. Expressions after CSE: 2369 ops (1009
+// add, 1348 mul, 0 div, 12 call).
 Status feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-1..m) along the kernel of the lambda
 // rows (kernel: projector columns 0, 1, 4, 5); s: the projection's warm start, updated. Expressions
-// after CSE: 2409 ops (1012 add, 1385 mul, 0 div, 12 call).
+// after CSE: 2369 ops (1009 add, 1348 mul, 0 div, 12 call).
 Status transversal_feedback(const Params& p, PathState& s, const double* x, const double* v, double* u) noexcept;
 
 // As above, without a PathState: the projection starts from a global search over the path's

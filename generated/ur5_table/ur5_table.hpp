@@ -9,21 +9,21 @@
 //   gravity_vector           190 ops (71 add, 109 mul, 0 div, 10 call)
 //   dissipation_vector       6 ops (0 add, 6 mul, 0 div, 0 call)
 //   input_matrix             0 ops (0 add, 0 mul, 0 div, 0 call)
-//   output                   105 ops (31 add, 64 mul, 0 div, 10 call)
-//   output_jacobian          247 ops (79 add, 158 mul, 0 div, 10 call)
-//   sketch                   124 ops (38 add, 76 mul, 0 div, 10 call)
+//   output                   96 ops (31 add, 55 mul, 0 div, 10 call)
+//   output_jacobian          224 ops (73 add, 141 mul, 0 div, 10 call)
+//   sketch                   114 ops (38 add, 66 mul, 0 div, 10 call)
 //   path_point               0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_tangent             0 ops (0 add, 0 mul, 0 div, 0 call)
 //   path_interval            0 ops (0 add, 0 mul, 0 div, 0 call)
 //   dynamics                 1458 ops (628 add, 820 mul, 0 div, 10 call)
 //   bias_forces              726 ops (307 add, 409 mul, 0 div, 10 call)
 //   inverse_dynamics         783 ops (337 add, 436 mul, 0 div, 10 call)
-//   transversal_coordinates  103 ops (35 add, 60 mul, 0 div, 8 call)
-//   tangential_coordinates   232 ops (74 add, 148 mul, 0 div, 10 call)
-//   decoupling_matrix        987 ops (400 add, 575 mul, 0 div, 12 call)
-//   drift_terms              2120 ops (903 add, 1205 mul, 0 div, 12 call)
-//   feedback                 2120 ops (903 add, 1205 mul, 0 div, 12 call)
-//   transversal_feedback     2120 ops (903 add, 1205 mul, 0 div, 12 call)
+//   transversal_coordinates  97 ops (35 add, 54 mul, 0 div, 8 call)
+//   tangential_coordinates   220 ops (74 add, 136 mul, 0 div, 10 call)
+//   decoupling_matrix        960 ops (392 add, 556 mul, 0 div, 12 call)
+//   drift_terms              2075 ops (895 add, 1168 mul, 0 div, 12 call)
+//   feedback                 2075 ops (895 add, 1168 mul, 0 div, 12 call)
+//   transversal_feedback     2075 ops (895 add, 1168 mul, 0 div, 12 call)
 
 #pragma once
 
@@ -189,14 +189,14 @@ Status dissipation_vector(const Params& p, const double* q, const double* dq, do
 // call).
 Status input_matrix(const Params& p, const double* q, double* B) noexcept;
 
-// y = h(q) (kOutputs). Expressions after CSE: 105 ops (31 add, 64 mul, 0 div, 10 call).
+// y = h(q) (kOutputs). Expressions after CSE: 96 ops (31 add, 55 mul, 0 div, 10 call).
 Status output(const Params& p, const double* q, double* y) noexcept;
 
-// dh/dq (kOutputs x kDof). Expressions after CSE: 247 ops (79 add, 158 mul, 0 div, 10 call).
+// dh/dq (kOutputs x kDof). Expressions after CSE: 224 ops (73 add, 141 mul, 0 div, 10 call).
 Status output_jacobian(const Params& p, const double* q, double* J) noexcept;
 
 // points of the mechanism for drawings ([sketch]; kSketchPoints x kSketchDimension, none without
-// one). Expressions after CSE: 124 ops (38 add, 76 mul, 0 div, 10 call).
+// one). Expressions after CSE: 114 ops (38 add, 66 mul, 0 div, 10 call).
 Status sketch(const Params& p, const double* q, double* points) noexcept;
 
 // y = sigma(theta) on the set (kOutputs), theta: kSetDimension parameters; false (and zeros)
@@ -225,30 +225,30 @@ Status bias_forces(const Params& p, const double* q, const double* dq, double* h
 Status inverse_dynamics(const Params& p, const double* q, const double* dq, const double* ddq, double* tau) noexcept;
 
 // xi = (lambda_1, Lf lambda_1, ..., lambda_{p-c}, Lf lambda_{p-c}) (kTransversal), lambda =
-// s(h(q)). Expressions after CSE: 103 ops (35 add, 60 mul, 0 div, 8 call).
+// s(h(q)). Expressions after CSE: 97 ops (35 add, 54 mul, 0 div, 8 call).
 Status transversal_coordinates(const Params& p, const double* x, double* xi) noexcept;
 
 // eta = (pi_1, Lf pi_1, ..., pi_c, Lf pi_c) (kTangential), pi = varpi(h(q)). Expressions after CSE:
-// 232 ops (74 add, 148 mul, 0 div, 10 call).
+// 220 ops (74 add, 136 mul, 0 div, 10 call).
 Status tangential_coordinates(const Params& p, const double* x, double* eta) noexcept;
 
 // Decoupling matrix (kDecouplingRows x kInputs): rows LgLf lambda_1..p-c, then LgLf pi_1..c.
-// Expressions after CSE: 987 ops (400 add, 575 mul, 0 div, 12 call).
+// Expressions after CSE: 960 ops (392 add, 556 mul, 0 div, 12 call).
 Status decoupling_matrix(const Params& p, const double* x, double* D) noexcept;
 
-// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-c, then Lf^2 pi_1..c. Expressions after CSE: 2120
-// ops (903 add, 1205 mul, 0 div, 12 call).
+// Drift terms (kDecouplingRows): Lf^2 lambda_1..p-c, then Lf^2 pi_1..c. Expressions after CSE: 2075
+// ops (895 add, 1168 mul, 0 div, 12 call).
 Status drift_terms(const Params& p, const double* x, double* b) noexcept;
 
 // u = alpha(x) + beta(x) v, the feedback (3.5) for lambda and pi: the closed loop has d2/dt2
 // lambda_i = v_i (i < p - c) and d2/dt2 pi_k = v_{p-c+k}; v[kFeedbackRows..m) moves along ker D
-// (kernel: projector columns 1, 4, 5). Expressions after CSE: 2120 ops (903 add, 1205 mul, 0 div,
+// (kernel: projector columns 1, 4, 5). Expressions after CSE: 2075 ops (895 add, 1168 mul, 0 div,
 // 12 call).
 Status feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 
 // the feedback (3.5) for lambda alone (the fallback of section 3.3.4 when the tangential
 // transformation is unavailable): d2/dt2 lambda_i = v_i, v[p-c..m) along the kernel of the lambda
-// rows (kernel: projector columns 0, 1, 3, 4, 5). Expressions after CSE: 2120 ops (903 add, 1205
+// rows (kernel: projector columns 0, 1, 3, 4, 5). Expressions after CSE: 2075 ops (895 add, 1168
 // mul, 0 div, 12 call).
 Status transversal_feedback(const Params& p, const double* x, const double* v, double* u) noexcept;
 

@@ -585,6 +585,7 @@ int derive(const Options& o, std::ostream& cout, std::ostream& cerr, DerivedOutp
     cerr << "pfgen: error: " << display_text(e.message) << "\n";
   } catch (const InternalError& e) {
     cerr << o.shown_model() << ": " << e.what() << "\n";
+    return kExitInternal;
   } catch (const std::exception& e) {
     // GiNaC or CLN refusing an operation on this model's expressions.
     cerr << o.shown_model() << ": error: the model's expressions cannot be derived: " << e.what()
@@ -661,7 +662,10 @@ int run_cli(int argc, const char* const* argv, std::ostream& out, std::ostream& 
       err);
   if (child.outcome != ChildOutcome::finished || !deserialize(child.output, derived)) {
     err << budget_failure(o.shown_model(), child, o.budget);
-    return kExitBadInput;
+    // A child that died (a signal) or answered nothing readable is pfgen's own fault.
+    const bool ours =
+        child.outcome == ChildOutcome::died || child.outcome == ChildOutcome::finished;
+    return ours ? kExitInternal : kExitBadInput;
   }
   out << derived.out;
   if (derived.status != kExitOk) return derived.status;

@@ -3,9 +3,11 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <optional>
 
 #include "pfgen/analysis/along_path.hpp"
 #include "pfgen/analysis/evaluation.hpp"
+#include "pfgen/app/emission_check.hpp"
 #include "pfgen/common/child_process.hpp"
 #include "pfgen/control/control.hpp"
 #include "pfgen/mechanics/mechanics.hpp"
@@ -64,9 +66,17 @@ GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& op
   const auto start = Clock::now();
   const Derivation d = derive_from_file(path, budget, times, progress);
   if (warnings) warnings->insert(warnings->end(), d.model.warnings.begin(), d.model.warnings.end());
+  announce_stage("preparing the numeric evaluation");
+  std::optional<Evaluator> built;
+  try {
+    built.emplace(d.model, d.mechanics, d.control);
+  } catch (const RangeError& e) {
+    throw range_input_error(d.model, e);
+  }
+  const Evaluator& evaluator = *built;
   if (warnings && !d.model.seed.empty() && d.model.has_curve()) {
     announce_stage("looking for the path from [check].seed");
-    if (!find_path_start(d.model, Evaluator(d.model, d.mechanics, d.control))) {
+    if (!find_path_start(d.model, evaluator)) {
       warnings->push_back(Diagnostic{
           d.model.check_pos,
           "inverse kinematics reaches no point of the path from [check].seed: the controller "
@@ -77,6 +87,7 @@ GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& op
   EmitStats stats;
   EmitOptions with_stats = options;
   with_stats.stats = &stats;
+  with_stats.verify = emission_check(d.model, evaluator);
   GeneratedFiles files;
   announce_stage("emitting the controller code");
   try {

@@ -27,6 +27,9 @@ FunctionInputs parameter_inputs(const Model& m) {
 
 FunctionInputs function_inputs(const Model& m) {
   FunctionInputs in = parameter_inputs(m);
+  const int parameters = static_cast<int>(in.names.size());
+  const int n = static_cast<int>(m.dof());
+  in.state = ir::StateInputs{parameters, parameters + n, parameters + 2 * n, n};
   for (std::size_t i = 0; i < m.dof(); ++i) in.add(m.q[i], fmt::format("q[{}]", i));
   for (std::size_t i = 0; i < m.dof(); ++i) in.add(m.dq[i], fmt::format("dq[{}]", i));
   for (std::size_t i = 0; i < m.inputs(); ++i) in.add(m.u[i], fmt::format("u[{}]", i));

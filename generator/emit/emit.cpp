@@ -35,6 +35,38 @@
 
 namespace pfgen {
 
+const char* quantity_name(Quantity q) {
+  switch (q) {
+    case Quantity::mass:
+      return "M";
+    case Quantity::coriolis:
+      return "C";
+    case Quantity::gravity:
+      return "G";
+    case Quantity::dissipation:
+      return "dR/d dq";
+    case Quantity::input:
+      return "B";
+    case Quantity::output:
+      return "h";
+    case Quantity::output_jacobian:
+      return "dh/dq";
+    case Quantity::bias_forces:
+      return "C dq + dR/d dq + G";
+    case Quantity::inverse_dynamics:
+      return "M ddq + C dq + dR/d dq + G";
+    case Quantity::rhs_with_u:
+      return "B u - C dq - dR/d dq - G";
+    case Quantity::rhs_free:
+      return "-(C dq + dR/d dq + G)";
+    case Quantity::lie_f:
+      return "Lf of the virtual outputs";
+    case Quantity::velocity_term:
+      return "dq' Hess dq of the virtual outputs";
+  }
+  return "?";
+}
+
 using GiNaC::ex;
 
 namespace {
@@ -158,9 +190,7 @@ class Emitter {
       // The projection's results, read from the function's local PathLocal `path`.
       for (const auto& [symbol, name] : c.numeric_path->inputs()) inputs_.add(symbol, name);
     }
-    const int parameters = static_cast<int>(m.parameters.size());
-    state_ = StateInputs{parameters, parameters + static_cast<int>(dof_),
-                         parameters + 2 * static_cast<int>(dof_), static_cast<int>(dof_)};
+    state_ = inputs_.state;
     // lambda has p - c components and pi c (none without a projection): docs/sets.md.
     decoupling_rows_ = transversal_rows_ + tangential_rows_;
     feedback_rows_ =
@@ -442,11 +472,43 @@ class Emitter {
     return m;
   }
 
+  // The quantity a matrix function computes, when the checker knows it (the sketch it does not).
+  static std::optional<Quantity> matrix_quantity(const std::string& function) {
+    static const std::map<std::string, Quantity> kQuantities = {
+        {"mass_matrix", Quantity::mass},
+        {"coriolis_matrix", Quantity::coriolis},
+        {"gravity_vector", Quantity::gravity},
+        {"dissipation_vector", Quantity::dissipation},
+        {"input_matrix", Quantity::input},
+        {"output", Quantity::output},
+        {"output_jacobian", Quantity::output_jacobian}};
+    const auto it = kQuantities.find(function);
+    if (it == kQuantities.end()) return std::nullopt;
+    return it->second;
+  }
+
+  // Shows the checker (EmitOptions::verify) a quantity's lowered nodes before emission goes on.
+  void verify(const std::string& function, Quantity quantity, CodeBlock& block,
+              const FunctionInputs& inputs, std::vector<int> nodes, int acceleration = -1) const {
+    if (!options_.verify) return;
+    LoweredQuantity lowered;
+    lowered.function = function;
+    lowered.quantity = quantity;
+    lowered.graph = &block.graph();
+    lowered.inputs = &inputs;
+    lowered.nodes = std::move(nodes);
+    lowered.acceleration = acceleration;
+    options_.verify(lowered);
+  }
+
   void add_matrix_function(const std::string& name, const std::string& doc, const std::string& args,
                            const NodeBuilder& build) {
     CodeBlock block(inputs_, options_.use_float, options_.stats);
     const std::vector<int> nodes = build(block);
     for (const int n : nodes) block.add_node(n);
+    if (const std::optional<Quantity> quantity = matrix_quantity(name)) {
+      verify(name, *quantity, block, inputs_, nodes);
+    }
     std::vector<std::string> roots;
     ir::OpCounts counts;
     const std::string out = args.substr(args.rfind('*') + 2);
@@ -485,8 +547,42 @@ class Emitter {
   // Declares arrays M (lower triangle), B (unless it is constant), r (B u - C dq - d - G,
   // or without B u), grad (kDof x rows: column k is grad phi_k, so that one solve with M
   // gives M^-1 grad') and vel (dq' Hess(phi_k) dq).
-  std::string pieces_code(const Pieces& pc, ir::OpCounts& counts) {
+  // The checker's view of pieces_code's block (EmitOptions::verify). Called after every root
+  // exists, so that the nodes built only for the check (M's upper triangle, grad . dq) are
+  // never scheduled and the emitted text stays as it was.
+  void verify_pieces(const std::string& function, const Pieces& pc, CodeBlock& block,
+                     std::vector<int> mass_nodes, const std::vector<int>& rhs_nodes,
+                     const std::vector<std::vector<int>>& gradients,
+                     const std::vector<int>& velocity_nodes) const {
+    if (pc.mass && !mechanics_.rigid_body) {
+      for (unsigned i = 0; i < dof_; ++i) {
+        for (unsigned j = 0; j < dof_; ++j) mass_nodes.push_back(block.node(mechanics_.mass(i, j)));
+      }
+    }
+    std::vector<int> lie_nodes;
+    for (const std::vector<int>& gradient : gradients) {
+      std::vector<std::pair<double, int>> terms;
+      for (unsigned i = 0; i < dof_; ++i) {
+        const int dq = block.graph().input(state_.dq + static_cast<int>(i));
+        terms.emplace_back(1.0, block.graph().mul(1.0, {{gradient[i], 1}, {dq, 1}}));
+      }
+      lie_nodes.push_back(block.graph().linear(0.0, terms));
+    }
+    if (pc.mass) verify(function, Quantity::mass, block, inputs_, mass_nodes);
+    if (!rhs_nodes.empty()) {
+      verify(function, pc.rhs_with_u ? Quantity::rhs_with_u : Quantity::rhs_free, block, inputs_,
+             rhs_nodes);
+    }
+    if (!lie_nodes.empty()) verify(function, Quantity::lie_f, block, inputs_, lie_nodes);
+    if (!velocity_nodes.empty()) {
+      verify(function, Quantity::velocity_term, block, inputs_, velocity_nodes);
+    }
+  }
+
+  std::string pieces_code(const Pieces& pc, ir::OpCounts& counts, const std::string& function) {
     CodeBlock block(inputs_, options_.use_float, options_.stats);
+    std::vector<int> mass_nodes, rhs_nodes, velocity_nodes;
+    std::vector<std::vector<int>> gradients;
     std::vector<std::pair<std::string, int>> assignments;
     auto put = [&](const std::string& target, const ex& e) {
       assignments.emplace_back(target, block.add(e));
@@ -498,6 +594,7 @@ class Emitter {
     if (pc.mass && mechanics_.rigid_body) {
       decl += fmt::format("  {} M[kDof * kDof];\n", scalar());
       const std::vector<int> m = block.timed([&] { return sweeps(block).mass_matrix(); });
+      mass_nodes = m;
       for (unsigned i = 0; i < dof_; ++i) {
         for (unsigned j = 0; j <= i; ++j)
           put_node(fmt::format("M[{}]", i * dof_ + j), m[i * dof_ + j]);
@@ -530,6 +627,7 @@ class Emitter {
           const int f = block.node(forces);
           r = block.graph().linear(0.0, {{1.0, r}, {1.0, f}});
         }
+        rhs_nodes.push_back(r);
         put_node(fmt::format("r[{}]", i), r);
       }
     }
@@ -545,7 +643,12 @@ class Emitter {
             put_node(fmt::format("grad[{}]", i * pc.rows + k), d.gradient[i]);
         }
         if (pc.velocity) put_node(fmt::format("vel[{}]", k), d.velocity);
+        if (pc.grads) gradients.push_back(d.gradient);
+        if (pc.velocity) velocity_nodes.push_back(d.velocity);
       }
+    }
+    if (options_.verify) {
+      verify_pieces(function, pc, block, mass_nodes, rhs_nodes, gradients, velocity_nodes);
     }
     std::vector<int> y_roots;
     const bool project = control_.numeric_path && !pc.on_projection_failure.empty();
@@ -953,7 +1056,7 @@ class Emitter {
     pc.rhs_with_u = true;
     ir::OpCounts counts;
     std::string body = state_prelude(true, static_cast<int>(2 * dof_), "xdot");
-    body += pieces_code(pc, counts);
+    body += pieces_code(pc, counts, "dynamics");
     body += solve_call("r", 1, "xdot", static_cast<int>(2 * dof_));
     body +=
         "  for (int i = 0; i < kDof; ++i) {\n    xdot[i] = dq[i];\n    xdot[kDof + i] = r[i];\n  "
@@ -980,8 +1083,11 @@ class Emitter {
         inputs.add(GiNaC::realsymbol(fmt::format("ddq{}", i)), fmt::format("ddq[{}]", i));
       CodeBlock block(inputs, options_.use_float, options_.stats);
       const std::string out = with_acceleration ? "tau" : "h";
-      for (const int n : generalized_forces(block, with_acceleration, acceleration))
-        block.add_node(n);
+      const std::vector<int> forces = generalized_forces(block, with_acceleration, acceleration);
+      for (const int n : forces) block.add_node(n);
+      verify(with_acceleration ? "inverse_dynamics" : "bias_forces",
+             with_acceleration ? Quantity::inverse_dynamics : Quantity::bias_forces, block, inputs,
+             forces, acceleration);
       std::vector<std::string> roots;
       ir::OpCounts counts;
       std::string body =
@@ -1138,7 +1244,7 @@ class Emitter {
     ir::OpCounts counts;
     const int count = static_cast<int>(decoupling_rows_ * input_count_);
     std::string body = state_prelude(false, count, "D") + path_prelude("D", count);
-    body += pieces_code(pc, counts);
+    body += pieces_code(pc, counts, "decoupling_matrix");
     body += solve_call("grad", decoupling_rows_, "D", count);
     body += decoupling_code(decoupling_rows_, "D");
     body += finish("D", sized("D", count));
@@ -1158,7 +1264,7 @@ class Emitter {
     ir::OpCounts counts;
     const int count = static_cast<int>(decoupling_rows_);
     std::string body = state_prelude(false, count, "b") + path_prelude("b", count);
-    body += pieces_code(pc, counts);
+    body += pieces_code(pc, counts, "drift_terms");
     body += solve_call("r", 1, "b", count);
     body += drift_code(decoupling_rows_, "b");
     body += finish("b", sized("b", count));
@@ -1204,7 +1310,7 @@ class Emitter {
         "(void)q;\n  (void)dq;\n",
         "Scalar", scalar());
     pc.on_projection_failure = "return found;";
-    body += pieces_code(pc, feedback_counts_);
+    body += pieces_code(pc, feedback_counts_, "feedback_terms");
     // LgLf phi_k = grad_k' M^-1 B and the M^-1 r part of Lf^2 phi_k both come from
     // Z = M^-1 grad' (M is symmetric): one solve with `rows` right-hand sides.
     body += solve_code("grad", rows, "return Status::singular_mass_matrix;");

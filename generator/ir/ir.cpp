@@ -1,11 +1,15 @@
 #include "pfgen/ir/ir.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <map>
 #include <stdexcept>
+#include <tuple>
 #include <unordered_map>
 
 #include "pfgen/common/diagnostics.hpp"
@@ -176,20 +180,67 @@ int Graph::linear(double c0, std::vector<std::pair<double, int>> terms) {
 namespace {
 
 // Floating-point sums and products depend on their order, and the order in which GiNaC
-// hands over the terms changes from run to run: folded coefficients are combined in
-// sorted order so that the emitted code is the same in every run.
+// hands over the terms changes from run to run, and so does its sign normalization of sums
+// inside products ((a - b) c or (b - a) (-c)): folded coefficients are combined in the order
+// of their magnitudes (ties: negative first), which no reordering or change of signs alters,
+// so that the emitted code is the same in every run.
+bool magnitude_less(double a, double b) {
+  if (std::abs(a) != std::abs(b)) return std::abs(a) < std::abs(b);
+  return a < b;
+}
+
 double ordered_sum(std::vector<double>& parts) {
-  std::sort(parts.begin(), parts.end());
+  std::sort(parts.begin(), parts.end(), magnitude_less);
   double s = 0.0;
   for (const double v : parts) s += v;
   return s;
 }
 
 double ordered_product(std::vector<double>& factors) {
-  std::sort(factors.begin(), factors.end());
+  std::sort(factors.begin(), factors.end(), magnitude_less);
   double p = 1.0;
-  for (const double v : factors) p = checked_product(p, v);
-  return p;
+  bool negative = false;
+  for (const double v : factors) {
+    p = checked_product(p, std::abs(v));
+    negative = negative != std::signbit(v);
+  }
+  return negative ? -p : p;
+}
+
+// prod (m_i 2^e_i)^n_i, in sorted order, with the binary exponent kept apart from the
+// mantissa so that no partial product leaves double's range: a numerator and a denominator
+// whose integer coefficients GiNaC made large (6.25e164 from a URDF's rounded pi, cleared of
+// its denominators) may overflow on their own while their quotient is an ordinary number.
+struct PowerFactor {
+  double mantissa;
+  long exponent;
+  int power;
+  bool operator<(const PowerFactor& o) const {  // magnitudes first, as ordered_product
+    return std::make_tuple(exponent, std::abs(mantissa), power) <
+           std::make_tuple(o.exponent, std::abs(o.mantissa), o.power);
+  }
+};
+
+std::pair<double, long> product_of_powers(std::vector<PowerFactor>& factors) {
+  std::sort(factors.begin(), factors.end());
+  double mantissa = 1.0;
+  long exponent = 0;
+  bool negative = false;
+  for (const PowerFactor& f : factors) {
+    if (f.mantissa == 0.0) {
+      if (f.power > 0) return {0.0, 0};
+      return {checked_quotient(1.0, 0.0), 0};
+    }
+    if (std::signbit(f.mantissa) && f.power % 2 != 0) negative = !negative;
+    int e = 0;
+    const double m = std::frexp(std::abs(f.mantissa), &e);
+    for (int i = 0; i < std::abs(f.power); ++i) {
+      int renormalized = 0;
+      mantissa = std::frexp(f.power > 0 ? mantissa * m : mantissa / m, &renormalized);
+      exponent += renormalized + (f.power > 0 ? 1 : -1) * (e + f.exponent);
+    }
+  }
+  return {negative ? -mantissa : mantissa, exponent};
 }
 
 }  // namespace
@@ -319,12 +370,61 @@ int Lowering::lower(const ex& e) {
   return materialize(lower_scaled(e));
 }
 
+namespace {
+
+// A scale m 2^e as Scaled keeps it: folded into `scale` (exponent 0) whenever double holds
+// it, so that ordinary models are lowered exactly as before.
+Scaled extended(double mantissa, long exponent, int node) {
+  if (mantissa == 0.0 || !std::isfinite(mantissa)) return Scaled{mantissa, node};
+  int e = 0;
+  const double m = std::frexp(mantissa, &e);
+  const long total = exponent + e;
+  if (total > std::numeric_limits<double>::min_exponent &&
+      total <= std::numeric_limits<double>::max_exponent) {
+    return Scaled{std::ldexp(m, static_cast<int>(total)), node};
+  }
+  return Scaled{m, node, total};
+}
+
+// The value of a scale, which must be a normal double (or 0) where the graph takes it.
+double value_of(const Scaled& s) {
+  if (s.exponent == 0) return s.scale;
+  throw RangeError(
+      fmt::format("a coefficient of about 1e{} (2^{})",
+                  static_cast<long>(std::floor(static_cast<double>(s.exponent) * 0.30103)),
+                  s.exponent),
+      s.exponent > 0);
+}
+
+// An exact number as a scale: a double when it is in double's range, else m 2^e.
+Scaled numeric_scale(const GiNaC::numeric& n, int one) {
+  if (in_double_range(n)) return Scaled{exact_to_double(n), one};
+  if (!n.is_rational()) return Scaled{exact_to_double(n), one};  // throws: no such float
+  const long k = n.numer().int_length() - n.denom().int_length();
+  const GiNaC::numeric unit =
+      k >= 0 ? n / GiNaC::numeric(2).power(k) : n * GiNaC::numeric(2).power(-k);
+  return extended(exact_to_double(unit), k, one);
+}
+
+}  // namespace
+
+// Derived parameters are substituted into the expression first, in GiNaC's exact arithmetic,
+// so that their numbers fold into the expression's rational coefficients before anything is
+// rounded to double. Substituting node by node instead rounds each factor's coefficient and
+// multiplies the rounded doubles in GiNaC's operand order, which changes from run to run: the
+// emitted literals differed in their last digits between two runs (issue 30).
+Scaled Lowering::lower_scaled(const ex& e) {
+  if (substitutions_.empty()) return scaled_of(e);
+  return scaled_of(e.subs(substitutions_, GiNaC::subs_options::no_pattern));
+}
+
 int Lowering::materialize(const Scaled& s) {
-  if (s.scale == 1.0) return s.node;
+  const double scale = value_of(s);
+  if (scale == 1.0) return s.node;
   const Node& n = g_.node(s.node);
-  if (n.op == Op::kConst) return g_.constant(checked_product(s.scale, n.value));
-  if (n.op == Op::kAdd) return g_.add(0.0, {{s.scale, s.node}});
-  return g_.mul(s.scale, {{s.node, 1}});
+  if (n.op == Op::kConst) return g_.constant(checked_product(scale, n.value));
+  if (n.op == Op::kAdd) return g_.add(0.0, {{scale, s.node}});
+  return g_.mul(scale, {{s.node, 1}});
 }
 
 Scaled Lowering::normalize_sum(double c0, std::vector<std::pair<double, int>> terms) {
@@ -332,14 +432,24 @@ Scaled Lowering::normalize_sum(double c0, std::vector<std::pair<double, int>> te
   const Node& n = g_.node(id);
   if (n.op == Op::kConst) return Scaled{n.value, g_.one()};
   if (n.op != Op::kAdd) return Scaled{1.0, id};
-  // Leading coefficient 1: a sum and its multiples share one node.
-  const double lead = n.coeffs.front();
+  // The largest coefficient (in magnitude; the first in the canonical order on a tie) made 1: a
+  // sum and its multiples share one node. Dividing by the first coefficient instead made a
+  // rounding residue the unit: 4.9e-12 (cos of a URDF's 1.57079632679) turned its partner
+  // into 2.0e11, and products of such sums overflowed double on a chain of 8 joints.
+  double lead = n.coeffs.front();
+  for (const double c : n.coeffs) {
+    if (std::abs(c) > std::abs(lead)) lead = c;
+  }
   if (lead == 1.0) return Scaled{1.0, id};
+  // A term below 2^-1022 of the largest (its ratio not a normal double) is negligible beside
+  // it in any double arithmetic: left out, not an error.
   std::vector<std::pair<double, int>> scaled;
-  for (std::size_t i = 0; i < n.args.size(); ++i)
-    scaled.emplace_back(checked_quotient(n.coeffs[i], lead), n.args[i]);
-  const double c = checked_quotient(n.value, lead);
-  return Scaled{lead, g_.add(c, scaled)};
+  for (std::size_t i = 0; i < n.args.size(); ++i) {
+    const double ratio = n.coeffs[i] / lead;
+    if (std::isnormal(ratio)) scaled.emplace_back(ratio, n.args[i]);
+  }
+  const double ratio = n.value / lead;
+  return Scaled{lead, g_.add(std::isnormal(ratio) ? ratio : 0.0, scaled)};
 }
 
 namespace {
@@ -402,47 +512,73 @@ ex pythagorean(const ex& sum) {
 
 Scaled Lowering::lower_add(const ex& e) {
   const ex simplified = pythagorean(e);
-  if (!simplified.is_equal(e)) return lower_scaled(simplified);
-  std::vector<std::pair<double, int>> terms;
-  double c0 = 0.0;
+  if (!simplified.is_equal(e)) return scaled_of(simplified);
+  std::vector<Scaled> parts;
+  bool extended_range = false;
   for (std::size_t i = 0; i < e.nops(); ++i) {
-    const Scaled s = lower_scaled(e.op(i));
-    if (s.node == g_.one()) {
-      c0 += s.scale;
-    } else {
-      terms.emplace_back(s.scale, s.node);
+    parts.push_back(scaled_of(e.op(i)));
+    if (parts.back().exponent != 0) extended_range = true;
+  }
+  // Terms whose scales double cannot hold (products of a URDF's rounding residues, 4e-331
+  // beside terms of order 1) are compared at the largest term's binary exponent: the sum is
+  // lowered relative to it, and what falls below 2^-1022 of it is negligible in any double
+  // arithmetic (normalize_sum). The sum's scale keeps the common exponent.
+  long reference = 0;
+  if (extended_range) {
+    reference = std::numeric_limits<long>::min();
+    for (const Scaled& p : parts) {
+      if (p.scale != 0.0) reference = std::max(reference, p.exponent + std::ilogb(p.scale));
     }
   }
-  return normalize_sum(c0, std::move(terms));
+  std::vector<std::pair<double, int>> terms;
+  std::vector<double> constant_parts;  // summed in sorted order: GiNaC's term order varies
+  for (const Scaled& p : parts) {
+    const double c = extended_range ? std::ldexp(p.scale, static_cast<int>(std::clamp<long>(
+                                                              p.exponent - reference, -2000, 2000)))
+                                    : p.scale;
+    if (extended_range && !std::isnormal(c)) continue;
+    if (p.node == g_.one()) {
+      constant_parts.push_back(c);
+    } else {
+      terms.emplace_back(c, p.node);
+    }
+  }
+  const Scaled sum = normalize_sum(ordered_sum(constant_parts), std::move(terms));
+  if (!extended_range) return sum;
+  return extended(sum.scale, reference, sum.node);
 }
 
 Scaled Lowering::lower_mul(const std::vector<ex>& operands) {
-  double k = 1.0;
+  // The factors' scales are multiplied in sorted order (ordered_product), not in GiNaC's
+  // operand order, which changes from run to run: with three or more inexact scales (a
+  // model whose parameters are expressions of others) the rounding differed between runs.
+  std::vector<PowerFactor> scales;  // scale^power of each factor
   std::vector<std::pair<int, int>> factors;
   for (const ex& f : operands) {
     if (GiNaC::is_a<GiNaC::power>(f) && GiNaC::is_a<GiNaC::numeric>(f.op(1)) &&
         GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_integer()) {
       const int n = GiNaC::ex_to<GiNaC::numeric>(f.op(1)).to_int();
-      const Scaled b = lower_scaled(f.op(0));
-      k = checked_product(k, folded_power(b.scale, n));
+      const Scaled b = scaled_of(f.op(0));
+      scales.push_back(PowerFactor{b.scale, b.exponent, n});
       if (b.node != g_.one()) factors.emplace_back(b.node, n);
       continue;
     }
-    const Scaled s = lower_scaled(f);
-    k = checked_product(k, s.scale);
+    const Scaled s = scaled_of(f);
+    scales.push_back(PowerFactor{s.scale, s.exponent, 1});
     if (s.node != g_.one()) factors.emplace_back(s.node, 1);
   }
+  const auto [mantissa, exponent] = product_of_powers(scales);
   const int id = g_.mul(1.0, factors);
   const Node& n = g_.node(id);
-  if (n.op == Op::kConst) return Scaled{checked_product(k, n.value), g_.one()};
+  if (n.op == Op::kConst) return extended(mantissa * n.value, exponent, g_.one());
   if (n.op == Op::kMul && n.value != 1.0) {
     // Keep the coefficient outside so that equal products share a node.
     std::vector<std::pair<int, int>> same;
     for (std::size_t i = 0; i < n.args.size(); ++i)
       same.emplace_back(n.args[i], static_cast<int>(n.coeffs[i]));
-    return Scaled{checked_product(k, n.value), g_.mul(1.0, same)};
+    return extended(mantissa * n.value, exponent, g_.mul(1.0, same));
   }
-  return Scaled{k, id};
+  return extended(mantissa, exponent, id);
 }
 
 Scaled Lowering::lower_power(const ex& base, const ex& exponent) {
@@ -471,7 +607,7 @@ Scaled Lowering::lower_function(const ex& e) {
   if (it == kFunctions.end()) throw InternalError("unsupported function " + name);
   const Op op = it->second;
   if (op == Op::kAtan2) return Scaled{1.0, g_.call(op, {lower(e.op(0)), lower(e.op(1))})};
-  Scaled a = lower_scaled(e.op(0));
+  Scaled a = scaled_of(e.op(0));
   double sign = 1.0;
   if (a.scale < 0 && (is_odd(op) || op == Op::kCos || op == Op::kCosh || op == Op::kAbs)) {
     // f(-x) = -f(x) for odd f, f(x) for even f: the argument keeps a canonical sign.
@@ -479,21 +615,21 @@ Scaled Lowering::lower_function(const ex& e) {
     a.scale = -a.scale;
   }
   if (op == Op::kAbs && a.node != g_.one()) {
-    return Scaled{a.scale, g_.call(op, {a.node})};  // |s x| = s |x| for s > 0
+    return Scaled{a.scale, g_.call(op, {a.node}), a.exponent};  // |s x| = s |x| for s > 0
   }
   const int node = g_.call(op, {materialize(a)});
   if (g_.node(node).op == Op::kConst) return Scaled{sign * g_.node(node).value, g_.one()};
   return Scaled{sign, node};
 }
 
-Scaled Lowering::lower_scaled(const ex& e) {
+Scaled Lowering::scaled_of(const ex& e) {
   auto found = memo_.find(e);
   if (found != memo_.end()) return found->second;
   Scaled s;
   if (GiNaC::is_a<GiNaC::numeric>(e)) {
     const GiNaC::numeric n = GiNaC::ex_to<GiNaC::numeric>(e);
     if (!n.is_real()) throw InternalError("complex constant in emitted code");
-    s = Scaled{exact_to_double(n), g_.one()};
+    s = numeric_scale(n, g_.one());
   } else if ((GiNaC::is_a<GiNaC::constant>(e) || GiNaC::is_a<GiNaC::function>(e) ||
               GiNaC::is_a<GiNaC::power>(e)) &&
              symbol_free(e)) {
@@ -505,7 +641,7 @@ Scaled Lowering::lower_scaled(const ex& e) {
       throw std::domain_error(std::string("a constant of the model ") + error.what());
     }
   } else if (GiNaC::is_a<GiNaC::symbol>(e) && substitutions_.count(e) != 0) {
-    s = lower_scaled(substitutions_.at(e));
+    s = scaled_of(substitutions_.at(e));
   } else if (GiNaC::is_a<GiNaC::symbol>(e)) {
     auto it = inputs_.find(e);
     if (it == inputs_.end()) {

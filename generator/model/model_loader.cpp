@@ -454,6 +454,11 @@ class Loader {
     m_.content_hash =
         model_hash_with(m_.content_hash, std::string(std::istreambuf_iterator<char>(urdf), {}));
     const SourcePos at = pos_of(node);
+    for (const std::string& warning : section->chain.warnings) {
+      m_.warnings.push_back(Diagnostic{
+          section->urdf_pos, fmt::format("[robot] (URDF \"{}\"): {}", display_text(section->urdf),
+                                         display_text(warning))});
+    }
     const ChainLagrangian& lag = section->lagrangian;
     for (const RobotParameter& rp : lag.parameters) {
       declared_.push_back({rp.name, at, "[robot] (a URDF number)", NameUse::kField});

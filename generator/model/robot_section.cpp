@@ -152,6 +152,7 @@ std::optional<RobotSection> load_robot_section(const toml::node& node,
   RobotRequest request;
   RobotSection section;
   if (!reader.read(request, section.urdf, section.gravity, section.damping)) return std::nullopt;
+  section.urdf_pos = reader.pos_of_key("urdf");
   const std::filesystem::path folder = std::filesystem::path(model_path).parent_path();
   const std::string file = (folder / section.urdf).string();
   try {

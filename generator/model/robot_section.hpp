@@ -14,7 +14,8 @@
 namespace pfgen {
 
 struct RobotSection {
-  std::string urdf;  // as the model file writes it
+  std::string urdf;    // as the model file writes it
+  SourcePos urdf_pos;  // of [robot].urdf, where the URDF's warnings point
   RobotChain chain;
   Vec3 gravity{0, 0, -9.81};  // in the base frame
   bool damping = true;        // the URDF's joint damping is modelled

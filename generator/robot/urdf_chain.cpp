@@ -112,7 +112,12 @@ bool is_massless(const ChainInertial& in) {
   return true;
 }
 
-void check_inertial(const ChainInertial& in, const std::string& link) {
+// Refuses an inertial no body can have; returns a warning for one that is suspicious but
+// usable ("" when it is fine). Semi-definite tensors are accepted, as KDL, Pinocchio and
+// MuJoCo accept them: a point mass (a sensor or frame link with mass and a zero tensor) and a
+// thin rod (one principal moment 0). Whether M is positive definite along the path is what
+// matters, and `check` tests that.
+std::string check_inertial(const ChainInertial& in, const std::string& link) {
   if (!finite({in.mass, in.com[0], in.com[1], in.com[2]}) ||
       !finite({in.inertia[0], in.inertia[1], in.inertia[2], in.inertia[3], in.inertia[4],
                in.inertia[5]})) {
@@ -120,26 +125,40 @@ void check_inertial(const ChainInertial& in, const std::string& link) {
                                          "finite",
                                          link));
   }
-  if (!(in.mass > 0)) {
-    throw RobotError("urdf", fmt::format("link \"{}\": mass {} is not positive", link, in.mass));
+  if (!(in.mass >= 0)) {
+    throw RobotError("urdf", fmt::format("link \"{}\": mass {} is negative", link, in.mass));
   }
   const auto& i = in.inertia;
   Eigen::Matrix3d tensor;
   tensor << i[0], i[1], i[2], i[1], i[3], i[4], i[2], i[4], i[5];
   const Eigen::Vector3d moments =
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(tensor).eigenvalues();
-  if (!(moments[0] > 0)) {
-    throw RobotError("urdf", fmt::format("link \"{}\": the inertia tensor is not positive definite "
+  // The eigenvalues of a semi-definite tensor written in decimals may come out a rounding
+  // below zero: only more than that is a negative moment.
+  const double rounding = 1e-12 * std::max(std::abs(moments[2]), 1e-300);
+  if (moments[0] < -rounding) {
+    throw RobotError("urdf", fmt::format("link \"{}\": the inertia tensor has a negative principal "
+                                         "moment (principal moments {:g}, {:g}, {:g})",
+                                         link, moments[0], moments[1], moments[2]));
+  }
+  if (in.mass == 0 && moments[2] > 0) {
+    throw RobotError("urdf", fmt::format("link \"{}\": mass 0 with a nonzero inertia tensor "
                                          "(principal moments {:g}, {:g}, {:g})",
                                          link, moments[0], moments[1], moments[2]));
   }
-  // A rigid body's principal moments satisfy I3 <= I1 + I2; a relative slack of 1e-6 for the
-  // decimals a CAD export rounds to.
-  if (moments[2] > (moments[0] + moments[1]) * (1 + 1e-6)) {
-    throw RobotError("urdf", fmt::format("link \"{}\": the principal moments {:g}, {:g}, {:g} "
-                                         "break the triangle inequality (no rigid body has them)",
-                                         link, moments[0], moments[1], moments[2]));
+  // A rigid body's principal moments satisfy I3 <= I1 + I2; CAD exports break it by their
+  // rounding and by lumping parts, so it is a warning with the margin, a relative slack of
+  // 1e-6 for the decimals.
+  const double sum = moments[0] + moments[1];
+  if (moments[2] > sum * (1 + 1e-6)) {
+    return fmt::format(
+        "link \"{}\": the principal moments {:g}, {:g}, {:g} break the triangle "
+        "inequality I3 <= I1 + I2 by {:.3g} % (no rigid body has them; they are "
+        "used as written)",
+        link, moments[0], moments[1], moments[2],
+        sum > 0 ? 100.0 * (moments[2] - sum) / sum : 100.0);
   }
+  return "";
 }
 
 class ChainBuilder {
@@ -432,17 +451,23 @@ class ChainBuilder {
         chain_.frames[k].inertial.reset();
         continue;
       }
-      check_inertial(*f.inertial, f.link);
+      const std::string warning = check_inertial(*f.inertial, f.link);
+      if (!warning.empty()) chain_.warnings.push_back(warning);
       body_mass[static_cast<std::size_t>(body_of[k])] += f.inertial->mass;
     }
+    // A joint of the serial chain moves its own body and every body after it. A massless
+    // body between massive ones is fine (M stays positive definite where the others make it
+    // so, and check tests that along the path); a joint that moves no mass at all is not.
+    std::vector<double> moved_mass(body_mass.size() + 1, 0.0);
+    for (std::size_t i = body_mass.size(); i-- > 0;)
+      moved_mass[i] = moved_mass[i + 1] + body_mass[i];
     for (std::size_t k = 1; k < chain_.frames.size(); ++k) {
       const ChainFrame& f = chain_.frames[k];
-      if (f.coordinate >= 0 && !(body_mass[static_cast<std::size_t>(f.coordinate)] > 0)) {
+      if (f.coordinate >= 0 && !(moved_mass[static_cast<std::size_t>(f.coordinate)] > 0)) {
         throw RobotError(
             "urdf",
             fmt::format("link \"{}\", moved by joint \"{}\", has no inertial "
-                        "urdfdom could read (nor has any link fixed to it): a moving "
-                        "body needs mass",
+                        "urdfdom could read, nor has any link it moves: a joint must move mass",
                         f.link, chain_.joints[static_cast<std::size_t>(f.coordinate)].name));
       }
     }

@@ -14,6 +14,7 @@
 
 #include "pfgen/emit/literals.hpp"
 #include "pfgen/ir/ir.hpp"
+#include "pfgen/ir/ir_derivative.hpp"
 #include "pfgen/model/model.hpp"
 
 namespace pfgen {
@@ -25,6 +26,9 @@ struct FunctionInputs {
   std::vector<std::pair<GiNaC::ex, int>> symbols;
   std::vector<std::string> names;
   GiNaC::exmap derived;  // derived parameter -> its definition in independent ones
+  // The input slots of q, dq and u (set by function_inputs). They follow the independent
+  // parameters only, not every [parameters] entry: a derived one has no slot.
+  ir::StateInputs state;
   void add(const GiNaC::ex& symbol, const std::string& name) {
     symbols.emplace_back(symbol, static_cast<int>(names.size()));
     names.push_back(name);

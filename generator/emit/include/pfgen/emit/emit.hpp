@@ -7,6 +7,7 @@
 
 #include "pfgen/control/control.hpp"
 #include "pfgen/emit/literals.hpp"
+#include "pfgen/emit/lowered_quantity.hpp"
 #include "pfgen/mechanics/mechanics.hpp"
 #include "pfgen/model/model.hpp"
 
@@ -20,6 +21,9 @@ struct EmitOptions {
   SelfTest tests = SelfTest::none;
   std::string generator_version;  // for the banner
   EmitStats* stats = nullptr;     // optional
+  // Called with each checked quantity's lowered IR before the files are assembled (optional;
+  // `pfgen generate` sets it: app/emission_check.hpp).
+  QuantityCheck verify;
 };
 
 struct GeneratedFiles {

@@ -84,9 +84,13 @@ class Graph {
 };
 
 // value = scale * node.
+// scale * 2^exponent * node. The exponent is 0 unless the scale is beyond double's range
+// (an exact coefficient too large or too small for a double that a product or a sum brings
+// back into range); only a scale in range may become part of the graph.
 struct Scaled {
   double scale = 1.0;
   int node = -1;
+  long exponent = 0;
 };
 
 // Lowers GiNaC expressions into a graph; symbols map to input indices.
@@ -101,6 +105,7 @@ class Lowering {
   int materialize(const Scaled& s);
 
  private:
+  Scaled scaled_of(const GiNaC::ex& e);  // e without substitutions left to make
   Scaled lower_add(const GiNaC::ex& e);
   Scaled lower_mul(const std::vector<GiNaC::ex>& operands);
   Scaled lower_power(const GiNaC::ex& base, const GiNaC::ex& exponent);

@@ -58,6 +58,9 @@ struct RobotChain {
   std::string robot_name;
   std::vector<ChainFrame> frames;  // parents before children; frames[0] is the base
   std::vector<ChainJoint> joints;  // the coordinates, base to tip
+  // What the URDF has that is usable but suspicious (a link's moments that break the
+  // triangle inequality): shown as warnings at the model's [robot].urdf.
+  std::vector<std::string> warnings;
 };
 
 // A URDF the request cannot use. `key` is the [robot] key the problem belongs to ("urdf",

@@ -1,0 +1,192 @@
+#include "pfgen/app/emission_check.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+
+#include "pfgen/common/diagnostics.hpp"
+
+namespace pfgen {
+namespace {
+
+constexpr int kStates = 3;
+// The two routes round differently (symbolic simplification against sweeps on the graph);
+// a wrong slot or a missing term is off by far more than this, relative to the largest entry.
+constexpr double kTolerance = 1e-8;
+
+struct State {
+  Eigen::VectorXd q, dq, u, ddq;
+};
+
+// Deterministic states around the seed (generation stays reproducible byte for byte).
+State state(const Model& model, int k) {
+  const long n = static_cast<long>(model.dof()), m = static_cast<long>(model.inputs());
+  State s{Eigen::VectorXd(n), Eigen::VectorXd(n), Eigen::VectorXd(m), Eigen::VectorXd(n)};
+  for (long i = 0; i < n; ++i) {
+    const double seed =
+        model.seed.size() == model.dof() ? model.seed[static_cast<std::size_t>(i)] : 0.0;
+    s.q[i] = seed + 0.05 * (k + 1) * std::sin(1.3 * static_cast<double>(i) + k);
+    s.dq[i] = 0.5 * std::cos(0.7 * static_cast<double>(i) + 2.0 * k);
+    s.ddq[i] = 0.4 * std::cos(1.1 * static_cast<double>(i) - k);
+  }
+  for (long j = 0; j < m; ++j) s.u[j] = 0.3 * std::sin(0.9 * static_cast<double>(j) + 3.0 * k);
+  return s;
+}
+
+Eigen::VectorXd flat(const Eigen::MatrixXd& a) {  // row-major, as the emitted arrays
+  Eigen::VectorXd v(a.size());
+  for (long i = 0; i < a.rows(); ++i) {
+    for (long j = 0; j < a.cols(); ++j) v[i * a.cols() + j] = a(i, j);
+  }
+  return v;
+}
+
+class Checker {
+ public:
+  Checker(const Model& model, const Evaluator& evaluator) : model_(model), evaluator_(evaluator) {
+    const std::vector<double>& values = evaluator.parameters();
+    for (std::size_t i = 0; i < model.parameters.size() && i < values.size(); ++i) {
+      parameter_values_[model.parameters[i].symbol] = values[i];
+    }
+  }
+
+  void operator()(const LoweredQuantity& lowered) const {
+    for (int k = 0; k < kStates; ++k) check_at(lowered, state(model_, k));
+  }
+
+ private:
+  void check_at(const LoweredQuantity& lowered, const State& s) const {
+    const Evaluation ev = evaluator_.evaluate(s.q, s.dq);
+    if (ev.mass_singular) return;
+    const std::optional<Eigen::VectorXd> expected = reference(lowered, s, ev);
+    if (!expected) return;
+    const std::vector<double> in = inputs(lowered, s);
+    // A waypoint path's projection results are inputs the checker does not set (NaN): a
+    // quantity that reads them is left to the self-test.
+    const bool unset = std::any_of(in.begin(), in.end(), [](double v) { return std::isnan(v); });
+    const std::vector<double> values = ir::evaluate(*lowered.graph, in);
+    if (static_cast<long>(lowered.nodes.size()) != expected->size()) {
+      throw InternalError(fmt::format("{}: {} has {} entries, not {}", lowered.function,
+                                      quantity_name(lowered.quantity), lowered.nodes.size(),
+                                      expected->size()));
+    }
+    if (!expected->allFinite()) return;  // the reference cannot tell here
+    const double scale = std::max(expected->cwiseAbs().maxCoeff(), 1e-12);
+    for (long i = 0; i < expected->size(); ++i) {
+      const double got =
+          values[static_cast<std::size_t>(lowered.nodes[static_cast<std::size_t>(i)])];
+      if (std::isnan(got) && unset) return;
+      if (!(std::abs(got - (*expected)[i]) <= kTolerance * scale)) {
+        throw InternalError(fmt::format(
+            "the emitted {} would compute {} wrong: entry {} is {:.10g} where the model "
+            "gives {:.10g} (q = [{}]); nothing was written",
+            lowered.function, quantity_name(lowered.quantity), i, got, (*expected)[i],
+            fmt::join(s.q.data(), s.q.data() + s.q.size(), ", ")));
+      }
+    }
+  }
+
+  // The value of an input symbol at s, or nullopt for one the checker does not know.
+  std::optional<double> slot_value(const GiNaC::ex& symbol, const State& s) const {
+    const auto p = parameter_values_.find(symbol);
+    if (p != parameter_values_.end()) return p->second;
+    for (std::size_t i = 0; i < model_.dof(); ++i) {
+      if (symbol.is_equal(model_.q[i])) return s.q.size() ? s.q[static_cast<long>(i)] : 0.0;
+      if (symbol.is_equal(model_.dq[i])) return s.dq.size() ? s.dq[static_cast<long>(i)] : 0.0;
+    }
+    for (std::size_t j = 0; j < model_.inputs(); ++j) {
+      if (symbol.is_equal(model_.u[j])) return s.u.size() ? s.u[static_cast<long>(j)] : 0.0;
+    }
+    return std::nullopt;
+  }
+
+  std::vector<double> inputs(const LoweredQuantity& lowered, const State& s) const {
+    std::vector<double> in(lowered.inputs->names.size(), std::numeric_limits<double>::quiet_NaN());
+    for (const auto& [symbol, slot] : lowered.inputs->symbols) {
+      if (const std::optional<double> v = slot_value(symbol, s))
+        in[static_cast<std::size_t>(slot)] = *v;
+    }
+    if (lowered.acceleration >= 0) {
+      for (long i = 0; i < s.ddq.size(); ++i) {
+        in[static_cast<std::size_t>(lowered.acceleration + i)] = s.ddq[i];
+      }
+    }
+    return in;
+  }
+
+  std::optional<Eigen::VectorXd> reference(const LoweredQuantity& lowered, const State& s,
+                                           const Evaluation& ev) const {
+    const Eigen::VectorXd bias = ev.C * s.dq + ev.dissipation + ev.G;
+    switch (lowered.quantity) {
+      case Quantity::mass:
+        return flat(ev.M);
+      case Quantity::coriolis:
+        return flat(ev.C);
+      case Quantity::gravity:
+        return ev.G;
+      case Quantity::dissipation:
+        return ev.dissipation;
+      case Quantity::input:
+        return flat(ev.B);
+      case Quantity::output:
+        return ev.y;
+      case Quantity::output_jacobian:
+        return flat(ev.dh);
+      case Quantity::bias_forces:
+        return bias;
+      case Quantity::inverse_dynamics:
+        return Eigen::VectorXd(ev.M * s.ddq + bias);
+      case Quantity::rhs_with_u:
+        return Eigen::VectorXd(ev.B * s.u - bias);
+      case Quantity::rhs_free:
+        return Eigen::VectorXd(-bias);
+      case Quantity::lie_f:
+      case Quantity::velocity_term: {
+        const long rows = static_cast<long>(lowered.nodes.size());
+        Eigen::VectorXd lie(ev.Lf_lambda.size() + (ev.has_pi ? ev.Lf_pi.size() : 0));
+        Eigen::VectorXd lie2(lie.size());
+        lie << ev.Lf_lambda, (ev.has_pi ? ev.Lf_pi : Eigen::VectorXd());
+        lie2 << ev.Lf2_lambda, (ev.has_pi ? ev.Lf2_pi : Eigen::VectorXd());
+        if (rows > lie.size()) return std::nullopt;
+        if (lowered.quantity == Quantity::lie_f) return Eigen::VectorXd(lie.head(rows));
+        // Lf^2 phi = dq' Hess(phi) dq + grad(phi) . ddq_free, and grad(phi) . dq = Lf phi is
+        // checked above; grad(phi) itself is not in the Evaluation, so take it from
+        // LgLf phi = grad(phi) M^-1 B only when that determines it (B invertible).
+        return velocity_reference(ev, lie2.head(rows), rows);
+      }
+    }
+    return std::nullopt;
+  }
+
+  // dq' Hess(phi) dq = Lf^2 phi - grad(phi) . f_v with f_v = M^-1 (-C dq - dR - G): the
+  // gradient from LgLf phi = grad(phi) g_v when g_v = M^-1 B is square and invertible.
+  static std::optional<Eigen::VectorXd> velocity_reference(const Evaluation& ev,
+                                                           const Eigen::VectorXd& lie2, long rows) {
+    const long n = ev.q.size();
+    if (ev.B.rows() != ev.B.cols()) return std::nullopt;
+    Eigen::MatrixXd lglf(ev.LgLf_lambda.rows() + (ev.has_pi ? ev.LgLf_pi.rows() : 0), ev.B.cols());
+    lglf << ev.LgLf_lambda, (ev.has_pi ? ev.LgLf_pi : Eigen::MatrixXd(0, ev.B.cols()));
+    const Eigen::MatrixXd gv = ev.g.bottomRows(n);
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(gv);
+    if (!lu.isInvertible()) return std::nullopt;
+    const Eigen::MatrixXd grad = lglf.topRows(rows) * lu.inverse();
+    return Eigen::VectorXd(lie2 - grad * ev.f.tail(n));
+  }
+
+  const Model& model_;
+  const Evaluator& evaluator_;
+  std::map<GiNaC::ex, double, GiNaC::ex_is_less> parameter_values_;
+};
+
+}  // namespace
+
+QuantityCheck emission_check(const Model& model, const Evaluator& evaluator) {
+  auto checker = std::make_shared<Checker>(model, evaluator);
+  return [checker](const LoweredQuantity& lowered) { (*checker)(lowered); };
+}
+
+}  // namespace pfgen
