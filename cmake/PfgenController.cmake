@@ -1,13 +1,15 @@
 # pfgen_add_controller(TARGET MODEL [SCALAR double|float] [TESTS gtest|plain] [NAME name])
 #
-# Generates the controller code of MODEL at build time (again whenever the model file or
-# pfgen changes) and builds it into TARGET (include "NAME.hpp"; NAME is the model's `name`,
-# by default the file stem):
+# Generates the controller code of MODEL at build time (again whenever the model file, a file
+# it names -- its URDF, its waypoint CSV -- or pfgen changes: pfgen writes a depfile) and builds
+# it into TARGET (include "NAME.hpp"; NAME is the model's `name`, read from the model file at
+# configure time; a NAME given that differs from it is an error):
 # - TARGET does not exist yet: it becomes a static library of the controller, generated into
 #   ${CMAKE_CURRENT_BINARY_DIR}/TARGET/; link it where the controller is used.
-# - TARGET exists (add_executable(fw ...) first, say): the emitted sources and their include
-#   folder are added to it, generated into ${CMAKE_CURRENT_BINARY_DIR}/TARGET_NAME/. Several
-#   models can be added to one firmware target this way.
+# - TARGET exists (add_executable(fw ...) first, say): the emitted code, compiled once as an
+#   object library TARGET_NAME_objects with TARGET's compile options and definitions, and its
+#   include folder are added to it, generated into ${CMAKE_CURRENT_BINARY_DIR}/TARGET_NAME/.
+#   Several models can be added to one firmware target this way.
 # With TESTS, also builds the emitted self-test (TARGET_test for a new library,
 # TARGET_NAME_test for an existing target) and registers it with CTest: `gtest` links
 # GoogleTest (find_package(GTest) must have found it), `plain` needs nothing.
@@ -22,15 +24,41 @@
 # model's `name`, by default the file stem. The generator is ${PFGEN_EXECUTABLE} if set, else
 # pfgen::pfgen (find_package(pfgen)), else the `pfgen` target when pfgen is built in the
 # same project.
+# The model's `name` (the top-level `name = "..."` line of the TOML) into VAR, or the file
+# stem when no such line is found. The model is a configure dependency: renaming it
+# reconfigures, so the expected output files follow.
+function(pfgen_model_name model var)
+  get_filename_component(model_path ${model} ABSOLUTE)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${model_path})
+  get_filename_component(stem ${model} NAME_WE)
+  set(name ${stem})
+  if(EXISTS ${model_path})
+    file(STRINGS ${model_path} lines REGEX "^[ \t]*\"?name\"?[ \t]*=[ \t]*\"[A-Za-z0-9_]+\"")
+    if(lines)
+      list(GET lines 0 line)
+      string(REGEX REPLACE "^[^=]*=[ \t]*\"([A-Za-z0-9_]+)\".*$" "\\1" name "${line}")
+    endif()
+  endif()
+  set(${var} ${name} PARENT_SCOPE)
+endfunction()
+
+# NAME, when given, must be the model's.
+function(pfgen_resolve_name model given var)
+  pfgen_model_name(${model} name)
+  if(given AND NOT given STREQUAL name)
+    message(FATAL_ERROR "pfgen: NAME ${given} is not the name of the model ${model}, which is "
+                        "\"${name}\" (its `name` key): leave NAME out or give NAME ${name}")
+  endif()
+  set(${var} ${name} PARENT_SCOPE)
+endfunction()
+
 function(pfgen_generate model dir)
   cmake_parse_arguments(ARG "" "SCALAR;TESTS;NAME" "" ${ARGN})
   if(NOT ARG_SCALAR)
     set(ARG_SCALAR double)
   endif()
   get_filename_component(model_path ${model} ABSOLUTE)
-  if(NOT ARG_NAME)
-    get_filename_component(ARG_NAME ${model} NAME_WE)
-  endif()
+  pfgen_resolve_name(${model} "${ARG_NAME}" ARG_NAME)
   if(PFGEN_EXECUTABLE)
     set(generator ${PFGEN_EXECUTABLE})
     set(generator_dependency ${PFGEN_EXECUTABLE})
@@ -52,19 +80,20 @@ function(pfgen_generate model dir)
     list(APPEND outputs ${dir}/${ARG_NAME}_test.cpp)
     set(test_option --tests=${ARG_TESTS})
   endif()
+  # The depfile lists the files the model names (URDF, CSV) beside the model itself.
   add_custom_command(
     OUTPUT ${outputs}
-    COMMAND ${generator} generate ${model_path} -o ${dir} --scalar ${ARG_SCALAR} ${test_option} -q
+    COMMAND ${generator} generate ${model_path} -o ${dir} --scalar ${ARG_SCALAR} ${test_option}
+            --depfile ${dir}.d -q
     DEPENDS ${generator_dependency} ${model_path}
+    DEPFILE ${dir}.d
     COMMENT "pfgen generate ${ARG_NAME} (${ARG_SCALAR})"
     VERBATIM)
 endfunction()
 
 function(pfgen_add_controller target model)
   cmake_parse_arguments(ARG "" "SCALAR;TESTS;NAME" "" ${ARGN})
-  if(NOT ARG_NAME)
-    get_filename_component(ARG_NAME ${model} NAME_WE)
-  endif()
+  pfgen_resolve_name(${model} "${ARG_NAME}" ARG_NAME)
   if(TARGET ${target})
     # Beside an executable named TARGET, a folder TARGET/ could not exist.
     set(dir ${CMAKE_CURRENT_BINARY_DIR}/${target}_${ARG_NAME})
@@ -76,10 +105,17 @@ function(pfgen_add_controller target model)
   set(sources ${dir}/${ARG_NAME}.cpp ${dir}/${ARG_NAME}.hpp)
   pfgen_generate(${model} ${dir} ${ARGN} NAME ${ARG_NAME})
   if(TARGET ${target})
-    target_sources(${target} PRIVATE ${sources})
+    # Compiled once, with TARGET's options (a firmware's -mcpu=...), for TARGET and the
+    # self-test alike.
+    set(objects ${target}_${ARG_NAME}_objects)
+    add_library(${objects} OBJECT ${sources})
+    target_include_directories(${objects} PUBLIC ${dir})
+    target_compile_features(${objects} PUBLIC cxx_std_17)
+    target_compile_options(${objects} PRIVATE $<TARGET_PROPERTY:${target},COMPILE_OPTIONS>)
+    target_compile_definitions(${objects} PRIVATE $<TARGET_PROPERTY:${target},COMPILE_DEFINITIONS>)
+    target_sources(${target} PRIVATE $<TARGET_OBJECTS:${objects}>)
     target_include_directories(${target} PUBLIC ${dir})
-    # The self-test builds the controller's sources itself: TARGET may be an executable.
-    set(test_sources ${dir}/${ARG_NAME}_test.cpp ${sources})
+    set(test_sources ${dir}/${ARG_NAME}_test.cpp $<TARGET_OBJECTS:${objects}>)
     set(test_links "")
   else()
     add_library(${target} STATIC ${sources})

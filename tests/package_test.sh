@@ -25,6 +25,31 @@ ctest --test-dir "$work/consumer" --output-on-failure
 listed=$(ctest --test-dir "$work/consumer" -N)
 grep -q "Total Tests: 5" <<< "$listed"
 grep -q "firmware_puck_circle_test_self_test" <<< "$listed"
+# Firmware never keeps stale code (issue 30): a model in a file whose stem is not its name,
+# naming a waypoint CSV; editing the CSV regenerates the controller (the depfile), its code is
+# compiled once for the firmware and the self-test, and a NAME that is not the model's fails
+# at configure time with a message.
+mkdir "$work/stale"
+cp models/five_bar_waypoints.toml "$work/stale/my_clover.toml"
+cp models/five_bar_clover.csv "$work/stale/"
+cmake -S tests/consumer_stale -B "$work/stale_build" -DCMAKE_PREFIX_PATH="$work/prefix" \
+  -DPFGEN_STALE_MODEL="$work/stale/my_clover.toml" > "$work/configure.log"
+cmake --build "$work/stale_build" -j 2 > "$work/build.log" || { cat "$work/build.log"; exit 1; }
+ctest --test-dir "$work/stale_build" --output-on-failure > "$work/ctest.log" || { cat "$work/ctest.log"; exit 1; }
+before=$("$work/stale_build/firmware")
+test "$(find "$work/stale_build" -name 'five_bar_waypoints.cpp.o' | wc -l)" -eq 1
+# Move the first waypoint by a millimetre.
+sed -i 's/^0.050000,/0.051000,/' "$work/stale/five_bar_clover.csv"
+grep -q '^0.051000,' "$work/stale/five_bar_clover.csv"
+cmake --build "$work/stale_build" -j 2 > "$work/build.log" || { cat "$work/build.log"; exit 1; }
+after=$("$work/stale_build/firmware")
+test -n "$before" && test "$before" != "$after" || { echo "stale firmware: $before $after"; exit 1; }
+if cmake -S tests/consumer_stale -B "$work/stale_wrong" -DCMAKE_PREFIX_PATH="$work/prefix" \
+     -DPFGEN_STALE_MODEL="$work/stale/my_clover.toml" -DPFGEN_STALE_NAME=my_clover \
+     > "$work/wrong.log" 2>&1; then
+  echo "a NAME that is not the model's was accepted"; exit 1
+fi
+grep -q 'NAME my_clover is not the name of the model' "$work/wrong.log" || { cat "$work/wrong.log"; exit 1; }
 # The installed pfsim, from a folder outside the source tree: the thesis' scenarios of a
 # built-in model by its name, and a model file of the user's through a plugin, built once
 # with the installed headers (an edited five-bar: r = 0.08 m needs 11.12 N m (11.116), not 15.23).

@@ -7,6 +7,8 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <optional>
 #include <sstream>
 
@@ -110,6 +112,7 @@ struct DerivedOutput {
   int status = kExitOk;
   std::string out;
   GeneratedFiles files;
+  std::vector<std::string> inputs;  // `generate`: the files the controller was derived from
   std::vector<std::pair<std::string, std::string>> report;  // `report`: file name, text
 };
 
@@ -124,6 +127,8 @@ std::string serialize(const DerivedOutput& d) {
     append_record(s, name);
     append_record(s, text);
   }
+  append_record(s, std::to_string(d.inputs.size()));
+  for (const std::string& file : d.inputs) append_record(s, file);
   return s;
 }
 
@@ -137,6 +142,12 @@ bool deserialize(const std::string& data, DerivedOutput& d) {
   d.report.resize(std::stoul(count));
   for (auto& [name, text] : d.report) {
     if (!read_record(data, at, name) || !read_record(data, at, text)) return false;
+  }
+  std::string inputs;
+  if (!read_record(data, at, inputs)) return false;
+  d.inputs.resize(std::stoul(inputs));
+  for (std::string& file : d.inputs) {
+    if (!read_record(data, at, file)) return false;
   }
   d.status = std::stoi(status);
   return true;
@@ -210,7 +221,7 @@ CLI::Validator positive_up_to(double max) {
 struct Options {
   enum class Command { eval, check, generate, report, beam, init } command = Command::eval;
   InitRequest init;
-  std::string model_path, output_dir, scalar = "double", tests, require, beam_length;
+  std::string model_path, output_dir, scalar = "double", tests, require, beam_length, depfile;
   std::vector<std::string> q_text, dq_text, params;
   bool json = false, force = false, quiet = false, tests_given = false;
   double symbolic_timeout = 10.0;
@@ -299,6 +310,10 @@ CLI::App* add_generate(CLI::App& app, Options& o) {
                  "--tests=gtest) for GoogleTest, --tests=plain for a main() without it")
       ->check(CLI::IsMember({"gtest", "plain"}))
       ->option_text("[=gtest|plain]");
+  generate->add_option("--depfile", o.depfile,
+                       "Also write FILE, a Make-format list of every file the controller was "
+                       "generated from (the model, its URDF, its waypoint CSV), for build "
+                       "systems (CMake's DEPFILE)");
   return generate;
 }
 
@@ -555,8 +570,8 @@ int derive(const Options& o, std::ostream& cout, std::ostream& cerr, DerivedOutp
       options.generator_version = PFGEN_VERSION;
       if (o.tests_given) options.tests = o.tests == "plain" ? SelfTest::plain : SelfTest::gtest;
       std::vector<Diagnostic> warnings;
-      result.files =
-          generate_from_file(o.model_path, options, times, progress, o.budget, &warnings);
+      result.files = generate_from_file(o.model_path, options, times, progress, o.budget, &warnings,
+                                        &result.inputs);
       print_warnings(o, warnings, cerr);
       return kExitOk;
     }
@@ -618,6 +633,51 @@ int write_report_folder(const Options& o, const DerivedOutput& derived, std::ost
   return kExitOk;
 }
 
+// A path in a Make rule: spaces, '#' and '$' escaped as GNU Make and Ninja read them.
+std::string make_path(const std::string& path) {
+  std::string out;
+  for (const char c : path) {
+    if (c == ' ' || c == '#') out += '\\';
+    if (c == '$') out += '$';
+    out += c;
+  }
+  return out;
+}
+
+// OUTPUTS: INPUTS, written beside the folder once the folder is in place (through a temporary
+// file and a rename, like the folder itself).
+int write_depfile(const Options& o, const DerivedOutput& derived, std::ostream& err) {
+  const std::string name = model_name_of(derived.files);
+  const std::filesystem::path dir = std::filesystem::absolute(o.output_dir);
+  std::string rule;
+  for (const char* suffix : {".hpp", ".cpp", "_test.cpp"}) {
+    if (std::string(suffix) == "_test.cpp" && derived.files.test.empty()) continue;
+    rule += (rule.empty() ? "" : " ") + make_path((dir / (name + suffix)).string());
+  }
+  rule += ":";
+  for (const std::string& file : derived.inputs) {
+    rule += " " + make_path(std::filesystem::absolute(file).lexically_normal().string());
+  }
+  rule += "\n";
+  const std::string temporary = o.depfile + ".tmp";
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    out << rule;
+    if (!out) {
+      err << "pfgen: error: cannot write the depfile " << display_text(o.depfile) << "\n";
+      return kExitBadInput;
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(temporary, o.depfile, ec);
+  if (ec) {
+    std::filesystem::remove(temporary, ec);
+    err << "pfgen: error: cannot write the depfile " << display_text(o.depfile) << "\n";
+    return kExitBadInput;
+  }
+  return kExitOk;
+}
+
 int write_generated_folder(const Options& o, const DerivedOutput& derived, std::ostream& err) {
   try {
     const std::string warning = write_files(derived.files, o.output_dir, o.force);
@@ -625,6 +685,9 @@ int write_generated_folder(const Options& o, const DerivedOutput& derived, std::
   } catch (const OptionError& e) {
     err << "pfgen: error: " << display_text(e.message) << "\n";
     return kExitBadInput;
+  }
+  if (!o.depfile.empty()) {
+    if (const int status = write_depfile(o, derived, err)) return status;
   }
   if (!o.quiet) {
     const std::string name = model_name_of(derived.files);

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <filesystem>
 #include <optional>
 
 #include "pfgen/analysis/along_path.hpp"
@@ -59,12 +60,23 @@ Derivation derive_from_file(const std::string& path, const DerivationBudget& bud
   return d;
 }
 
+std::vector<std::string> model_input_files(const std::string& path, const Model& model) {
+  std::vector<std::string> files{path};
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  if (model.robot) files.push_back((folder / model.robot->urdf).string());
+  if (model.waypoints && !model.waypoints->csv.empty()) {
+    files.push_back((folder / model.waypoints->csv).string());
+  }
+  return files;
+}
+
 GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options,
                                   StageTimes& times, const ProgressFn& progress,
-                                  const DerivationBudget& budget,
-                                  std::vector<Diagnostic>* warnings) {
+                                  const DerivationBudget& budget, std::vector<Diagnostic>* warnings,
+                                  std::vector<std::string>* inputs) {
   const auto start = Clock::now();
   const Derivation d = derive_from_file(path, budget, times, progress);
+  if (inputs) *inputs = model_input_files(path, d.model);
   if (warnings) warnings->insert(warnings->end(), d.model.warnings.begin(), d.model.warnings.end());
   announce_stage("preparing the numeric evaluation");
   std::optional<Evaluator> built;

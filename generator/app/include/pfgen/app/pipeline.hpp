@@ -32,6 +32,11 @@ Derivation derive_from_file(const std::string& path, const DerivationBudget& bud
 GeneratedFiles generate_from_file(const std::string& path, const EmitOptions& options,
                                   StageTimes& times, const ProgressFn& progress = nullptr,
                                   const DerivationBudget& budget = {},
-                                  std::vector<Diagnostic>* warnings = nullptr);
+                                  std::vector<Diagnostic>* warnings = nullptr,
+                                  std::vector<std::string>* inputs = nullptr);
+
+// The files a model was read from: the model file, its [robot].urdf and its [path].waypoints
+// CSV (paths as the model's folder resolves them).
+std::vector<std::string> model_input_files(const std::string& path, const Model& model);
 
 }  // namespace pfgen
