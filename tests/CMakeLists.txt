@@ -248,6 +248,18 @@ foreach(model two_link_ellipse two_link_partial_line spatial_arm_plane spatial_a
 endforeach()
 pfgen_add_controller(self_plain_float_flexible_five_bar ${PROJECT_SOURCE_DIR}/models/flexible_five_bar.toml
                      SCALAR float TESTS plain)
+# Issue 30.3: float controllers of waypoint paths (open and closed, planar and in space) pass
+# their self-tests on every seed, not only the default one.
+set(pfgen_float_waypoint_models models/five_bar_waypoints.toml models/three_link_arm_seam.toml)
+if(NOT PFGEN_SANITIZE)
+  list(APPEND pfgen_float_waypoint_models models/ur5_seam.toml tests/models/ur5_rounded_rectangle.toml)
+endif()
+foreach(file ${pfgen_float_waypoint_models})
+  get_filename_component(model ${file} NAME_WE)
+  pfgen_add_controller(seeds_float_${model} ${PROJECT_SOURCE_DIR}/${file} SCALAR float TESTS plain)
+  add_test(NAME float_self_test_of_${model}_passes_on_40_seeds
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_seeds.sh $<TARGET_FILE:seeds_float_${model}_test> 1 40)
+endforeach()
 add_test(NAME emitted_self_tests_fail_on_corrupted_code
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/corrupt_emitted.sh $<TARGET_FILE:pfgen> ${pfgen_model_files}
                  tests/models/acrobot.toml tests/models/spatial_arm.toml bench/models/chain3.toml
