@@ -275,6 +275,12 @@ TEST(RobotKdlTest, ArmsWithRoundedPiInEveryJointAgreeWithKdl) {
   compare_with_kdl({"../tests/models/rounded_pi_arm8.urdf", "base", "tool", {}});
 }
 
+// 20 links with a small rpy twist in every joint: the lowering's folded coefficients left
+// double's range from 18 links on (docs/performance.md) until issue 30.
+TEST(RobotKdlTest, ATwentyLinkSpatialChainAgreesWithKdl) {
+  compare_with_kdl({"../tests/models/spatial_chain20.urdf", "base", "tool", {}});
+}
+
 TEST(RobotKdlTest, UrdfNumbersAreParameters) {
   // Identified values replace the URDF's (the emitted Params, `pfgen eval --param`):
   // doubling the last link's mass changes M, and M agrees with KDL on the edited URDF.
