@@ -127,6 +127,18 @@ set(pfgen_metamorphic_models ${pfgen_model_files} ${pfgen_build_time_files})
 foreach(model ${pfgen_large_models})
   list(APPEND pfgen_metamorphic_models models/${model}.toml)
 endforeach()
+# Test models whose originals are generated here as well (the others' are in generated/ or
+# generated_build_time/).
+set(pfgen_metamorphic_test_models acrobot derived_rod five_bar_circle64 limited_arm puck_outline
+                                  puck_s_curve spatial_arm spatial_arm_plane two_link_ellipse
+                                  two_link_line two_link_partial_line)
+foreach(model ${pfgen_metamorphic_test_models})
+  list(APPEND pfgen_metamorphic_models tests/models/${model}.toml)
+  pfgen_generate(${PROJECT_SOURCE_DIR}/tests/models/${model}.toml ${pfgen_metamorphic_dir}/${model})
+  list(APPEND pfgen_metamorphic_sources ${pfgen_metamorphic_dir}/${model}/${model}.cpp)
+  list(APPEND pfgen_metamorphic_dirs ${pfgen_metamorphic_dir}/${model})
+  string(APPEND pfgen_metamorphic_includes "#include \"${model}.hpp\"\n")
+endforeach()
 foreach(file ${pfgen_metamorphic_models})
   get_filename_component(model ${file} NAME_WE)
   set(variants derived renamed reordered)
@@ -240,7 +252,10 @@ endforeach()
 # at full stretch (two_link_ellipse) or with the path's begin out of reach
 # (two_link_partial_line).
 # And sets of dimension 2: a plane whose (3.26) fails along a line of it, a tilted plane.
-foreach(model two_link_ellipse two_link_partial_line spatial_arm_plane spatial_arm_tilted_plane)
+# And a stiff spring (k = 1e9 N/m on 1 kg): generated (its pre-write check once refused it), and its
+# self-test passes (issue 30).
+foreach(model two_link_ellipse two_link_partial_line spatial_arm_plane spatial_arm_tilted_plane
+              stiff_spring)
   pfgen_add_controller(self_plain_${model} ${PROJECT_SOURCE_DIR}/tests/models/${model}.toml
                        TESTS plain)
   target_compile_options(self_plain_${model} PRIVATE ${PFGEN_EMITTED_WARNINGS})

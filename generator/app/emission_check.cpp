@@ -62,8 +62,9 @@ class Checker {
   void check_at(const LoweredQuantity& lowered, const State& s) const {
     const Evaluation ev = evaluator_.evaluate(s.q, s.dq);
     if (ev.mass_singular) return;
-    const std::optional<Eigen::VectorXd> expected = reference(lowered, s, ev);
-    if (!expected) return;
+    const std::optional<Reference> found = reference(lowered, s, ev);
+    if (!found) return;
+    const Eigen::VectorXd* expected = &found->value;
     const std::vector<double> in = inputs(lowered, s);
     // A waypoint path's projection results are inputs the checker does not set (NaN): a
     // quantity that reads them is left to the self-test.
@@ -74,8 +75,8 @@ class Checker {
                                       quantity_name(lowered.quantity), lowered.nodes.size(),
                                       expected->size()));
     }
-    if (!expected->allFinite()) return;  // the reference cannot tell here
-    const double scale = std::max(expected->cwiseAbs().maxCoeff(), 1e-12);
+    if (!expected->allFinite() || !std::isfinite(found->scale)) return;  // it cannot tell here
+    const double scale = std::max({expected->cwiseAbs().maxCoeff(), found->scale, 1e-12});
     for (long i = 0; i < expected->size(); ++i) {
       const double got =
           values[static_cast<std::size_t>(lowered.nodes[static_cast<std::size_t>(i)])];
@@ -118,32 +119,46 @@ class Checker {
     return in;
   }
 
-  std::optional<Eigen::VectorXd> reference(const LoweredQuantity& lowered, const State& s,
-                                           const Evaluation& ev) const {
+  // The quantity's value by the Evaluator's route, and the size of the terms it is a sum of:
+  // a difference of large terms (a stiff spring's acceleration against the drift it cancels)
+  // is only as accurate as they are, so the tolerance is relative to them.
+  struct Reference {
+    Eigen::VectorXd value;
+    double scale = 0;
+  };
+
+  static double largest(const Eigen::VectorXd& v) { return v.size() ? v.cwiseAbs().maxCoeff() : 0; }
+  static Reference plain(const Eigen::VectorXd& v) { return Reference{v, largest(v)}; }
+
+  std::optional<Reference> reference(const LoweredQuantity& lowered, const State& s,
+                                     const Evaluation& ev) const {
     const Eigen::VectorXd bias = ev.C * s.dq + ev.dissipation + ev.G;
+    const Eigen::VectorXd bias_terms =
+        ev.C.cwiseAbs() * s.dq.cwiseAbs() + ev.dissipation.cwiseAbs() + ev.G.cwiseAbs();
     switch (lowered.quantity) {
       case Quantity::mass:
-        return flat(ev.M);
+        return plain(flat(ev.M));
       case Quantity::coriolis:
-        return flat(ev.C);
+        return plain(flat(ev.C));
       case Quantity::gravity:
-        return ev.G;
+        return plain(ev.G);
       case Quantity::dissipation:
-        return ev.dissipation;
+        return plain(ev.dissipation);
       case Quantity::input:
-        return flat(ev.B);
+        return plain(flat(ev.B));
       case Quantity::output:
-        return ev.y;
+        return plain(ev.y);
       case Quantity::output_jacobian:
-        return flat(ev.dh);
+        return plain(flat(ev.dh));
       case Quantity::bias_forces:
-        return bias;
+        return Reference{bias, largest(bias_terms)};
       case Quantity::inverse_dynamics:
-        return Eigen::VectorXd(ev.M * s.ddq + bias);
+        return Reference{ev.M * s.ddq + bias,
+                         largest(ev.M.cwiseAbs() * s.ddq.cwiseAbs() + bias_terms)};
       case Quantity::rhs_with_u:
-        return Eigen::VectorXd(ev.B * s.u - bias);
+        return Reference{ev.B * s.u - bias, largest(ev.B.cwiseAbs() * s.u.cwiseAbs() + bias_terms)};
       case Quantity::rhs_free:
-        return Eigen::VectorXd(-bias);
+        return Reference{-bias, largest(bias_terms)};
       case Quantity::lie_f:
       case Quantity::velocity_term: {
         const long rows = static_cast<long>(lowered.nodes.size());
@@ -152,7 +167,7 @@ class Checker {
         lie << ev.Lf_lambda, (ev.has_pi ? ev.Lf_pi : Eigen::VectorXd());
         lie2 << ev.Lf2_lambda, (ev.has_pi ? ev.Lf2_pi : Eigen::VectorXd());
         if (rows > lie.size()) return std::nullopt;
-        if (lowered.quantity == Quantity::lie_f) return Eigen::VectorXd(lie.head(rows));
+        if (lowered.quantity == Quantity::lie_f) return plain(lie.head(rows));
         // Lf^2 phi = dq' Hess(phi) dq + grad(phi) . ddq_free, and grad(phi) . dq = Lf phi is
         // checked above; grad(phi) itself is not in the Evaluation, so take it from
         // LgLf phi = grad(phi) M^-1 B only when that determines it (B invertible).
@@ -163,18 +178,20 @@ class Checker {
   }
 
   // dq' Hess(phi) dq = Lf^2 phi - grad(phi) . f_v with f_v = M^-1 (-C dq - dR - G): the
-  // gradient from LgLf phi = grad(phi) g_v when g_v = M^-1 B is square and invertible.
-  static std::optional<Eigen::VectorXd> velocity_reference(const Evaluation& ev,
-                                                           const Eigen::VectorXd& lie2, long rows) {
+  // gradient from LgLf phi = grad(phi) g_v when g_v = M^-1 B is square and invertible. Its
+  // accuracy is that of the terms subtracted, times g_v's condition (the inverse).
+  static std::optional<Reference> velocity_reference(const Evaluation& ev,
+                                                     const Eigen::VectorXd& lie2, long rows) {
     const long n = ev.q.size();
     if (ev.B.rows() != ev.B.cols()) return std::nullopt;
     Eigen::MatrixXd lglf(ev.LgLf_lambda.rows() + (ev.has_pi ? ev.LgLf_pi.rows() : 0), ev.B.cols());
     lglf << ev.LgLf_lambda, (ev.has_pi ? ev.LgLf_pi : Eigen::MatrixXd(0, ev.B.cols()));
     const Eigen::MatrixXd gv = ev.g.bottomRows(n);
     const Eigen::FullPivLU<Eigen::MatrixXd> lu(gv);
-    if (!lu.isInvertible()) return std::nullopt;
+    if (!lu.isInvertible() || !(lu.rcond() > 1e-8)) return std::nullopt;
     const Eigen::MatrixXd grad = lglf.topRows(rows) * lu.inverse();
-    return Eigen::VectorXd(lie2 - grad * ev.f.tail(n));
+    const Eigen::VectorXd terms = lie2.cwiseAbs() + grad.cwiseAbs() * ev.f.tail(n).cwiseAbs();
+    return Reference{lie2 - grad * ev.f.tail(n), largest(terms) / lu.rcond()};
   }
 
   const Model& model_;

@@ -19,6 +19,7 @@
 #include "pfgen/control/control.hpp"
 #include "pfgen/mechanics/mechanics.hpp"
 #include "pfgen/mechanics/model_validation.hpp"
+#include "pfgen/model/exact_double.hpp"
 #include "pfgen/robot/urdf_chain.hpp"
 
 namespace pfgen {
@@ -300,7 +301,9 @@ int run_init(const InitRequest& req, std::ostream& out, std::ostream& err) {
     RobotRequest robot{req.base, req.tip, locked, std::nullopt};
     chain = read_robot_chain(req.urdf, robot);
   } catch (const RobotError& e) {
-    err << shown << ": error: " << display_text(e.what()) << "\n";
+    err << shown;
+    if (e.urdf_line > 0) err << ":" << e.urdf_line << ":" << e.urdf_column;
+    err << ": error: " << display_text(e.what()) << "\n";
     return kExitBadInput;
   }
   const fs::path output = fs::absolute(req.output);
@@ -362,6 +365,13 @@ int run_init(const InitRequest& req, std::ostream& out, std::ostream& err) {
     return kExitOk;
   } catch (const InputError& e) {
     err << e.what();
+    return kExitBadInput;
+  } catch (const RangeError& e) {
+    // The URDF's numbers make a coefficient double cannot hold (no model file is written).
+    err << shown << ": error: the code derived from this URDF's chain needs "
+        << display_text(e.value()) << ", " << (e.overflow() ? "beyond" : "below")
+        << " the range of " << e.type()
+        << "; its numbers (masses, lengths, inertias) may need other units\n";
     return kExitBadInput;
   }
 }

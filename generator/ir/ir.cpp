@@ -231,6 +231,8 @@ std::pair<double, long> product_of_powers(std::vector<PowerFactor>& factors) {
       if (f.power > 0) return {0.0, 0};
       return {checked_quotient(1.0, 0.0), 0};
     }
+    if (!std::isfinite(f.mantissa))
+      return {power(f.mantissa, f.power), 0};  // as before: not folded
     if (std::signbit(f.mantissa) && f.power % 2 != 0) negative = !negative;
     int e = 0;
     const double m = std::frexp(std::abs(f.mantissa), &e);
@@ -389,10 +391,13 @@ Scaled extended(double mantissa, long exponent, int node) {
 // The value of a scale, which must be a normal double (or 0) where the graph takes it.
 double value_of(const Scaled& s) {
   if (s.exponent == 0) return s.scale;
+  // |scale 2^exponent| in decimal: 3.6e308, not the 1e308 that double does hold.
+  const double digits =
+      std::log10(std::abs(s.scale)) + static_cast<double>(s.exponent) * std::log10(2.0);
+  const double exponent10 = std::floor(digits);
   throw RangeError(
-      fmt::format("a coefficient of about 1e{} (2^{})",
-                  static_cast<long>(std::floor(static_cast<double>(s.exponent) * 0.30103)),
-                  s.exponent),
+      fmt::format("a coefficient of about {:.2g}e{} (2^{})", std::pow(10.0, digits - exponent10),
+                  static_cast<long>(exponent10), s.exponent),
       s.exponent > 0);
 }
 

@@ -158,9 +158,13 @@ std::optional<RobotSection> load_robot_section(const toml::node& node,
   try {
     section.chain = read_robot_chain(file, request);
   } catch (const RobotError& e) {
+    const std::string where =
+        e.urdf_line > 0
+            ? fmt::format(" (at {}:{}:{})", display_text(section.urdf), e.urdf_line, e.urdf_column)
+            : "";
     diag.error(reader.pos_of_key(e.key()),
-               fmt::format("[robot] (URDF \"{}\"): {}", display_text(section.urdf),
-                           display_text(e.what())));
+               fmt::format("[robot] (URDF \"{}\"): {}{}", display_text(section.urdf),
+                           display_text(e.what()), where));
     return std::nullopt;
   }
   for (const ChainJoint& j : section.chain.joints) {

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fstream>
 #include <mutex>
+#include <regex>
 #include <set>
 
 namespace pfgen {
@@ -70,7 +71,8 @@ bool finite(std::initializer_list<double> values) {
 class CollectedMessages : public console_bridge::OutputHandler {
  public:
   void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
-    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR && messages_.size() < 3) {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR && messages_.size() < 3 &&
+        std::find(messages_.begin(), messages_.end(), text) == messages_.end()) {
       messages_.push_back(text);
     }
   }
@@ -97,10 +99,13 @@ urdf::ModelInterfaceSharedPtr parse_urdf(const std::string& text) {
     throw RobotError("urdf", fmt::format("the URDF cannot be read: {}", e.what()));
   }
   console_bridge::restorePreviousOutputHandler();
+  const std::string why = messages.joined();
   if (!model) {
-    const std::string why = messages.joined();
     throw RobotError("urdf", "the URDF cannot be read" + (why.empty() ? "" : ": " + why));
   }
+  // urdfdom reports some elements it cannot read (an <inertial> whose mass is "1,5") and goes
+  // on without them: the link would silently lose its mass. Any error it reports is ours.
+  if (!why.empty()) throw RobotError("urdf", "the URDF cannot be read: " + why);
   return model;
 }
 
@@ -127,6 +132,15 @@ std::string check_inertial(const ChainInertial& in, const std::string& link) {
   }
   if (!(in.mass >= 0)) {
     throw RobotError("urdf", fmt::format("link \"{}\": mass {} is negative", link, in.mass));
+  }
+  // A subnormal number (1e-310) has lost its precision: no URDF means it.
+  for (const double v : {in.mass, in.com[0], in.com[1], in.com[2], in.inertia[0], in.inertia[1],
+                         in.inertia[2], in.inertia[3], in.inertia[4], in.inertia[5]}) {
+    if (v != 0 && !std::isnormal(v)) {
+      throw RobotError("urdf", fmt::format("link \"{}\": its inertial has {:g}, below double's "
+                                           "normal range (2.2e-308): write 0 or a normal number",
+                                           link, v));
+    }
   }
   const auto& i = in.inertia;
   Eigen::Matrix3d tensor;
@@ -481,9 +495,55 @@ class ChainBuilder {
 
 }  // namespace
 
+namespace {
+
+// The position of the tag of the first link or joint a message names (`link "l2"`), found in
+// the URDF's text: `<link name="l2"` (either quote, any spacing).
+void locate(RobotError& e, const std::string& text) {
+  // pfgen's own messages say `link "l2"`, urdfdom's `Link [l2]`.
+  static const std::regex named(R"(\b(link|joint) \"([^"]+)\")");
+  static const std::regex urdfdom(R"(\b(Link|Joint) \[([^\]]+)\])");
+  std::smatch m;
+  const std::string message = e.what();
+  if (!std::regex_search(message, m, named) && !std::regex_search(message, m, urdfdom)) return;
+  std::string kind = m[1].str();
+  kind[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(kind[0])));
+  // The text is searched by hand, not by std::regex (whose backtracking recurses per
+  // character of a 16 MiB file): each `name="X"` (or 'X') whose tag opens with `<kind`.
+  const std::string name = m[2].str();
+  std::size_t at = std::string::npos;
+  for (const char quote : {'"', '\''}) {
+    const std::string key = std::string("name=") + quote + name + quote;
+    for (std::size_t found = text.find(key); found != std::string::npos;
+         found = text.find(key, found + 1)) {
+      const std::size_t open = text.rfind('<', found);
+      if (open == std::string::npos || text.find('>', open) < found) continue;
+      std::size_t word = open + 1;
+      while (word < found && std::isspace(static_cast<unsigned char>(text[word]))) ++word;
+      if (text.compare(word, kind.size(), kind) == 0) {
+        at = std::min(at, open);
+        break;
+      }
+    }
+  }
+  if (at == std::string::npos) return;
+  e.urdf_line =
+      1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+  const std::size_t line_start = text.rfind('\n', at == 0 ? 0 : at - 1);
+  e.urdf_column =
+      static_cast<int>(at - (line_start == std::string::npos || at == 0 ? 0 : line_start + 1)) + 1;
+}
+
+}  // namespace
+
 RobotChain parse_robot_chain(const std::string& urdf_text, const RobotRequest& request) {
-  const urdf::ModelInterfaceSharedPtr urdf = parse_urdf(urdf_text);
-  return ChainBuilder(*urdf, request).build();
+  try {
+    const urdf::ModelInterfaceSharedPtr urdf = parse_urdf(urdf_text);
+    return ChainBuilder(*urdf, request).build();
+  } catch (RobotError& e) {
+    if (urdf_text.size() <= kMaxUrdfSize) locate(e, urdf_text);
+    throw;
+  }
 }
 
 namespace {
@@ -514,7 +574,14 @@ RobotChain read_robot_chain(const std::string& urdf_path, const RobotRequest& re
 std::vector<std::pair<std::string, double>> joints_to_lock(const std::string& urdf_path,
                                                            const std::string& base,
                                                            const std::string& tip) {
-  const urdf::ModelInterfaceSharedPtr urdf = parse_urdf(read_urdf_file(urdf_path));
+  const std::string text = read_urdf_file(urdf_path);
+  urdf::ModelInterfaceSharedPtr urdf;
+  try {
+    urdf = parse_urdf(text);
+  } catch (RobotError& e) {
+    locate(e, text);
+    throw;
+  }
   const std::string base_name = base.empty() ? urdf->getRoot()->name : base;
   std::set<std::string> on_path;
   for (urdf::LinkConstSharedPtr l = urdf->getLink(tip); l && l->name != base_name;

@@ -70,6 +70,9 @@ class RobotError : public std::runtime_error {
   RobotError(std::string key, const std::string& message)
       : std::runtime_error(message), key_(std::move(key)) {}
   const std::string& key() const { return key_; }
+  // Where in the URDF the element the message names (`link "l2"`, `joint "j1"`) is, when it
+  // was found: 1-based line and column of its tag; 0 when not known.
+  int urdf_line = 0, urdf_column = 0;
 
  private:
   std::string key_;
