@@ -30,6 +30,20 @@ std::string generate(const std::string& model, const std::string& dir,
   return dir;
 }
 
+// Writes `main_source` as DIR/main.cpp, builds it with DIR/NAME.cpp (strict warnings) and runs
+// it; the program's output, or "" (with a failure) when it did not build or run.
+std::string run_harness(const std::string& dir, const std::string& name,
+                        const std::string& main_source) {
+  testing::write_file(dir + "/main.cpp", main_source);
+  std::string output;
+  const int status = testing::run_command("c++ -std=c++17 -Wall -Wextra -Werror -I" + dir + " " +
+                                              dir + "/main.cpp " + dir + "/" + name + ".cpp -o " +
+                                              dir + "/main && " + dir + "/main",
+                                          &output);
+  EXPECT_EQ(status, 0) << output;
+  return status == 0 ? output : "";
+}
+
 TEST(EmissionTest, GeneratedFolderIsUpToDateAndGenerationIsDeterministic) {
   const std::string tmp = ::testing::TempDir() + "/pfgen_emission";
   fs::remove_all(tmp);
@@ -151,7 +165,7 @@ TEST(EmissionTest, DerivedParametersFollowTheirBaseParameters) {
   const std::string header = read_file(dir + "/out/puck_circle.hpp");
   EXPECT_NE(header.find("  double m1 = 2.0;\n  double l1 = 0.5;\n};"), std::string::npos) << header;
   EXPECT_NE(header.find("kParameters = 2;"), std::string::npos);
-  testing::write_file(dir + "/main.cpp", R"(#include <cstdio>
+  const std::string output = run_harness(dir + "/out", "puck_circle", R"(#include <cstdio>
 #include "puck_circle.hpp"
 int main() {
   puck_circle::Params p;
@@ -163,13 +177,6 @@ int main() {
   std::printf("%.17g\n", M[3]);
 }
 )");
-  std::string output;
-  ASSERT_EQ(testing::run_command("c++ -std=c++17 -Wall -Wextra -Werror -I" + dir + "/out " + dir +
-                                     "/main.cpp " + dir + "/out/puck_circle.cpp -o " + dir +
-                                     "/main && " + dir + "/main",
-                                 &output),
-            0)
-      << output;
   EXPECT_EQ(output, "1.0416666666666667 1.125\n");
 }
 
@@ -190,7 +197,7 @@ TEST(EmissionTest, DerivedParametersGiveTheRightDynamics) {
     SCOPED_TRACE(file);
     const std::string out = dir + (file.find("unused") == std::string::npos ? "/a" : "/b");
     generate(file, out);
-    testing::write_file(out + "/main.cpp", R"(#include <cstdio>
+    const std::string output = run_harness(out, "derived_rod", R"(#include <cstdio>
 #include "derived_rod.hpp"
 int main() {
   derived_rod::Params p;
@@ -201,13 +208,6 @@ int main() {
   std::printf("%.17g %.17g %.17g %.17g\n", h[0], h[1], tau[0], tau[1]);
 }
 )");
-    std::string output;
-    ASSERT_EQ(testing::run_command("c++ -std=c++17 -Wall -Wextra -Werror -I" + out + " " + out +
-                                       "/main.cpp " + out + "/derived_rod.cpp -o " + out +
-                                       "/main && " + out + "/main",
-                                   &output),
-              0)
-        << output;
     double h0 = 0, h1 = 0, tau0 = 0, tau1 = 0;
     ASSERT_EQ(std::sscanf(output.c_str(), "%lf %lf %lf %lf", &h0, &h1, &tau0, &tau1), 4) << output;
     const double m1 = 2.0, l1 = 0.5, g0 = 9.81, inertia = m1 * l1 * l1 / 12 + m1 * l1 * l1 / 4;
@@ -230,7 +230,7 @@ TEST(EmissionTest, ATermBelowDoublesRangeBesideOthersIsNegligible) {
     const std::string out =
         testing::scratch_folder(std::string("negligible_") + (c > 1e-160 ? "a" : "b"));
     generate(file, out, "--force");
-    testing::write_file(out + "/main.cpp", R"(#include <cstdio>
+    const std::string output = run_harness(out, "puck_circle", R"(#include <cstdio>
 #include "puck_circle.hpp"
 int main() {
   puck_circle::Params p;
@@ -240,12 +240,6 @@ int main() {
   std::printf("%.17g %.17g\n", xi[0], xi[1]);
 }
 )");
-    std::string output;
-    ASSERT_EQ(testing::run_command("c++ -std=c++17 -I" + out + " " + out + "/main.cpp " + out +
-                                       "/puck_circle.cpp -o " + out + "/main && " + out + "/main",
-                                   &output),
-              0)
-        << output;
     double lambda = 0, rate = 0;
     ASSERT_EQ(std::sscanf(output.c_str(), "%lf %lf", &lambda, &rate), 2) << output;
     const double y1 = 0.8 + c * -0.7, y2 = -0.7, dy1 = 0.3 + c * 0.25, dy2 = 0.25;
