@@ -219,10 +219,10 @@ int main() {
   }
 }
 
-// Issue 30: a term of a sum below 2^-1022 of the sum's largest (1e-308 x2^2 beside x1^2 in
-// lambda = (x1 + 1e-154 x2)^2 + x2^2 - 1) is negligible in any double arithmetic: the emitted
-// lambda and its rate are the formula evaluated in double.
-TEST(EmissionTest, ATermBelowDoublesRangeBesideOthersIsNegligible) {
+// Issue 30 (revising 14.6): lambda = (x1 + 1e-154 x2)^2 + x2^2 - 1, lowered as written, needs no
+// coefficient beyond double's range (1e-308 would be, once expanded): the emitted lambda and
+// its rate are the formula evaluated in double, the tiny term kept.
+TEST(EmissionTest, TinyCoefficientsInsideASquareAreKept) {
   for (const char* file :
        {"tests/models/tiny_coefficient.toml", "tests/models/small_coefficients.toml"}) {
     SCOPED_TRACE(file);
@@ -234,17 +234,20 @@ TEST(EmissionTest, ATermBelowDoublesRangeBesideOthersIsNegligible) {
 #include "puck_circle.hpp"
 int main() {
   puck_circle::Params p;
-  const double x[4] = {0.8, -0.7, 0.3, 0.25};
-  double xi[2];
+  const double x[4] = {0.8, -0.7, 0.3, 0.25}, q0[2] = {0.0, -0.7};
+  double xi[2], y[2];
   if (puck_circle::transversal_coordinates(p, x, xi) != puck_circle::Status::ok) return 1;
-  std::printf("%.17g %.17g\n", xi[0], xi[1]);
+  if (puck_circle::output(p, q0, y) != puck_circle::Status::ok) return 1;
+  std::printf("%.17g %.17g %.17g\n", xi[0], xi[1], y[0]);
 }
 )");
-    double lambda = 0, rate = 0;
-    ASSERT_EQ(std::sscanf(output.c_str(), "%lf %lf", &lambda, &rate), 2) << output;
+    double lambda = 0, rate = 0, y0 = 0;
+    ASSERT_EQ(std::sscanf(output.c_str(), "%lf %lf %lf", &lambda, &rate, &y0), 3) << output;
     const double y1 = 0.8 + c * -0.7, y2 = -0.7, dy1 = 0.3 + c * 0.25, dy2 = 0.25;
     EXPECT_NEAR(lambda, y1 * y1 + y2 * y2 - 1, 1e-15);
     EXPECT_NEAR(rate, 2 * y1 * dy1 + 2 * y2 * dy2, 1e-15);
+    // At x1 = 0 the tiny term is all of y1: kept, not rounded away.
+    EXPECT_NEAR(y0, c * -0.7, 1e-15 * c);
   }
 }
 

@@ -644,9 +644,9 @@ std::string make_path(const std::string& path) {
   return out;
 }
 
-// OUTPUTS: INPUTS, written beside the folder once the folder is in place (through a temporary
-// file and a rename, like the folder itself).
-int write_depfile(const Options& o, const DerivedOutput& derived, std::ostream& err) {
+// OUTPUTS: INPUTS into FILE.tmp, before the folder is written: a depfile that cannot be
+// written stops the run with nothing written. It is renamed into place after the folder.
+bool prepare_depfile(const Options& o, const DerivedOutput& derived, std::ostream& err) {
   const std::string name = model_name_of(derived.files);
   const std::filesystem::path dir = std::filesystem::absolute(o.output_dir);
   std::string rule;
@@ -659,36 +659,38 @@ int write_depfile(const Options& o, const DerivedOutput& derived, std::ostream& 
     rule += " " + make_path(std::filesystem::absolute(file).lexically_normal().string());
   }
   rule += "\n";
-  const std::string temporary = o.depfile + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out << rule;
-    if (!out) {
-      err << "pfgen: error: cannot write the depfile " << display_text(o.depfile) << "\n";
-      return kExitBadInput;
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(temporary, o.depfile, ec);
-  if (ec) {
-    std::filesystem::remove(temporary, ec);
+  std::ofstream out(o.depfile + ".tmp", std::ios::binary | std::ios::trunc);
+  out << rule;
+  if (!out) {
+    std::error_code ec;
+    std::filesystem::remove(o.depfile + ".tmp", ec);
     err << "pfgen: error: cannot write the depfile " << display_text(o.depfile) << "\n";
-    return kExitBadInput;
+    return false;
   }
-  return kExitOk;
+  return true;
+}
+
+bool commit_depfile(const Options& o, std::ostream& err) {
+  std::error_code ec;
+  std::filesystem::rename(o.depfile + ".tmp", o.depfile, ec);
+  if (!ec) return true;
+  std::filesystem::remove(o.depfile + ".tmp", ec);
+  err << "pfgen: error: cannot write the depfile " << display_text(o.depfile) << "\n";
+  return false;
 }
 
 int write_generated_folder(const Options& o, const DerivedOutput& derived, std::ostream& err) {
+  if (!o.depfile.empty() && !prepare_depfile(o, derived, err)) return kExitBadInput;
   try {
     const std::string warning = write_files(derived.files, o.output_dir, o.force);
     if (!warning.empty()) err << "pfgen: warning: " << display_text(warning) << "\n";
   } catch (const OptionError& e) {
     err << "pfgen: error: " << display_text(e.message) << "\n";
+    std::error_code ec;
+    if (!o.depfile.empty()) std::filesystem::remove(o.depfile + ".tmp", ec);
     return kExitBadInput;
   }
-  if (!o.depfile.empty()) {
-    if (const int status = write_depfile(o, derived, err)) return status;
-  }
+  if (!o.depfile.empty() && !commit_depfile(o, err)) return kExitBadInput;
   if (!o.quiet) {
     const std::string name = model_name_of(derived.files);
     err << "pfgen: wrote " << o.shown_output() << "/" << name << ".hpp"

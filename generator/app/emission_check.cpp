@@ -37,6 +37,40 @@ State state(const Model& model, int k) {
   return s;
 }
 
+// The size of what each node of the lowered graph sums: |c0| + sum |c_i| |arg_i| for a sum,
+// the product of the operands' sizes for a product (a divisor by its value), |value| for the
+// rest. The emitted route rounds relative to these, so a quantity that cancels to nothing
+// (the gravity of a counterbalanced arm, exactly 0) is compared relative to them.
+std::vector<double> term_sizes(const ir::Graph& graph, const std::vector<double>& values) {
+  std::vector<double> size(graph.size(), 0.0);
+  for (std::size_t id = 0; id < graph.size(); ++id) {
+    const ir::Node& n = graph.node(static_cast<int>(id));
+    const auto arg = [&](std::size_t k) { return static_cast<std::size_t>(n.args[k]); };
+    switch (n.op) {
+      case ir::Op::kAdd: {
+        double s = std::abs(n.value);
+        for (std::size_t k = 0; k < n.args.size(); ++k) s += std::abs(n.coeffs[k]) * size[arg(k)];
+        size[id] = s;
+        break;
+      }
+      case ir::Op::kMul: {
+        double s = std::abs(n.value);
+        for (std::size_t k = 0; k < n.args.size(); ++k) {
+          s *= n.coeffs[k] > 0 ? size[arg(k)] : 1.0 / std::abs(values[arg(k)]);
+        }
+        size[id] = s;
+        break;
+      }
+      case ir::Op::kPowInt:
+        size[id] = std::pow(size[arg(0)], n.value);
+        break;
+      default:
+        size[id] = std::abs(values[id]);
+    }
+  }
+  return size;
+}
+
 Eigen::VectorXd flat(const Eigen::MatrixXd& a) {  // row-major, as the emitted arrays
   Eigen::VectorXd v(a.size());
   for (long i = 0; i < a.rows(); ++i) {
@@ -76,7 +110,14 @@ class Checker {
                                       expected->size()));
     }
     if (!expected->allFinite() || !std::isfinite(found->scale)) return;  // it cannot tell here
-    const double scale = std::max({expected->cwiseAbs().maxCoeff(), found->scale, 1e-12});
+    const std::vector<double> sizes = term_sizes(*lowered.graph, values);
+    double emitted_scale = 0;
+    for (const int node : lowered.nodes) {
+      const double size = sizes[static_cast<std::size_t>(node)];
+      if (std::isfinite(size)) emitted_scale = std::max(emitted_scale, size);
+    }
+    const double scale =
+        std::max({expected->cwiseAbs().maxCoeff(), found->scale, emitted_scale, 1e-12});
     for (long i = 0; i < expected->size(); ++i) {
       const double got =
           values[static_cast<std::size_t>(lowered.nodes[static_cast<std::size_t>(i)])];

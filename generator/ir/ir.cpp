@@ -381,7 +381,7 @@ Scaled extended(double mantissa, long exponent, int node) {
   int e = 0;
   const double m = std::frexp(mantissa, &e);
   const long total = exponent + e;
-  if (total > std::numeric_limits<double>::min_exponent &&
+  if (total >= std::numeric_limits<double>::min_exponent &&
       total <= std::numeric_limits<double>::max_exponent) {
     return Scaled{std::ldexp(m, static_cast<int>(total)), node};
   }
@@ -446,15 +446,17 @@ Scaled Lowering::normalize_sum(double c0, std::vector<std::pair<double, int>> te
     if (std::abs(c) > std::abs(lead)) lead = c;
   }
   if (lead == 1.0) return Scaled{1.0, id};
-  // A term below 2^-1022 of the largest (its ratio not a normal double) is negligible beside
-  // it in any double arithmetic: left out, not an error.
+  // Where a coefficient (or the constant) divided by the largest is no normal double (1e-160
+  // beside 1e160), the sum keeps its coefficients as they are: nothing is rounded away.
   std::vector<std::pair<double, int>> scaled;
   for (std::size_t i = 0; i < n.args.size(); ++i) {
     const double ratio = n.coeffs[i] / lead;
-    if (std::isnormal(ratio)) scaled.emplace_back(ratio, n.args[i]);
+    if (!std::isnormal(ratio)) return Scaled{1.0, id};
+    scaled.emplace_back(ratio, n.args[i]);
   }
   const double ratio = n.value / lead;
-  return Scaled{lead, g_.add(std::isnormal(ratio) ? ratio : 0.0, scaled)};
+  if (n.value != 0.0 && !std::isnormal(ratio)) return Scaled{1.0, id};
+  return Scaled{lead, g_.add(ratio, scaled)};
 }
 
 namespace {
@@ -524,24 +526,37 @@ Scaled Lowering::lower_add(const ex& e) {
     parts.push_back(scaled_of(e.op(i)));
     if (parts.back().exponent != 0) extended_range = true;
   }
-  // Terms whose scales double cannot hold (products of a URDF's rounding residues, 4e-331
-  // beside terms of order 1) are compared at the largest term's binary exponent: the sum is
-  // lowered relative to it, and what falls below 2^-1022 of it is negligible in any double
-  // arithmetic (normalize_sum). The sum's scale keeps the common exponent.
+  // Terms whose scales double cannot hold (a URDF's rounded rotations give 6.25e164 beside
+  // 5.2e15 in a numerator whose denominator brings the quotient back) are written relative to
+  // the largest term's binary exponent, which the sum's scale keeps. A term below 2^-1021 of
+  // the largest has no normal coefficient there: a range error, as for any number double
+  // cannot hold (no term is dropped).
   long reference = 0;
   if (extended_range) {
-    reference = std::numeric_limits<long>::min();
+    long top = std::numeric_limits<long>::min(), bottom = std::numeric_limits<long>::max();
     for (const Scaled& p : parts) {
-      if (p.scale != 0.0) reference = std::max(reference, p.exponent + std::ilogb(p.scale));
+      if (p.scale == 0.0) continue;
+      const long magnitude = p.exponent + std::ilogb(p.scale);
+      top = std::max(top, magnitude);
+      bottom = std::min(bottom, magnitude);
+    }
+    reference = top;
+    if (bottom - reference < std::numeric_limits<double>::min_exponent) {
+      const auto decimal = [](long binary) {
+        return fmt::format("1e{}",
+                           static_cast<long>(std::floor(static_cast<double>(binary) * 0.30103)));
+      };
+      throw RangeError(fmt::format("a term of about {} beside one of about {} in one sum (2^{} "
+                                   "and 2^{}: no double scale holds both)",
+                                   decimal(bottom), decimal(top), bottom, top),
+                       false);
     }
   }
   std::vector<std::pair<double, int>> terms;
   std::vector<double> constant_parts;  // summed in sorted order: GiNaC's term order varies
   for (const Scaled& p : parts) {
-    const double c = extended_range ? std::ldexp(p.scale, static_cast<int>(std::clamp<long>(
-                                                              p.exponent - reference, -2000, 2000)))
-                                    : p.scale;
-    if (extended_range && !std::isnormal(c)) continue;
+    const double c =
+        extended_range ? std::ldexp(p.scale, static_cast<int>(p.exponent - reference)) : p.scale;
     if (p.node == g_.one()) {
       constant_parts.push_back(c);
     } else {
