@@ -154,8 +154,11 @@ struct Model {
   bool has_curve() const { return !curve.empty() || waypoints.has_value(); }
   bool has_waypoints() const { return waypoints.has_value(); }
   // c: 1 for a path, 2 for a surface, ... (docs/sets.md).
+  // 1 too while [output] or [robot] failed to give p > the number of constraints (that error
+  // is reported; the unsigned difference would wrap to 2^64 - 1).
   std::size_t set_dimension() const {
-    return has_waypoints() || constraint.empty() ? 1 : outputs() - constraint.size();
+    if (has_waypoints() || constraint.empty() || outputs() <= constraint.size()) return 1;
+    return outputs() - constraint.size();
   }
   // The chain's joints (one per coordinate); empty without [robot].
   const std::vector<ChainJoint>& robot_joints() const;
