@@ -549,7 +549,7 @@ Scaled Lowering::lower_add(const ex& e) {
       throw RangeError(fmt::format("a term of about {} beside one of about {} in one sum (2^{} "
                                    "and 2^{}: no double scale holds both)",
                                    decimal(bottom), decimal(top), bottom, top),
-                       false);
+                       top > std::numeric_limits<double>::max_exponent);  // which end is out
     }
   }
   std::vector<std::pair<double, int>> terms;
